@@ -1,0 +1,480 @@
+"""The mixed-integer model every planner builds and every back-end reads.
+
+Variables (continuous, binary, integer) with bounds; linear rows ``lo <= A x <= hi``;
+second-order cones ``||x|| <= t`` and rotated cones ``||x||^2 <= u v`` (u, v >= 0); a convex
+quadratic cost held as a weighted sum of squares of affine terms plus a linear part and a
+constant. Logical constraints (``implies``, ``complementarity``) are stored symbolically and
+turned into big-M rows by :meth:`Model.compile`, after optional bound tightening, with M from
+interval arithmetic over the (tightened) bounds (thesis 5.3.2, eqs. 5.5-5.7).
+"""
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import ModelError, UnboundedBigMError
+from .expr import Affine, Constraint, Var, as_affine, vstack
+
+KINDS = {"continuous": 0, "binary": 1, "integer": 2}
+
+
+@dataclass
+class Cone:
+    """``kind == "soc"``: ||G[1:] x + h[1:]|| <= G[0] x + h[0].
+    ``kind == "rsoc"``: ||G[2:] x + h[2:]||^2 <= (G[0] x + h[0]) (G[1] x + h[1]), both >= 0."""
+
+    kind: str
+    G: sp.csr_array
+    h: np.ndarray
+    name: str = ""
+
+    def residual(self, x: np.ndarray) -> float:
+        """Amount by which ``x`` violates the cone (0 when inside)."""
+        v = self.G @ x[: self.G.shape[1]] + self.h
+        if self.kind == "soc":
+            return max(0.0, float(np.linalg.norm(v[1:]) - v[0]))
+        u, w, rest = v[0], v[1], v[2:]
+        viol = max(0.0, -u, -w)
+        # ||rest||^2 <= u w  <=>  ||(2 rest, u - w)|| <= u + w
+        return max(viol, float(np.hypot(2 * np.linalg.norm(rest), u - w) - (u + w)) / 2)
+
+
+@dataclass
+class Implication:
+    """``z == when  =>  lo <= expr <= hi`` row-wise (one binary per row, or one for all)."""
+
+    z: np.ndarray  # column index of the binary, per row
+    when: int
+    expr: Affine
+    lo: np.ndarray
+    hi: np.ndarray
+    name: str
+
+
+@dataclass
+class BigMReport:
+    """What compile did: the M of every big-M row, before and after bound tightening."""
+
+    names: list[str]
+    M_interval: np.ndarray  # from the bounds as given
+    M: np.ndarray  # from the bounds after tightening (== M_interval without tightening)
+    tighten: str
+    bounds_tightened: int
+    time: float
+    infeasible: str = ""  # set when tightening proved the rows infeasible
+
+    def summary(self) -> dict:
+        def stats(a):
+            return {"median": float(np.median(a)) if a.size else 0.0,
+                    "max": float(a.max()) if a.size else 0.0}
+        return {"rows": int(self.M.size), "tighten": self.tighten, "time": self.time,
+                "bounds_tightened": self.bounds_tightened,
+                "M_interval": stats(self.M_interval), "M": stats(self.M)}
+
+
+@dataclass
+class StandardForm:
+    """A compiled model: what back-ends read.
+
+    Cost = sum_k w_k (F_k x + g_k)^2 + q.x + c0; rows lo <= A x <= hi; cones; bounds; integrality.
+    """
+
+    lb: np.ndarray
+    ub: np.ndarray
+    integer: np.ndarray  # bool per column (binaries are integers in [0, 1])
+    A: sp.csr_array
+    lo: np.ndarray
+    hi: np.ndarray
+    cones: list[Cone]
+    F: sp.csr_array
+    g: np.ndarray
+    w: np.ndarray
+    q: np.ndarray
+    c0: float
+    names: "VarNames"
+    bigm: BigMReport | None = None
+    problem_class: str = "generic"
+    row_names: list[tuple[int, str]] = field(default_factory=list)  # (first row, block name)
+
+    @property
+    def n(self) -> int:
+        return self.lb.size
+
+    @property
+    def m(self) -> int:
+        return self.A.shape[0]
+
+    def objective(self, x: np.ndarray) -> float:
+        r = self.F @ x + self.g
+        return float(self.w @ (r * r) + self.q @ x + self.c0)
+
+    def qp(self) -> tuple[sp.csc_array, np.ndarray, float]:
+        """The cost as 0.5 x'P x + p.x + const."""
+        WF = sp.diags_array(self.w) @ self.F
+        P = sp.csc_array(2.0 * (self.F.T @ WF))
+        p = 2.0 * (WF.T @ self.g) + self.q
+        return P, p, float(self.w @ (self.g * self.g) + self.c0)
+
+    def residuals(self, x: np.ndarray) -> dict:
+        """Independent check of a point: worst violation of each constraint family."""
+        x = np.asarray(x, dtype=float)
+        Ax = self.A @ x
+        row = np.maximum(self.lo - Ax, Ax - self.hi)
+        bnd = np.maximum(self.lb - x, x - self.ub)
+        xi = x[self.integer]
+        return {
+            "rows": float(max(0.0, row.max(initial=0.0))),
+            "bounds": float(max(0.0, bnd.max(initial=0.0))),
+            "integrality": float(np.abs(xi - np.round(xi)).max(initial=0.0)),
+            "cones": float(max((c.residual(x) for c in self.cones), default=0.0)),
+        }
+
+    def row_block(self, i: int) -> str:
+        starts = [s for s, _ in self.row_names]
+        k = bisect.bisect_right(starts, i) - 1
+        return self.row_names[k][1] if k >= 0 else f"row{i}"
+
+
+class VarNames:
+    """Element names ``block[i,j]`` computed on demand from the variable blocks."""
+
+    def __init__(self, blocks: list[tuple[int, str, tuple[int, ...]]]):
+        self.blocks = blocks
+        self._starts = [b[0] for b in blocks]
+
+    def __call__(self, j: int) -> str:
+        k = bisect.bisect_right(self._starts, j) - 1
+        start, name, shape = self.blocks[k]
+        if shape == ():
+            return name
+        index = np.unravel_index(j - start, shape)
+        return f"{name}[{','.join(str(int(i)) for i in index)}]"
+
+    def all(self, n: int) -> list[str]:
+        return [self(j) for j in range(n)]
+
+
+class Model:
+    """A mixed-integer convex model built with vectorised expressions.
+
+    >>> m = Model()
+    >>> x = m.add_vars(3, lb=-1, ub=1)
+    >>> z = m.add_vars(3, kind="binary")
+    >>> m.add(x.sum() >= 0.5)
+    >>> m.implies(z, x <= 0)            # z_i = 1 => x_i <= 0, M from the bounds of x
+    >>> m.add_cost_squares(x - 0.3)     # sum (x_i - 0.3)^2
+    """
+
+    def __init__(self, name: str = "model", problem_class: str = "generic"):
+        self.name = name
+        self.problem_class = problem_class
+        self._lb: list[np.ndarray] = []
+        self._ub: list[np.ndarray] = []
+        self._kind: list[np.ndarray] = []
+        self._blocks: list[tuple[int, str, tuple[int, ...]]] = []
+        self.n = 0
+        self._rows: list[tuple[Affine, np.ndarray, np.ndarray, str]] = []
+        self._cones: list[tuple[str, Affine, str]] = []
+        self._implications: list[Implication] = []
+        self._squares: list[tuple[Affine, np.ndarray]] = []
+        self._linear: list[Affine] = []
+        self._const = 0.0
+
+    # -- variables ------------------------------------------------------------------------
+    def add_vars(self, shape=(), lb=-np.inf, ub=np.inf, kind: str = "continuous",
+                 name: str = "x") -> Var:
+        """A block of variables; ``kind`` is continuous, binary or integer."""
+        if kind not in KINDS:
+            raise ModelError(f"unknown variable kind {kind!r}; use one of {sorted(KINDS)}")
+        shape = (shape,) if isinstance(shape, (int, np.integer)) else tuple(shape)
+        size = int(np.prod(shape)) if shape else 1
+        lb = np.broadcast_to(np.asarray(lb, dtype=float), shape).reshape(-1).copy()
+        ub = np.broadcast_to(np.asarray(ub, dtype=float), shape).reshape(-1).copy()
+        if kind == "binary":
+            lb, ub = np.maximum(lb, 0.0), np.minimum(ub, 1.0)
+        if np.isnan(lb).any() or np.isnan(ub).any():
+            raise ModelError(f"variable block {name!r}: NaN bound")
+        if (lb > ub).any():
+            j = int(np.argmax(lb > ub))
+            raise ModelError(f"variable block {name!r}: lower bound {lb[j]} > upper bound {ub[j]} at entry {j}")
+        idx = np.arange(self.n, self.n + size).reshape(shape)
+        self._blocks.append((self.n, name, shape))
+        self._lb.append(lb)
+        self._ub.append(ub)
+        self._kind.append(np.full(size, KINDS[kind], dtype=np.int8))
+        self.n += size
+        return Var(idx, name)
+
+    @property
+    def lb(self) -> np.ndarray:
+        return np.concatenate(self._lb) if self._lb else np.zeros(0)
+
+    @property
+    def ub(self) -> np.ndarray:
+        return np.concatenate(self._ub) if self._ub else np.zeros(0)
+
+    @property
+    def kind(self) -> np.ndarray:
+        return np.concatenate(self._kind) if self._kind else np.zeros(0, dtype=np.int8)
+
+    def var_name(self, j: int) -> str:
+        return VarNames(self._blocks)(j)
+
+    def set_bounds(self, var: Var, lb=None, ub=None) -> None:
+        """Change bounds of existing variables (e.g. to fix binaries or update a state)."""
+        lbs, ubs = self.lb, self.ub
+        idx = var.idx.reshape(-1)
+        if lb is not None:
+            lbs[idx] = _vector(lb, idx.size, f"bounds of {var.name}")
+        if ub is not None:
+            ubs[idx] = _vector(ub, idx.size, f"bounds of {var.name}")
+        if (lbs[idx] > ubs[idx]).any():
+            raise ModelError(f"bounds of {var.name}: lower bound above upper bound")
+        self._lb, self._ub = [lbs], [ubs]
+
+    # -- constraints ----------------------------------------------------------------------
+    def add(self, constraint: Constraint, name: str = "c") -> None:
+        """Add linear rows ``lo <= expr <= hi`` (from ``expr <= ...``, ``>=``, ``==``)."""
+        if not isinstance(constraint, Constraint):
+            raise ModelError(f"Model.add takes a Constraint (from <=, >=, ==), got {type(constraint).__name__}")
+        self._check_width(constraint.expr, name)
+        self._rows.append((constraint.expr, constraint.lo, constraint.hi, name))
+
+    def add_soc(self, t, x, name: str = "soc") -> None:
+        """``||x|| <= t`` for an affine scalar ``t`` and affine vector ``x``."""
+        G = vstack([as_affine(t), as_affine(x)])
+        if as_affine(t).size != 1:
+            raise ModelError(f"{name}: the cone's bound t must be a scalar expression")
+        self._check_width(G, name)
+        self._cones.append(("soc", G, name))
+
+    def add_rsoc(self, u, v, x, name: str = "rsoc") -> None:
+        """``||x||^2 <= u v`` with ``u, v >= 0`` (u, v affine scalars)."""
+        if as_affine(u).size != 1 or as_affine(v).size != 1:
+            raise ModelError(f"{name}: u and v must be scalar expressions")
+        G = vstack([as_affine(u), as_affine(v), as_affine(x)])
+        self._check_width(G, name)
+        self._cones.append(("rsoc", G, name))
+
+    def exactly_one(self, var: Var, axis=None, name: str = "one") -> None:
+        """Exactly one of the binaries is 1 (along ``axis``, or over all of ``var``)."""
+        self.add(var.sum(axis) == 1.0, name)
+
+    def implies(self, z: Var, constraint: Constraint, when: int = 1, name: str = "implies") -> None:
+        """``z == when  =>  constraint``, row-wise; written as big-M rows at compile time.
+
+        M comes from interval arithmetic over the variables' bounds (thesis 5.3.2); a variable
+        with an infinite bound on the side needed is a :class:`UnboundedBigMError` here.
+        """
+        if not isinstance(constraint, Constraint):
+            raise ModelError("implies takes a Constraint built with <=, >= or ==")
+        if when not in (0, 1):
+            raise ModelError("implies: `when` must be 0 or 1")
+        zi = np.asarray(z.idx).reshape(-1)
+        kind = self.kind
+        if zi.size and (kind[zi] != KINDS["binary"]).any():
+            raise ModelError(f"implies: {z.name!r} must be binary")
+        m = constraint.size
+        if zi.size == 1:
+            zi = np.repeat(zi, m)
+        if zi.size != m:
+            raise ModelError(f"implies: {zi.size} binaries for {m} rows")
+        self._check_width(constraint.expr, name)
+        imp = Implication(zi, when, constraint.expr, constraint.lo, constraint.hi, name)
+        _interval_M(imp, self.lb, self.ub, self.var_name)  # raises now if a bound is missing
+        self._implications.append(imp)
+
+    def complementarity(self, f, g, name: str = "comp") -> Var:
+        """``0 <= f  _|_  g >= 0`` row-wise with one binary per pair (thesis eq. 5.5).
+
+        Returns the binaries z: z = 1 => f = 0, z = 0 => g = 0.
+        """
+        f, g = as_affine(f), as_affine(g)
+        if f.size != g.size:
+            raise ModelError(f"{name}: f has {f.size} rows, g has {g.size}")
+        z = self.add_vars(f.size, kind="binary", name=f"{name}.z")
+        self.add(f >= 0.0, f"{name}.f")
+        self.add(g >= 0.0, f"{name}.g")
+        self.implies(z, f <= 0.0, when=1, name=f"{name}.f0")
+        self.implies(z, g <= 0.0, when=0, name=f"{name}.g0")
+        return z
+
+    # -- cost -----------------------------------------------------------------------------
+    def add_cost_squares(self, expr, weight=1.0) -> None:
+        """Add ``sum_i weight_i * expr_i^2`` (weights >= 0)."""
+        e = as_affine(expr)
+        w = _vector(weight, e.size, "cost weights")
+        if (w < 0).any():
+            raise ModelError("cost weights must be non-negative (convex cost)")
+        self._check_width(e, "cost")
+        self._squares.append((e, w))
+
+    def add_cost_quadform(self, expr, Q) -> None:
+        """Add ``expr' Q expr`` for a symmetric positive semidefinite ``Q`` (factored into squares)."""
+        e = as_affine(expr)
+        Q = np.asarray(Q, dtype=float)
+        if Q.shape != (e.size, e.size) or not np.isfinite(Q).all():
+            raise ModelError(f"quadratic form: Q must be finite {e.size}x{e.size}")
+        Q = 0.5 * (Q + Q.T)
+        lam, V = np.linalg.eigh(Q)
+        scale = max(1.0, float(np.abs(lam).max(initial=0.0)))
+        if lam.min(initial=0.0) < -1e-9 * scale:
+            raise ModelError(f"quadratic form is not convex (eigenvalue {lam.min():.3g})")
+        keep = lam > 1e-14 * scale
+        if keep.any():
+            self.add_cost_squares(V[:, keep].T @ e, lam[keep])
+
+    def add_cost_linear(self, expr) -> None:
+        """Add the sum of the entries of ``expr`` (its constant included)."""
+        e = as_affine(expr)
+        self._check_width(e, "cost")
+        self._linear.append(e.sum())
+
+    def add_cost_constant(self, value: float) -> None:
+        if not np.isfinite(value):
+            raise ModelError("cost constant must be finite")
+        self._const += float(value)
+
+    # -- compile --------------------------------------------------------------------------
+    def compile(self, tighten: str = "none") -> StandardForm:
+        """Standard form for the back-ends; ``tighten`` in {"none", "propagate", "lp"}.
+
+        Bound tightening runs before big-M is computed, so M shrinks with the bounds.
+        """
+        from .presolve import InfeasibleBounds, tighten_bounds  # presolve builds on this module
+        import time
+
+        if tighten not in ("none", "propagate", "lp"):
+            raise ModelError(f"tighten must be none, propagate or lp, not {tighten!r}")
+        n = self.n
+        lb, ub, integer = self.lb, self.ub, self.kind > 0
+        A_rows, lo, hi, row_names = self._linear_rows(n)
+        t0 = time.perf_counter()
+        M0 = np.concatenate([_interval_M(i, lb, ub, self.var_name) for i in self._implications]) \
+            if self._implications else np.zeros(0)
+        tightened, infeasible = 0, ""
+        if tighten != "none":
+            try:
+                lb, ub, tightened = tighten_bounds(A_rows, lo, hi, lb, ub, integer,
+                                                   self._implications, use_lp=(tighten == "lp"))
+            except InfeasibleBounds as err:  # keep the given bounds; solve() reports it
+                infeasible = str(err)
+        bm_A, bm_hi, M, bm_names = bigm_rows(self._implications, n, lb, ub, self.var_name)
+        report = BigMReport(bm_names, M0, M, tighten, tightened, time.perf_counter() - t0,
+                            infeasible)
+        if bm_A.shape[0]:
+            row_names.append((A_rows.shape[0], "bigm"))
+        A = sp.vstack([A_rows, bm_A], format="csr")
+        cones = [Cone(k, G.widened(n), G.c.copy(), nm) for k, G, nm in self._cones]
+        if self._squares:
+            F = sp.vstack([e.widened(n) for e, _ in self._squares], format="csr")
+            g = np.concatenate([e.c for e, _ in self._squares])
+            w = np.concatenate([w for _, w in self._squares])
+        else:
+            F, g, w = sp.csr_array((0, n)), np.zeros(0), np.zeros(0)
+        q = np.zeros(n)
+        c0 = self._const
+        for e in self._linear:
+            q += e.widened(n).toarray().reshape(-1)
+            c0 += float(e.c[0])
+        return StandardForm(lb, ub, integer, A, np.concatenate([lo, np.full(bm_hi.size, -np.inf)]),
+                            np.concatenate([hi, bm_hi]), cones, F, g, w, q, c0,
+                            VarNames(list(self._blocks)), report, self.problem_class, row_names)
+
+    def _linear_rows(self, n):
+        if not self._rows:
+            return sp.csr_array((0, n)), np.zeros(0), np.zeros(0), []
+        names, start = [], 0
+        for e, _, _, nm in self._rows:
+            names.append((start, nm))
+            start += e.size
+        A = sp.vstack([e.widened(n) for e, _, _, _ in self._rows], format="csr")
+        return (A, np.concatenate([r[1] for r in self._rows]),
+                np.concatenate([r[2] for r in self._rows]), names)
+
+    def _check_width(self, e: Affine, name: str) -> None:
+        if e.width > self.n:
+            raise ModelError(f"{name}: expression refers to variables not in this model")
+
+
+def _vector(value, size, what):
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
+    if np.isnan(arr).any():
+        raise ModelError(f"{what}: NaN value")
+    return arr
+
+
+def interval_range(E: sp.csr_array, c: np.ndarray, lb: np.ndarray, ub: np.ndarray):
+    """Interval-arithmetic range [lo, hi] of each row of ``E x + c`` over the box [lb, ub]."""
+    E = sp.csr_array(E)
+    Ep, En = E.maximum(0), E.minimum(0)
+    with np.errstate(invalid="ignore"):  # 0 * inf
+        lbz = np.where(np.isfinite(lb), lb, 0.0)
+        ubz = np.where(np.isfinite(ub), ub, 0.0)
+        hi = Ep @ ubz + En @ lbz + c
+        lo = Ep @ lbz + En @ ubz + c
+    # a row is unbounded above if it uses a variable with an infinite bound on the needed side
+    inf_hi = (Ep @ np.isinf(ub).astype(float) + (-En) @ np.isinf(lb).astype(float)) > 0
+    inf_lo = (Ep @ np.isinf(lb).astype(float) + (-En) @ np.isinf(ub).astype(float)) > 0
+    hi[inf_hi] = np.inf
+    lo[inf_lo] = -np.inf
+    return lo, hi
+
+
+def _interval_sides(imp: Implication, lb, ub, var_name):
+    """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication."""
+    E = imp.expr.widened(lb.size)
+    lo_e, hi_e = interval_range(E, imp.expr.c, lb, ub)
+    M_hi = np.where(np.isfinite(imp.hi), hi_e - imp.hi, 0.0)
+    M_lo = np.where(np.isfinite(imp.lo), imp.lo - lo_e, 0.0)
+    for M, side, bound in ((M_hi, "upper", imp.hi), (M_lo, "lower", imp.lo)):
+        bad = np.isfinite(bound) & ~np.isfinite(M)
+        if bad.any():
+            r = int(np.flatnonzero(bad)[0])
+            row = E[[r]]
+            cols, vals = row.indices, row.data
+            need_ub = (vals > 0) if side == "upper" else (vals < 0)
+            culprit = [j for j, up in zip(cols, need_ub) if not np.isfinite(ub[j] if up else lb[j])][0]
+            which = "upper" if ((vals[list(cols).index(culprit)] > 0) == (side == "upper")) else "lower"
+            raise UnboundedBigMError(var_name(int(culprit)), which, f"{imp.name}[{r}]")
+    return M_hi, M_lo
+
+
+def _interval_M(imp: Implication, lb, ub, var_name) -> np.ndarray:
+    M_hi, M_lo = _interval_sides(imp, lb, ub, var_name)
+    parts = []
+    if np.isfinite(imp.hi).any():
+        parts.append(np.maximum(M_hi[np.isfinite(imp.hi)], 0.0))
+    if np.isfinite(imp.lo).any():
+        parts.append(np.maximum(M_lo[np.isfinite(imp.lo)], 0.0))
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def bigm_rows(implications, n, lb, ub, var_name=str):
+    """Big-M rows of all implications: ``expr - hi <= M (1 - z)`` (when=1) or ``<= M z``
+    (when=0), and the same for the lower side; returns (A, hi, M, row names)."""
+    blocks, M_all, names = [], [], []
+    for imp in implications:
+        M_hi, M_lo = _interval_sides(imp, lb, ub, var_name)
+        E = imp.expr.widened(n)
+        for side, M, sign, rhs in (("hi", M_hi, 1.0, imp.hi), ("lo", M_lo, -1.0, -imp.lo)):
+            rows = np.flatnonzero(np.isfinite(rhs))
+            if not rows.size:
+                continue
+            Mr = np.maximum(M[rows], 0.0)
+            Z = sp.csr_array((np.ones(rows.size), (np.arange(rows.size), imp.z[rows])),
+                             shape=(rows.size, n))
+            # sign*expr - rhs <= M (1 - z)  <=>  sign*expr + M z <= rhs + M     (when = 1)
+            # sign*expr - rhs <= M z        <=>  sign*expr - M z <= rhs         (when = 0)
+            zc = Mr if imp.when == 1 else -Mr
+            blocks.append((sign * E[rows] + sp.diags_array(zc) @ Z,
+                           rhs[rows] + (Mr if imp.when == 1 else 0.0)))
+            M_all.append(Mr)
+            names += [f"{imp.name}.{side}"] * rows.size
+    if not blocks:
+        return sp.csr_array((0, n)), np.zeros(0), np.zeros(0), []
+    return (sp.vstack([b[0] for b in blocks], format="csr"),
+            np.concatenate([b[1] for b in blocks]), np.concatenate(M_all), names)
