@@ -428,8 +428,9 @@ def _interval_sides(imp: Implication, lb, ub, var_name):
     """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication."""
     E = imp.expr.widened(lb.size)
     lo_e, hi_e = interval_range(E, imp.expr.c, lb, ub)
-    M_hi = np.where(np.isfinite(imp.hi), hi_e - imp.hi, 0.0)
-    M_lo = np.where(np.isfinite(imp.lo), imp.lo - lo_e, 0.0)
+    with np.errstate(invalid="ignore"):  # inf - inf on rows without that side
+        M_hi = np.where(np.isfinite(imp.hi), hi_e - imp.hi, 0.0)
+        M_lo = np.where(np.isfinite(imp.lo), imp.lo - lo_e, 0.0)
     for M, side, bound in ((M_hi, "upper", imp.hi), (M_lo, "lower", imp.lo)):
         bad = np.isfinite(bound) & ~np.isfinite(M)
         if bad.any():

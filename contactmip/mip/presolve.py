@@ -63,7 +63,7 @@ def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float =
     import highspy
 
     h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
+    h.silent()
     h.setOptionValue("threads", 1)
     inf = highspy.kHighsInf
     n = lb.size

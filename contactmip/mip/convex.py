@@ -1,0 +1,86 @@
+"""Convex subproblems of a compiled model, solved with Clarabel (interior point).
+
+Used to complete a partial warm start (binaries given, continuous values found), as the
+independent reference for brute-force tests, and for relaxation bounds. Integrality is dropped;
+columns listed in ``fix`` are pinned to the given values.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from .model import StandardForm
+
+
+@dataclass
+class ConvexSolution:
+    status: str  # optimal | infeasible | unbounded | error
+    x: np.ndarray | None
+    objective: float
+
+
+def solve_relaxation(std: StandardForm, fix: dict[int, float] | None = None,
+                     lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> ConvexSolution:
+    """min cost s.t. rows, cones and bounds (optionally replaced by ``lb``/``ub``), ints relaxed."""
+    n = std.n
+    lb = (std.lb if lb is None else lb).copy()
+    ub = (std.ub if ub is None else ub).copy()
+    if fix:
+        cols = np.fromiter(fix.keys(), dtype=int)
+        vals = np.fromiter(fix.values(), dtype=float)
+        lb[cols], ub[cols] = vals, vals
+    if (lb > ub + 1e-9).any():
+        return ConvexSolution("infeasible", None, np.inf)
+    P, p, const = std.qp()
+    eye = sp.identity(n, format="csr")
+
+    # equality rows: rows with lo == hi, and fixed columns
+    eq_rows = np.isfinite(std.lo) & (std.lo == std.hi)
+    fixed = np.isfinite(lb) & (lb == ub)
+    blocks_A, blocks_b, cones = [], [], []
+
+    def push(A, b, cone):
+        if A.shape[0]:
+            blocks_A.append(sp.csr_array(A))
+            blocks_b.append(np.asarray(b, dtype=float))
+            cones.append(cone(A.shape[0]))
+
+    push(sp.vstack([std.A[eq_rows], eye[fixed]]), np.concatenate([std.lo[eq_rows], lb[fixed]]),
+         clarabel.ZeroConeT)
+    hi_rows = np.isfinite(std.hi) & ~eq_rows
+    lo_rows = np.isfinite(std.lo) & ~eq_rows
+    ub_cols = np.isfinite(ub) & ~fixed
+    lb_cols = np.isfinite(lb) & ~fixed
+    push(sp.vstack([std.A[hi_rows], -std.A[lo_rows], eye[ub_cols], -eye[lb_cols]]),
+         np.concatenate([std.hi[hi_rows], -std.lo[lo_rows], ub[ub_cols], -lb[lb_cols]]),
+         clarabel.NonnegativeConeT)
+    for c in std.cones:
+        G, h = c.G, c.h
+        if c.kind == "rsoc":  # ||r||^2 <= u v  <=>  ||(u - v, 2 r)|| <= u + v
+            G = sp.vstack([G[[0]] + G[[1]], G[[0]] - G[[1]], 2 * G[2:]])
+            h = np.concatenate([[h[0] + h[1], h[0] - h[1]], 2 * h[2:]])
+        push(-G, h, clarabel.SecondOrderConeT)  # s = G x + h in the cone
+    if blocks_A:
+        A = sp.csc_matrix(sp.vstack(blocks_A))
+        b = np.concatenate(blocks_b)
+    else:
+        A, b = sp.csc_matrix((0, n)), np.zeros(0)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = 1e-9
+    settings.tol_feas = 1e-9
+    solver = clarabel.DefaultSolver(sp.csc_matrix(sp.triu(P)), p, A, b, cones, settings)
+    sol = solver.solve()
+    status = str(sol.status)
+    if status in ("Solved", "AlmostSolved"):
+        x = np.asarray(sol.x)
+        x = np.clip(x, lb, ub)
+        return ConvexSolution("optimal", x, std.objective(x))
+    if "PrimalInfeasible" in status:
+        return ConvexSolution("infeasible", None, np.inf)
+    if "DualInfeasible" in status:
+        return ConvexSolution("unbounded", None, -np.inf)
+    return ConvexSolution("error", None, np.nan)
