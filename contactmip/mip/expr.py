@@ -117,6 +117,8 @@ class Affine:
 
     def __rmatmul__(self, M) -> "Affine":
         M = M if sp.issparse(M) else np.atleast_2d(np.asarray(M, dtype=float))
+        if not np.isfinite(M.data if sp.issparse(M) else M).all():
+            raise ModelError("matrix times expression: NaN or infinite coefficient")
         if M.shape[1] != self.size:
             raise ModelError(f"matrix with {M.shape[1]} columns times expression of size {self.size}")
         return Affine(sp.csr_array(M) @ self.A, M @ self.c)

@@ -88,7 +88,7 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     if status == "infeasible":
         bound = np.inf
     elif status == "unbounded":
-        bound = -np.inf
+        xs, obj, bound = None, -np.inf, -np.inf
     else:
         bound = float(m.ObjBound) if std.integer.any() else float(m.ObjVal)
     message = {"infeasible": f"Gurobi proved infeasibility ({int(m.NodeCount)} nodes)"}.get(status, "")

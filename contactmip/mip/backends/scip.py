@@ -89,7 +89,13 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
         xs = np.array([m.getSolVal(sol, v) for v in x])
         xs[std.integer] = np.round(xs[std.integer])
         obj = std.objective(xs)
-    bound = m.getDualbound() if status not in ("infeasible",) else np.inf
+    if m.getStatus() == "inforunbd":  # tell the two apart by the convex relaxation
+        from ..convex import solve_relaxation
+        status = "infeasible" if solve_relaxation(std).status == "infeasible" else "unbounded"
+    bound = m.getDualbound()
+    bound = np.inf if status == "infeasible" else (-np.inf if abs(bound) >= 1e19 else bound)
+    if status == "unbounded":
+        xs, obj, bound = None, -np.inf, -np.inf
     if status == "optimal" and xs is None:
         status = "error"
     message = {"infeasible": f"SCIP proved infeasibility (presolve and {m.getNNodes()} nodes)",
