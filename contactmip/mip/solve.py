@@ -14,6 +14,7 @@ from .warmstart import prepare
 BACKENDS = {
     "scip": "contactmip.mip.backends.scip",
     "gurobi": "contactmip.mip.backends.gurobi",
+    "bnb": "contactmip.mip.backends.bnb",
 }
 DEFAULT_BACKEND = "scip"
 
