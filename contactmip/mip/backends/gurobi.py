@@ -71,8 +71,17 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
             start[warm_start.cols] = warm_start.vals
         x.Start = start
     build = time.perf_counter() - t_build
+    points: list[tuple[float, float, float]] = []
+
+    def trace(model, where):  # anytime (time, bound, incumbent) whenever either changes
+        if where == gp.GRB.Callback.MIP:
+            cb = gp.GRB.Callback
+            p = (model.cbGet(cb.RUNTIME), model.cbGet(cb.MIP_OBJBND), model.cbGet(cb.MIP_OBJBST))
+            if not points or p[1:] != points[-1][1:]:
+                points.append(p)
+
     try:
-        m.optimize()
+        m.optimize(trace)
         if m.Status == 4:  # infeasible or unbounded: ask again without dual reductions
             m.Params.DualReductions = 0
             m.optimize()
@@ -92,8 +101,11 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     else:
         bound = float(m.ObjBound) if std.integer.any() else float(m.ObjVal)
     message = {"infeasible": f"Gurobi proved infeasibility ({int(m.NodeCount)} nodes)"}.get(status, "")
+    big = 1e99  # Gurobi's infinity in the trace
+    points = [(t, lo if abs(lo) < big else -np.inf, up if abs(up) < big else np.inf)
+              for t, lo, up in points]
     out = Result(status, xs, obj, bound, m.Runtime, int(m.NodeCount), "gurobi", message=message,
-                 settings={"build_time": build, "solve_time": m.Runtime, **settings})
+                 settings={"build_time": build, "solve_time": m.Runtime, **settings}, trace=points)
     m.dispose()
     env.dispose()
     return out

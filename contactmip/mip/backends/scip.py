@@ -48,6 +48,25 @@ def settings_for(std: StandardForm, overrides: dict) -> dict:
     return preset
 
 
+def _trace_handler():
+    """An event handler recording (time, dual bound, primal bound) whenever either improves."""
+    import pyscipopt as ps
+
+    class Trace(ps.Eventhdlr):
+        def __init__(self):
+            self.points: list[tuple[float, float, float]] = []
+
+        def eventinit(self):
+            for ev in (ps.SCIP_EVENTTYPE.BESTSOLFOUND, ps.SCIP_EVENTTYPE.DUALBOUNDIMPROVED):
+                self.model.catchEvent(ev, self)
+
+        def eventexec(self, event):
+            m = self.model
+            self.points.append((m.getSolvingTime(), m.getDualbound(), m.getPrimalbound()))
+
+    return Trace()
+
+
 def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
     import pyscipopt as ps
 
@@ -77,6 +96,8 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
         m.setParam(k, v)
     if warm_start is not None:
         _set_warm_start(m, std, x, cone_aux, epi, warm_start)
+    trace = _trace_handler()
+    m.includeEventhdlr(trace, "contactmip_trace", "anytime trace of bounds")
     build = time.perf_counter() - t_build
 
     t0 = time.perf_counter()
@@ -100,9 +121,12 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
         status = "error"
     message = {"infeasible": f"SCIP proved infeasibility (presolve and {m.getNNodes()} nodes)",
                "unbounded": "SCIP found the model unbounded"}.get(status, m.getStatus())
+    big = 1e19  # SCIP's infinity in the trace
+    points = [(t, lo if abs(lo) < big else -np.inf, up if abs(up) < big else np.inf)
+              for t, lo, up in trace.points]
     return Result(status, xs, obj, float(bound), solve_time, int(m.getNNodes()), "scip",
                   message=message, settings={**cfg, "build_time": build, "solve_time": solve_time,
-                                             "heuristics_used": heur})
+                                             "heuristics_used": heur}, trace=points)
 
 
 def _add_columns(m, std):
