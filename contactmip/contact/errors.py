@@ -1,0 +1,31 @@
+"""Typed errors of the contact layer: each names what is wrong and where."""
+from __future__ import annotations
+
+
+class ContactError(ValueError):
+    """Base class: a contact model, state or input is not usable."""
+
+
+class URDFError(ContactError):
+    """A model file is missing a part the contact layer needs (plane, surface, point, joint)."""
+
+
+class InvalidStateError(ContactError):
+    """A state or input has the wrong shape or is not finite (NaN, inf)."""
+
+
+class InputLimitError(ContactError):
+    """An input is beyond its effort limit."""
+
+
+class PenetrationError(ContactError):
+    """A state has a contact point inside a surface by more than the tolerance."""
+
+
+class StateBoundsError(ContactError):
+    """A state (or a trajectory value) lies outside the bounds of the model or the horizon."""
+
+
+class LCPFailure(RuntimeError):
+    """The LCP solver ended without a solution it could verify (ray termination, cycling limit,
+    or a residual above tolerance); no values are returned in that case."""

@@ -1,0 +1,5 @@
+"""The two systems of thesis 5.2.1, built from the URDFs in ``contactmip/data/urdf``."""
+from .cartpole import CartPoleConfig, cartpole
+from .humanoid import HumanoidConfig, humanoid
+
+__all__ = ["CartPoleConfig", "cartpole", "HumanoidConfig", "humanoid"]

@@ -1,0 +1,140 @@
+"""A planar rigid-body mechanism read from a URDF through Pinocchio.
+
+The URDF holds the mechanism; ``contactmip:*`` elements (ignored by URDF parsers) hold what the
+contact layer adds: the plane of motion (``<contactmip:plane axes="x z"/>``), the environment
+surfaces (half-planes with a point, an outward normal and a friction coefficient) and the named
+contact points (link frames). All configuration coordinates are scalar joints (prismatic or
+revolute), so ``q`` and ``v`` have the same size and ``qdot = v`` (thesis eq. 5.1b with V = I).
+
+Quantities are those of the manipulator equation ``H(q) vdot + n(q, v) = tau`` (thesis eq. 5.1a
+with ``C = -n``): :meth:`Robot.mass_matrix`, :meth:`Robot.bias`, its derivatives
+:meth:`Robot.bias_derivatives`, and planar point positions / Jacobians.
+"""
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import URDFError
+
+NS = "{https://github.com/contactmip/urdf}"
+AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A half-plane of the environment: ``n . (p - point) >= 0`` is free space (2-D, in plane)."""
+
+    name: str
+    point: np.ndarray  # (2,)
+    normal: np.ndarray  # (2,), unit
+    mu: float
+
+    @property
+    def tangent(self) -> np.ndarray:
+        """In-plane tangent, the normal turned by +90 degrees."""
+        return np.array([-self.normal[1], self.normal[0]])
+
+
+def urdf_path(name: str) -> Path:
+    """Path of a URDF shipped in ``contactmip/data/urdf``."""
+    path = Path(str(resources.files("contactmip") / "data" / "urdf" / name))
+    if not path.is_file():
+        raise URDFError(f"no URDF named {name!r} in contactmip/data/urdf")
+    return path
+
+
+class Robot:
+    """Pinocchio model and data of a planar mechanism, plus its environment from the URDF."""
+
+    def __init__(self, path: str | Path):
+        path = Path(path)
+        if not path.is_file():
+            raise URDFError(f"URDF file {path} does not exist")
+        self.path = path
+        self.model = pin.buildModelFromUrdf(str(path))
+        self.data = self.model.createData()
+        if self.model.nq != self.model.nv:
+            raise URDFError(f"{path.name}: only scalar joints are supported (nq={self.model.nq}, "
+                            f"nv={self.model.nv}); use prismatic/revolute joints")
+        self.n = self.model.nv
+        self.joint_names = list(self.model.names)[1:]  # one coordinate per joint, in q order
+        root = ET.parse(path).getroot()
+        plane = root.find(f"{NS}plane")
+        if plane is None:
+            raise URDFError(f"{path.name}: missing <contactmip:plane axes=...>")
+        self.axes = np.array([AXES[a] for a in plane.get("axes").split()])
+        self.surfaces = {s.get("name"): self._surface(s) for s in root.findall(f"{NS}surface")}
+        self.points = {}
+        for p in root.findall(f"{NS}point"):
+            name = p.get("name")
+            if not self.model.existFrame(name):
+                raise URDFError(f"{path.name}: contact point {name!r} is not a frame of the model")
+            self.points[name] = self.model.getFrameId(name)
+        self.total_mass = float(sum(i.mass for i in self.model.inertias))
+        self.gravity = float(np.linalg.norm(self.model.gravity.linear))
+
+    def _surface(self, el) -> Surface:
+        p = np.array(el.get("point").split(), dtype=float)[self.axes]
+        n = np.array(el.get("normal").split(), dtype=float)[self.axes]
+        if np.linalg.norm(n) == 0:
+            raise URDFError(f"surface {el.get('name')!r} has a zero normal in the plane of motion")
+        return Surface(el.get("name"), p, n / np.linalg.norm(n), float(el.get("mu")))
+
+    @property
+    def weight(self) -> float:
+        """Total weight m g: the scale of all force variables (as in the original)."""
+        return self.total_mass * self.gravity
+
+    def joint_index(self, name: str) -> int:
+        if name not in self.joint_names:
+            raise URDFError(f"{self.path.name}: no joint {name!r}; joints are {self.joint_names}")
+        return self.joint_names.index(name)
+
+    # -- dynamics -------------------------------------------------------------------------
+    def mass_matrix(self, q) -> np.ndarray:
+        M = pin.crba(self.model, self.data, np.asarray(q, dtype=float))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def bias(self, q, v) -> np.ndarray:
+        """``n(q, v)``: Coriolis, centrifugal and gravity terms."""
+        return pin.nonLinearEffects(self.model, self.data, np.asarray(q, float), np.asarray(v, float)).copy()
+
+    def bias_derivatives(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """``(dn/dq, dn/dv)`` from Pinocchio's analytical RNEA derivatives at zero acceleration."""
+        dq, dv, _ = pin.computeRNEADerivatives(self.model, self.data, np.asarray(q, float),
+                                               np.asarray(v, float), np.zeros(self.n))
+        return np.array(dq), np.array(dv)
+
+    def forward_dynamics_derivatives(self, q, v, tau):
+        """Exact ``(vdot, d vdot/dq, d vdot/dv, d vdot/dtau)`` of ``H vdot + n = tau`` (ABA)."""
+        q, v, tau = (np.asarray(a, float) for a in (q, v, tau))
+        a = pin.aba(self.model, self.data, q, v, tau).copy()
+        dq, dv, dtau = pin.computeABADerivatives(self.model, self.data, q, v, tau)
+        return a, np.array(dq), np.array(dv), np.array(dtau)
+
+    # -- kinematics -----------------------------------------------------------------------
+    def point_positions(self, q, names) -> np.ndarray:
+        """In-plane world positions (k, 2) of the named frames."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, float))
+        return np.array([self.data.oMf[self.model.getFrameId(n)].translation[self.axes] for n in names])
+
+    def point_jacobians(self, q, names) -> np.ndarray:
+        """In-plane linear Jacobians (k, 2, n) of the named frames, world-aligned."""
+        q = np.asarray(q, float)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        rf = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        return np.array([pin.getFrameJacobian(self.model, self.data, self.model.getFrameId(n), rf)[self.axes]
+                         for n in names])
+
+    def energy(self, q, v) -> float:
+        """Kinetic plus gravitational potential energy (potential zero at the world origin)."""
+        q, v = np.asarray(q, float), np.asarray(v, float)
+        kinetic = 0.5 * v @ self.mass_matrix(q) @ v
+        return float(kinetic + pin.computePotentialEnergy(self.model, self.data, q))
