@@ -83,7 +83,8 @@ class Ellipsoid:
 class EllipsoidOptions:
     """Solver settings for `inscribed_ellipsoid` (the originals used MOSEK defaults; ours below).
 
-    tolerance: Clarabel's feasibility and gap tolerances (Clarabel's default 1e-8), applied to the
+    tolerance: Clarabel's feasibility and gap tolerances (our choice 1e-10; Clarabel's default 1e-8 leaves the centre
+        of a triangle off by 1e-4, the objective being flat there), applied to the
         problem in the rescaled frame, hence relative to the polytope's size.
     max_shrink: the answer is certified inside the polytope by shrinking it about its centre if
         needed; a shrink by more than this fraction means the solve went wrong and raises
@@ -93,7 +94,7 @@ class EllipsoidOptions:
         is a unit ball; thin polytopes need this (our choice, 1e3).
     max_rounds: cap on those re-solves (our choice, 4).
     """
-    tolerance: float = 1e-8
+    tolerance: float = 1e-10
     max_shrink: float = 1e-6
     max_condition: float = 1e3
     max_rounds: int = 4
@@ -111,8 +112,9 @@ def inscribed_ellipsoid(polytope: Polytope, options: EllipsoidOptions = Ellipsoi
     least as large as the frame, which is feasible.
     """
     A, b = polytope.A, polytope.b
-    if polytope.n_faces == 0:
-        raise UnboundedPolytopeError("a polytope without faces is the whole space")
+    if not polytope.is_bounded:
+        raise UnboundedPolytopeError(f"the {polytope.dim}-D polytope is unbounded, and so are "
+                                     f"its inscribed ellipsoids")
     if frame is None or not frame.inside(polytope):
         centre, radius = polytope.chebyshev_ball
         if radius <= 0:
@@ -178,8 +180,6 @@ def _solve_scaled(A: np.ndarray, b: np.ndarray, tol: float) -> tuple[np.ndarray,
     solver = clarabel.DefaultSolver(_zero_P(n_var), q, M, h, cones, settings(tol))
     sol = solver.solve()
     status = str(sol.status)
-    if "DualInfeasible" in status:
-        raise UnboundedPolytopeError("the polytope is unbounded: its inscribed ellipsoids are not")
     if status not in ("Solved", "AlmostSolved"):
         raise SolverError(f"Clarabel returned {status} for the inscribed ellipsoid "
                           f"({m} faces, dimension {n})")

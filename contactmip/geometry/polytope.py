@@ -134,9 +134,23 @@ class Polytope:
         return centre, max(radius, 0.0)
 
     @cached_property
+    def is_bounded(self) -> bool:
+        """True iff no ray lies in the polytope: rank A = n and some lambda >= 1 has A^T lambda = 0
+        (Stiemke's lemma: the rows then positively span R^n)."""
+        if self.n_faces <= self.dim or np.linalg.matrix_rank(self.A) < self.dim:
+            return False
+        m = self.n_faces
+        A_ub = np.vstack([self.A.T, -self.A.T, -np.eye(m)])
+        b_ub = np.concatenate([np.zeros(2 * self.dim), -np.ones(m)])
+        return solve_lp(np.zeros(m), A_ub, b_ub)[0] == "optimal"
+
+    @cached_property
     def vertices(self) -> np.ndarray:
         """Vertices (k x n) by halfspace intersection around the Chebyshev centre."""
-        centre, radius = self.chebyshev_ball
+        centre, radius = self.chebyshev_ball           # raises first if the polytope is empty
+        if not self.is_bounded:
+            raise UnboundedPolytopeError(f"the {self.dim}-D polytope is unbounded: it has no "
+                                         f"finite vertex set")
         scale = max(1.0, float(np.abs(centre).max(initial=0.0)))
         if radius <= 1e-12 * scale:
             raise DegeneratePolytopeError(f"the polytope has no interior (Chebyshev radius "

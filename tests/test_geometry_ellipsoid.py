@@ -1,0 +1,90 @@
+"""Maximum-volume inscribed ellipsoid against closed forms.
+
+For a simplex with vertices v_0..v_n and centroid c the answer is centred at c with shape
+E = sum (v_i - c)(v_i - c)^T / (n (n + 1)) (the image of a regular simplex's insphere; for a
+triangle this is the Steiner inellipse)."""
+import numpy as np
+import pytest
+
+from contactmip.geometry import (Ellipsoid, NonFiniteInputError, Polytope,
+                                 UnboundedPolytopeError, inscribed_ellipsoid)
+
+
+def simplex_ellipsoid(V):
+    n = V.shape[1]
+    c = V.mean(axis=0)
+    D = V - c
+    return c, D.T @ D / (n * (n + 1))
+
+
+def assert_same(E, centre, shape, rtol=1e-5):
+    scale = np.abs(shape).max()
+    assert np.allclose(E.d, centre, atol=rtol * np.sqrt(scale))
+    assert np.allclose(E.C @ E.C, shape, atol=rtol * scale)
+
+
+def test_unit_square():
+    E = inscribed_ellipsoid(Polytope.from_box([0, 0], [1, 1]))
+    assert np.allclose(E.C, 0.5 * np.eye(2), atol=1e-7) and np.allclose(E.d, 0.5, atol=1e-7)
+
+
+def test_random_triangles_give_the_steiner_inellipse():
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        V = rng.normal(size=(3, 2)) * rng.uniform(0.1, 10)
+        E = inscribed_ellipsoid(Polytope.from_vertices(V))
+        c, S = simplex_ellipsoid(V)
+        assert_same(E, c, S)
+        # Steiner: area ratio pi / (3 sqrt 3) of the triangle
+        area = 0.5 * abs(np.linalg.det(V[1:] - V[0]))
+        assert np.isclose(E.volume, np.pi / (3 * np.sqrt(3)) * area, rtol=1e-6)
+
+
+def test_regular_tetrahedron_insphere():
+    V = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], float)
+    E = inscribed_ellipsoid(Polytope.from_vertices(V))
+    R = np.sqrt(3.0)                                   # circumradius; inradius is R / 3
+    assert np.allclose(E.C, R / 3 * np.eye(3), atol=1e-6) and np.allclose(E.d, 0, atol=1e-6)
+
+
+def test_random_simplex_in_four_dimensions():
+    V = np.random.default_rng(1).normal(size=(5, 4))
+    E = inscribed_ellipsoid(Polytope.from_vertices(V))
+    assert_same(E, *simplex_ellipsoid(V))
+
+
+def test_box_in_3d():
+    E = inscribed_ellipsoid(Polytope.from_box([-1, 2, 0], [3, 3, 10]))
+    assert np.allclose(E.C, np.diag([2, 0.5, 5]), atol=1e-6)
+    assert np.allclose(E.d, [1, 2.5, 5], atol=1e-6)
+
+
+@pytest.mark.parametrize("lower,upper", [
+    ([0, 0], [1e-6, 1e-6]),            # tiny
+    ([0, 0], [1, 1e-6]),               # thin
+    ([5e3, 0, 0], [5e3 + 1, 1e-5, 1e3]),  # thin, large and off-centre
+])
+def test_tiny_and_thin_boxes_are_exact(lower, upper):
+    lo, hi = np.array(lower, float), np.array(upper, float)
+    E = inscribed_ellipsoid(Polytope.from_box(lo, hi))
+    assert np.allclose(np.diag(E.C), (hi - lo) / 2, rtol=1e-5)
+    assert np.allclose(E.d, (hi + lo) / 2, rtol=1e-9, atol=1e-6 * (hi - lo).min())
+
+
+def test_answer_lies_inside_and_is_maximal_against_perturbations():
+    rng = np.random.default_rng(2)
+    P = Polytope(rng.normal(size=(12, 3)), np.ones(12))
+    E = inscribed_ellipsoid(P)
+    assert E.inside(P)
+    # no feasible enlargement: scaling up by 1e-4 leaves the polytope
+    assert not Ellipsoid(E.C * (1 + 1e-4), E.d).inside(P)
+
+
+def test_ellipsoid_type_checks():
+    E = Ellipsoid(np.diag([2.0, 1.0]), [0, 0])
+    assert np.isclose(E.volume, 2 * np.pi)
+    assert E.contains([1.9, 0]) and not E.contains([0, 1.1])
+    with pytest.raises(NonFiniteInputError):
+        Ellipsoid(np.eye(2), [np.nan, 0])
+    with pytest.raises(UnboundedPolytopeError):
+        inscribed_ellipsoid(Polytope(np.array([[0, 1.0], [0, -1]]), np.array([1.0, 1])))
