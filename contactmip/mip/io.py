@@ -341,44 +341,44 @@ class _Export:
 
     def __init__(self, std: StandardForm, legal):
         n = std.n
+        ncol = n + sum(c.G.shape[0] for c in std.cones)
         taken: set[str] = set()
         cols = [_unique(std.names(j), taken, legal) for j in range(n)]
         lb, ub, integer = [std.lb], [std.ub], [std.integer]
-        A_blocks, lo, hi = [sp.csr_array(std.A)], [std.lo], [std.hi]
+        blocks = [sp.hstack([std.A, sp.csr_array((std.m, ncol - n))], format="csr")]
+        lo, hi = [std.lo], [std.hi]
         rtaken = {"obj"}
         rows = [_unique(_row_label(std, i), rtaken, legal) for i in range(std.m)]
-        self.quad_rows: list[tuple[int, list[tuple[int, int, float]]]] = []
-        ncol, nrow = n, std.m
+        quad_rows = []
+        col = n
         for k, c in enumerate(std.cones):
             r = c.G.shape[0]
             base = c.name or f"cone{k}"
-            ys = list(range(ncol, ncol + r))
-            cols += [_unique(f"{base}_y{i}", taken, legal) for i in range(r)]
+            ys = list(range(col, col + r))
             heads = 1 if c.kind == "soc" else 2
+            cols += [_unique(f"{base}_y{i}", taken, legal) for i in range(r)]
             lb.append(np.r_[np.zeros(heads), np.full(r - heads, -np.inf)])
             ub.append(np.full(r, np.inf))
             integer.append(np.zeros(r, dtype=bool))
-            # G x - y = -h
-            A_blocks.append((c.G, -sp.identity(r, format="csr")))
-            lo.append(-c.h)
-            hi.append(-c.h)
+            # rows G x - y = -h, then the quadratic row (no linear part) sum y_i^2 - ... <= 0
+            Y = sp.csr_array((-np.ones(r), (np.arange(r), ys)), shape=(r, ncol))
+            blocks += [sp.hstack([c.G, sp.csr_array((r, ncol - n))], format="csr") + Y,
+                       sp.csr_array((1, ncol))]
+            lo += [-c.h, [-np.inf]]
+            hi += [-c.h, [0.0]]
             rows += [_unique(f"{base}_def{i}", rtaken, legal) for i in range(r)]
+            rows.append(_unique(base, rtaken, legal))
             Q = [(y, y, 1.0) for y in ys[heads:]]
             Q += [(ys[0], ys[0], -1.0)] if c.kind == "soc" else \
                 [(ys[0], ys[1], -0.5), (ys[1], ys[0], -0.5)]
-            A_blocks.append((None, None))  # the quadratic row has no linear part
-            lo.append([-np.inf])
-            hi.append([0.0])
-            rows.append(_unique(base, rtaken, legal))
-            nrow += r + 1
-            self.quad_rows.append((nrow - 1, sorted(Q)))
-            ncol += r
-        self.A = _assemble(A_blocks, std.n, ncol)
+            quad_rows.append((len(rows) - 1, sorted(Q)))
+            col += r
+        A = sp.csr_array(sp.vstack(blocks, format="csr"))
         lo, hi = np.concatenate(lo).astype(float), np.concatenate(hi).astype(float)
         keep = np.isfinite(lo) | np.isfinite(hi)  # free rows carry nothing
         remap = np.cumsum(keep) - 1
-        self.quad_rows = [(int(remap[r]), Q) for r, Q in self.quad_rows]
-        self.A, self.lo, self.hi = self.A[keep], lo[keep], hi[keep]
+        self.quad_rows = [(int(remap[r]), Q) for r, Q in quad_rows]
+        self.A, self.lo, self.hi = sp.csr_array(A[keep]), lo[keep], hi[keep]
         self.row_names = [nm for nm, k in zip(rows, keep) if k]
         self.cols = cols
         self.lb, self.ub = np.concatenate(lb), np.concatenate(ub)
@@ -390,29 +390,10 @@ class _Export:
         self.p = np.r_[p, np.zeros(ncol - n)]
 
 
-def _assemble(blocks, n, ncol) -> sp.csr_array:
-    """Stack the model rows and per-cone blocks (G | -I on the cone's columns) into one matrix."""
-    parts, col = [], n
-    for blk in blocks:
-        if isinstance(blk, tuple):
-            G, neg_eye = blk
-            if G is None:
-                parts.append(sp.csr_array((1, ncol)))
-                continue
-            r = G.shape[0]
-            parts.append(sp.hstack([G, sp.csr_array((r, col - n)), neg_eye,
-                                    sp.csr_array((r, ncol - col - r))], format="csr"))
-            col += r
-        else:
-            parts.append(sp.hstack([blk, sp.csr_array((blk.shape[0], ncol - n))], format="csr"))
-    return sp.csr_array(sp.vstack(parts, format="csr"))
-
-
 def _row_label(std: StandardForm, i: int) -> str:
-    starts = [s for s, _ in std.row_names]
-    block = std.row_block(i)
-    k = max((s for s in starts if s <= i), default=None)
-    return f"{block}[{i - k}]" if k is not None else block
+    """``block[k]``: the row's block name and its index inside the block."""
+    starts = [st for st, _ in std.row_names if st <= i]
+    return f"{std.row_block(i)}[{i - max(starts)}]" if starts else f"row{i}"
 
 
 def _mps_name(name: str) -> str:
@@ -640,7 +621,9 @@ class _Builder:
         diag = {r: v for (r, c), v in sym.items() if r == c}
         off = {k: v for k, v in sym.items() if k[0] != k[1]}
         n = lb.size
-        unit = lambda coef, j: sp.csr_array(([coef], ([0], [j])), shape=(1, n))  # noqa: E731
+
+        def unit(coef, j):
+            return sp.csr_array(([coef], ([0], [j])), shape=(1, n))
         if not a.any() and b == 0:
             neg = [j for j, v in diag.items() if v < 0]
             if not off and len(neg) == 1 and lb[neg[0]] >= 0:
@@ -681,7 +664,7 @@ def _squares(Pd: dict, n: int, sense: float, path: str):
     r, c = (np.array(a) for a in zip(*Pd))
     P = sp.coo_array((np.array(list(Pd.values())) * sense, (r, c)), shape=(n, n)).tocsr()
     P = 0.5 * (P + P.T)
-    ncomp, label = connected_components(P, directed=False)
+    _, label = connected_components(P, directed=False)
     rows, weights = [], []
     used = np.zeros(n, dtype=bool)
     used[r] = used[c] = True
