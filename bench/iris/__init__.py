@@ -1,0 +1,1 @@
+"""IRIS benchmark against Drake's `pydrake.geometry.optimization.Iris` (issue #5)."""
