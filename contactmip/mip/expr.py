@@ -209,29 +209,39 @@ class Var:
         A = sp.csr_array((np.ones(cols.size), (rows, cols)), shape=(groups.shape[0], width))
         return Affine(A)
 
-    # arithmetic goes through the flat expression
-    def __add__(self, o):
-        return self.expr + o
+    # arithmetic goes through the flat expression; numeric operands broadcast to the Var's shape
+    def _operand(self, o):
+        if isinstance(o, (Affine, Var)):
+            return o
+        arr = np.asarray(o, dtype=float)
+        if arr.ndim == 0:
+            return arr
+        try:
+            return np.broadcast_to(arr, self.shape).reshape(-1)
+        except ValueError:
+            raise ModelError(f"cannot broadcast shape {arr.shape} to {self.name!r} {self.shape}") from None
 
-    def __radd__(self, o):
-        return self.expr + o
+    def __add__(self, o):
+        return self.expr + self._operand(o)
+
+    __radd__ = __add__
 
     def __sub__(self, o):
-        return self.expr - o
+        return self.expr - self._operand(o)
 
     def __rsub__(self, o):
-        return (-self.expr) + o
+        return (-self.expr) + self._operand(o)
 
     def __neg__(self):
         return -self.expr
 
     def __mul__(self, o):
-        return self.expr * o
+        return self.expr * self._operand(o)
 
     __rmul__ = __mul__
 
     def __truediv__(self, o):
-        return self.expr / o
+        return self.expr / self._operand(o)
 
     def __rmatmul__(self, M):
         return self.expr.__rmatmul__(M)
@@ -240,13 +250,13 @@ class Var:
         return self.expr.dot(w)
 
     def __le__(self, o):
-        return self.expr <= o
+        return self.expr <= self._operand(o)
 
     def __ge__(self, o):
-        return self.expr >= o
+        return self.expr >= self._operand(o)
 
     def __eq__(self, o):  # type: ignore[override]
-        return self.expr == o
+        return self.expr == self._operand(o)
 
     def __repr__(self) -> str:
         return f"Var({self.name!r}, shape={self.shape})"

@@ -243,6 +243,26 @@ class Model:
         self._check_width(constraint.expr, name)
         self._rows.append((constraint.expr, constraint.lo, constraint.hi, name))
 
+    def add_nonnegative(self, expr, name: str = "nonneg") -> None:
+        """``expr >= 0``; rows on a single variable become bounds instead of rows."""
+        e = as_affine(expr)
+        self._check_width(e, name)
+        A = sp.csr_array(e.A)
+        single = np.diff(A.indptr) == 1
+        if single.any():
+            rows = np.flatnonzero(single)
+            cols, a = A.indices[A.indptr[rows]], A.data[A.indptr[rows]]
+            bound = -e.c[rows] / a  # a x + c >= 0  <=>  x >= -c/a (a > 0), x <= -c/a (a < 0)
+            lbs, ubs = self.lb, self.ub
+            np.maximum.at(lbs, cols[a > 0], bound[a > 0])
+            np.minimum.at(ubs, cols[a < 0], bound[a < 0])
+            if (lbs > ubs).any():
+                j = int(np.argmax(lbs > ubs))
+                raise ModelError(f"{name}: {self.var_name(j)} >= 0 contradicts its bounds")
+            self._lb, self._ub = [lbs], [ubs]
+        if (~single).any():
+            self.add(e[np.flatnonzero(~single)] >= 0.0, name)
+
     def add_soc(self, t, x, name: str = "soc") -> None:
         """``||x|| <= t`` for an affine scalar ``t`` and affine vector ``x``."""
         G = vstack([as_affine(t), as_affine(x)])
@@ -296,8 +316,8 @@ class Model:
         if f.size != g.size:
             raise ModelError(f"{name}: f has {f.size} rows, g has {g.size}")
         z = self.add_vars(f.size, kind="binary", name=f"{name}.z")
-        self.add(f >= 0.0, f"{name}.f")
-        self.add(g >= 0.0, f"{name}.g")
+        self.add_nonnegative(f, f"{name}.f")
+        self.add_nonnegative(g, f"{name}.g")
         self.implies(z, f <= 0.0, when=1, name=f"{name}.f0")
         self.implies(z, g <= 0.0, when=0, name=f"{name}.g0")
         return z

@@ -1,0 +1,1 @@
+"""LVIS: learning from value-function intervals (thesis ch. 5)."""
