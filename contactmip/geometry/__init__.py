@@ -8,6 +8,12 @@ from .errors import (CertificationError, ContainmentError, DegeneratePolytopeErr
 from .iris import IrisOptions, IrisResult, IterationRecord, certify_region, iris
 from .obstacles import ObstacleSet
 from .polytope import Polytope
+from .cspace import rectangle, swept_footprint, yaw_obstacles
+from .heightmap import CINDER_BLOCK, Box, Heightmap, cinderblock_scene, raycast_heightmap
+from .seeding import SeedingOptions, SeedingResult, SeedingStep, auto_seed
+from .terrain import (TerrainOptions, TerrainRegion, TerrainResult, safe_cells,
+                      terrain_regions)
+from .worlds import World, WorldFileError, random_boxes, wafr
 
 __all__ = [
     "CertificationError", "ContainmentError", "DegeneratePolytopeError", "DimensionMismatchError",
@@ -15,4 +21,8 @@ __all__ = [
     "IrisOptions", "IrisResult", "IterationRecord", "NonFiniteInputError", "ObstacleSet",
     "Polytope", "SeedError", "SeedInObstacleError", "SeedOutOfBoundsError", "SolverError",
     "UnboundedPolytopeError", "certify_region", "inscribed_ellipsoid", "iris",
+    "rectangle", "swept_footprint", "yaw_obstacles", "CINDER_BLOCK", "Box", "Heightmap",
+    "cinderblock_scene", "raycast_heightmap", "SeedingOptions", "SeedingResult", "SeedingStep",
+    "auto_seed", "TerrainOptions", "TerrainRegion", "TerrainResult", "safe_cells",
+    "terrain_regions", "World", "WorldFileError", "random_boxes", "wafr",
 ]
