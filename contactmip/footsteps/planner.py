@@ -1,0 +1,88 @@
+"""Solve a footstep problem to a requested gap (default 0.1 %, thesis 2.3) and return a Plan."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from contactmip.mip import Result, solve
+
+from .errors import FootstepInfeasible, FootstepSolveError
+from .formulation import FootstepModel, FormulationOptions, build_model
+from .heuristic import rounding_start
+from .plan import Plan, Step
+from .problem import FootstepProblem
+
+DEFAULT_GAP = 1e-3
+
+
+def extract_plan(fm: FootstepModel, x: np.ndarray) -> list[Step]:
+    """Steps of a solution with the trimmed ones removed (thesis 2.2.3).
+
+    Trim to initial: drop the trimmed steps and list the current feet so that feet alternate.
+    Trim to final: keep the used steps and the first two of the trailing copies of the final
+    poses.
+    """
+    pb, N = fm.problem, fm.n_steps
+    f = x[fm.f.idx]
+    t = np.round(x[fm.t.idx]).astype(bool)
+    H = x[fm.H.idx]
+    region = [None, None] + [int(np.argmax(H[:, k])) if not t[k] else None for k in range(N)]
+    for j in (0, 1):
+        region[j] = next((i for i, r in enumerate(pb.regions) if r.contains(f[j], 1e-6)), None)
+    if pb.robot.trim_to == "initial":
+        used = [j for j in range(2, N + 2) if not t[j - 2]]
+        head = [0, 1] if not used or used[0] % 2 == 0 else [1, 0]
+        order = head + used
+    else:
+        trimmed = np.flatnonzero(t)
+        j0 = int(trimmed[0]) + 2 if trimmed.size else N
+        order = list(range(j0)) + [j0, j0 + 1]
+        for j in (j0, j0 + 1):  # copies of the final poses take the final steps' regions
+            if region[j] is None:
+                region[j] = region[N + 1] if (N + 1 - j) % 2 == 0 else region[N]
+    return [Step(pb.foot_of(j), f[j].copy(), region[j]) for j in order]
+
+
+def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: float = DEFAULT_GAP,
+                   time_limit: float | None = None, options: FormulationOptions | None = None,
+                   warm_start="heuristic", settings: dict | None = None, tighten: str = "none",
+                   threads: int = 1) -> Plan:
+    """Solve the MIQCQP of thesis 2.2.4 for ``problem``.
+
+    ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), None, a
+    previous :class:`Plan`'s full solution vector, or anything :func:`contactmip.mip.solve`
+    takes. Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
+    :class:`FootstepSolveError` when it stops without a plan.
+    """
+    t0 = time.perf_counter()
+    fm = build_model(problem, options)
+    std = fm.model.compile(tighten)
+    t_build = time.perf_counter() - t0
+    info = {"build_time": t_build, "n_vars": std.n, "n_rows": std.m, "n_cones": len(std.cones),
+            "n_binaries": int(std.integer.sum())}
+    ws = warm_start
+    if isinstance(warm_start, str) and warm_start == "heuristic":
+        t1 = time.perf_counter()
+        h = rounding_start(fm, std)
+        info["heuristic_time"] = time.perf_counter() - t1
+        info["heuristic_objective"] = None if h is None else h.objective
+        ws = None if h is None else h.x
+    result = solve(std, backend, time_limit=time_limit, gap=gap, warm_start=ws, settings=settings,
+                   threads=threads)
+    info["warm_start"] = result.warm_start
+    return plan_from_result(fm, result, time.perf_counter() - t0, info)
+
+
+def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: dict) -> Plan:
+    pb = fm.problem
+    if result.status == "infeasible":
+        why = ("the goal is unreachable within the tolerance in " if pb.goal_tolerance else
+               "no plan satisfies the step limits in ") + f"{pb.n_steps} steps"
+        raise FootstepInfeasible(f"{why}: proved infeasible by {result.backend} ({result.message})")
+    if result.x is None:
+        raise FootstepSolveError(f"{result.backend} stopped ({result.status}: {result.message}) "
+                                 f"without a plan after {result.time:.2f} s")
+    info = {**info, "solver_time": result.time, "x": result.x}
+    return Plan(extract_plan(fm, result.x), result.status, result.objective, result.bound,
+                result.gap, elapsed, result.nodes, result.backend, pb, info)
