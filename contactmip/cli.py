@@ -9,6 +9,8 @@ import sys
 SUBCOMMANDS = {
     "mip": "contactmip.mip.cli",
     "demo": "contactmip.demo",
+    "iris": "contactmip.geometry.cli",
+    "terrain": "contactmip.geometry.cli_terrain",
 }
 
 

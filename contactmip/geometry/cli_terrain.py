@@ -1,0 +1,53 @@
+"""`contactmip terrain`: ray-cast a cinder-block scene into a heightmap, classify safe cells and
+segment safe regions with fitted planes (thesis 2.3, 4.1.1). Writes DIR/terrain.png and
+DIR/terrain_regions.json ({"regions": [{"A", "b", "normal", "point", "seed"}, ...]},
+A acting on [x, y, yaw])."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import sys
+
+import numpy as np
+
+from .errors import GeometryError
+from .heightmap import cinderblock_scene, raycast_heightmap
+from .terrain import TerrainOptions, terrain_regions
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("terrain", help="safe terrain regions from a heightmap",
+                              description=__doc__)
+    p.add_argument("--scene", default="cinderblocks", choices=["cinderblocks"])
+    p.add_argument("--resolution", type=float, default=0.05, help="map cell size (m)")
+    p.add_argument("--slope-filter", default="gradient", choices=["gradient", "sobel"])
+    p.add_argument("--regions", type=int, default=10)
+    p.add_argument("--foot", type=float, nargs=2, metavar=("LENGTH", "WIDTH"),
+                   help="foot size for (x, y, yaw) regions (default: point foot, (x, y))")
+    p.add_argument("--out", type=Path, default=Path("out/terrain"))
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..viz.iris import plot_terrain
+    boxes, lower, upper = cinderblock_scene()
+    try:
+        hm = raycast_heightmap(boxes, lower, upper, args.resolution)
+        opts = TerrainOptions(slope_filter=args.slope_filter, max_regions=args.regions,
+                              foot=tuple(args.foot) if args.foot else None)
+        result = terrain_regions(hm, opts)
+    except GeometryError as exc:
+        print(f"contactmip terrain: {exc}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    plot_terrain(args.out / "terrain.png", result)
+    (args.out / "terrain_regions.json").write_text(json.dumps({"regions": [
+        {"A": r.A.tolist(), "b": r.b.tolist(), "normal": r.normal.tolist(),
+         "point": r.point.tolist(), "seed": r.seed.tolist()} for r in result.regions]}, indent=1))
+    print(f"heightmap {hm.shape[0]} x {hm.shape[1]} cells, {result.safe.mean():.0%} safe")
+    for k, r in enumerate(result.regions):
+        print(f"region {k + 1}: seed {np.round(r.seed, 3).tolist()}  plane z = "
+              f"{r.z_at(*r.point[:2]):.3f} at {np.round(r.point[:2], 3).tolist()}, normal "
+              f"{np.round(r.normal, 3).tolist()}  cells {r.cells}")
+    print(f"wrote {args.out / 'terrain.png'}")
+    return 0

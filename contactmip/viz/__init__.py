@@ -1,0 +1,1 @@
+"""Figures (matplotlib, Agg backend), one function per figure type, saved to files."""
