@@ -12,8 +12,8 @@ from contactmip.geometry.worlds import random_boxes
 
 
 def penetration(region, V):
-    """max t s.t. A x + t <= b with x in conv(V): > 0 iff the region overlaps the hull's interior
-    ... or rather any point of the hull lies strictly inside the region."""
+    """max t s.t. A x + t <= b with x in conv(V): > 0 iff some point of the obstacle's hull lies
+    strictly inside the region (touching gives 0)."""
     k, n = V.shape
     # variables: lambda (k), t
     c = np.r_[np.zeros(k), -1.0]

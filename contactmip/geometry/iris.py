@@ -16,8 +16,8 @@ import numpy as np
 from .closest_point import closest_point_to_origin
 from .ellipsoid import Ellipsoid, EllipsoidOptions, inscribed_ellipsoid
 from .errors import (CertificationError, ContainmentError, DimensionMismatchError, GeometryError,
-                     SeedError, SeedInObstacleError, SeedOutOfBoundsError)
-from .obstacles import ObstacleSet, as_obstacle_set
+                     SeedInObstacleError, SeedOutOfBoundsError)
+from .obstacles import as_obstacle_set
 from .polytope import Polytope, as_finite
 from .separation import separating_hyperplanes
 

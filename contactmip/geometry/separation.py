@@ -20,11 +20,10 @@ from .errors import SeedInObstacleError
 
 @dataclass(frozen=True)
 class Hyperplanes:
-    """Rows A x <= b (unit normals) and, per obstacle visited, which row excludes it."""
+    """Rows A x <= b (unit normals), one per obstacle that needed its own plane."""
     A: np.ndarray
     b: np.ndarray
     qps: int                    # least-distance QPs solved (the rest took the tangent plane)
-    owner: np.ndarray           # (len(active),) index of the row that excludes each obstacle
 
 
 def separating_hyperplanes(ellipsoid: Ellipsoid, vertices: np.ndarray, counts: np.ndarray,
@@ -42,7 +41,6 @@ def separating_hyperplanes(ellipsoid: Ellipsoid, vertices: np.ndarray, counts: n
     nearest = np.argmin(dist2, axis=1)
     live = np.argsort(dist2[np.arange(N), nearest], kind="stable")
     normals, offsets = [], []
-    owner = np.full(N, -1)
     qps = 0
     while live.size:
         i = live[0]
@@ -60,9 +58,8 @@ def separating_hyperplanes(ellipsoid: Ellipsoid, vertices: np.ndarray, counts: n
         proj = (vertices[live] @ a).min(axis=1)
         touch = proj[0]
         beyond = proj >= touch
-        owner[live[beyond]] = len(normals)
         live = live[~beyond]
         normals.append(a)
         offsets.append(touch - margin)
     A = np.array(normals).reshape(-1, n)
-    return Hyperplanes(A=A, b=np.array(offsets), qps=qps, owner=owner)
+    return Hyperplanes(A=A, b=np.array(offsets), qps=qps)

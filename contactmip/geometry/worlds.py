@@ -120,5 +120,3 @@ def free_points(world: World, obstacles: ObstacleSet, rng: np.random.Generator, 
                 return np.array(out)
     raise GeometryError(f"found only {len(out)} of {k} free points in {max_draws} draws")
 
-
-WORLDS = {"random2d": (random_boxes, 2), "random3d": (random_boxes, 3), "wafr": (wafr, 2)}
