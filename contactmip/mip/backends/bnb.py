@@ -1,0 +1,42 @@
+"""Our own branch and bound (:mod:`contactmip.mip.bnb`) behind the common back-end signature.
+
+Binary/integer MIQPs with a cost strictly convex on the columns it touches and finite bounds on
+the others; anything else raises :class:`BackendUnavailable` naming the reason (use SCIP).
+``settings`` override :class:`contactmip.mip.bnb.Settings` fields; presets per problem class.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..model import StandardForm
+from ..result import Result
+
+PRESETS: dict[str, dict] = {"generic": {}, "contact": {}, "footstep": {}}
+
+
+def available() -> bool:
+    try:
+        import daqp  # noqa: F401
+        import highspy  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
+    from ..bnb import Search, Settings
+
+    cfg = {**PRESETS.get(std.problem_class, PRESETS["generic"]), **settings}
+    s = Settings.from_dict(cfg)
+    t0 = time.perf_counter()
+    out = Search(std, s).run(time_limit, gap, warm_start)
+    elapsed = time.perf_counter() - t0
+    if verbose:
+        print(f"bnb: {out.status} obj {out.objective:.6g} bound {out.bound:.6g} "
+              f"nodes {out.nodes} ({out.stats['nodes_per_s']:.0f}/s) {elapsed:.3f}s")
+    x = None if out.x is None else np.asarray(out.x, dtype=float)
+    return Result(out.status, x, out.objective, out.bound, elapsed, out.nodes, "bnb",
+                  message=out.message, settings={**cfg, "stats": out.stats, "threads": 1},
+                  trace=out.trace)

@@ -1,0 +1,7 @@
+"""Our own QP-based branch and bound for convex MIQPs (issue #3): DAQP node relaxations with
+certified Lagrangian bounds, HiGHS-checked infeasibility, reliability branching, plunging
+best-bound search and contact-oriented heuristics. Use it as ``solve(model, "bnb")``."""
+from .nodeqp import NodeSolver, QPAnswer
+from .search import Outcome, Search, Settings
+
+__all__ = ["NodeSolver", "Outcome", "QPAnswer", "Search", "Settings"]

@@ -1,0 +1,50 @@
+"""Primal heuristics for contact MIQPs: rounding plus QP repair, the warm-start neighbourhood
+(integers that agree between the incumbent and the relaxation stay fixed), and shifting a
+previous binary plan by one step for receding-horizon sequences."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import StandardForm
+from .nodeqp import NodeSolver
+
+
+def verified(std: StandardForm, x: np.ndarray, tol: float = 1e-6) -> float | None:
+    """Cost of ``x`` if it satisfies the model (independent residual check), else None."""
+    res = std.residuals(x)
+    scale = 1.0 + float(np.abs(x).max(initial=0.0))
+    if max(res.values()) <= tol * scale:
+        return std.objective(x)
+    return None
+
+
+def round_and_repair(std: StandardForm, solver: NodeSolver, x: np.ndarray, lb: np.ndarray,
+                     ub: np.ndarray, sense: np.ndarray | None):
+    """Round the integer columns of ``x``, fix them, re-solve the continuous QP; returns a
+    verified (point, cost) or None."""
+    ints = std.integer
+    xi = np.clip(np.round(x[ints]), lb[ints], ub[ints])
+    lbf, ubf = lb.copy(), ub.copy()
+    lbf[ints] = ubf[ints] = xi
+    sol = solver.solve(lbf, ubf, sense, center=x)
+    if sol.status != "optimal":
+        return None
+    y = sol.x.copy()
+    y[ints] = xi
+    cost = verified(std, y)
+    return None if cost is None else (y, cost)
+
+
+def neighbourhood(incumbent_int: np.ndarray, relax_int: np.ndarray, tol: float = 0.1) -> np.ndarray:
+    """Mask of integer columns where the relaxation agrees with the incumbent (to fix them)."""
+    return np.abs(relax_int - incumbent_int) <= tol
+
+
+def shift_plan(values: np.ndarray, steps: int = 1) -> np.ndarray:
+    """A (horizon, k) binary plan advanced by ``steps``: drop the first rows, repeat the last."""
+    values = np.asarray(values)
+    if steps <= 0 or values.shape[0] == 0:
+        return values.copy()
+    steps = min(steps, values.shape[0])
+    tail = np.repeat(values[-1:], steps, axis=0)
+    return np.concatenate([values[steps:], tail], axis=0)

@@ -1,0 +1,323 @@
+"""Node relaxations: a convex QP per node, solved by DAQP warm-started from the parent, with a
+bound certified from the solver's multipliers whatever their accuracy.
+
+Columns split into Q (touched by P; P_QQ must be positive definite) and Z (zero cost, finite
+bounds). For any multipliers ``lam`` (DAQP's convention: H x + f + [I; A]' lam = 0, positive on
+upper, negative on lower sides) weak duality gives the closed-form lower bound
+
+    g(lam) = min_{x_Q free} 0.5 x_Q' P_QQ x_Q + r_Q' x_Q + sum_{j in Z} min(r_j l_j, r_j u_j)
+             - sum_i (lam_i^+ hi_i - lam_i^- lo_i) + const,   r = p + A' lam_rows (+ lam_Q),
+
+with the Z boxes kept in the inner minimisation. DAQP solves the QP with eps ||x_Z||^2 added
+(stability), centred at the parent's solution and re-centred (proximal point steps) while
+the primal-dual gap of the node exceeds the caller's tolerance; g is evaluated on the
+unregularised problem, so the bound stays valid. A claim of
+infeasibility is accepted only with a Farkas ray from HiGHS that is re-checked here.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from ..errors import BackendUnavailable
+from ..model import StandardForm
+
+ACTIVE, LOWER, IMMUTABLE = 1, 2, 4  # DAQP constraint-state bits
+EQUALITY = ACTIVE | IMMUTABLE
+
+
+@dataclass
+class QPAnswer:
+    """What a QP engine claims: flag 1 optimal, -1 infeasible, anything else a failure."""
+
+    flag: int
+    x: np.ndarray | None
+    lam: np.ndarray | None  # n bound multipliers then m row multipliers
+    iterations: int
+
+
+class DaqpEngine:
+    """DAQP on one workspace; bounds and the warm-start active set change per node."""
+
+    def __init__(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, bl: np.ndarray,
+                 bu: np.ndarray, sense: np.ndarray, settings: dict):
+        import daqp
+
+        self.model = daqp.Model()
+        flag, _ = self.model.setup(H, f, A, bu, bl, sense)
+        if flag < 0:
+            raise BackendUnavailable(f"bnb: DAQP setup failed (flag {flag})")
+        s = self.model.settings
+        s["eq_reduction"] = 1  # measured ~7x faster per warm-started node on the cart-pole
+        s.update(settings)
+        self.model.settings = s
+
+    def solve(self, f: np.ndarray, bl: np.ndarray, bu: np.ndarray, sense: np.ndarray) -> QPAnswer:
+        self.model.update(f=f, bupper=bu, blower=bl, sense=sense)
+        x, _, flag, info = self.model.solve()
+        return QPAnswer(int(flag), np.array(x), np.array(info["lam"]), int(info["iterations"]))
+
+
+class HighsCheck:
+    """HiGHS as the second method: Farkas rays for infeasibility, and an exact QP fallback."""
+
+    def __init__(self, P: sp.csc_array, p: np.ndarray, A: sp.csr_array, lo, hi):
+        import highspy
+
+        self.hs = highspy
+        inf = highspy.kHighsInf
+        n, m = p.size, A.shape[0]
+        Ac = sp.csc_array(A)
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = n, m
+        lp.col_cost_ = np.zeros(n)
+        lp.col_lower_, lp.col_upper_ = np.zeros(n), np.zeros(n)
+        lp.row_lower_ = np.where(np.isfinite(lo), lo, -inf)
+        lp.row_upper_ = np.where(np.isfinite(hi), hi, inf)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = Ac.indptr.astype(np.int32)
+        lp.a_matrix_.index_ = Ac.indices.astype(np.int32)
+        lp.a_matrix_.value_ = Ac.data.astype(float)
+        self.lp = self._highs(lp)
+        Pt = sp.csc_array(sp.tril(P))  # HiGHS reads the lower triangle column-wise
+        hess = highspy.HighsHessian()
+        hess.dim_, hess.format_ = n, highspy.HessianFormat.kTriangular
+        hess.start_ = Pt.indptr.astype(np.int32)
+        hess.index_ = Pt.indices.astype(np.int32)
+        hess.value_ = Pt.data.astype(float)
+        lp.col_cost_ = p.astype(float)
+        model = highspy.HighsModel()
+        model.lp_, model.hessian_ = lp, hess
+        self.qp = self._highs(model)
+        self.n, self.inf = n, inf
+        self.idx = np.arange(n, dtype=np.int32)
+
+    def _highs(self, model):
+        h = self.hs.Highs()
+        h.silent()
+        h.setOptionValue("threads", 1)
+        h.passModel(model)
+        return h
+
+    def _bounds(self, h, lb, ub):
+        h.changeColsBounds(self.n, self.idx, np.where(np.isfinite(lb), lb, -self.inf),
+                           np.where(np.isfinite(ub), ub, self.inf))
+
+    def farkas(self, lb, ub) -> np.ndarray | None:
+        """A dual ray of the node's feasibility LP, or None when HiGHS finds it feasible."""
+        h = self.lp
+        self._bounds(h, lb, ub)
+        h.run()
+        if h.getModelStatus() != self.hs.HighsModelStatus.kInfeasible:
+            return None
+        _, has, ray = h.getDualRay()
+        return np.asarray(ray, dtype=float) if has else np.zeros(0)
+
+    def solve_qp(self, lb, ub) -> QPAnswer:
+        h = self.qp
+        self._bounds(h, lb, ub)
+        h.run()
+        status = h.getModelStatus()
+        if status == self.hs.HighsModelStatus.kInfeasible:
+            return QPAnswer(-1, None, None, 0)
+        if status != self.hs.HighsModelStatus.kOptimal:
+            return QPAnswer(0, None, None, 0)
+        s = h.getSolution()
+        lam = -np.concatenate([np.asarray(s.col_dual), np.asarray(s.row_dual)])
+        return QPAnswer(1, np.asarray(s.col_value), lam, int(h.getInfo().qp_iteration_count))
+
+
+@dataclass
+class NodeSolution:
+    """A node's outcome: ``status`` optimal | infeasible (certified) | unresolved."""
+
+    status: str
+    bound: float  # certified lower bound on the node (inf when certified infeasible)
+    x: np.ndarray | None
+    sense: np.ndarray | None  # active set to warm-start the children
+    method: str  # daqp | highs-qp | farkas | none
+
+
+class NodeSolver:
+    """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
+
+    def __init__(self, std: StandardForm, eps: float = 1e-3, engine=None,
+                 daqp_settings: dict | None = None):
+        if std.cones:
+            raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
+        P, p, const = std.qp()
+        self.n, self.m = std.n, std.m
+        self.p, self.const = p, const
+        self.A = std.A.toarray()
+        self.lo, self.hi = std.lo.copy(), std.hi.copy()
+        Pd = P.toarray()
+        touched = (np.abs(Pd) > 0).any(axis=0)
+        self.Q, self.Z = np.flatnonzero(touched), np.flatnonzero(~touched)
+        self.PQQ = Pd[np.ix_(self.Q, self.Q)]
+        try:
+            self.chol = sla.cho_factor(self.PQQ, lower=True) if self.Q.size else None
+        except np.linalg.LinAlgError as err:
+            raise BackendUnavailable(
+                "bnb: the cost is not strictly convex on the columns it touches (P_QQ not positive "
+                "definite); use scip") from err
+        if self.Q.size:
+            d = np.diag(self.chol[0])
+            if d.min() ** 2 < 1e-12 * d.max() ** 2:
+                raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
+        self.eps = eps
+        self.Pd = Pd
+        bad = self.Z[~(np.isfinite(std.lb[self.Z]) & np.isfinite(std.ub[self.Z]))]
+        if bad.size:
+            raise BackendUnavailable(
+                f"bnb: zero-cost column {std.names(int(bad[0]))} has an infinite bound (the node "
+                "bound needs finite boxes on columns outside the cost); give it bounds or use scip")
+        H = Pd.copy()
+        H[self.Z, self.Z] += eps
+        self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
+        bl = np.concatenate([std.lb, self.lo])
+        bu = np.concatenate([std.ub, self.hi])
+        sense = np.concatenate([self._col_sense(std.lb, std.ub), self.row_sense])
+        self.engine = engine if engine is not None else DaqpEngine(
+            H, p, self.A, bl, bu, sense, daqp_settings or {})
+        self._check_args = (P, p, std.A)
+        self._check = None
+        self.stats = {"daqp": 0, "daqp_time": 0.0, "daqp_iterations": 0, "daqp_infeasible": 0,
+                      "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
+                      "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
+
+    @property
+    def check(self) -> HighsCheck:
+        """HiGHS models, built on the first doubtful answer (most solves never need them)."""
+        if self._check is None:
+            P, p, A = self._check_args
+            self._check = HighsCheck(P, p, A, self.lo, self.hi)
+        return self._check
+
+    def primal(self, x: np.ndarray) -> float:
+        return float(0.5 * x @ (self.Pd @ x) + self.p @ x + self.const)
+
+    @staticmethod
+    def _col_sense(lb, ub):
+        return np.where(lb == ub, EQUALITY, 0).astype(np.int32)
+
+    def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
+        """The Lagrangian dual function at ``lam`` (any values): a valid lower bound."""
+        n = self.n
+        lam = np.nan_to_num(np.asarray(lam, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
+        lb_lam = lam[:n].copy()
+        row = lam[n:]
+        row = np.where(np.isfinite(self.hi), np.maximum(row, 0.0), 0.0) + \
+            np.where(np.isfinite(self.lo), np.minimum(row, 0.0), 0.0)
+        r = self.p + self.A.T @ row
+        lq = lb_lam[self.Q]
+        lq = np.where(np.isfinite(ub[self.Q]), np.maximum(lq, 0.0), 0.0) + \
+            np.where(np.isfinite(lb[self.Q]), np.minimum(lq, 0.0), 0.0)
+        r[self.Q] += lq
+        with np.errstate(invalid="ignore"):
+            support = np.where(row > 0, row * self.hi, np.where(row < 0, row * self.lo, 0.0))
+            qsupport = np.where(lq > 0, lq * ub[self.Q], np.where(lq < 0, lq * lb[self.Q], 0.0))
+            rz, lz, uz = r[self.Z], lb[self.Z], ub[self.Z]
+            box = np.where(rz > 0, rz * lz, np.where(rz < 0, rz * uz, 0.0))
+        value = self.const - support.sum() - qsupport.sum()
+        if np.isnan(box).any() or not np.isfinite(box).all():
+            return -np.inf
+        value += box.sum()
+        if self.Q.size:
+            rq = r[self.Q]
+            xq = -sla.cho_solve(self.chol, rq)
+            value += 0.5 * xq @ (self.PQQ @ xq) + rq @ xq
+        # floating-point safety: a relative margin on the largest term summed
+        scale = 1.0 + abs(self.const) + np.abs(box).sum() + np.abs(support).sum() + np.abs(qsupport).sum()
+        return float(value - 1e-10 * scale)
+
+    def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
+        """Certify a HiGHS dual ray (either sign): inf when the node is proven infeasible."""
+        if ray.size != self.m:
+            return -np.inf
+        for y in (ray, -ray):
+            y = np.where(np.isfinite(self.hi), np.maximum(y, 0.0), 0.0) + \
+                np.where(np.isfinite(self.lo), np.minimum(y, 0.0), 0.0)
+            r = self.A.T @ y  # min over the box of r.x must exceed the rows' support
+            with np.errstate(invalid="ignore"):
+                boxmin = np.where(r > 0, r * lb, np.where(r < 0, r * ub, 0.0))
+                support = np.where(y > 0, y * self.hi, np.where(y < 0, y * self.lo, 0.0))
+            if not np.isfinite(boxmin).all():
+                continue
+            slack = boxmin.sum() - support.sum()
+            scale = np.abs(boxmin).sum() + np.abs(support).sum()
+            if slack > 1e-9 * (1.0 + scale):
+                return np.inf
+        return -np.inf
+
+    def solve(self, lb: np.ndarray, ub: np.ndarray, sense: np.ndarray | None,
+              center: np.ndarray | None = None, tol: float = np.inf,
+              refine: int = 3) -> NodeSolution:
+        """Solve one node; every returned bound and infeasibility is certified. The proximal
+        term is centred at ``center`` (e.g. the parent's solution) and re-centred up to
+        ``refine`` times while primal value - bound > ``tol``."""
+        st = self.stats
+        bl = np.concatenate([lb, self.lo])
+        bu = np.concatenate([ub, self.hi])
+        col = self._col_sense(lb, ub)
+        if sense is None:
+            sense = np.concatenate([col, self.row_sense])
+        else:
+            sense = sense.copy()
+            sense[:self.n] = np.where(col == EQUALITY, EQUALITY, sense[:self.n] & (ACTIVE | LOWER))
+        f = self.p.copy()
+        last = None
+        for it in range(refine + 1):
+            if center is not None:
+                f[self.Z] = self.p[self.Z] - self.eps * np.clip(center[self.Z], lb[self.Z], ub[self.Z])
+            t0 = time.perf_counter()
+            ans = self.engine.solve(f, bl, bu, sense)
+            st["daqp"] += 1
+            st["daqp_time"] += time.perf_counter() - t0
+            st["daqp_iterations"] += ans.iterations
+            ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
+                and np.isfinite(ans.x).all()
+            if not ok:
+                break
+            b = self.bound(ans.lam, lb, ub)
+            x = np.clip(ans.x, lb, ub)
+            lam = ans.lam
+            sense = np.where(lam > 0, ACTIVE, np.where(lam < 0, ACTIVE | LOWER, 0)).astype(np.int32)
+            sense[self.n:] = np.where(self.row_sense == EQUALITY, EQUALITY, sense[self.n:])
+            sense[:self.n] = np.where(col == EQUALITY, EQUALITY, sense[:self.n])
+            if last is not None and last.bound > b:  # keep the better certified bound
+                b = last.bound
+            last = NodeSolution("optimal", b, x, sense, "daqp")
+            if it == refine or self.primal(x) - b <= tol:
+                return last
+            st["refinements"] += 1
+            center = x
+        if last is not None:  # a re-centred solve failed: the previous answer stands
+            return last
+        if ans.flag == -1:
+            st["daqp_infeasible"] += 1
+        else:
+            st["daqp_fail"] += 1
+        return self._second_opinion(lb, ub)
+
+    def _second_opinion(self, lb, ub) -> NodeSolution:
+        st = self.stats
+        t0 = time.perf_counter()
+        ray = self.check.farkas(lb, ub)
+        st["farkas"] += 1
+        st["farkas_time"] += time.perf_counter() - t0
+        if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
+            st["farkas_certified"] += 1
+            return NodeSolution("infeasible", np.inf, None, None, "farkas")
+        t0 = time.perf_counter()
+        ans = self.check.solve_qp(lb, ub)
+        st["highs_qp"] += 1
+        st["highs_qp_time"] += time.perf_counter() - t0
+        if ans.flag == 1 and np.isfinite(ans.x).all():
+            return NodeSolution("optimal", self.bound(ans.lam, lb, ub), np.clip(ans.x, lb, ub),
+                                None, "highs-qp")
+        st["unresolved"] += 1
+        return NodeSolution("unresolved", -np.inf, None, None, "none")

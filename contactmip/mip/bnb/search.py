@@ -1,0 +1,368 @@
+"""The branch-and-bound loop: best-bound node selection with plunging dives, reliability
+branching on certified node bounds, rounding + QP repair and a warm-start neighbourhood search.
+
+Every pruning decision uses a certified bound (:mod:`.nodeqp`) and every incumbent is re-checked
+against the model's residuals, so a time limit returns a valid [bound, objective] pair.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from ..errors import ModelError
+from ..model import StandardForm
+from ..presolve import InfeasibleBounds, propagate
+from ..result import relative_gap
+from ..warmstart import WarmStart
+from .branching import PseudoCosts
+from .heuristics import neighbourhood, round_and_repair, verified
+from .nodeqp import NodeSolver
+from .presolve import presolve
+from .tree import Node, Tree
+
+
+@dataclass
+class Settings:
+    """Tuning knobs of the search (all measured in bench/bnb)."""
+
+    eps: float = 1e-3  # regularisation of zero-cost columns in the DAQP solve
+    presolve: bool = True
+    reliability: int = 2  # strong-branch a candidate until it has this many pseudo-cost samples
+    strong_candidates: int = 4
+    heuristic_every: int = 20  # rounding + QP repair every k nodes (and at the root)
+    neighbourhood_nodes: int = 300  # node budget of the warm-start neighbourhood search
+    plunge: float = 0.5  # dive while the child's bound is within this share of the gap
+    refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
+    propagate: int = 3  # rounds of bound propagation at each node (0: off)
+    int_tol: float = 1e-5
+    abs_gap: float = 1e-6
+    node_limit: int | None = None
+
+    @classmethod
+    def from_dict(cls, values: dict) -> "Settings":
+        known = {f.name for f in fields(cls)}
+        unknown = set(values) - known
+        if unknown:
+            raise ModelError(f"unknown bnb settings {sorted(unknown)}; known: {sorted(known)}")
+        return cls(**values)
+
+
+@dataclass
+class Outcome:
+    status: str
+    x: np.ndarray | None
+    objective: float
+    bound: float
+    nodes: int
+    trace: list
+    message: str
+    stats: dict = field(default_factory=dict)
+
+
+class Search:
+    """One MIQP; ``run`` may be called once."""
+
+    def __init__(self, std: StandardForm, settings: Settings | None = None, engine=None):
+        self.std = std
+        self.cfg = settings or Settings()
+        self.ints = np.flatnonzero(std.integer)
+        self.engine = engine
+        self.pc = PseudoCosts(self.ints.size, self.cfg.reliability)
+        self.nodes = 0
+        self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
+                      "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
+                      "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0}
+
+    # -- set-up ---------------------------------------------------------------------------
+    def _setup(self) -> str:
+        """Presolve and build the node solver; returns a message when presolve proves
+        infeasibility."""
+        std = self.std
+        lb, ub = std.lb.copy(), std.ub.copy()
+        if self.cfg.presolve:
+            P, _, _ = std.qp()
+            touched = abs(P).sum(axis=0) > 0
+            try:
+                pre = presolve(std, np.asarray(touched).reshape(-1))
+            except InfeasibleBounds as err:
+                return str(err)
+            lb, ub = pre.lb, pre.ub
+            self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
+        self.lb, self.ub = lb, ub
+        self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine)
+        return ""
+
+    def _tol(self, tree: Tree, gap: float, bound: float) -> float:
+        """Primal-dual gap a node solve may leave: a share of the requested gap."""
+        ref = tree.objective if np.isfinite(tree.objective) else (bound if np.isfinite(bound) else 1.0)
+        return max(self.cfg.abs_gap, self.cfg.refine_share * gap * max(1.0, abs(ref)))
+
+    def _box(self, node: Node):
+        lb, ub = self.lb.copy(), self.ub.copy()
+        lb[self.ints], ub[self.ints] = node.lbI, node.ubI
+        return lb, ub
+
+    # -- heuristics -----------------------------------------------------------------------
+    def _repair(self, tree: Tree, x, lb, ub, sense) -> bool:
+        t0 = time.perf_counter()
+        found = round_and_repair(self.std, self.solver, x, lb, ub, sense)
+        self.stats["heuristic_time"] += time.perf_counter() - t0
+        if found is not None and tree.offer(*found):
+            self.stats["heuristic_found"] += 1
+            return True
+        return False
+
+    # -- one node -------------------------------------------------------------------------
+    def _process(self, tree: Tree, node: Node, gap: float):
+        """Solve a node; returns (children, index of the child to dive into)."""
+        cfg = self.cfg
+        lb, ub = self._box(node)
+        if cfg.propagate:
+            t0 = time.perf_counter()
+            try:
+                lb, ub = propagate(self.std.A, self.std.lo, self.std.hi, lb, ub, self.std.integer,
+                                   rounds=cfg.propagate)
+            except InfeasibleBounds:
+                lb = None
+            self.stats["propagate_time"] += time.perf_counter() - t0
+            if lb is None:  # activity bounds prove the node infeasible
+                self.nodes += 1
+                self.stats["propagate_pruned"] += 1
+                return [], None
+            node.lbI, node.ubI = lb[self.ints], ub[self.ints]
+        sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound))
+        self.nodes += 1
+        if sol.status == "infeasible":
+            return [], None
+        if sol.status == "unresolved":  # no trusted answer: never prune, split on a free column
+            free = np.flatnonzero(node.lbI < node.ubI)
+            if not free.size:
+                tree.close(node.bound)
+                self.stats["unresolved_leaves"] += 1
+                return [], None
+            return self._split(node, node.bound, int(free[0]), node.lbI[free[0]] + 0.5, None,
+                               center=node.center), 0
+        bound = max(sol.bound, node.bound)
+        if node.branch is not None:
+            k, up, parent_bound, frac = node.branch
+            self.pc.update(k, up, bound - parent_bound, frac)
+        if bound >= tree.threshold(gap, cfg.abs_gap):
+            tree.close(bound)
+            return [], None
+        xi = sol.x[self.ints]
+        dist = np.abs(xi - np.round(xi))
+        free = node.lbI < node.ubI
+        cand = np.flatnonzero((dist > cfg.int_tol) & free)
+        if not cand.size:
+            y = sol.x.copy()
+            y[self.ints] = np.round(xi)
+            cost = verified(self.std, y)
+            if cost is not None:
+                if tree.offer(y, cost):
+                    tree.prune(tree.threshold(gap, cfg.abs_gap))
+                tree.close(bound)
+                return [], None
+            # integral but not verified (an inexact answer): split on a free column if any
+            left = np.flatnonzero(free)
+            if not left.size:
+                tree.close(bound)
+                self.stats["unresolved_leaves"] += 1
+                return [], None
+            return self._split(node, bound, int(left[0]), node.lbI[left[0]] + 0.5, sol.sense,
+                               center=sol.x), 0
+        if self.nodes == 1 or self.nodes % cfg.heuristic_every == 0:
+            if self._repair(tree, sol.x, lb, ub, sol.sense):
+                tree.prune(tree.threshold(gap, cfg.abs_gap))
+                if bound >= tree.threshold(gap, cfg.abs_gap):
+                    tree.close(bound)
+                    return [], None
+        k, child_bounds = self._select(tree, gap, bound, xi, cand, lb, ub, sol.sense, sol.x)
+        children = self._split(node, bound, k, xi[k], sol.sense, child_bounds, sol.x)
+        pref = children[1 if xi[k] - np.floor(xi[k]) >= 0.5 else 0]
+        kept = [c for c in children if c is not None]
+        if not kept:
+            return [], None
+        return kept, next((i for i, c in enumerate(kept) if c is pref), 0)
+
+    def _split(self, node, bound, k, value, sense, child_bounds=(None, None), center=None):
+        """Down child (x_k <= floor value) and up child (x_k >= ceil value); None if pruned."""
+        out = []
+        fl = np.floor(value)
+        for up, cb in ((False, child_bounds[0]), (True, child_bounds[1])):
+            if cb is not None and cb == np.inf:
+                out.append(None)
+                continue
+            lbI, ubI = node.lbI.copy(), node.ubI.copy()
+            if up:
+                lbI[k] = fl + 1
+            else:
+                ubI[k] = fl
+            frac = (value - fl) if not up else (fl + 1 - value)
+            b = bound if cb is None else max(bound, cb)
+            out.append(Node(b, node.depth + 1, lbI, ubI, sense, (k, up, bound, frac), center))
+        return out
+
+    def _select(self, tree, gap, bound, xi, cand, lb, ub, sense, center):
+        """Pseudo-cost product score; strong branching (certified child bounds) on unreliable
+        candidates. Returns (integer column, (down bound, up bound) or Nones)."""
+        f = xi[cand] - np.floor(xi[cand])
+        score = self.pc.scores(cand, f)
+        unrel = self.pc.unreliable(cand)
+        best_sb = {}
+        if unrel.any() and self.cfg.strong_candidates > 0:
+            order = np.argsort(-score)
+            picks = [i for i in order if unrel[i]][: self.cfg.strong_candidates]
+            for i in picks:
+                k = int(cand[i])
+                j = self.ints[k]
+                res = []
+                for up in (False, True):
+                    l2, u2 = lb.copy(), ub.copy()
+                    if up:
+                        l2[j] = np.floor(xi[k]) + 1
+                    else:
+                        u2[j] = np.floor(xi[k])
+                    s = self.solver.solve(l2, u2, sense, center, self._tol(tree, gap, bound))
+                    self.stats["strong_solves"] += 1
+                    cb = np.inf if s.status == "infeasible" else (
+                        max(s.bound, bound) if s.status == "optimal" else bound)
+                    res.append(cb)
+                    frac = (xi[k] - np.floor(xi[k])) if not up else (np.floor(xi[k]) + 1 - xi[k])
+                    if np.isfinite(cb):
+                        self.pc.update(k, up, cb - bound, frac)
+                best_sb[i] = tuple(res)
+            score = self.pc.scores(cand, f)
+            for i, (d, u) in best_sb.items():
+                gd = min(d - bound, 1e12)
+                gu = min(u - bound, 1e12)
+                score[i] = max(gd, 1e-6) * max(gu, 1e-6)
+        i = int(np.argmax(score))
+        return int(cand[i]), best_sb.get(i, (None, None))
+
+    # -- the loop -------------------------------------------------------------------------
+    def _explore(self, tree: Tree, root: Node, gap, deadline, node_limit, main=True):
+        current = root
+        start = self.nodes
+        while True:
+            active = current.bound if current is not None else np.inf
+            gb = tree.global_bound(active)
+            if main:
+                tree.record(gb)
+            if relative_gap(tree.objective, gb) <= gap or tree.objective - gb <= self.cfg.abs_gap:
+                return "gap"
+            if current is None:
+                if not tree.heap:
+                    return "exhausted"
+                current = tree.pop()
+            if time.perf_counter() >= deadline:
+                tree.push(current)
+                return "time"
+            if node_limit is not None and self.nodes - start >= node_limit:
+                tree.push(current)
+                return "nodes"
+            if current.bound >= tree.threshold(gap, self.cfg.abs_gap):
+                tree.close(current.bound)
+                current = None
+                continue
+            had = tree.objective
+            children, dive = self._process(tree, current, gap)
+            current = None
+            if main and tree.objective < had and self._pending_neighbourhood:
+                self._pending_neighbourhood = False
+                self._neighbourhood(tree, gap, deadline)
+            if not children:
+                continue
+            child = children[dive]
+            for c in children:
+                if c is not child:
+                    tree.push(c)
+            lowest = min(tree.open_min(), child.bound)
+            if not np.isfinite(tree.objective) or \
+                    child.bound <= lowest + self.cfg.plunge * (tree.objective - lowest):
+                current = child
+            else:
+                tree.push(child)
+
+    def _neighbourhood(self, tree: Tree, gap, deadline):
+        """Sub-search with the integers fixed where the root relaxation agrees with the
+        incumbent; it only improves the incumbent (its bounds are not global)."""
+        if tree.incumbent is None or self._root_x is None or self.cfg.neighbourhood_nodes <= 0:
+            return
+        inc = tree.incumbent[self.ints]
+        fix = neighbourhood(inc, self._root_x[self.ints]) & (self.lb[self.ints] < self.ub[self.ints])
+        if fix.all() or not fix.any():
+            return
+        lbI, ubI = self.lb[self.ints].copy(), self.ub[self.ints].copy()
+        lbI[fix] = ubI[fix] = inc[fix]
+        sub = Tree(t0=tree.t0, incumbent=tree.incumbent, objective=tree.objective)
+        n0 = self.nodes
+        self._explore(sub, Node(self._root_bound, 0, lbI, ubI, self._root_sense, None, self._root_x),
+                      gap, deadline,
+                      self.cfg.neighbourhood_nodes, main=False)
+        self.stats["neighbourhood_nodes"] += self.nodes - n0
+        if sub.objective < tree.objective:
+            tree.offer(sub.incumbent, sub.objective)
+            tree.prune(tree.threshold(gap, self.cfg.abs_gap))
+
+    def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None) -> Outcome:
+        t0 = time.perf_counter()
+        deadline = t0 + (time_limit if time_limit is not None else np.inf)
+        tree = Tree(t0=t0)
+        msg = self._setup()
+        if msg:
+            return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
+                           self._stats(t0))
+        if warm_start is not None and warm_start.complete:
+            x = warm_start.x
+            cost = verified(self.std, x) if warm_start.feasible else None
+            if cost is not None:
+                tree.offer(x, cost)
+            else:
+                self._repair(tree, x, self.lb, self.ub, None)
+        root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
+        lb, ub = self._box(root)
+        sol = self.solver.solve(lb, ub, None, None, self._tol(tree, gap, -np.inf))
+        self._root_x = sol.x if sol.status == "optimal" else None
+        self._root_sense = sol.sense
+        self._root_bound = sol.bound if sol.status == "optimal" else -np.inf
+        if sol.status == "infeasible":
+            self.nodes = 1
+            return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
+                           f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
+        root.bound = self._root_bound
+        self._pending_neighbourhood = True
+        if tree.incumbent is not None:
+            self._pending_neighbourhood = False
+            self._neighbourhood(tree, gap, deadline)
+        why = self._explore(tree, root, gap, deadline, self.cfg.node_limit)
+        bound = tree.global_bound()
+        tree.record(bound)
+        stats = self._stats(t0)
+        if tree.incumbent is None:
+            if why == "exhausted" and bound == np.inf:
+                return Outcome("infeasible", None, np.inf, np.inf, self.nodes, tree.trace,
+                               "bnb: every node certified infeasible or pruned", stats)
+            status = "error" if why == "exhausted" else "time_limit"
+            return Outcome(status, None, np.inf, bound, self.nodes, tree.trace,
+                           f"bnb: no incumbent ({why}; {self.stats['unresolved_leaves']} unresolved leaves)", stats)
+        g = relative_gap(tree.objective, bound)
+        if why in ("gap", "exhausted") and (g <= gap or tree.objective - bound <= self.cfg.abs_gap):
+            status, msg = "optimal", f"bnb: gap {g:.2e} proven"
+        elif why == "exhausted":
+            status, msg = "error", (f"bnb: tree exhausted at gap {g:.2e} with "
+                                    f"{self.stats['unresolved_leaves']} unresolved leaves")
+        else:
+            status, msg = "time_limit", f"bnb: stopped by {why} limit at gap {g:.2e}"
+        return Outcome(status, tree.incumbent, tree.objective, bound, self.nodes, tree.trace, msg, stats)
+
+    def _stats(self, t0) -> dict:
+        total = time.perf_counter() - t0
+        s = dict(self.stats)
+        if hasattr(self, "solver"):
+            s.update(self.solver.stats)
+        qp = s.get("daqp_time", 0.0) + s.get("farkas_time", 0.0) + s.get("highs_qp_time", 0.0)
+        s.update(total_time=total, node_qp_time=qp, bookkeeping_time=max(total - qp, 0.0),
+                 nodes_per_s=self.nodes / total if total > 0 else 0.0)
+        return s
