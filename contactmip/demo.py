@@ -63,7 +63,24 @@ def mip_section(out: Path, rng: np.random.Generator) -> dict:
     return {"mip": result.summary(), "mip_check_ok": check["ok"]}
 
 
-SECTIONS = [("mixed-integer layer", mip_section)]
+def cli_section(argv: list[str]):
+    """A demo section that runs one `contactmip` subcommand with its figures under DIR/<name>."""
+    def section(out: Path, rng: np.random.Generator) -> dict:
+        from contactmip.cli import main
+        code = main([*argv, "--out", str(out / argv[0])])
+        if code != 0:
+            raise RuntimeError(f"demo step `contactmip {' '.join(argv)}` exited with {code}")
+        return {argv[0]: {"argv": argv, "exit": code}}
+    return section
+
+
+SECTIONS = [
+    ("mixed-integer layer", mip_section),
+    ("IRIS regions, automatically seeded (thesis 3.2.1)",
+     cli_section(["iris", "--world", "random2d", "--obstacles", "30", "--regions", "6"])),
+    ("terrain: heightmap, safe cells, regions with planes (thesis 4.1.1)",
+     cli_section(["terrain", "--scene", "cinderblocks"])),
+]
 
 
 def run(args) -> int:
