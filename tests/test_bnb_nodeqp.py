@@ -1,0 +1,120 @@
+"""The certified node bound and the infeasibility certificate, checked against Clarabel; a node
+solver that lies must not produce a wrong bound or a wrong answer."""
+import numpy as np
+import pytest
+
+from bench.bnb.instances import random_miqp
+from contactmip.mip import BackendUnavailable, Model, solve
+from contactmip.mip.bnb import NodeSolver, QPAnswer, Search, Settings
+from contactmip.mip.bnb.nodeqp import DaqpEngine
+from contactmip.mip.convex import solve_relaxation
+from tests.test_bnb_bruteforce import enumerate_optimum, tol
+
+
+def test_dual_bound_is_valid_for_any_multipliers_and_tight_for_good_ones():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        m, _, _ = random_miqp(rng, nx=4, nz=5)
+        std = m.compile()
+        ref = solve_relaxation(std)
+        if ref.status != "optimal":
+            continue
+        ns = NodeSolver(std)
+        for _ in range(20):  # arbitrary multipliers of any sign and size
+            lam = rng.normal(scale=10 ** rng.uniform(-3, 2), size=std.n + std.m)
+            assert ns.bound(lam, std.lb, std.ub) <= ref.objective + 1e-7
+        sol = ns.solve(std.lb, std.ub, None, tol=1e-9, refine=6)
+        assert sol.status == "optimal"
+        assert sol.bound <= ref.objective + 1e-7
+        assert sol.bound >= ref.objective - 1e-4 * max(1, abs(ref.objective))
+
+
+def test_farkas_certificate_of_an_infeasible_box():
+    m = Model()
+    x = m.add_vars(3, lb=0, ub=1)
+    z = m.add_vars(1, kind="binary")
+    m.add(x.sum() + z.sum() >= 2.5)
+    m.add_cost_squares(x)
+    std = m.compile()
+    ns = NodeSolver(std)
+    lb, ub = std.lb.copy(), std.ub.copy()
+    ub[:3] = 0.4  # x.sum() + z <= 2.2 < 2.5
+    ray = ns.check.farkas(lb, ub)
+    assert ns.farkas_bound(ray, lb, ub) == np.inf
+    assert ns.farkas_bound(np.zeros(std.m), lb, ub) == -np.inf  # a ray that proves nothing
+    assert ns.solve(lb, ub, None).status == "infeasible"
+    ub[:3] = 0.6  # feasible: no certificate
+    assert ns.check.farkas(lb, ub) is None
+    assert ns.solve(lb, ub, None).status == "optimal"
+
+
+def test_unsupported_models_raise_backend_unavailable():
+    m = Model()
+    x = m.add_vars(2, lb=-1, ub=1)
+    m.add_vars(1, kind="binary")
+    m.add_cost_squares(x.sum())  # P singular on the columns it touches
+    with pytest.raises(BackendUnavailable, match="singular|positive definite"):
+        solve(m, "bnb")
+    m = Model()
+    x = m.add_vars(2, lb=-1, ub=1)
+    y = m.add_vars(1)  # zero cost, unbounded, not bounded by any row
+    m.add_vars(1, kind="binary")
+    m.add(y - x[0] >= -5.0)
+    m.add_cost_squares(x)
+    with pytest.raises(BackendUnavailable, match="infinite bound"):
+        solve(m, "bnb")
+    m = Model()
+    x = m.add_vars(2, lb=-1, ub=1)
+    m.add_soc(1.0, x)
+    m.add_cost_squares(x)
+    with pytest.raises(BackendUnavailable, match="cones"):
+        solve(m, "bnb")
+
+
+class LyingEngine:
+    """DAQP, but it lies: false infeasibility claims, garbage multipliers, perturbed points."""
+
+    def __init__(self, inner: DaqpEngine, rng):
+        self.inner, self.rng = inner, rng
+        self.lies = 0
+
+    def solve(self, f, bl, bu, sense):
+        ans = self.inner.solve(f, bl, bu, sense)
+        u = self.rng.uniform()
+        if u < 0.25:
+            self.lies += 1
+            return QPAnswer(-1, None, None, 0)
+        if u < 0.5 and ans.lam is not None:
+            self.lies += 1
+            lam = ans.lam * self.rng.uniform(-3, 3, ans.lam.size) + self.rng.normal(size=ans.lam.size)
+            return QPAnswer(1, ans.x, lam, ans.iterations)
+        if u < 0.65 and ans.x is not None:
+            self.lies += 1
+            return QPAnswer(1, ans.x + self.rng.normal(scale=0.3, size=ans.x.size), ans.lam, 0)
+        if u < 0.7:
+            self.lies += 1
+            return QPAnswer(3, ans.x, ans.lam, 0)  # an unknown failure flag
+        return ans
+
+
+def test_a_lying_node_solver_never_gives_a_wrong_bound():
+    rng = np.random.default_rng(11)
+    lies = 0
+    for i in range(25):
+        m, _, _ = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        opt = enumerate_optimum(std)
+        search = Search(std, Settings())
+        search._setup()
+        honest = search.solver.engine
+        engine = LyingEngine(honest, np.random.default_rng(i))
+        search = Search(std, Settings(), engine=engine)
+        out = search.run(None, 1e-7, None)
+        lies += engine.lies
+        if not np.isfinite(opt):
+            assert out.status == "infeasible"
+            continue
+        assert out.bound <= opt + tol(opt)
+        assert out.x is not None and abs(out.objective - opt) <= tol(opt)
+        assert max(std.residuals(out.x).values()) <= 1e-5
+    assert lies > 50
