@@ -8,9 +8,12 @@ import sys
 # subcommand -> module with `register(subparsers)`; a module adds its parser and a `func`
 SUBCOMMANDS = {
     "mip": "contactmip.mip.cli",
+    "simulate": "contactmip.contact.cli",
     "demo": "contactmip.demo",
     "iris": "contactmip.geometry.cli",
     "terrain": "contactmip.geometry.cli_terrain",
+    "footsteps": "contactmip.footsteps.cli",
+    "uav": "contactmip.uav.cli",
 }
 
 

@@ -1,7 +1,7 @@
 """The footstep MIQCQP of thesis 2.2.4 written in :mod:`contactmip.mip`.
 
-Plan indices j = 0, 1 are the current right and left feet (fixed); j = 2..N+1 are the free
-steps, feet alternating (even j right). Per free step k = j - 2: region binaries ``H[:, k]``
+Plan indices j = 0, 1 are the current feet (fixed; index 0 is ``problem.first``, right by
+default); j = 2..N+1 are the free steps, feet alternating (even j like index 0). Per free step k = j - 2: region binaries ``H[:, k]``
 (eq. 2.1), sin/cos sector binaries (eqs. 2.7-2.8), a trim binary ``t[k]`` (eq. 2.10) with
 ``sum_r H[r, k] + t[k] = 1`` (Drake ``footstepMISOCP_grb``: a trimmed step sits on a known
 pose and needs no region), two reachability cones (eqs. 2.5-2.6), yaw/height limits and
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from contactmip.mip import Model, Var, vstack
+from contactmip.mip import Constraint, Model, Var, vstack
 
 from .errors import FootstepProblemError
 from .problem import FootstepProblem
@@ -118,8 +118,8 @@ def step_bounds(problem: FootstepProblem, tight: bool) -> tuple[np.ndarray, np.n
     z within dz), intersected with the regions' union box; or the original's +-100 m box."""
     N, robot = problem.n_steps, problem.robot
     P = N + 2
-    s0 = np.stack([problem.start_right, problem.start_left])
-    y_lo, y_hi = yaw_range(problem.start_right[3])
+    s0 = np.stack([problem.start(problem.foot_of(0)), problem.start(problem.foot_of(1))])
+    y_lo, y_hi = yaw_range(s0[0, 3])
     lb = np.empty((P, 4))
     ub = np.empty((P, 4))
     lb[:2], ub[:2] = s0, s0
@@ -158,7 +158,7 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
     m = Model(problem.name, problem_class="footstep")
     lb, ub = step_bounds(problem, opts.tight_bounds)
     f = m.add_vars((P, 4), lb=lb, ub=ub, name="f")
-    yaw0 = problem.start_right[3]
+    yaw0 = problem.start(problem.foot_of(0))[3]
     trig = SectorTables.build(opts.sectors, yaw0)
     # c, s bounds: exact for the two current feet, the sector lines' range over the yaw bounds
     cs_lb, cs_ub = np.full((P, 2), -1.0), np.full((P, 2), 1.0)
@@ -191,17 +191,17 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
     free = f[2:]
     # eq. 2.1: H[r, k] => A_r [x y yaw]_j <= b_r  and  n_r . [x y z]_j = n_r . p_r
     xy_yaw = free[:, [0, 1, 3]]
+    parts = []
     for r, region in enumerate(problem.regions):
         ks = np.flatnonzero(H_ub[r] > 0)
         if not ks.size:
             continue
         mr = region.b.size
         A = sp.kron(sp.identity(ks.size), region.A, format="csr")
-        m.implies(Var(np.repeat(H.idx[r, ks], mr), "H"), A @ xy_yaw[ks] <= np.tile(region.b, ks.size),
-                  name=f"region{r}")
+        parts.append((np.repeat(H.idx[r, ks], mr), A @ xy_yaw[ks] <= np.tile(region.b, ks.size)))
         Nn = sp.kron(sp.identity(ks.size), region.normal[None, :], format="csr")
-        m.implies(H[r, ks], Nn @ free[ks, :3] == float(region.normal @ region.point),
-                  name=f"plane{r}")
+        parts.append((H.idx[r, ks], Nn @ free[ks, :3] == float(region.normal @ region.point)))
+    _implies_all(m, parts, "region")
 
     # eqs. 2.7-2.8: sector binaries => yaw in the segment and c, s on its tangent line
     sector_vars = {}
@@ -211,16 +211,17 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
         Z = m.add_vars((table.size, N), ub=adm.astype(float), kind="binary", name=name)
         m.exactly_one(Z, axis=0, name=f"{name}_one")
         sector_vars[name] = Z
+        parts = []
         for l in range(table.size):
             ks = np.flatnonzero(adm[l])
             if not ks.size:
                 continue
             yaw = free[ks, 3]
-            m.implies(Z[l, ks], yaw >= table.lo[l], name=f"{name}{l}.lo")
-            m.implies(Z[l, ks], yaw <= table.hi[l], name=f"{name}{l}.hi")
-            for col, tab in trig.lines[name]:
-                m.implies(Z[l, ks], cs[2:][ks, col] - tab.slope[l] * yaw == tab.icept[l],
-                          name=f"{name}{l}.line{col}")
+            z = Z.idx[l, ks]
+            parts += [(z, yaw >= table.lo[l]), (z, yaw <= table.hi[l])]
+            parts += [(z, cs[2:][ks, col] - tab.slope[l] * yaw == tab.icept[l])
+                      for col, tab in trig.lines[name]]
+        _implies_all(m, parts, f"sector_{name}")
     if opts.sectors == "separate":  # sin and cos sectors of one step are adjacent (aligned centres)
         S, C = sector_vars["sin"], sector_vars["cos"]
         L = S.shape[0]
@@ -271,28 +272,25 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
 
     # eqs. 2.5-2.6: reachability cones from the stance step j - 1, relaxed by a tight M when
     # both steps are trimmed (then they are the fixed start feet)
-    for k in range(N):
-        j = k + 2
-        stance = problem.foot_of(j - 1)
-        centres = robot.stance_circles(stance)
-        for i, (p, d) in enumerate(zip(centres, robot.radii)):
-            c, s = cs[j - 1, 0], cs[j - 1, 1]
-            vec = [f[j, 0] - f[j - 1, 0] - (p[0] * c - p[1] * s),
-                   f[j, 1] - f[j - 1, 1] - (p[0] * s + p[1] * c)]
-            M = _trim_cone_M(problem, j, p, d, trig) if relax[k] else 0.0
-            m.add_soc(d + M * t[k] if M > 0 else d, vstack(vec), name=f"reach{j}.{i}")
+    c_prev, s_prev = cs[1:-1, 0], cs[1:-1, 1]
+    dx, dy = f[2:, 0] - f[1:-1, 0], f[2:, 1] - f[1:-1, 1]
+    mirror = np.array([1.0 if problem.foot_of(k + 1) == "right" else -1.0 for k in range(N)])
+    for i, (p, d) in enumerate(zip(robot.circles, robot.radii)):
+        py = p[1] * mirror  # centre of circle i in each stance's frame (y mirrored for left)
+        ex = dx - p[0] * c_prev + py * s_prev
+        ey = dy - p[0] * s_prev - py * c_prev
+        for k in range(N):
+            M = _trim_cone_M(problem, k + 2, np.array([p[0], py[k]]), d, trig) if relax[k] else 0.0
+            m.add_soc(d + M * t[k] if M > 0 else d, vstack([ex[k], ey[k]]), name=f"reach{k + 2}.{i}")
 
     # cost: relative displacements, goal on the last two steps, w_trim per used step
     w_rel = np.tile(np.asarray(W.relative, float), (N, 1))
     w_rel[-1] = W.relative_final
-    if robot.relative_cost == "nominal":
-        rel = []
-        for k in range(N):
-            j = k + 2
-            ny = robot.nominal_step(problem.foot_of(j - 1))[1]
-            rel += [f[j, 0] - f[j - 1, 0] + ny * cs[j - 1, 1], f[j, 1] - f[j - 1, 1] - ny * cs[j - 1, 0],
-                    f[j, 2] - f[j - 1, 2], f[j, 3] - f[j - 1, 3]]
-        D_cost = vstack(rel)
+    if robot.relative_cost == "nominal":  # deviation from the nominal step R~ [0, +-w]
+        ny = robot.nominal_width * mirror
+        rel = [dx + ny * s_prev, dy - ny * c_prev, f[2:, 2] - f[1:-1, 2], f[2:, 3] - f[1:-1, 3]]
+        order = np.arange(4 * N).reshape(4, N).T.reshape(-1)  # to row-major (step, component)
+        D_cost = vstack(rel)[order]
     else:
         D_cost = D
     _cost_squares(m, D_cost, w_rel.reshape(-1))
@@ -309,6 +307,14 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
     return FootstepModel(m, problem, opts, f, cs, H, t, sector_vars, trig, yb, trimmable)
 
 
+def _implies_all(m: Model, parts, name: str) -> None:
+    """One ``implies`` for many (binary columns, constraint) pairs: z_i = 1 => row i."""
+    z = np.concatenate([np.broadcast_to(zi, (c.size,)) for zi, c in parts])
+    con = Constraint(vstack([c.expr for _, c in parts]), np.concatenate([c.lo for _, c in parts]),
+                     np.concatenate([c.hi for _, c in parts]))
+    m.implies(Var(z, name), con, name=name)
+
+
 def _cost_squares(m: Model, expr, w: np.ndarray) -> None:
     keep = np.flatnonzero(w > 0)
     if keep.size:
@@ -323,22 +329,30 @@ def _start_sector(table: Sectors, yaw: float, ub: np.ndarray) -> int:
 
 def _consecutive_sectors(m, problem, sector_vars, trig, t) -> None:
     """A step moves at most one sector from the previous one, in the direction its yaw limits
-    allow (footstepMISOCP); only written when the yaw step is narrower than every segment."""
+    allow (footstepMISOCP); only written when the yaw step is narrower than every segment.
+    Rows ``sum_{d in moves} Z[l + d, k] + t[k] - Z[l, k - 1] >= 0`` (relaxed on trimmed steps)."""
     robot, N = problem.robot, problem.n_steps
     for name, Z in sector_vars.items():
-        table = trig.segments[name]
-        L = table.size
-        rows = []
+        L = Z.shape[0]
+        rows, cols, vals, t_rows = [], [], [], []
+        r = 0
         for k in range(1, N):
             ylo, yhi = robot.yaw_limits(problem.foot_of(k + 2))
-            if max(abs(ylo), abs(yhi)) > table.min_width:
+            if max(abs(ylo), abs(yhi)) > trig.segments[name].min_width:
                 continue
             moves = [d for d in (-1, 0, 1) if (d < 0 and ylo < 0) or d == 0 or (d > 0 and yhi > 0)]
             for l in range(L):
                 nxt = [l + d for d in moves if 0 <= l + d < L]
-                rows.append((k, l, nxt))
-        for k, l, nxt in rows:
-            m.add(Z[nxt, k].sum() + t[k] - Z[l, k - 1] >= 0.0, f"{name}_step")
+                rows += [r] * (len(nxt) + 1)
+                cols += [n * N + k for n in nxt] + [l * N + k - 1]
+                vals += [1.0] * len(nxt) + [-1.0]
+                t_rows.append(k)
+                r += 1
+        if not r:
+            continue
+        A = sp.csr_array((vals, (rows, cols)), shape=(r, L * N))
+        T = sp.csr_array((np.ones(r), (np.arange(r), t_rows)), shape=(r, N))
+        m.add(A @ Z.flatten() + T @ t >= 0.0, f"{name}_step")
 
 
 def _trim_cone_M(problem: FootstepProblem, j: int, p: np.ndarray, d: float, trig) -> float:

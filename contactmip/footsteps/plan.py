@@ -75,7 +75,7 @@ class Plan:
                                    for c, rad in zip(r.circles, r.radii)],
                        "yaw_step": [float(v) for v in r.yaw_step],
                        "dz": [-float(r.dz[0]), float(r.dz[1])]},
-             "info": self.info}
+             "info": {k: v for k, v in self.info.items() if k != "x"}}
         if with_verify:
             d["verify"] = self.verify().to_dict()
         return d

@@ -9,7 +9,8 @@ A region is ``A [x y yaw]^T <= b`` (unit rows) plus a plane ``n . [x y z] = n . 
      "goal": [x, y, z, yaw],                       # centre pose; feet +-foot_offset to the side
      "robot": {...RobotParams fields...},          # optional, July-2014 defaults
      "weights": {...CostWeights fields...},        # optional
-     "n_steps": 12, "goal_tolerance": null}        # optional
+     "n_steps": 12, "goal_tolerance": null,        # optional
+     "first": "right"}                             # optional: foot of plan index 0
 """
 from __future__ import annotations
 
@@ -39,6 +40,21 @@ def _array(name, value, shape):
 def rotation(yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s], [s, c]])
+
+
+def polygon_vertices(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Vertices of {x : A x <= b} in 2-D by intersecting every pair of edges (small m)."""
+    i, k = np.triu_indices(A.shape[0], 1)
+    M = np.stack([A[i], A[k]], axis=1)
+    det = np.linalg.det(M)
+    ok = np.abs(det) > 1e-12
+    pts = np.linalg.solve(M[ok], np.stack([b[i[ok]], b[k[ok]]], axis=1)[..., None])[..., 0]
+    pts = pts[np.all(pts @ A.T <= b + 1e-9, axis=1)]
+    if not pts.size:
+        raise FootstepProblemError("region is empty or unbounded in (x, y)")
+    if np.any(np.all(A @ np.array([[1, -1, 0, 0], [0, 0, 1, -1]]) <= 1e-12, axis=0)):
+        raise FootstepProblemError("region is unbounded in x or y; bound it")
+    return pts
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,6 +114,11 @@ class Region:
         """[[x_lo, x_hi], [y_lo, y_hi], [yaw_lo, yaw_hi], [z_lo, z_hi]] by LP (yaw may be inf)."""
         out = np.empty((4, 2))
         n = self.normal
+        if np.abs(self.A[:, 2]).max() < 1e-12:  # yaw free: bound the 2-D polygon by its vertices
+            V = polygon_vertices(self.A[:, :2], self.b)
+            z = self.z_at(V[:, 0], V[:, 1])
+            return np.array([[V[:, 0].min(), V[:, 0].max()], [V[:, 1].min(), V[:, 1].max()],
+                             [-np.inf, np.inf], [z.min(), z.max()]])
         dz = -n[:2] / n[2]  # z = z0 + dz . (x, y)
         for i, cost in enumerate((np.array([1.0, 0, 0]), np.array([0, 1.0, 0]),
                                   np.array([0, 0, 1.0]), np.array([dz[0], dz[1], 0.0]))):
@@ -150,6 +171,7 @@ class FootstepProblem:
     n_steps: int = 12
     goal_tolerance: float | None = None
     name: str = "footsteps"
+    first: str = "right"  # foot of plan index 0 (and of every even index); the plan ends on the other
 
     def __post_init__(self):
         regions = tuple(self.regions)
@@ -160,6 +182,8 @@ class FootstepProblem:
             object.__setattr__(self, name, _array(name, getattr(self, name), (4,)))
         if int(self.n_steps) != self.n_steps or self.n_steps < 2:
             raise FootstepProblemError(f"n_steps must be an integer >= 2, got {self.n_steps}")
+        if self.first not in FEET:
+            raise FootstepProblemError(f"first must be 'right' or 'left', not {self.first!r}")
         if self.goal_tolerance is not None and not self.goal_tolerance > 0:
             raise FootstepProblemError("goal_tolerance must be positive (or None for a soft goal)")
         for foot in FEET:
@@ -180,10 +204,9 @@ class FootstepProblem:
                                                  else self.robot.foot_offset])
         return np.array([self.goal[0] + off[0], self.goal[1] + off[1], self.goal[2], self.goal[3]])
 
-    @staticmethod
-    def foot_of(j: int) -> str:
-        """Foot of plan index j: 0 is the current right foot, 1 the left, alternating."""
-        return FEET[j % 2]
+    def foot_of(self, j: int) -> str:
+        """Foot of plan index j: index 0 is the current ``first`` foot, 1 the other, alternating."""
+        return self.first if j % 2 == 0 else FEET[1 - FEET.index(self.first)]
 
     def with_(self, **changes) -> "FootstepProblem":
         return replace(self, **changes)
@@ -194,7 +217,8 @@ class FootstepProblem:
             return np.asarray(p) * np.array([1.0, -1.0, 1.0, -1.0])
         return replace(self, regions=tuple(r.mirrored() for r in self.regions),
                        start_right=m(self.start_left), start_left=m(self.start_right),
-                       goal=m(self.goal), name=self.name + "-mirrored")
+                       goal=m(self.goal), name=self.name + "-mirrored",
+                       first=FEET[1 - FEET.index(self.first)])
 
     # -- files ------------------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -202,7 +226,7 @@ class FootstepProblem:
                 "start": {"right": self.start_right.tolist(), "left": self.start_left.tolist()},
                 "goal": self.goal.tolist(), "robot": self.robot.to_dict(),
                 "weights": self.weights.to_dict(), "n_steps": int(self.n_steps),
-                "goal_tolerance": self.goal_tolerance}
+                "goal_tolerance": self.goal_tolerance, "first": self.first}
 
     @classmethod
     def from_dict(cls, d: dict, **overrides) -> "FootstepProblem":
@@ -217,7 +241,7 @@ class FootstepProblem:
                   robot=RobotParams.from_dict(d.get("robot") or {}),
                   weights=CostWeights.from_dict(d.get("weights") or {}),
                   n_steps=int(d.get("n_steps", 12)), goal_tolerance=d.get("goal_tolerance"),
-                  name=str(d.get("name", "scene")))
+                  name=str(d.get("name", "scene")), first=str(d.get("first", "right")))
         kw.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**kw)
 

@@ -106,7 +106,7 @@ def approx_cos_sin(yaw: float, yaw0: float = 0.0) -> list[tuple[float, float]]:
     return [(float(c), float(s)) for c in cs for s in ss]
 
 
-def _disc_intersection_boundary(centres: np.ndarray, radii: np.ndarray, n: int) -> np.ndarray:
+def disc_intersection_boundary(centres: np.ndarray, radii: np.ndarray, n: int) -> np.ndarray:
     """Points on the boundary of the intersection of discs (dense arcs plus pairwise corners)."""
     ang = np.linspace(0, 2 * np.pi, n, endpoint=False)
     unit = np.stack([np.cos(ang), np.sin(ang)], axis=1)
@@ -163,7 +163,7 @@ def check_reachability_approximation(robot: RobotParams, n_yaw: int = 721, n_arc
         exact_centres = P @ exact.T
         for c, s in approx_cos_sin(yaw, yaw0):
             R = np.array([[c, -s], [s, c]])
-            B = _disc_intersection_boundary(P @ R.T, radii, n_arc)
+            B = disc_intersection_boundary(P @ R.T, radii, n_arc)
             if not B.size:
                 continue
             excess = np.max(np.linalg.norm(B[:, None, :] - exact_centres[None], axis=2) - radii)

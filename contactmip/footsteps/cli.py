@@ -1,0 +1,77 @@
+"""`contactmip footsteps`: plan on a built-in scene or a user's JSON scene; write plan.json and
+a Fig. 2-2-style PNG."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+SCENES = ("random", "pedestal", "gap", "cinderblocks")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("footsteps", help="mixed-integer footstep planning (thesis ch. 2)")
+    p.add_argument("--scene", default="random",
+                   help=f"one of {', '.join(SCENES)}, or a scene FILE.json (format: "
+                        "contactmip.footsteps.problem)")
+    p.add_argument("--seed", type=int, default=0, help="random scene seed")
+    p.add_argument("--steps", type=int, default=None, help="free steps N (scene default otherwise)")
+    p.add_argument("--pedestal", choices=["low", "high", "climb"], default="low",
+                   help="pedestal scene variant (Fig. 2-6)")
+    p.add_argument("--variant", choices=["july2014", "nov2014"], default=None,
+                   help="robot parameters (default: the scene's, July 2014)")
+    p.add_argument("--backend", default="default", help="scip (default) or gurobi")
+    p.add_argument("--gap", type=float, default=1e-3, help="relative gap to prove (default 0.1%%)")
+    p.add_argument("--time-limit", type=float, default=60.0, help="seconds")
+    p.add_argument("--out", default="out/footsteps", help="output directory")
+    p.add_argument("--save-scene", metavar="FILE.json", help="also write the scene as JSON")
+    p.add_argument("--no-plot", action="store_true")
+    p.set_defaults(func=run)
+
+
+def load_scene(args):
+    import numpy as np
+
+    from . import scenes
+    from .problem import FootstepProblem
+    from .robot import RobotParams
+
+    overrides = {"n_steps": args.steps}
+    if args.variant:
+        overrides["robot"] = getattr(RobotParams, args.variant)()
+    if args.scene == "random":
+        pb = scenes.random_stepping_stones(np.random.default_rng(args.seed))
+    elif args.scene == "pedestal":
+        pb = scenes.pedestal(args.pedestal)
+    elif args.scene == "gap":
+        pb = scenes.narrow_gap()
+    elif args.scene == "cinderblocks":
+        pb = scenes.cinderblocks()
+    else:
+        return FootstepProblem.load(args.scene, **overrides)
+    return pb.with_(**{k: v for k, v in overrides.items() if v is not None})
+
+
+def run(args) -> int:
+    from .errors import FootstepInfeasible, FootstepProblemError, FootstepSolveError
+    from .planner import plan_footsteps
+
+    out = Path(args.out)
+    try:
+        problem = load_scene(args)
+        out.mkdir(parents=True, exist_ok=True)
+        if args.save_scene:
+            problem.save(args.save_scene)
+        plan = plan_footsteps(problem, args.backend, gap=args.gap, time_limit=args.time_limit)
+    except (FootstepProblemError, FootstepInfeasible, FootstepSolveError, OSError) as err:
+        print(f"footsteps: {type(err).__name__}: {err}", file=sys.stderr)
+        return 2
+    d = plan.to_dict()
+    (out / "plan.json").write_text(json.dumps(d, indent=1))
+    if not args.no_plot:
+        from contactmip.viz.footsteps import plot_plan
+        plot_plan(plan, out / "plan.png")
+    print(json.dumps({"scene": problem.name, "status": plan.status, "objective": d["objective"],
+                      "bound": d["bound"], "gap": d["gap"], "time": round(plan.time, 3),
+                      "moves": plan.n_moves, "verify": d["verify"]["ok"], "out": str(out)}))
+    return 0 if d["verify"]["ok"] else 1
