@@ -1,0 +1,96 @@
+"""With the piece-to-polytope assignment fixed the problem is convex: one SDP with SOS Gram
+matrices as PSD cones (thesis 3.2.5), solved with Clarabel.
+
+Used for the degree-5 min-snap re-solve (``smooth``), to polish a mixed-integer incumbent, and as
+the independent reference in tests (each assignment of a tiny world solved on its own).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+import time
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from .sos import sos_structure, triangle_pairs
+from .space import TrajectorySpace
+from .trajectory import BoundaryConditions, PiecewisePolynomial
+
+SQRT2 = float(np.sqrt(2.0))
+
+
+@dataclass
+class ConvexSolution:
+    status: str            # optimal | infeasible | error
+    trajectory: PiecewisePolynomial | None
+    objective: float
+    time: float
+    message: str = ""
+
+
+def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, continuity: int,
+                cost_order: int, cost_weight: float = 0.01, coefficient_bound: float = 100.0,
+                multiplier_bound: float = 100.0) -> ConvexSolution:
+    """min cost s.t. eq. 3.21 and, for every (j, A, b) in ``constraints``, A P_j(t) <= b for all
+    t in [0, 1] (eqs. 3.5, 3.10-3.11 with PSD Gram matrices). Bounds as in the mixed-integer
+    model: |coefficients| <= coefficient_bound, Gram entries within multiplier_bound."""
+    t0 = time.perf_counter()
+    d = space.basis.degree
+    st = sos_structure(d, SQRT2)          # Gram entries in Clarabel's svec scaling
+    groups = [(int(j), np.asarray(A, float), np.asarray(b, float)) for j, A, b in constraints]
+    K = sum(A.shape[0] for _, A, _ in groups)
+    n_s = K * st.n_entries
+    n = space.nvar + n_s
+
+    E, e_rhs = space.equality_rows(bc, continuity)
+    id_rows, id_rhs, offset = [], [], 0
+    for j, A, b in groups:
+        M, c = space.face_rows([j], A, b)
+        k = A.shape[0]
+        L = sp.kron(sp.identity(k), sp.csr_array(st.L))
+        S = sp.csr_array((np.ones(k * st.n_entries), (np.arange(k * st.n_entries),
+                          space.nvar + offset + np.arange(k * st.n_entries))), shape=(k * st.n_entries, n))
+        Mx = sp.hstack([M, sp.csr_array((M.shape[0], n_s))])
+        id_rows.append(Mx - L @ S)
+        id_rhs.append(-c)
+        offset += k * st.n_entries
+    zero_A = sp.vstack([sp.hstack([sp.csr_array(E), sp.csr_array((E.shape[0], n_s))])] + id_rows)
+    zero_b = np.concatenate([e_rhs] + id_rhs)
+
+    eye = sp.identity(n, format="csr")
+    diag = np.tile(st.diagonal, K)
+    s_ub = np.where(diag, multiplier_bound, SQRT2 * multiplier_bound)
+    ub = np.concatenate([np.full(space.nvar, coefficient_bound), s_ub])
+    nn_A = sp.vstack([eye, -eye[:space.nvar], -eye[space.nvar:][~diag]])
+    nn_b = np.concatenate([ub, np.full(space.nvar, coefficient_bound), s_ub[~diag]])
+
+    blocks_A, blocks_b = [zero_A, nn_A], [zero_b, nn_b]
+    cones = [clarabel.ZeroConeT(zero_A.shape[0]), clarabel.NonnegativeConeT(nn_A.shape[0])]
+    col = space.nvar
+    for _ in range(K):
+        for size in st.sizes:
+            m = len(triangle_pairs(size))
+            blocks_A.append(-eye[col:col + m])
+            blocks_b.append(np.zeros(m))
+            cones.append(clarabel.NonnegativeConeT(1) if size == 1 else clarabel.PSDTriangleConeT(size))
+            col += m
+    A = sp.csc_matrix(sp.vstack(blocks_A))
+    b = np.concatenate(blocks_b)
+    Q = space.cost_matrix(cost_order, cost_weight)
+    P = sp.block_diag([sp.csr_array(2.0 * Q), sp.csr_array((n_s, n_s))])
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
+    settings.tol_feas = 1e-10
+    solver = clarabel.DefaultSolver(sp.csc_matrix(sp.triu(P)), np.zeros(n), A, b, cones, settings)
+    sol = solver.solve()
+    status = str(sol.status)
+    elapsed = time.perf_counter() - t0
+    if status in ("Solved", "AlmostSolved"):
+        x = np.asarray(sol.x)
+        traj = space.trajectory(x)
+        return ConvexSolution("optimal", traj, float(x[:space.nvar] @ Q @ x[:space.nvar]), elapsed, status)
+    if "PrimalInfeasible" in status:
+        return ConvexSolution("infeasible", None, np.inf, elapsed, status)
+    return ConvexSolution("error", None, np.nan, elapsed, status)

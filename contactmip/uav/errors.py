@@ -1,0 +1,17 @@
+"""Typed errors of the UAV planner: each names what is wrong."""
+
+
+class UAVError(ValueError):
+    """Malformed planner input (shapes, degrees, bases, options)."""
+
+
+class StartOutsideRegionsError(UAVError):
+    """The start (or goal) position lies in no safe region (after the robot radius is taken)."""
+
+
+class DisconnectedRegionsError(UAVError):
+    """No chain of overlapping regions joins the start to the goal within the number of pieces."""
+
+
+class InfeasiblePlanError(RuntimeError):
+    """The solver proved that no trajectory satisfies the constraints, or found none in time."""

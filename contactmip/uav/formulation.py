@@ -1,0 +1,265 @@
+"""The mixed-integer trajectory problem over convex safe regions (thesis 3.2.2-3.2.6,
+eqs. 3.20-3.24): binaries H[r, j] assign piece j to region r; H[r, j] => P_j(t) in G_r for all
+t in [0, 1] through SOS conditions; sum_r H[r, j] = 1; squared-derivative cost.
+"""
+from __future__ import annotations
+
+from collections import deque
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..geometry import EmptyPolytopeError, Polytope
+from ..mip import Model, Var, solve
+from .basis import Basis
+from .convex import solve_fixed
+from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
+from .sos import add_nonnegative
+from .space import TrajectorySpace, default_continuity, default_cost_order
+from .trajectory import BoundaryConditions, UAVResult
+
+
+# SCIP settings measured best on these problems (bench/uav): its primal heuristics cost far more
+# than they find here, and a light separation suffices.
+SCIP_UAV = {"heuristics": "off", "heuristics_with_incumbent": "off", "separating": "fast"}
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    """Defaults of Drake's MISOSTrajectoryProblem (reference-facts section 3).
+
+    degree: 1 (MIQP, eq. 3.12) or 3 (MISOCP, eqs. 3.15-3.17; the original default); 2 also works.
+    pieces: number of polynomial pieces (original 6).
+    basis: "legendre" (shifted Legendre on [0, 1], original) or "monomial".
+    duration: seconds per piece when scaled afterwards (original dt = 0.5), or one per piece.
+    coefficient_bound, multiplier_bound: |coefficients| and |SOS Gram entries| <= 100 (original),
+        which is what gives every big-M a finite value.
+    radius: robot radius, subtracted from every (unit-row) b of every region.
+    cost_weight: 0.01 (original) times sum_j int_0^1 ||P_j^(cost_order)||^2 dt.
+    cost_order, continuity: None = velocity / jerk / snap for degree 1 / 3 / >= 4, and continuity
+        of position, velocity, acceleration as far as the degree allows.
+    gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
+        settings default to SCIP_UAV (pass {} for the back-end's generic preset).
+    disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
+        see ``build``.
+    warm_start_tries: start the solver from the cheapest of this many splits of the pieces
+        over the shortest chain of overlapping regions (one convex solve each; our addition).
+        Default 0: with SCIP it did not shorten the proof on our scenes (bench/uav).
+    polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
+        the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
+    """
+    degree: int = 3
+    pieces: int = 6
+    basis: str = "legendre"
+    duration: float | tuple = 0.5
+    coefficient_bound: float = 100.0
+    multiplier_bound: float = 100.0
+    radius: float = 0.0
+    cost_weight: float = 0.01
+    cost_order: int | None = None
+    continuity: int | None = None
+    gap: float = 0.01
+    time_limit: float | None = None
+    backend: str = "scip"
+    settings: dict = field(default_factory=lambda: dict(SCIP_UAV))
+    disjunction: str = "bigm"
+    warm_start_tries: int = 0
+    polish: bool = True
+
+    def space(self, dim: int) -> TrajectorySpace:
+        return TrajectorySpace(Basis(self.basis, self.degree), self.pieces, dim, self.duration)
+
+    @property
+    def order(self) -> int:
+        return default_cost_order(self.degree) if self.cost_order is None else self.cost_order
+
+    @property
+    def smoothness(self) -> int:
+        return default_continuity(self.degree) if self.continuity is None else self.continuity
+
+
+def shrink(regions, radius: float) -> list[Polytope]:
+    """Regions with the robot radius subtracted from b (rows are unit: an inward offset)."""
+    out = []
+    for i, P in enumerate(regions):
+        if not isinstance(P, Polytope):
+            raise UAVError(f"region {i} must be a geometry.Polytope, got {type(P).__name__}")
+        out.append(Polytope(P.A, P.b - radius))
+    return out
+
+
+def overlap_graph(regions: list[Polytope]) -> np.ndarray:
+    """(R, R) bool: regions r and s share a point (their intersection is non-empty)."""
+    R = len(regions)
+    adj = np.eye(R, dtype=bool)
+    for r in range(R):
+        for s in range(r + 1, R):
+            try:
+                regions[r].intersection(regions[s]).chebyshev_ball
+                adj[r, s] = adj[s, r] = True
+            except EmptyPolytopeError:
+                pass
+    return adj
+
+
+def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int) -> list[int]:
+    """Shortest chain of overlapping regions from one holding the start to one holding the goal.
+
+    ``time`` of the result is the whole call: warm start, model build, solve and polish.
+    Raises StartOutsideRegionsError / DisconnectedRegionsError with what is wrong: consecutive
+    pieces meet at a point, so each step of the chain must be an overlap, and N pieces reach at
+    most N regions.
+    """
+    if not regions:
+        raise StartOutsideRegionsError("no safe regions were given")
+    dims = {P.dim for P in regions}
+    if dims != {bc.dim}:
+        raise UAVError(f"regions are {sorted(dims)}-D, start and goal {bc.dim}-D")
+    starts = [r for r, P in enumerate(regions) if P.contains(bc.start)]
+    goals = {r for r, P in enumerate(regions) if P.contains(bc.goal)}
+    if not starts:
+        raise StartOutsideRegionsError(f"start {bc.start.tolist()} lies in none of the "
+                                       f"{len(regions)} regions (after the robot radius)")
+    if not goals:
+        raise StartOutsideRegionsError(f"goal {bc.goal.tolist()} lies in none of the "
+                                       f"{len(regions)} regions (after the robot radius)")
+    adj = overlap_graph(regions)
+    prev = {r: -1 for r in starts}
+    queue = deque(starts)
+    while queue:
+        r = queue.popleft()
+        if r in goals:
+            chain = [r]
+            while prev[chain[-1]] >= 0:
+                chain.append(prev[chain[-1]])
+            chain = chain[::-1]
+            if len(chain) > n_pieces:
+                raise DisconnectedRegionsError(
+                    f"the shortest chain of overlapping regions from start to goal, "
+                    f"{chain}, needs {len(chain)} pieces; only {n_pieces} are planned")
+            return chain
+        for s in np.flatnonzero(adj[r]):
+            if int(s) not in prev:
+                prev[int(s)] = r
+                queue.append(int(s))
+    raise DisconnectedRegionsError(f"no chain of overlapping regions joins the start (in "
+                                   f"regions {starts}) to the goal (in {sorted(goals)})")
+
+
+def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
+    """Up to ``limit`` ways to assign N pieces to a chain of L <= N regions in order (each region
+    at least one piece), the most even first."""
+    L = len(chain)
+    cuts = sorted(itertools.combinations(range(1, n_pieces), L - 1),
+                  key=lambda c: np.ptp(np.diff((0,) + c + (n_pieces,))))[:limit]
+    return [np.repeat(chain, np.diff((0,) + c + (n_pieces,))) for c in cuts]
+
+
+def initial_assignment(space, bc, regions, chain, options) -> np.ndarray | None:
+    """Cheapest feasible split of the shortest region chain (convex solves): a warm start."""
+    best, best_cost = None, np.inf
+    for a in splits(chain, options.pieces, options.warm_start_tries):
+        sol = polish(space, bc, regions, a, options)
+        if sol.status == "optimal" and sol.objective < best_cost:
+            best, best_cost = a, sol.objective
+    return best
+
+
+def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions):
+    """The model of eqs. 3.20-3.24; returns (model, coefficients C, assignment H, space).
+
+    ``options.disjunction == "bigm"``: H[r, j] => SOS identity of piece j in region r, as big-M
+    rows (thesis 3.2.2). ``"hull"``: piece j is split into copies C = sum_r C_r with
+    |C_r| <= bound H[r, j] and the homogenised identity b H[r, j] - A P_{j,r}(t) = SOS for every
+    r: the convex-hull (perspective) form of the same disjunction, no big-M (our addition; on
+    these scenes its relaxation is barely tighter and SCIP is slower with it).
+    """
+    space = options.space(bc.dim)
+    R, N, d = len(regions), options.pieces, options.degree
+    m = Model("uav-regions", problem_class="uav")
+    B = options.coefficient_bound
+    C = m.add_vars(space.nvar, lb=-B, ub=B, name="C")
+    H = m.add_vars((R, N), kind="binary", name="H")
+    E, rhs = space.equality_rows(bc, options.smoothness)
+    m.add(E @ C == rhs, "boundary")
+    m.exactly_one(H, axis=0, name="one_region")
+    if options.disjunction == "bigm":
+        rows, consts, z = [], [], []
+        for r, P in enumerate(regions):
+            M, c = space.face_rows(np.arange(N), P.A, P.b)
+            rows.append(M)
+            consts.append(c)
+            z.append(np.repeat(H.idx[r], P.n_faces))       # polynomials ordered (piece, face)
+        Q = sp.vstack(rows, format="csr") @ C + np.concatenate(consts)
+        add_nonnegative(m, Q, d, Var(np.concatenate(z)), options.multiplier_bound, "in_region")
+    elif options.disjunction == "hull":
+        Cr = m.add_vars((R, space.nvar), lb=-B, ub=B, name="C_region")
+        m.add(C - Cr.sum(axis=0) == 0.0, "split")
+        spread_H = sp.kron(sp.identity(N), np.ones((space.block, 1)))   # H[r, j] per entry
+        for r, P in enumerate(regions):
+            m.add(Cr[r] - B * (spread_H @ H[r]) <= 0.0, "copy_bound")
+            m.add(Cr[r] + B * (spread_H @ H[r]) >= 0.0, "copy_bound")
+            M, c = space.face_rows(np.arange(N), P.A, P.b)
+            Hb = sp.csr_array((c, (np.arange(c.size), np.repeat(np.arange(N), c.size // N))),
+                              shape=(c.size, N))                   # b_l H[r, j] at power 0
+            add_nonnegative(m, M @ Cr[r] + Hb @ H[r], d, None, options.multiplier_bound,
+                            f"in_region{r}")
+    else:
+        raise UAVError(f"disjunction must be 'bigm' or 'hull', not {options.disjunction!r}")
+    m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
+    return m, C, H, space
+
+
+def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = PlannerOptions()) -> UAVResult:
+    """Solve eqs. 3.20-3.24 for the given safe regions (Polytopes, e.g. from IRIS).
+
+    ``time`` of the result is the whole call: warm start, model build, solve and polish.
+    Raises StartOutsideRegionsError / DisconnectedRegionsError before solving when no plan can
+    exist, InfeasiblePlanError when the solver proves there is none.
+    """
+    t0 = time.perf_counter()
+    used = shrink(regions, options.radius)
+    chain = region_chain(used, boundary, options.pieces)
+    m, C, H, space = build(used, boundary, options)
+    ws = None
+    a0 = initial_assignment(space, boundary, used, chain, options) if options.warm_start_tries else None
+    if a0 is not None:
+        H0 = np.zeros((len(used), options.pieces))
+        H0[a0, np.arange(options.pieces)] = 1.0
+        ws = {H: H0}
+    res = solve(m, options.backend, time_limit=options.time_limit, gap=options.gap,
+                warm_start=ws, settings=options.settings)
+    if res.status == "infeasible":
+        raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
+                                  f"pieces through these {len(used)} regions: {res.message}")
+    info = {"backend": res.backend, "warm_start": res.warm_start, "check": None,
+            "solve_time": res.time,
+            "settings": {k: v for k, v in res.settings.items() if k != "params"}}
+    if not res.has_solution:
+        return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
+                         res.status, np.inf, res.bound, time.perf_counter() - t0, res.nodes,
+                         res.message, solver=info)
+    info["check"] = res.check(1e-5)["ok"]
+    info["incumbent_objective"] = res.objective
+    assignment = np.argmax(np.round(res.value(H)), axis=0)
+    traj, objective = space.trajectory(res.value(C)), res.objective
+    if options.polish:
+        sol = polish(space, boundary, used, assignment, options)
+        if sol.status == "optimal" and sol.objective <= objective * (1 + 1e-6) + 1e-9:
+            traj, objective = sol.trajectory, sol.objective
+            info["polished"] = True
+    return UAVResult(traj, assignment, used, boundary, options.smoothness, res.status,
+                     objective, min(res.bound, objective), time.perf_counter() - t0, res.nodes,
+                     res.message, solver=info)
+
+
+def polish(space, boundary, regions, assignment, options):
+    """The convex program of one assignment (Clarabel); see convex.solve_fixed."""
+    cons = [(j, regions[r].A, regions[r].b) for j, r in enumerate(assignment)]
+    return solve_fixed(space, boundary, cons, options.smoothness, options.order,
+                       options.cost_weight, options.coefficient_bound, options.multiplier_bound)
+
+

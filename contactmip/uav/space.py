@@ -1,0 +1,83 @@
+"""The linear maps of a piecewise polynomial's coefficients: boundary and continuity rows
+(eq. 3.21), face polynomials b - a' P_j(t) (eq. 3.9) and the derivative cost (eqs. 3.18-3.19).
+
+Coefficients are flattened (piece j, basis index k, coordinate) into one vector of length
+N (d+1) n; every builder (mixed-integer or convex) reads the same maps.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from .basis import Basis, derivative_gram, derivative_row
+from .errors import UAVError
+from .trajectory import BoundaryConditions, PiecewisePolynomial
+
+
+class TrajectorySpace:
+    """N pieces of a basis in n dimensions with the given piece durations (seconds)."""
+
+    def __init__(self, basis: Basis, n_pieces: int, dim: int, durations):
+        if n_pieces < 1:
+            raise UAVError(f"need at least one piece, got {n_pieces}")
+        self.basis, self.N, self.n = basis, int(n_pieces), int(dim)
+        self.durations = np.broadcast_to(np.asarray(durations, dtype=float), (self.N,)).copy()
+        if (self.durations <= 0).any() or not np.isfinite(self.durations).all():
+            raise UAVError("piece durations must be finite and positive")
+        self.block = basis.size * self.n
+        self.nvar = self.N * self.block
+
+    def value_rows(self, j: int, t: float, order: int) -> np.ndarray:
+        """(n, nvar): rows giving the physical order-th derivative of piece j at its time t."""
+        w = self.basis.T @ derivative_row(self.basis.degree, t, order)   # weight per basis fn
+        R = np.zeros((self.n, self.nvar))
+        R[:, j * self.block:(j + 1) * self.block] = np.kron(w, np.eye(self.n))
+        return R / self.durations[j] ** order
+
+    def equality_rows(self, bc: BoundaryConditions, continuity: int) -> tuple[np.ndarray, np.ndarray]:
+        """Start/goal derivatives 0..min(continuity, 2) and continuity of 0..continuity."""
+        if bc.dim != self.n:
+            raise UAVError(f"boundary conditions are {bc.dim}-D, the trajectory {self.n}-D")
+        rows, rhs = [], []
+        for s in range(min(continuity, 2) + 1):
+            rows += [self.value_rows(0, 0.0, s), self.value_rows(self.N - 1, 1.0, s)]
+            rhs += [bc.start_derivatives()[s], bc.goal_derivatives()[s]]
+        for s in range(continuity + 1):
+            for j in range(self.N - 1):
+                rows.append(self.value_rows(j, 1.0, s) - self.value_rows(j + 1, 0.0, s))
+                rhs.append(np.zeros(self.n))
+        return np.vstack(rows), np.concatenate(rhs)
+
+    def face_rows(self, pieces, A: np.ndarray, b: np.ndarray) -> tuple[sp.csr_array, np.ndarray]:
+        """Power coefficients of q_{j,l}(t) = b_l - a_l' P_j(t) for j in ``pieces`` and every
+        face l (eq. 3.9), ordered (piece, face, power): returns (M, c) with q = M x + c."""
+        pieces = np.atleast_1d(np.asarray(pieces, dtype=int))
+        d1, m = self.basis.size, A.shape[0]
+        block = -np.einsum("ln,ki->likn", A, self.basis.T).reshape(m * d1, self.block)
+        sel = sp.csr_array((np.ones(pieces.size), (np.arange(pieces.size), pieces)),
+                           shape=(pieces.size, self.N))
+        M = sp.csr_array(sp.kron(sel, sp.csr_array(block)))
+        c = np.zeros((pieces.size, m, d1))
+        c[:, :, 0] = b
+        return M, c.reshape(-1)
+
+    def cost_matrix(self, order: int, weight: float) -> np.ndarray:
+        """Q with x' Q x = weight * sum_j int_0^1 ||P_j^(order)(t)||^2 dt (normalised time, as
+        the original; eqs. 3.18, 3.19)."""
+        T = self.basis.T
+        G = T @ derivative_gram(self.basis.degree, order) @ T.T
+        return weight * np.kron(np.eye(self.N), np.kron(G, np.eye(self.n)))
+
+    def trajectory(self, x: np.ndarray) -> PiecewisePolynomial:
+        C = np.asarray(x[:self.nvar], dtype=float).reshape(self.N, self.basis.size, self.n)
+        return PiecewisePolynomial(self.basis, C, self.durations)
+
+
+def default_cost_order(degree: int) -> int:
+    """Velocity for degree 1 (Fig. 3-4 f), jerk for degree 3 (eq. 3.19), snap for >= 4 (3.18)."""
+    return min(degree, 4)
+
+
+def default_continuity(degree: int) -> int:
+    """Position, velocity and acceleration (eq. 3.21), as far as the degree allows."""
+    return min(degree - 1, 2)

@@ -1,0 +1,261 @@
+"""Piecewise polynomial trajectories, the planner's result, and its exact verification
+(thesis 3.1.2: safe for all time, not at samples).
+
+Each piece j lives on t in [0, 1] and is executed over ``durations[j]`` seconds, so physical
+derivatives are d^s x / dtau^s = P_j^(s)(t) / dt_j^s (thesis 3.2.2, last paragraph).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+
+from ..geometry import Polytope
+from .basis import Basis, power_derivative, power_eval
+from .errors import UAVError
+
+
+@dataclass
+class BoundaryConditions:
+    """Start and goal position, velocity and acceleration (physical units; eq. 3.21)."""
+
+    start: np.ndarray
+    goal: np.ndarray
+    start_velocity: np.ndarray | None = None
+    start_acceleration: np.ndarray | None = None
+    goal_velocity: np.ndarray | None = None
+    goal_acceleration: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.start = np.asarray(self.start, dtype=float).reshape(-1)
+        self.goal = np.asarray(self.goal, dtype=float).reshape(-1)
+        n = self.start.size
+        if self.goal.size != n or n not in (1, 2, 3):
+            raise UAVError(f"start has {n} coordinates and goal {self.goal.size}; both must be "
+                           f"1-, 2- or 3-D and agree")
+        for name in ("start_velocity", "start_acceleration", "goal_velocity", "goal_acceleration"):
+            v = getattr(self, name)
+            v = np.zeros(n) if v is None else np.asarray(v, dtype=float).reshape(-1)
+            if v.size != n or not np.isfinite(v).all():
+                raise UAVError(f"{name} must be {n} finite numbers")
+            setattr(self, name, v)
+        if not (np.isfinite(self.start).all() and np.isfinite(self.goal).all()):
+            raise UAVError("start and goal must be finite")
+
+    @property
+    def dim(self) -> int:
+        return self.start.size
+
+    def start_derivatives(self) -> list[np.ndarray]:
+        return [self.start, self.start_velocity, self.start_acceleration]
+
+    def goal_derivatives(self) -> list[np.ndarray]:
+        return [self.goal, self.goal_velocity, self.goal_acceleration]
+
+
+@dataclass
+class PiecewisePolynomial:
+    """Pieces with basis coefficients (N, d+1, n) on t in [0, 1], each lasting durations[j] s."""
+
+    basis: Basis
+    coefficients: np.ndarray
+    durations: np.ndarray
+
+    def __post_init__(self):
+        self.coefficients = np.asarray(self.coefficients, dtype=float)
+        self.durations = np.broadcast_to(np.asarray(self.durations, dtype=float),
+                                         (self.coefficients.shape[0],)).copy()
+        if self.coefficients.ndim != 3 or self.coefficients.shape[1] != self.basis.size:
+            raise UAVError(f"coefficients must be (pieces, {self.basis.size}, dim), got "
+                           f"{self.coefficients.shape}")
+        if (self.durations <= 0).any():
+            raise UAVError("piece durations must be positive")
+
+    @property
+    def n_pieces(self) -> int:
+        return self.coefficients.shape[0]
+
+    @property
+    def dim(self) -> int:
+        return self.coefficients.shape[2]
+
+    @property
+    def degree(self) -> int:
+        return self.basis.degree
+
+    @property
+    def power(self) -> np.ndarray:
+        """Power coefficients (N, d+1, n) in the normalised time t of each piece."""
+        return self.basis.to_power(self.coefficients)
+
+    @property
+    def breaks(self) -> np.ndarray:
+        return np.concatenate([[0.0], np.cumsum(self.durations)])
+
+    @property
+    def duration(self) -> float:
+        return float(self.durations.sum())
+
+    def __call__(self, tau, derivative: int = 0) -> np.ndarray:
+        """Values (len(tau), n) of the derivative-th physical time derivative at times tau."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        br = self.breaks
+        j = np.clip(np.searchsorted(br, tau, side="right") - 1, 0, self.n_pieces - 1)
+        t = (tau - br[j]) / self.durations[j]
+        p = power_derivative(self.power, derivative)        # (N, d+1, n)
+        V = np.vander(t, self.degree + 1, increasing=True)   # (T, d+1)
+        return np.einsum("ti,tin->tn", V, p[j]) / self.durations[j, None] ** derivative
+
+    def end_derivatives(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """(N, n) physical derivative of each piece at its start and at its end."""
+        p = power_derivative(self.power, order)
+        scale = self.durations[:, None] ** order
+        return p[:, 0, :] / scale, p.sum(axis=1) / scale
+
+    def sample(self, per_piece: int = 50) -> tuple[np.ndarray, np.ndarray]:
+        tau = np.concatenate([b + np.linspace(0, d, per_piece, endpoint=False)
+                              for b, d in zip(self.breaks[:-1], self.durations)] + [[self.duration]])
+        return tau, self(tau)
+
+
+def face_maxima(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """max over t in [0, 1] of a_l' P(t) - b_l for one piece (power coefficients p (d+1, n)),
+    exactly: at the endpoints and the real roots of the derivative in [0, 1]."""
+    f = p @ A.T                      # (d+1, m): power coefficients of a_l' P(t)
+    f[0] -= b
+    out = np.empty(A.shape[0])
+    for l in range(A.shape[0]):
+        c = f[:, l]
+        cand = [0.0, 1.0]
+        dc = npoly.polyder(c)
+        if np.any(dc != 0):
+            scale = np.abs(dc).max()
+            dc = np.where(np.abs(dc) <= 1e-14 * scale, 0.0, dc)
+            r = npoly.polyroots(np.trim_zeros(dc, "b")) if np.trim_zeros(dc, "b").size > 1 else []
+            r = np.asarray(r)
+            real = r[np.abs(np.imag(r)) <= 1e-9 * np.maximum(1.0, np.abs(r))].real
+            cand += real[(real > 0.0) & (real < 1.0)].tolist()
+        out[l] = npoly.polyval(np.asarray(cand), c).max()
+    return out
+
+
+@dataclass
+class VerifyReport:
+    """Exact re-check of a trajectory (thesis 3.1.2): worst face violation over all t of every
+    piece, continuity and boundary residuals, and whether all are within ``tol``."""
+
+    ok: bool
+    worst_violation: float
+    piece_violation: np.ndarray
+    continuity: float
+    boundary: float
+    tol: float
+    where: str = ""
+
+    def to_dict(self) -> dict:
+        return {"ok": self.ok, "worst_violation": self.worst_violation,
+                "piece_violation": self.piece_violation.tolist(), "continuity": self.continuity,
+                "boundary": self.boundary, "tol": self.tol, "where": self.where}
+
+
+def continuity_residuals(traj: PiecewisePolynomial, orders: int) -> float:
+    """Worst jump of the physical derivatives 0..orders between consecutive pieces."""
+    worst = 0.0
+    for s in range(orders + 1):
+        start, end = traj.end_derivatives(s)
+        if traj.n_pieces > 1:
+            worst = max(worst, float(np.abs(end[:-1] - start[1:]).max()))
+    return worst
+
+
+def boundary_residuals(traj: PiecewisePolynomial, bc: BoundaryConditions, orders: int) -> float:
+    worst = 0.0
+    for s in range(orders + 1):
+        start, end = traj.end_derivatives(s)
+        worst = max(worst, float(np.abs(start[0] - bc.start_derivatives()[s]).max()),
+                    float(np.abs(end[-1] - bc.goal_derivatives()[s]).max()))
+    return worst
+
+
+@dataclass
+class UAVResult:
+    """A planned trajectory with its region sequence and the solver's account.
+
+    ``regions`` are the safe polytopes as used (robot radius already subtracted from b);
+    ``assignment[j]`` is the region of piece j (-1 in the obstacle-face formulation, where
+    ``obstacles`` holds the grown obstacles and ``domain`` the shrunk bounds instead).
+    """
+
+    trajectory: PiecewisePolynomial | None
+    assignment: np.ndarray
+    regions: list[Polytope]
+    boundary: BoundaryConditions
+    continuity: int
+    status: str
+    objective: float
+    bound: float
+    time: float
+    nodes: int = 0
+    message: str = ""
+    formulation: str = "regions"
+    obstacles: list[Polytope] = field(default_factory=list)
+    domain: Polytope | None = None
+    solver: dict = field(default_factory=dict)
+
+    @property
+    def gap(self) -> float:
+        if not (np.isfinite(self.objective) and np.isfinite(self.bound)):
+            return float("inf")
+        return float(max(0.0, self.objective - self.bound) / max(abs(self.objective), 1e-10))
+
+    @property
+    def region_sequence(self) -> list[int]:
+        """Regions visited in order, consecutive repeats merged."""
+        seq = [int(r) for r in self.assignment]
+        return [r for i, r in enumerate(seq) if i == 0 or r != seq[i - 1]]
+
+    def verify(self, tol: float = 1e-6) -> VerifyReport:
+        """Exact safety, continuity and boundary check of the returned trajectory.
+
+        Regions: every face of each piece's region, max over t in [0, 1] found from the roots of
+        the face polynomial's derivative. Obstacle faces: each piece must lie wholly beyond some
+        face of every (grown) obstacle, and inside the (shrunk) domain; which face is found here,
+        not read from the solver's binaries.
+        """
+        traj = self.trajectory
+        if traj is None:
+            raise UAVError(f"no trajectory to verify (status {self.status}): {self.message}")
+        p = traj.power
+        viol = np.empty(traj.n_pieces)
+        where = ""
+        worst = -np.inf
+        for j in range(traj.n_pieces):
+            if self.formulation == "regions":
+                P = self.regions[int(self.assignment[j])]
+                v = face_maxima(p[j], P.A, P.b)
+                viol[j] = v.max()
+                label = f"piece {j}, region {int(self.assignment[j])}, face {int(v.argmax())}"
+            else:
+                v = face_maxima(p[j], self.domain.A, self.domain.b)
+                viol[j], label = v.max(), f"piece {j}, domain face {int(v.argmax())}"
+                for o, ob in enumerate(self.obstacles):   # beyond face f: max_t (b - a'P) <= 0
+                    best = face_maxima(p[j], -ob.A, -ob.b).min()
+                    if best > viol[j]:
+                        viol[j], label = best, f"piece {j}, obstacle {o}"
+            if viol[j] > worst:
+                worst, where = viol[j], label
+        cont = continuity_residuals(traj, self.continuity)
+        bnd = boundary_residuals(traj, self.boundary, min(self.continuity, 2))
+        scale = max(1.0, float(np.abs(p).max()))
+        ok = bool(worst <= tol and cont <= tol * scale and bnd <= tol * scale)
+        return VerifyReport(ok, float(worst), viol, cont, bnd, tol, where)
+
+    def summary(self) -> dict:
+        def num(v):
+            return None if v is None or not np.isfinite(v) else float(v)
+        return {"formulation": self.formulation, "status": self.status,
+                "objective": num(self.objective), "bound": num(self.bound), "gap": num(self.gap),
+                "time": round(self.time, 4), "nodes": self.nodes,
+                "regions": self.region_sequence, "assignment": self.assignment.tolist(),
+                "message": self.message}
