@@ -1,0 +1,93 @@
+"""`contactmip uav --scene NAME`: plan in a thesis scene, write a figure and a JSON report with
+the exact verification (thesis 3.3)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import sys
+
+import numpy as np
+
+SCENES = ("simple", "random", "clusters", "forest", "office")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("uav", help="mixed-integer UAV trajectories through convex regions (ch. 3)")
+    p.add_argument("--scene", choices=SCENES, default="simple")
+    p.add_argument("--degree", type=int, choices=[1, 3], default=3)
+    p.add_argument("--smooth", action="store_true",
+                   help="re-solve with degree-5 min-snap pieces, assignment fixed (thesis 3.2.5)")
+    p.add_argument("--faces", action="store_true",
+                   help="also solve the obstacle-face formulation (thesis 3.2.7)")
+    p.add_argument("--obstacles", type=int, default=5, help="random scene: obstacle count")
+    p.add_argument("--regions", type=int, default=None, help="override the scene's region count")
+    p.add_argument("--pieces", type=int, default=None, help="override the scene's piece count")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--time-limit", type=float, default=None, help="seconds per mixed-integer solve")
+    p.add_argument("--gap", type=float, default=0.01, help="relative gap to prove (default 1 %%)")
+    p.add_argument("--out", default="out/uav", help="directory for the PNG and JSON files")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..viz import uav as viz
+    from . import scenes
+    from .errors import InfeasiblePlanError, UAVError
+    from .faces import plan_faces
+    from .flatness import flat_state
+    from .formulation import PlannerOptions, plan
+    from .smooth import smooth
+
+    rng = np.random.default_rng(args.seed)
+    kw = {"n_obstacles": args.obstacles} if args.scene == "random" else {}
+    if args.regions is not None and args.scene in ("random", "clusters"):
+        kw["n_regions"] = args.regions
+    scene = scenes.make(args.scene, rng, **kw)
+    if args.regions is not None:
+        scene.n_regions = args.regions
+    regions = scene.grow_regions()
+    opts = PlannerOptions(degree=args.degree, pieces=args.pieces or scene.pieces,
+                          radius=scene.radius, gap=args.gap, time_limit=args.time_limit)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"{scene.name}-deg{args.degree}-seed{args.seed}"
+    report = {"scene": scene.name, "seed": args.seed, "regions": len(regions),
+              "obstacles": len(scene.obstacles), "iris_time": scene.iris_time}
+    try:
+        res = plan(regions, scene.boundary, opts)
+    except (UAVError, InfeasiblePlanError) as err:
+        report["error"] = f"{type(err).__name__}: {err}"
+        (out / f"{stem}.json").write_text(json.dumps(report, indent=1))
+        print(report["error"], file=sys.stderr)
+        return 1
+    results = [(f"degree {args.degree}", res)]
+    if args.smooth and res.trajectory is not None:
+        results.append(("degree 5 (min snap)", smooth(res)))
+    if args.faces:
+        results.append((f"faces, degree {args.degree}",
+                        plan_faces(scene.obstacles, scene.lower, scene.upper, scene.boundary, opts)))
+    report["results"] = {}
+    for label, r in results:
+        entry = r.summary()
+        entry["verify"] = r.verify().to_dict() if r.trajectory is not None else None
+        report["results"][label] = entry
+        ok = entry["verify"]["ok"] if entry["verify"] else False
+        print(f"{label:>22}: {r.status:<10} cost {r.objective:.4g}  bound {r.bound:.4g}  "
+              f"time {r.time:.2f} s  regions {r.region_sequence}  verified {ok}")
+    trajs = [(label, r.trajectory) for label, r in results if r.trajectory is not None]
+    title = f"{scene.name}: {len(regions)} regions, {len(scene.obstacles)} obstacles"
+    if scene.dim == 2:
+        png = viz.plot_2d(out / f"{stem}.png", scene.obstacles, regions, trajs, scene.lower,
+                          scene.upper, scene.start, scene.goal, title)
+    else:
+        png = viz.plot_3d(out / f"{stem}.png", scene.obstacles, regions, trajs, scene.lower,
+                          scene.upper, title)
+    files = [str(png)]
+    if args.smooth and len(trajs) > 1:
+        states = [(label, flat_state(t, t.sample(100)[0])) for label, t in trajs[:2]]
+        files.append(str(viz.plot_flatness(out / f"{stem}-flatness.png", states)))
+    report["files"] = files
+    (out / f"{stem}.json").write_text(json.dumps(report, indent=1))
+    print("wrote", ", ".join(files + [str(out / f"{stem}.json")]))
+    return 0 if all(report["results"][k]["verify"] and report["results"][k]["verify"]["ok"]
+                    for k in report["results"]) else 1

@@ -1,0 +1,110 @@
+"""The obstacle-face baseline of thesis 3.2.7 (Bellingham, Mellinger): no convex segmentation;
+for every obstacle o and piece j, binaries H_o[f, j] pick one face f of o that the whole piece
+lies beyond (eq. 3.25), through the same SOS conditions; the domain box holds every piece.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..geometry import Polytope
+from ..mip import Model, Var, solve
+from .convex import solve_fixed
+from .errors import InfeasiblePlanError, StartOutsideRegionsError, UAVError
+from .formulation import PlannerOptions
+from .sos import add_nonnegative
+from .trajectory import BoundaryConditions, UAVResult
+
+
+def grow(obstacles, radius: float) -> list[Polytope]:
+    """Obstacles as H-polytopes with every face pushed out by the robot radius."""
+    out = []
+    for i, ob in enumerate(obstacles):
+        P = ob if isinstance(ob, Polytope) else Polytope.from_vertices(np.asarray(ob, float))
+        out.append(Polytope(P.A, P.b + radius))
+    return out
+
+
+def check_endpoints(grown: list[Polytope], domain: Polytope, bc: BoundaryConditions) -> None:
+    for what, p in (("start", bc.start), ("goal", bc.goal)):
+        if not domain.contains(p):
+            raise StartOutsideRegionsError(f"{what} {p.tolist()} is outside the domain (after "
+                                           f"the robot radius)")
+        hit = [o for o, P in enumerate(grown) if P.violation(p)[0] < 0]
+        if hit:
+            raise StartOutsideRegionsError(f"{what} {p.tolist()} lies inside obstacle(s) {hit} "
+                                           f"(grown by the robot radius)")
+
+
+def build_faces(grown: list[Polytope], domain: Polytope, bc: BoundaryConditions,
+                options: PlannerOptions):
+    """Model of thesis 3.2.7 with big-M implications; returns (model, C, [H_o], space)."""
+    space = options.space(bc.dim)
+    N, d = options.pieces, options.degree
+    m = Model("uav-faces", problem_class="uav")
+    C = m.add_vars(space.nvar, lb=-options.coefficient_bound, ub=options.coefficient_bound,
+                   name="C")
+    E, rhs = space.equality_rows(bc, options.smoothness)
+    m.add(E @ C == rhs, "boundary")
+    M, c = space.face_rows(np.arange(N), domain.A, domain.b)
+    add_nonnegative(m, M @ C + c, d, None, options.multiplier_bound, "domain")
+    Hs, rows, consts, z = [], [], [], []
+    for o, P in enumerate(grown):
+        Ho = m.add_vars((P.n_faces, N), kind="binary", name=f"H{o}")
+        m.exactly_one(Ho, axis=0, name=f"one_face{o}")                   # eq. 3.25
+        Mo, co = space.face_rows(np.arange(N), -P.A, -P.b)                # a'P - b >= 0
+        rows.append(Mo)
+        consts.append(co)
+        z.append(Ho.idx.T.reshape(-1))              # order (piece, face)
+        Hs.append(Ho)
+    if grown:
+        Q = sp.vstack(rows, format="csr") @ C + np.concatenate(consts)
+        add_nonnegative(m, Q, d, Var(np.concatenate(z)), options.multiplier_bound,
+                        "beyond_face")
+    m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
+    return m, C, Hs, space
+
+
+def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
+               options: PlannerOptions = PlannerOptions()) -> UAVResult:
+    """Plan without convex segmentation (thesis 3.2.7, Fig. 3-5 b): obstacles are vertex arrays
+    or Polytopes, the domain the box [lower, upper]."""
+    if options.disjunction != "bigm" and options.disjunction != "hull":
+        raise UAVError(f"unknown disjunction {options.disjunction!r}")
+    t0 = time.perf_counter()
+    grown = grow(obstacles, options.radius)
+    domain = Polytope.from_box(lower, upper)
+    domain = Polytope(domain.A, domain.b - options.radius)
+    check_endpoints(grown, domain, boundary)
+    m, C, Hs, space = build_faces(grown, domain, boundary, options)
+    res = solve(m, options.backend, time_limit=options.time_limit, gap=options.gap,
+                settings=options.settings)
+    if res.status == "infeasible":
+        raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
+                                  f"pieces avoids these {len(grown)} obstacles: {res.message}")
+    info = {"backend": res.backend, "check": None, "solve_time": res.time}
+    none = np.full(options.pieces, -1)
+    if not res.has_solution:
+        return UAVResult(None, none, [], boundary, options.smoothness, res.status, np.inf,
+                         res.bound, time.perf_counter() - t0, res.nodes, res.message, "faces", grown, domain, info)
+    info["check"] = res.check(1e-5)["ok"]
+    info["incumbent_objective"] = res.objective
+    chosen = np.array([np.argmax(np.round(res.value(H)), axis=0) for H in Hs]).reshape(len(Hs), -1)
+    info["faces"] = chosen.tolist()
+    traj, objective = space.trajectory(res.value(C)), res.objective
+    if options.polish:
+        cons = []
+        for j in range(options.pieces):
+            A = np.vstack([domain.A] + [-P.A[[chosen[o, j]]] for o, P in enumerate(grown)])
+            b = np.concatenate([domain.b] + [-P.b[[chosen[o, j]]] for o, P in enumerate(grown)])
+            cons.append((j, A, b))
+        sol = solve_fixed(space, boundary, cons, options.smoothness, options.order,
+                          options.cost_weight, options.coefficient_bound, options.multiplier_bound)
+        if sol.status == "optimal" and sol.objective <= objective * (1 + 1e-6) + 1e-9:
+            traj, objective = sol.trajectory, sol.objective
+            info["polished"] = True
+    return UAVResult(traj, none, [], boundary, options.smoothness, res.status, objective,
+                     min(res.bound, objective), time.perf_counter() - t0, res.nodes, res.message, "faces",
+                     grown, domain, info)

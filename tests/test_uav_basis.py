@@ -1,0 +1,84 @@
+"""Bases, derivative maps, SOS identities and the exact face maxima, checked by quadrature,
+finite differences and dense sampling."""
+import numpy as np
+import pytest
+
+from contactmip.uav.basis import Basis, derivative_gram, power_eval
+from contactmip.uav.errors import UAVError
+from contactmip.uav.sos import sos_structure, triangle_pairs
+from contactmip.uav.trajectory import PiecewisePolynomial, face_maxima
+
+NODES, WEIGHTS = np.polynomial.legendre.leggauss(20)
+T_Q, W_Q = (NODES + 1) / 2, WEIGHTS / 2          # Gauss-Legendre on [0, 1]
+
+
+def test_shifted_legendre_is_orthogonal_on_unit_interval():
+    b = Basis("legendre", 6)
+    Phi = np.vander(T_Q, 7, increasing=True) @ b.T.T          # (nodes, k)
+    G = Phi.T @ (W_Q[:, None] * Phi)
+    assert np.allclose(G, np.diag(1.0 / (2 * np.arange(7) + 1)), atol=1e-12)
+    assert np.allclose(b.T.sum(axis=1), 1.0)                   # P_k(1) = 1
+
+
+@pytest.mark.parametrize("kind", ["legendre", "monomial"])
+def test_power_conversion_round_trip(kind):
+    b = Basis(kind, 5)
+    C = np.random.default_rng(1).normal(size=(3, 6, 2))
+    assert np.allclose(b.from_power(b.to_power(C)), C)
+
+
+@pytest.mark.parametrize("order", [1, 3, 4])
+def test_derivative_gram_matches_quadrature(order):
+    p = np.random.default_rng(order).normal(size=6)
+    dp = np.polynomial.polynomial.polyder(p, order)
+    exact = W_Q @ np.polynomial.polynomial.polyval(T_Q, dp) ** 2
+    assert p @ derivative_gram(5, order) @ p == pytest.approx(exact, rel=1e-10)
+
+
+def test_physical_derivatives_by_finite_differences():
+    rng = np.random.default_rng(2)
+    traj = PiecewisePolynomial(Basis("legendre", 5), rng.normal(size=(3, 6, 2)), [0.5, 0.8, 1.1])
+    tau, h = np.array([0.2, 0.9, 1.7]), 1e-6
+    for k in range(3):
+        fd = (traj(tau + h, k) - traj(tau - h, k)) / (2 * h)
+        assert np.allclose(fd, traj(tau, k + 1), rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 4, 5, 6])
+def test_sos_identity_reproduces_t_s1_plus_1mt_s2(degree):
+    """q = L @ gram entries equals t s1 + (1-t) s2 (odd) or s1 + t(1-t) s2 (even), eq. 3.10."""
+    st = sos_structure(degree)
+    rng = np.random.default_rng(degree)
+    entries, polys = [], []
+    for s in st.sizes:
+        F = rng.normal(size=(s, s))
+        Q = F @ F.T
+        entries += [Q[i, j] for i, j in triangle_pairs(s)]
+        z = np.vander(T_Q, s, increasing=True)
+        polys.append(np.einsum("ti,ij,tj->t", z, Q, z))
+    t = T_Q
+    w = (t, 1 - t) if degree % 2 else (np.ones_like(t), t * (1 - t))
+    direct = w[0] * polys[0] + w[1] * polys[1]
+    q = st.L @ np.array(entries)
+    assert np.allclose(np.polynomial.polynomial.polyval(t, q), direct, atol=1e-10)
+
+
+def test_face_maxima_are_exact_against_dense_sampling():
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(5, 2))
+    A /= np.linalg.norm(A, axis=1)[:, None]
+    b = rng.normal(size=5)
+    for _ in range(20):
+        p = rng.normal(size=(4, 2)) * 3
+        exact = face_maxima(p, A, b)
+        t = np.linspace(0, 1, 200001)
+        sampled = (power_eval(p, t) @ A.T - b).max(axis=0)
+        assert np.all(exact >= sampled - 1e-12)
+        assert np.allclose(exact, sampled, atol=1e-8)
+
+
+def test_bad_basis_and_degree_are_named():
+    with pytest.raises(UAVError, match="basis"):
+        Basis("chebyshev", 3)
+    with pytest.raises(UAVError, match="degree"):
+        Basis("legendre", 0)
