@@ -3,7 +3,7 @@
 At a linearisation point ``(q0, v0)`` with step ``h``, the next state ``x+ = (q+, v+)``, the input
 ``u`` and the force variables ``w >= 0`` satisfy the linear dynamics rows (eq. 5.1)::
 
-    H (v+ - v) = h (B u + c0 + Cq (q+ - q0) + Cv (v+ - v0) + G w)      c = -n(q, v), linearised
+    H (v+ - v) = h (B u + c0 + Cq (q - q0) + Cv (v - v0) + G w)        c = -n(q, v), linearised
     q+ - q     = h v+
 
 written as ``Ex x+ + Fx x + Fu u + Fw w = e0``, and the complementarity ``0 <= w _|_ y >= 0`` with
@@ -17,10 +17,15 @@ vector is laid out by kind (``LCS.slices``)::
     jhi   upper joint-limit force per joint   _|_  q_hi - q+
 
 All forces are in units of the total weight ``m g`` (``G`` carries the factor), as in LCPSim.jl.
-``H, c0, Cq, Cv`` and the Jacobians are evaluated at the linearisation point; the bias term is
-linearised about it in the next state, as in the original. The simulator eliminates ``x+`` to get
-one LCP; the horizon writes the same rows into a MIQP; so a trajectory of either is feasible for
-the other, up to the LCP solver's tolerance.
+``H, c0, Cq, Cv`` and the Jacobians are evaluated at the linearisation point. The bias is taken
+at the step's current state, as eq. 5.1a writes it (``bias="explicit"``, the default); LCPSim.jl
+linearised it in the next state (``bias="implicit"``), which puts ``h Cv + h^2 Cq`` into the
+matrix the forces see: that matrix is then no longer symmetric positive definite, the LCP loses
+the copositive-plus structure under which Lemke's method is guaranteed to end with a solution
+(Stewart-Trinkle), and the humanoid's steps do end in ray termination. The simulator eliminates
+``x+`` to get one LCP (position-type gaps divided by ``h``, which leaves its solutions unchanged
+and gives the Stewart-Trinkle form); the horizon writes the same rows into a MIQP; so a
+trajectory of either is feasible for the other, up to the LCP solver's tolerance.
 """
 from __future__ import annotations
 
@@ -84,9 +89,19 @@ class LCS:
         lu = self._factor()[0]
         return sla.lu_solve(lu, self.e0 - self.Fx @ x - self.Fu @ u)
 
+    @property
+    def row_scale(self) -> np.ndarray:
+        """1/h on position-type gaps (normal, joint limits), 1 elsewhere: the LCP's row scaling."""
+        d = np.ones(self.nf)
+        for k in ("cn", "jlo", "jhi"):
+            d[self.slices[k]] = 1.0 / self.dt
+        return d
+
     def lcp(self, x, u) -> tuple[np.ndarray, np.ndarray]:
-        """``(M, q)`` of the step's LCP in the force variables: ``y = M w + q``."""
-        return self.M, self.Yx @ self.free_state(x, u) + self.y0
+        """``(M, q)`` of the step's LCP in the force variables, ``y / d = M w + q`` with ``d``
+        the :attr:`row_scale` (same solutions as ``y = Yx x+ + Yw w + y0 >= 0 _|_ w``)."""
+        d = self.row_scale
+        return d[:, None] * self.M, d * (self.Yx @ self.free_state(x, u) + self.y0)
 
     def solve(self, x, u, solver=lemke) -> tuple[np.ndarray, np.ndarray, LCPResult]:
         """Next state and forces of one step: ``(x+, w, lcp result)``."""
@@ -108,16 +123,19 @@ class LCS:
         return (np.asarray(w) > np.asarray(y)).astype(np.int8)
 
 
-def linearize(model, x_lin: np.ndarray, dt: float) -> LCS:
-    """The LCS of ``model`` at ``x_lin`` with step ``dt`` (thesis eqs. 5.1-5.3)."""
+def linearize(model, x_lin: np.ndarray, dt: float, bias: str = "explicit") -> LCS:
+    """The LCS of ``model`` at ``x_lin`` with step ``dt`` (thesis eqs. 5.1-5.3); ``bias`` is
+    ``"explicit"`` (eq. 5.1a, default) or ``"implicit"`` (LCPSim.jl), see the module doc."""
     if not (np.isfinite(dt) and dt > 0):
         raise InvalidStateError(f"time step must be positive and finite, got {dt}")
+    if bias not in ("explicit", "implicit"):
+        raise InvalidStateError(f"bias must be 'explicit' or 'implicit', not {bias!r}")
     robot, n, h = model.robot, model.n, float(dt)
     q0, v0 = x_lin[:n], x_lin[n:]
     H = robot.mass_matrix(q0)
-    bias = robot.bias(q0, v0)
+    n0 = robot.bias(q0, v0)
     dn_dq, dn_dv = robot.bias_derivatives(q0, v0)
-    c0, Cq, Cv = -bias, -dn_dq, -dn_dv
+    c0, Cq, Cv = -n0, -dn_dq, -dn_dv
     W = robot.weight
 
     pairs = model.contacts
@@ -147,8 +165,12 @@ def linearize(model, x_lin: np.ndarray, dt: float) -> LCS:
     G = W * np.vstack([Jn, Jbeta, np.zeros((nc, n)), E, -E]).T  # (n, nf)
 
     I, Z = np.eye(n), np.zeros((n, n))
-    Ex = np.block([[-h * Cq, H - h * Cv], [I, -h * I]])
-    Fx = np.block([[Z, -H], [-I, Z]])
+    if bias == "explicit":  # H v+ - (H + h Cv) v - h Cq q = ...
+        Ex = np.block([[Z, H], [I, -h * I]])
+        Fx = np.block([[-h * Cq, -H - h * Cv], [-I, Z]])
+    else:  # (H - h Cv) v+ - h Cq q+ - H v = ...
+        Ex = np.block([[-h * Cq, H - h * Cv], [I, -h * I]])
+        Fx = np.block([[Z, -H], [-I, Z]])
     Fu = np.vstack([-h * model.B, np.zeros((n, model.nu))])
     Fw = np.vstack([-h * G, np.zeros((n, nf))])
     e0 = np.concatenate([h * (c0 - Cq @ q0 - Cv @ v0), np.zeros(n)])

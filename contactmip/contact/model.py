@@ -67,6 +67,7 @@ class ContactModel:
     forces: ForceBounds = field(default_factory=ForceBounds)
     lqr_contacts: tuple[str, ...] = ()
     penetration_tol: float = 1e-3  # m; a given state deeper than this is rejected
+    bias: str = "explicit"  # where the LCS takes the bias term, see contact.lcs
     config: object = None
 
     @property
@@ -97,7 +98,7 @@ class ContactModel:
     def lcs(self, x_lin, dt: float | None = None):
         """The time-step LCS linearised at ``x_lin`` (thesis eqs. 5.1-5.3)."""
         from .lcs import linearize
-        return linearize(self, self.check_state(x_lin), self.dt if dt is None else dt)
+        return linearize(self, self.check_state(x_lin), self.dt if dt is None else dt, self.bias)
 
     # -- checks ---------------------------------------------------------------------------
     def check_state(self, x) -> np.ndarray:

@@ -133,6 +133,17 @@ class Robot:
         return np.array([pin.getFrameJacobian(self.model, self.data, self.model.getFrameId(n), rf)[self.axes]
                          for n in names])
 
+    def skeleton(self, q) -> np.ndarray:
+        """Line segments (k, 2, 2) in the plane from each joint to its child joints and to the
+        contact points it carries (for drawing)."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, float))
+        origin = [self.data.oMi[i].translation[self.axes] for i in range(self.model.njoints)]
+        segs = [(origin[self.model.parents[i]], origin[i]) for i in range(2, self.model.njoints)]
+        for fid in self.points.values():
+            segs.append((origin[self.model.frames[fid].parentJoint],
+                         self.data.oMf[fid].translation[self.axes]))
+        return np.array(segs)
+
     def energy(self, q, v) -> float:
         """Kinetic plus gravitational potential energy (potential zero at the world origin)."""
         q, v = np.asarray(q, float), np.asarray(v, float)

@@ -23,10 +23,11 @@ class CartPoleConfig:
     horizon: int = 20  # MPC horizon N of the original
     Q: tuple[float, ...] = (10.0, 100.0, 1.0, 10.0)  # code; the thesis prints (10, 100, 0.1, 0.1)
     R: tuple[float, ...] = (0.1,)
-    # MIQP velocity bounds [m/s, rad/s]: the original used the URDF limit 50 for both; the LVIS
-    # evaluation grid reaches 8 m/s and pi rad/s, and the measured peaks of the LQR and
-    # zero-input rollouts from that grid (see tests/test_contact_cartpole.py) stay below 12 / 20.
-    v_max: tuple[float, float] = (12.0, 20.0)
+    # MIQP velocity bounds [m/s, rad/s]. The original used the URDF limit 50 for both. Here:
+    # the measured peaks of the warm starts (N-step LQR rollouts of the fixed linearisation) from
+    # every state of the evaluation grid (cart 8 m/s x pole pi rad/s) are 16.5 and 22.0; the
+    # bounds add about 20 % (a warm start beyond them is reported by Horizon.assignment).
+    v_max: tuple[float, float] = (20.0, 25.0)
     forces: ForceBounds = field(default_factory=ForceBounds)
 
     @classmethod

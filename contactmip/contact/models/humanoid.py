@@ -40,11 +40,13 @@ class HumanoidConfig:
     v_weight: float = 0.5
     base_v_weight: tuple[float, float, float] = (20.0, 20.0, 50.0)
     r: float = 1e-5
-    # MIQP velocity bounds: base [m/s, m/s, rad/s] and limb joints; the original used 1000 for
-    # the base and the URDF 100 for the limbs. The evaluation grid starts at up to 1.5 m/s and
-    # pi rad/s; measured peaks of LQR and zero-input rollouts from that grid stay below these.
-    base_v_max: tuple[float, float, float] = (4.0, 4.0, 8.0)
-    limb_v_max: float = 10.0
+    # MIQP velocity bounds: base [m/s, m/s, rad/s] and limb joints [rad/s, m/s]. The original
+    # used 1000 for the base and the URDF's 100 for the limbs. Here: the measured peaks of the
+    # warm starts (N-step LQR rollouts of the fixed linearisation) from every state of the
+    # evaluation grid (1.5 m/s x pi rad/s) are base (4.8, 2.3, 11.1) and 16.7 for the limbs;
+    # the bounds add 20-30 %.
+    base_v_max: tuple[float, float, float] = (6.0, 3.0, 14.0)
+    limb_v_max: float = 20.0
     forces: ForceBounds = field(default_factory=ForceBounds)
     nominal_base: tuple[float, float, float] = (0.0, 0.82, 0.0)
     nominal_leg_extension: float = 0.82

@@ -1,0 +1,88 @@
+"""``contactmip simulate``: run a model in the LCP plant and save a GIF, a plot and the data.
+
+Example: ``contactmip simulate --model cartpole --controller lqr --v0 4 2 --seconds 4 --out out``
+(the pole is thrown into the right wall; the LQR catches it after it bounces off).
+``--v0`` gives the first velocities of the state (the rest are zero): cart-pole
+``[xdot, thetadot]``, humanoid ``[ydot, zdot, thetadot, ...]`` of the floating base first.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ContactError, LCPFailure
+from .lqr import lqr
+from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
+from .simulator import Simulator
+
+DEFAULT_V0 = {"cartpole": [4.0, 2.0], "humanoid": [1.0, 0.0, 0.0]}
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("simulate", help="simulate a contact model (cart-pole, humanoid)",
+                              description=__doc__.split("\n\n")[0])
+    p.add_argument("--model", choices=("cartpole", "humanoid"), default="cartpole")
+    p.add_argument("--controller", choices=("lqr", "none"), default="lqr",
+                   help="lqr: the model's LQR (designed at the model's MPC step); none: zero input")
+    p.add_argument("--v0", type=float, nargs="*", default=None,
+                   help="initial velocities (leading entries; default per model: "
+                        + ", ".join(f"{k} {v}" for k, v in DEFAULT_V0.items()) + ")")
+    p.add_argument("--seconds", type=float, default=4.0)
+    p.add_argument("--dt", type=float, default=0.01, help="simulation step [s] (100 Hz as the "
+                                                          "thesis's evaluation)")
+    p.add_argument("--contacts", choices=("original", "all"), default="original",
+                   help="humanoid contact pairs: the original's four, or all limbs vs floor/wall")
+    p.add_argument("--fixed", action="store_true",
+                   help="fixed linearisation at the initial state (the optimiser's model)")
+    p.add_argument("--fps", type=int, default=25)
+    p.add_argument("--out", default="out", help="output directory")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from contactmip.viz.contact import animate, plot_trajectory
+
+    model = cartpole(CartPoleConfig()) if args.model == "cartpole" else \
+        humanoid(HumanoidConfig(contacts=args.contacts))
+    v0 = DEFAULT_V0[args.model] if args.v0 is None else args.v0
+    if len(v0) > model.n:
+        print(f"error: --v0 has {len(v0)} values, {model.name} has {model.n} velocities")
+        return 2
+    x0 = model.x_star.copy()
+    x0[model.n: model.n + len(v0)] += v0
+    controller = lqr(model) if args.controller == "lqr" else None
+    sim = Simulator(model, dt=args.dt, relinearize=not args.fixed)
+    steps = int(round(args.seconds / args.dt))
+    try:
+        traj = sim.rollout(x0, controller, steps)
+    except (ContactError, LCPFailure) as err:
+        print(f"error: {type(err).__name__}: {err}")
+        return 1
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"simulate_{model.name}"
+    gif = animate(model, traj, out / f"{stem}.gif", fps=args.fps)
+    png = plot_trajectory(model, traj, out / f"{stem}.png")
+    np.savez(out / f"{stem}.npz", t=traj.t, x=traj.x, u=traj.u, w=traj.w, y=traj.y, z=traj.z,
+             pair_names=np.array(traj.pair_names))
+    dx = traj.x[-1] - model.x_star
+    summary = {
+        "model": model.name, "controller": args.controller, "x0": x0.tolist(), "dt": args.dt,
+        "steps": steps, "relinearized": traj.relinearized, "check": traj.verify(),
+        "max_penetration_m": float(max(0.0, -min(model.gaps(x).min() for x in traj.x))),
+        "peak_normal_force_N": dict(zip([c.name for c in model.contacts],
+                                        traj.normal_forces().max(0).round(3).tolist())),
+        "final_error_inf": float(np.abs(dx).max()),
+        "running_cost": float(traj.dt * (np.einsum("ki,ij,kj->", traj.x[:-1] - model.x_star, model.Q,
+                                                   traj.x[:-1] - model.x_star)
+                                         + np.einsum("ki,ij,kj->", traj.u - model.u_star, model.R,
+                                                     traj.u - model.u_star))),
+        "files": [str(gif), str(png)],
+    }
+    (out / f"{stem}.json").write_text(json.dumps(summary, indent=2))
+    print(json.dumps({k: summary[k] for k in ("model", "check", "max_penetration_m",
+                                                "peak_normal_force_N", "final_error_inf",
+                                                "files")}, indent=2))
+    return 0
