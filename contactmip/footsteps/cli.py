@@ -32,7 +32,7 @@ def register(subparsers) -> None:
 def load_scene(args):
     import numpy as np
 
-    from . import scenes
+    from . import scenes, terrain_scenes
     from .problem import FootstepProblem
     from .robot import RobotParams
 
@@ -44,9 +44,9 @@ def load_scene(args):
     elif args.scene == "pedestal":
         pb = scenes.pedestal(args.pedestal)
     elif args.scene == "gap":
-        pb = scenes.narrow_gap()
+        pb = terrain_scenes.narrow_gap()
     elif args.scene == "cinderblocks":
-        pb = scenes.cinderblocks()
+        pb = terrain_scenes.cinderblocks()
     else:
         return FootstepProblem.load(args.scene, **overrides)
     return pb.with_(**{k: v for k, v in overrides.items() if v is not None})

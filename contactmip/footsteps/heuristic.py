@@ -86,3 +86,35 @@ def rounding_start(fm: FootstepModel, std: StandardForm, max_candidates: int = 4
     if best is not None:
         best.tried = tried
     return best
+
+
+def steps_start(fm: FootstepModel, moves) -> dict | None:
+    """Binaries placing ``moves`` (Steps with regions, e.g. the unexecuted rest of the previous
+    receding-horizon plan) last, after trimmed steps; None when they do not fit the model."""
+    if fm.problem.robot.trim_to != "initial" or not moves:
+        return None
+    moves = list(moves)[: fm.n_steps]
+    pad = fm.n_steps - len(moves)
+    if fm.problem.foot_of(2 + pad) != moves[0].foot:
+        moves, pad = moves[:-1], pad + 1
+    if not moves or any(s.region is None for s in moves):
+        return None
+    t = np.r_[np.ones(pad), np.zeros(len(moves))]
+    H = np.zeros(fm.H.shape)
+    H_ub = fm.model.ub[fm.H.idx]
+    out = {fm.t: t}
+    for i, s in enumerate(moves):
+        if H_ub[s.region, pad + i] < 0.5:
+            return None
+        H[s.region, pad + i] = 1.0
+    out[fm.H] = H
+    for name, Z in fm.sector_vars.items():
+        Zv = np.zeros(Z.shape)
+        for k in range(fm.n_steps):
+            yaw = fm.problem.start(fm.problem.foot_of(k + 2))[3] if k < pad else moves[k - pad].pose[3]
+            try:
+                Zv[fm.sector_of(float(yaw), name, k), k] = 1.0
+            except ValueError:
+                return None
+        out[Z] = Zv
+    return out

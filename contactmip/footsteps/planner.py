@@ -9,7 +9,7 @@ from contactmip.mip import Result, solve
 
 from .errors import FootstepInfeasible, FootstepSolveError
 from .formulation import FootstepModel, FormulationOptions, build_model
-from .heuristic import rounding_start
+from .heuristic import rounding_start, steps_start
 from .plan import Plan, Step
 from .problem import FootstepProblem
 
@@ -50,9 +50,9 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
                    threads: int = 1) -> Plan:
     """Solve the MIQCQP of thesis 2.2.4 for ``problem``.
 
-    ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), None, a
-    previous :class:`Plan`'s full solution vector, or anything :func:`contactmip.mip.solve`
-    takes. Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
+    ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), None, a list
+    of :class:`Step` to place last (a previous receding-horizon plan shifted), or anything
+    :func:`contactmip.mip.solve` takes. Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.
     """
     t0 = time.perf_counter()
@@ -68,6 +68,9 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
         info["heuristic_time"] = time.perf_counter() - t1
         info["heuristic_objective"] = None if h is None else h.objective
         ws = None if h is None else h.x
+    elif isinstance(warm_start, (list, tuple)) and warm_start and isinstance(warm_start[0], Step):
+        ws = steps_start(fm, warm_start)
+        info["warm_start_from"] = "steps" if ws is not None else "none (steps did not fit)"
     result = solve(std, backend, time_limit=time_limit, gap=gap, warm_start=ws, settings=settings,
                    threads=threads)
     info["warm_start"] = result.warm_start

@@ -28,7 +28,7 @@ def region_outline(region: Region) -> np.ndarray:
         ylo, yhi = region.bounds[2]
         ylo, yhi = (max(ylo, -np.pi), min(yhi, np.pi))
         cap = np.array([[0, 0, 1.0], [0, 0, -1.0]])
-        V = Polytope(np.vstack([region.A, cap]), np.concatenate([region.b, [yhi, -ylo]])).vertices()[:, :2]
+        V = Polytope(np.vstack([region.A, cap]), np.concatenate([region.b, [yhi, -ylo]])).vertices[:, :2]
     hull = ConvexHull(V)
     return V[hull.vertices]
 
