@@ -45,6 +45,10 @@ class PlannerOptions:
         settings default to SCIP_UAV (pass {} for the back-end's generic preset).
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
         see ``build``.
+    implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
+        from the regions' bounding box (smaller big-M), H[r, j] = 0 where region r is too
+        many overlaps from the start or goal, and H[r, j] + H[s, j+1] <= 1 for regions r, s
+        that do not overlap (consecutive pieces share a point).
     warm_start_tries: start the solver from the cheapest of this many splits of the pieces
         over the shortest chain of overlapping regions (one convex solve each; our addition).
         Default 0: with SCIP it did not shorten the proof on our scenes (bench/uav).
@@ -66,6 +70,7 @@ class PlannerOptions:
     backend: str = "scip"
     settings: dict = field(default_factory=lambda: dict(SCIP_UAV))
     disjunction: str = "bigm"
+    implied: bool = True
     warm_start_tries: int = 0
     polish: bool = True
 
@@ -149,6 +154,49 @@ def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int)
                                    f"regions {starts}) to the goal (in {sorted(goals)})")
 
 
+def reachable(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int) -> np.ndarray:
+    """(R, N) bool: region r can hold piece j, i.e. it is within j overlap steps of a region
+    holding the start and within N-1-j of one holding the goal."""
+    adj = overlap_graph(regions).astype(int)
+    R = len(regions)
+
+    def hops(mask):
+        dist = np.where(mask, 0, n_pieces + 1)
+        frontier = mask.copy()
+        for k in range(1, n_pieces):
+            frontier = (adj @ frontier > 0) & (dist > k)
+            dist[frontier] = k
+        return dist
+    from_start = hops(np.array([P.contains(bc.start) for P in regions]))
+    to_goal = hops(np.array([P.contains(bc.goal) for P in regions]))
+    j = np.arange(n_pieces)
+    return (from_start[:, None] <= j[None]) & (to_goal[:, None] <= (n_pieces - 1 - j)[None]) \
+        if R else np.zeros((0, n_pieces), dtype=bool)
+
+
+def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: float):
+    """Bounds on the basis coefficients implied by every piece staying in the bounding box
+    [c - h, c + h] of the regions, intersected with +-bound. Shifted Legendre: C_0 is the mean
+    of the piece, |C_k| = (2k+1) |int (P - c) Phi_k| <= (2k+1) h int |Phi_k| (k >= 1). The
+    monomial basis gets +-bound only."""
+    d1, n = space.basis.size, space.n
+    lo, hi = np.full((space.N, d1, n), -bound), np.full((space.N, d1, n), bound)
+    if space.basis.kind != "legendre":
+        return lo.reshape(-1), hi.reshape(-1)
+    V = np.vstack([P.vertices for P in regions])
+    c, h = (V.max(0) + V.min(0)) / 2, (V.max(0) - V.min(0)) / 2
+    t, w = np.polynomial.legendre.leggauss(64)
+    t, w = (t + 1) / 2, w / 2
+    absint = w @ np.abs(np.vander(t, d1, increasing=True) @ space.basis.T.T)   # int |Phi_k|
+    k = np.arange(d1)
+    half = np.outer((2 * k + 1) * absint, h)
+    centre = np.zeros((d1, n))
+    centre[0] = c
+    lo = np.maximum(lo, centre - half)
+    hi = np.minimum(hi, centre + half)
+    return lo.reshape(-1), hi.reshape(-1)
+
+
 def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
     """Up to ``limit`` ways to assign N pieces to a chain of L <= N regions in order (each region
     at least one piece), the most even first."""
@@ -181,8 +229,15 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
     R, N, d = len(regions), options.pieces, options.degree
     m = Model("uav-regions", problem_class="uav")
     B = options.coefficient_bound
-    C = m.add_vars(space.nvar, lb=-B, ub=B, name="C")
-    H = m.add_vars((R, N), kind="binary", name="H")
+    lo, hi = coefficient_bounds(space, regions, B) if options.implied else (-B, B)
+    C = m.add_vars(space.nvar, lb=lo, ub=hi, name="C")
+    allowed = reachable(regions, bc, N) if options.implied else np.ones((R, N))
+    H = m.add_vars((R, N), ub=allowed.astype(float), kind="binary", name="H")
+    if options.implied:
+        r, s = np.nonzero(~overlap_graph(regions))
+        if r.size and N > 1:     # consecutive pieces share a point, so their regions overlap
+            m.add(Var(H.idx[r][:, :-1].reshape(-1)) + Var(H.idx[s][:, 1:].reshape(-1)) <= 1.0,
+                  "overlap")
     E, rhs = space.equality_rows(bc, options.smoothness)
     m.add(E @ C == rhs, "boundary")
     m.exactly_one(H, axis=0, name="one_region")
