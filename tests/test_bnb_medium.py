@@ -74,3 +74,21 @@ def test_time_limit_returns_certified_pair():
     assert r.bound <= ref.objective * (1 + 1e-6)
     if r.x is not None:
         assert r.check()["ok"] and r.objective >= ref.bound - 1e-6 * ref.bound
+
+
+def test_session_resolves_with_new_initial_states():
+    from contactmip.mip.bnb import Session
+
+    m, v = cartpole_mpc(np.zeros(4), 3)
+    std = m.compile()
+    ses = Session(std)
+    idx = v["x"][0].idx.reshape(-1)
+    for x0 in cartpole_states(6, seed=9):
+        lb, ub = std.lb.copy(), std.ub.copy()
+        lb[idx] = ub[idx] = x0
+        r = ses.solve(lb, ub, gap=1e-6)
+        ref = solve(cartpole_mpc(x0, 3)[0], "scip", gap=1e-7)
+        assert r.status == ref.status
+        if ref.status == "optimal":
+            within(r, ref, 1e-5)
+            assert r.check()["ok"] and np.allclose(r.x[idx], x0)

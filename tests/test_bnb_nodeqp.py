@@ -105,7 +105,7 @@ def test_a_lying_node_solver_never_gives_a_wrong_bound():
         std = m.compile()
         opt = enumerate_optimum(std)
         search = Search(std, Settings())
-        search._setup()
+        search._setup(std.lb, std.ub)
         honest = search.solver.engine
         engine = LyingEngine(honest, np.random.default_rng(i))
         search = Search(std, Settings(), engine=engine)

@@ -3,5 +3,6 @@ certified Lagrangian bounds, HiGHS-checked infeasibility, reliability branching,
 best-bound search and contact-oriented heuristics. Use it as ``solve(model, "bnb")``."""
 from .nodeqp import NodeSolver, QPAnswer
 from .search import Outcome, Search, Settings
+from .session import Session
 
-__all__ = ["NodeSolver", "Outcome", "QPAnswer", "Search", "Settings"]
+__all__ = ["NodeSolver", "Outcome", "QPAnswer", "Search", "Session", "Settings"]

@@ -76,22 +76,24 @@ class Search:
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0}
 
     # -- set-up ---------------------------------------------------------------------------
-    def _setup(self) -> str:
-        """Presolve and build the node solver; returns a message when presolve proves
-        infeasibility."""
+    def _setup(self, lb: np.ndarray, ub: np.ndarray) -> str:
+        """Presolve the box and build the node solver (once per Search); returns a message
+        when presolve proves infeasibility."""
         std = self.std
-        lb, ub = std.lb.copy(), std.ub.copy()
+        lb, ub = lb.copy(), ub.copy()
         if self.cfg.presolve:
-            P, _, _ = std.qp()
-            touched = abs(P).sum(axis=0) > 0
+            if not hasattr(self, "_touched"):
+                P, _, _ = std.qp()
+                self._touched = np.asarray(abs(P).sum(axis=0) > 0).reshape(-1)
             try:
-                pre = presolve(std, np.asarray(touched).reshape(-1))
+                pre = presolve(replace(std, lb=lb, ub=ub), self._touched)
             except InfeasibleBounds as err:
                 return str(err)
             lb, ub = pre.lb, pre.ub
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
-        self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine)
+        if not hasattr(self, "solver"):
+            self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine)
         return ""
 
     def _tol(self, tree: Tree, gap: float, bound: float) -> float:
@@ -306,11 +308,22 @@ class Search:
             tree.offer(sub.incumbent, sub.objective)
             tree.prune(tree.threshold(gap, self.cfg.abs_gap))
 
-    def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None) -> Outcome:
+    def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None,
+            lb: np.ndarray | None = None, ub: np.ndarray | None = None,
+            start: np.ndarray | None = None) -> Outcome:
+        """Search; ``lb``/``ub`` replace the model's column bounds for this run (a
+        :class:`~contactmip.mip.bnb.session.Session` re-runs one Search with new bounds);
+        ``start``: a point whose integers are repaired into a first incumbent."""
         t0 = time.perf_counter()
         deadline = t0 + (time_limit if time_limit is not None else np.inf)
         tree = Tree(t0=t0)
-        msg = self._setup()
+        self.std = self.std if lb is None and ub is None else replace(
+            self.std, lb=self.std.lb if lb is None else lb, ub=self.std.ub if ub is None else ub)
+        self.nodes = 0
+        self.stats = dict.fromkeys(self.stats, 0)
+        if hasattr(self, "solver"):
+            self.solver.stats = dict.fromkeys(self.solver.stats, 0)
+        msg = self._setup(self.std.lb, self.std.ub)
         if msg:
             return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
@@ -321,6 +334,8 @@ class Search:
                 tree.offer(x, cost)
             else:
                 self._repair(tree, x, self.lb, self.ub, None)
+        elif start is not None:
+            self._repair(tree, start, self.lb, self.ub, None)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         sol = self.solver.solve(lb, ub, None, None, self._tol(tree, gap, -np.inf))
