@@ -82,3 +82,31 @@ def test_bad_basis_and_degree_are_named():
         Basis("chebyshev", 3)
     with pytest.raises(UAVError, match="degree"):
         Basis("legendre", 0)
+
+
+def test_implied_coefficient_bounds_hold_for_pieces_inside_the_box():
+    """Random cubics scaled into the regions' bounding box keep their Legendre coefficients
+    within formulation.coefficient_bounds (so adding those bounds removes no plan)."""
+    from contactmip.geometry import Polytope
+    from contactmip.uav.formulation import coefficient_bounds
+    from contactmip.uav.space import TrajectorySpace
+    box = Polytope.from_box([-1.0, 2.0], [3.0, 4.0])
+    space = TrajectorySpace(Basis("legendre", 3), 1, 2, 0.5)
+    lo, hi = coefficient_bounds(space, [box], 100.0)
+    rng = np.random.default_rng(5)
+    centre, half = np.array([1.0, 3.0]), np.array([2.0, 1.0])
+    hits = 0
+    for _ in range(200):
+        p = rng.normal(size=(4, 2))
+        p[0] = 0.0
+        vals = power_eval(p, np.linspace(0, 1, 2001))
+        scale = np.abs(vals - vals.mean(axis=0)).max(axis=0) + 1e-12
+        p = p / scale * half
+        p[0] = centre - power_eval(p, np.linspace(0, 1, 2001)).mean(axis=0)
+        C = Basis("legendre", 3).from_power(p).reshape(-1)
+        ok_box = np.all(np.abs(power_eval(p, np.linspace(0, 1, 2001)) - centre) <= half + 1e-9)
+        if ok_box:
+            hits += 1
+            assert np.all(C >= lo - 1e-9) and np.all(C <= hi + 1e-9)
+    assert hits > 50
+    assert np.all(hi - lo < 200.0)                    # tighter than the +-100 default
