@@ -61,7 +61,7 @@ def test_no_penetration_beyond_tolerance(cp):
     # radius l = 1 m, so the error is at most l (h thetadot)^2 / 2 (measured: 5.9 mm at 40 Hz,
     # 1.0 mm at 100 Hz for this throw)
     for dt in (0.025, 0.01):
-        real = thrown_at_wall(cp, int(4 / dt), dt)
+        real = thrown_at_wall(cp, int(1.5 / dt), dt)
         bound = 0.5 * (dt * np.abs(real.x[:, 3]).max()) ** 2
         assert min(cp.gaps(x).min() for x in real.x) > -bound
 

@@ -18,9 +18,11 @@ Public API (the LVIS pipeline and the benchmarks use these):
 """
 from .errors import (ContactError, InputLimitError, InvalidStateError, LCPFailure,
                      PenetrationError, StateBoundsError, URDFError)
+from .env import Box, ContactEnv
 from .horizon import Horizon, add_horizon, to_vector
 from .lcp import LCPResult, lemke
 from .lcs import LCS, linearize
+from .lqr import LQR, dlqr, lqr, zoh
 from .model import ContactModel, ContactPair, ForceBounds
 from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
 from .simulator import Simulator, Step, Trajectory
@@ -29,5 +31,6 @@ __all__ = [
     "ContactError", "InputLimitError", "InvalidStateError", "LCPFailure", "PenetrationError",
     "StateBoundsError", "URDFError", "Horizon", "add_horizon", "to_vector", "LCPResult", "lemke",
     "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds", "CartPoleConfig",
-    "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step", "Trajectory",
+    "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step", "Trajectory", "Box",
+    "ContactEnv", "LQR", "dlqr", "lqr", "zoh",
 ]
