@@ -128,10 +128,11 @@ def test_later_variant_trims_to_final_pose_and_verifies():
 
 
 def test_regions_on_planes_fix_z():
-    low, high = square([0, 0], 0.8, z=0.0), square([0.1, 0.45], 0.3, z=0.2)
+    low = Region.box([-0.4, -0.4], [0.4, 0.25])
+    high = Region.box([-0.2, 0.25], [0.4, 0.7], z=0.2)
     pb = FootstepProblem((low, high), START_RIGHT, START_LEFT, np.array([0.1, 0.45, 0.2, 0.0]),
-                         n_steps=2)
+                         n_steps=6, goal_tolerance=0.04)
     plan = plan_footsteps(pb, gap=1e-4)
     assert plan.verify().ok
-    top = [s for s in plan.steps[2:] if s.region == 1]
-    assert top and all(abs(s.pose[2] - 0.2) < 1e-6 for s in top)
+    assert [s.region for s in plan.steps[-2:]] == [1, 1]
+    assert all(abs(s.pose[2] - (0.2 if s.region == 1 else 0.0)) < 1e-6 for s in plan.steps)
