@@ -17,7 +17,7 @@ from .lqr import lqr
 from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
 from .simulator import Simulator
 
-DEFAULT_V0 = {"cartpole": [4.0, 2.0], "humanoid": [1.0, 0.0, 0.0]}
+DEFAULT_V0 = {"cartpole": [4.0, 2.0], "humanoid": [1.0, 0.0, 2.0]}
 
 
 def register(subparsers) -> None:

@@ -135,10 +135,12 @@ class Robot:
 
     def skeleton(self, q) -> np.ndarray:
         """Line segments (k, 2, 2) in the plane from each joint to its child joints and to the
-        contact points it carries (for drawing)."""
+        contact points it carries (for drawing); the massless chain of joints up to the first
+        body with mass (a planar floating base) is not drawn."""
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, float))
         origin = [self.data.oMi[i].translation[self.axes] for i in range(self.model.njoints)]
-        segs = [(origin[self.model.parents[i]], origin[i]) for i in range(2, self.model.njoints)]
+        first = next(i for i in range(1, self.model.njoints) if self.model.inertias[i].mass > 0)
+        segs = [(origin[self.model.parents[i]], origin[i]) for i in range(first + 1, self.model.njoints)]
         for fid in self.points.values():
             segs.append((origin[self.model.frames[fid].parentJoint],
                          self.data.oMf[fid].translation[self.axes]))
