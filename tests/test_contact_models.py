@@ -109,3 +109,22 @@ def test_bad_states_and_inputs_are_typed_errors():
     x[hm.robot.joint_index("l_leg_extension")] = 1.0  # limit 0.95
     with pytest.raises(StateBoundsError, match="l_leg_extension"):
         hm.check_state(x)
+
+
+def test_implicit_bias_variant_agrees_to_second_order():
+    """LCPSim.jl's variant (bias linearised in the next state) differs from eq. 5.1a's explicit
+    bias by O(h^2) in the next state; each satisfies its own dynamics rows."""
+    from contactmip.contact.lcs import linearize
+
+    cm = cartpole()
+    x_lin = np.array([0.2, 0.3, 1.0, -0.5])
+    x, u = x_lin + 0.01, np.array([3.0])
+    diffs = []
+    for h in (0.02, 0.01, 0.005):
+        ex, im = linearize(cm, x_lin, h, "explicit"), linearize(cm, x_lin, h, "implicit")
+        xe, xi = ex.free_state(x, u), im.free_state(x, u)
+        for L, xn in ((ex, xe), (im, xi)):
+            assert np.abs(L.dynamics_residual(x, u, xn, np.zeros(L.nf))).max() < 1e-12
+        diffs.append(np.abs(xe - xi).max())
+    assert diffs[0] / diffs[1] == pytest.approx(4, rel=0.2)
+    assert diffs[1] / diffs[2] == pytest.approx(4, rel=0.2)

@@ -95,13 +95,10 @@ class Simulator:
         x = self.model.check_state(x)
         u = self.model.check_input(u)
         lcs = self._lcs_at(x)
-        if not check_penetration:
-            pass
-        elif self.relinearize:
+        if check_penetration and self.relinearize:
             self.model.check_penetration(x)
-        else:
-            gap = lcs.Yx[lcs.slices["cn"]] @ np.concatenate([x[: self.model.n], 0 * x[self.model.n:]]) \
-                + lcs.y0[lcs.slices["cn"]]
+        elif check_penetration:  # the linearised gaps (normal rows only read positions)
+            gap = lcs.Yx[lcs.slices["cn"]] @ x + lcs.y0[lcs.slices["cn"]]
             if (gap < -self.model.penetration_tol).any():
                 i = int(np.argmin(gap))
                 raise PenetrationError(f"{self.model.name}: contact {self.model.contacts[i].name} "
