@@ -1,6 +1,6 @@
 """Vectorised affine expressions over a model's variables.
 
-An :class:`Affine` is a vector of affine functions ``A x + c`` held as one sparse matrix, so
+An :class:`Affine` is a vector of affine functions ``A x + c`` held as coefficient triplets, so
 building thousands of rows never creates a Python object per element. :class:`Var` is a block
 of model variables with a shape; arithmetic on it yields an :class:`Affine` over its flattened
 entries. Comparisons (``<=``, ``>=``, ``==``) give a :class:`Constraint` for ``Model.add``.
@@ -26,77 +26,90 @@ def _as_float_vector(value, size: int, what: str) -> np.ndarray:
         arr = np.full(size, arr[0])
     if arr.size != size:
         raise ModelError(f"{what}: expected {size} values, got {arr.size}")
-    if np.isnan(arr).any():
-        raise ModelError(f"{what}: NaN value")
+    if not np.isfinite(arr).all():
+        raise ModelError(f"{what}: NaN or infinite value")
     return arr
 
 
 class Affine:
-    """Vector of affine functions ``A @ x + c`` (``A`` sparse, rows = entries)."""
+    """Vector of affine functions ``A @ x + c``, rows = entries.
 
-    __slots__ = ("A", "c")
+    ``A`` is held as triplets (row, column, value) so that sums, scaling, indexing and stacking
+    are numpy concatenations; the sparse matrix (duplicates summed) is formed on demand.
+    """
+
+    __slots__ = ("rows", "cols", "vals", "m", "c")
     __array_ufunc__ = None  # let numpy defer to our reflected operators
     __hash__ = None
 
     def __init__(self, A, c=None):
-        A = sp.csr_array(A, dtype=float)
-        if c is None:
-            c = np.zeros(A.shape[0])
-        c = np.asarray(c, dtype=float).reshape(-1)
+        A = sp.coo_array(A)
+        c = np.zeros(A.shape[0]) if c is None else np.asarray(c, dtype=float).reshape(-1)
         if c.size != A.shape[0]:
             raise ModelError(f"affine expression: {A.shape[0]} rows but {c.size} constants")
-        if not np.isfinite(A.data).all() or not np.isfinite(c).all():
+        vals = np.asarray(A.data, dtype=float)
+        if not np.isfinite(vals).all() or not np.isfinite(c).all():
             raise ModelError("affine expression: NaN or infinite coefficient")
-        self.A = A
-        self.c = c
+        self.rows, self.cols, self.vals = A.row.astype(np.int64), A.col.astype(np.int64), vals
+        self.m, self.c = A.shape[0], c
+
+    @classmethod
+    def _of(cls, rows, cols, vals, m, c) -> "Affine":
+        """Internal constructor from already-checked triplets."""
+        e = object.__new__(cls)
+        e.rows, e.cols, e.vals, e.m, e.c = rows, cols, vals, m, c
+        return e
 
     # -- construction -------------------------------------------------------------------
     @staticmethod
     def constant(values) -> "Affine":
         c = np.atleast_1d(np.asarray(values, dtype=float)).reshape(-1)
-        return Affine(sp.csr_array((c.size, 0)), c)
+        empty = np.zeros(0, dtype=np.int64)
+        return Affine._of(empty, empty, np.zeros(0), c.size, c)
 
     @property
     def size(self) -> int:
-        return self.A.shape[0]
+        return self.m
 
     @property
     def width(self) -> int:
-        return self.A.shape[1]
+        """One more than the largest column index used."""
+        return int(self.cols.max()) + 1 if self.cols.size else 0
+
+    @property
+    def A(self) -> sp.csr_array:
+        return self.widened(self.width)
 
     def widened(self, width: int) -> sp.csr_array:
-        """``A`` with columns padded to ``width`` (variables added after it was built)."""
-        if self.width == width:
-            return self.A
+        """The coefficient matrix with ``width`` columns (duplicate entries summed)."""
         if self.width > width:
             raise ModelError("affine expression refers to variables beyond the model")
-        A = self.A.copy()
-        A.resize((self.size, width))
-        return A
+        return sp.csr_array((self.vals, (self.rows, self.cols)), shape=(self.m, width))
 
     # -- algebra ------------------------------------------------------------------------
     def _broadcast(self, size: int) -> "Affine":
-        if self.size == size:
+        if self.m == size:
             return self
-        if self.size != 1:
-            raise ModelError(f"cannot combine expressions of sizes {self.size} and {size}")
-        rows = np.zeros(size, dtype=int)
-        return Affine(self.A[rows], np.repeat(self.c, size))
+        if self.m != 1:
+            raise ModelError(f"cannot combine expressions of sizes {self.m} and {size}")
+        k = self.vals.size
+        return Affine._of(np.repeat(np.arange(size), k), np.tile(self.cols, size),
+                          np.tile(self.vals, size), size, np.repeat(self.c, size))
 
     def __add__(self, other) -> "Affine":
-        other = as_affine(other, self.size)
-        size = max(self.size, other.size)
+        other = as_affine(other, self.m)
+        size = max(self.m, other.m)
         a, b = self._broadcast(size), other._broadcast(size)
-        w = max(a.width, b.width)
-        return Affine(a.widened(w) + b.widened(w), a.c + b.c)
+        return Affine._of(np.concatenate([a.rows, b.rows]), np.concatenate([a.cols, b.cols]),
+                          np.concatenate([a.vals, b.vals]), size, a.c + b.c)
 
     __radd__ = __add__
 
     def __neg__(self) -> "Affine":
-        return Affine(-self.A, -self.c)
+        return Affine._of(self.rows, self.cols, -self.vals, self.m, -self.c)
 
     def __sub__(self, other) -> "Affine":
-        return self + (-as_affine(other, self.size))
+        return self + (-as_affine(other, self.m))
 
     def __rsub__(self, other) -> "Affine":
         return (-self) + other
@@ -106,9 +119,11 @@ class Affine:
             raise ModelError("product of two expressions is not affine; use the quadratic cost")
         s = np.asarray(other, dtype=float)
         if s.ndim == 0:
-            return Affine(self.A * float(s), self.c * float(s))
-        s = _as_float_vector(s, self.size, "elementwise scale")
-        return Affine(sp.diags_array(s) @ self.A, s * self.c)
+            if not np.isfinite(s):
+                raise ModelError("scaling an expression by NaN or infinity")
+            return Affine._of(self.rows, self.cols, self.vals * float(s), self.m, self.c * float(s))
+        s = _as_float_vector(s, self.m, "elementwise scale")
+        return Affine._of(self.rows, self.cols, self.vals * s[self.rows], self.m, s * self.c)
 
     __rmul__ = __mul__
 
@@ -119,43 +134,56 @@ class Affine:
         M = M if sp.issparse(M) else np.atleast_2d(np.asarray(M, dtype=float))
         if not np.isfinite(M.data if sp.issparse(M) else M).all():
             raise ModelError("matrix times expression: NaN or infinite coefficient")
-        if M.shape[1] != self.size:
-            raise ModelError(f"matrix with {M.shape[1]} columns times expression of size {self.size}")
-        return Affine(sp.csr_array(M) @ self.A, M @ self.c)
+        if M.shape[1] != self.m:
+            raise ModelError(f"matrix with {M.shape[1]} columns times expression of size {self.m}")
+        P = sp.coo_array(sp.csr_array(M) @ self.A)
+        return Affine._of(P.row.astype(np.int64), P.col.astype(np.int64), P.data, P.shape[0],
+                          np.asarray(M @ self.c).reshape(-1))
 
     def __getitem__(self, key) -> "Affine":
-        rows = np.arange(self.size)[key]
-        rows = np.atleast_1d(rows)
-        return Affine(self.A[rows], self.c[rows])
+        sel = np.atleast_1d(np.arange(self.m)[key])
+        order = np.argsort(self.rows, kind="stable")
+        counts = np.bincount(self.rows, minlength=self.m)
+        starts = np.cumsum(counts) - counts
+        lens = counts[sel]
+        ends = np.cumsum(lens)
+        src = order[np.repeat(starts[sel] - (ends - lens), lens) + np.arange(ends[-1] if sel.size else 0)]
+        return Affine._of(np.repeat(np.arange(sel.size), lens), self.cols[src], self.vals[src],
+                          sel.size, self.c[sel])
 
     def sum(self) -> "Affine":
-        return Affine(sp.csr_array(self.A.sum(axis=0).reshape(1, -1)), [self.c.sum()])
+        return Affine._of(np.zeros_like(self.rows), self.cols, self.vals, 1,
+                          np.array([self.c.sum()]))
 
     def dot(self, w) -> "Affine":
         """Weighted sum ``w . self`` (a scalar expression)."""
-        w = _as_float_vector(w, self.size, "dot weights")
-        return Affine(sp.csr_array(w.reshape(1, -1)) @ self.A, [w @ self.c])
+        w = _as_float_vector(w, self.m, "dot weights")
+        return Affine._of(np.zeros_like(self.rows), self.cols, self.vals * w[self.rows], 1,
+                          np.array([w @ self.c]))
 
     def value(self, x: np.ndarray) -> np.ndarray:
         """Evaluate at a full variable vector ``x``."""
         x = np.asarray(x, dtype=float)
-        return self.A @ x[: self.width] + self.c
+        return np.bincount(self.rows, self.vals * x[self.cols], minlength=self.m) + self.c
 
     # -- comparisons give constraints -----------------------------------------------------
+    def _linear(self) -> "Affine":
+        return Affine._of(self.rows, self.cols, self.vals, self.m, np.zeros(self.m))
+
     def __le__(self, other) -> "Constraint":
         d = self - other
-        return Constraint(Affine(d.A, np.zeros(d.size)), np.full(d.size, -np.inf), -d.c)
+        return Constraint(d._linear(), np.full(d.m, -np.inf), -d.c)
 
     def __ge__(self, other) -> "Constraint":
         d = self - other
-        return Constraint(Affine(d.A, np.zeros(d.size)), -d.c, np.full(d.size, np.inf))
+        return Constraint(d._linear(), -d.c, np.full(d.m, np.inf))
 
     def __eq__(self, other) -> "Constraint":  # type: ignore[override]
         d = self - other
-        return Constraint(Affine(d.A, np.zeros(d.size)), -d.c, -d.c)
+        return Constraint(d._linear(), -d.c, -d.c)
 
     def __repr__(self) -> str:
-        return f"Affine(size={self.size}, nnz={self.A.nnz})"
+        return f"Affine(size={self.m}, nnz={self.vals.size})"
 
 
 class Var:
@@ -193,9 +221,8 @@ class Var:
     @property
     def expr(self) -> Affine:
         flat = self.idx.reshape(-1)
-        width = int(flat.max()) + 1 if flat.size else 0
-        A = sp.csr_array((np.ones(flat.size), (np.arange(flat.size), flat)), shape=(flat.size, width))
-        return Affine(A)
+        return Affine._of(np.arange(flat.size), flat, np.ones(flat.size), flat.size,
+                          np.zeros(flat.size))
 
     def sum(self, axis=None) -> Affine:
         """Sum over ``axis`` (all entries when None); the result is flat."""
@@ -204,10 +231,8 @@ class Var:
         moved = np.moveaxis(self.idx, axis, -1)
         groups = moved.reshape(-1, moved.shape[-1])
         rows = np.repeat(np.arange(groups.shape[0]), groups.shape[1])
-        cols = groups.reshape(-1)
-        width = int(cols.max()) + 1 if cols.size else 0
-        A = sp.csr_array((np.ones(cols.size), (rows, cols)), shape=(groups.shape[0], width))
-        return Affine(A)
+        return Affine._of(rows, groups.reshape(-1), np.ones(rows.size), groups.shape[0],
+                          np.zeros(groups.shape[0]))
 
     # arithmetic goes through the flat expression; numeric operands broadcast to the Var's shape
     def _operand(self, o):
@@ -269,8 +294,8 @@ def as_affine(value, size: int = 1) -> Affine:
     if isinstance(value, Var):
         return value.expr
     arr = np.asarray(value, dtype=float)
-    if np.isnan(arr).any():
-        raise ModelError("NaN constant in expression")
+    if not np.isfinite(arr).all():
+        raise ModelError("NaN or infinite constant in expression")
     if arr.ndim == 0:
         arr = np.full(size, float(arr))
     return Affine.constant(arr)
@@ -279,9 +304,11 @@ def as_affine(value, size: int = 1) -> Affine:
 def vstack(parts) -> Affine:
     """Stack expressions (or Vars, or constants) into one longer expression."""
     parts = [as_affine(p) for p in parts]
-    w = max((p.width for p in parts), default=0)
-    return Affine(sp.vstack([p.widened(w) for p in parts], format="csr"),
-                  np.concatenate([p.c for p in parts]))
+    offsets = np.cumsum([0] + [p.m for p in parts])
+    return Affine._of(np.concatenate([p.rows + o for p, o in zip(parts, offsets)]),
+                      np.concatenate([p.cols for p in parts]),
+                      np.concatenate([p.vals for p in parts]), int(offsets[-1]),
+                      np.concatenate([p.c for p in parts]))
 
 
 @dataclass

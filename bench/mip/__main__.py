@@ -1,0 +1,164 @@
+"""Mixed-integer back-ends and settings on the two problem classes of the thesis.
+
+    python -m bench.mip            # 20 instances per class, 60 s cap
+    python -m bench.mip --quick    # about 2 minutes
+
+Per back-end and setting: median time to a proven 1 % gap (cap), fraction within 3 s, median gap
+at 3 s (from the anytime trace), and ratios to Gurobi on the instances its pip licence admits,
+all in the same run on the same instances with the same warm start. Also: model build and
+compile times, and what bound tightening does to big-M and to solve time.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from bench.report import median, print_table, write_json
+from contactmip.mip import BackendUnavailable, backend_available, solve
+
+from .instances import CLASSES
+
+
+def gap_at(result, t: float) -> float:
+    """Relative gap of the anytime trace at solver time t (inf before both bounds exist)."""
+    from contactmip.mip.result import relative_gap
+    best = (np.inf, -np.inf)
+    for tt, lo, up in result.trace:
+        if tt > t:
+            break
+        best = (up, lo)
+    if result.status == "optimal" and result.time <= t:
+        best = (result.objective, result.bound)
+    return relative_gap(*best)
+
+
+def configs(problem_class: str, quick: bool):
+    """(label, backend, settings) to compare; the preset row is what `solve` uses by default."""
+    rows = [("scip-default", "scip", {"separating": "default", "heuristics": "default",
+                                      "heuristics_with_incumbent": "default"}),
+            ("scip-block", "scip", {"epigraph": "block", "separating": "default",
+                                    "heuristics": "default", "heuristics_with_incumbent": "default"}),
+            ("scip-preset", "scip", {})]
+    if quick:
+        rows = [r for r in rows if r[0] != "scip-block"]
+    if backend_available("bnb"):
+        rows.append(("bnb", "bnb", {}))
+    if backend_available("gurobi"):
+        rows.append(("gurobi", "gurobi", {}))
+    return rows
+
+
+def run_class(name: str, n_instances: int, cap: float, quick: bool, seed: int) -> dict:
+    make = CLASSES[name]
+    rng = np.random.default_rng(seed)
+    instances = []
+    for i in range(n_instances):
+        inst = make(rng)
+        t0 = time.perf_counter()
+        inst.std = inst.model.compile()
+        inst.compile_time = time.perf_counter() - t0
+        instances.append(inst)
+    first = instances[0].std
+    build_ms = median([i.meta["model_ms"] for i in instances])
+    ws_ms = median([i.meta["warm_start_ms"] for i in instances])
+    print(f"\n{name}: {n_instances} instances, {first.n} columns "
+          f"({int(first.integer.sum())} binaries), {first.m} rows, {len(first.cones)} cones, "
+          f"{first.F.shape[0]} cost squares; model build {build_ms:.1f} ms, compile "
+          f"{median([i.compile_time for i in instances])*1e3:.1f} ms, warm start {ws_ms:.0f} ms (median)")
+    table, per_config = [], {}
+    for label, backend, settings in configs(name, quick):
+        times, gaps3, nodes, statuses = [], [], [], []
+        for k, inst in enumerate(instances):
+            try:
+                r = solve(inst.std, backend, time_limit=cap, gap=0.01, warm_start=inst.warm_start,
+                          settings=settings)
+            except BackendUnavailable:
+                times.append(None), gaps3.append(None), nodes.append(None), statuses.append("n/a")
+                continue
+            ok = r.status == "optimal" and r.check(tol=1e-4)["ok"]
+            if r.status == "optimal" and not ok:
+                print(f"  ! {label} instance {k}: result fails its check: {r.check(tol=1e-4)}")
+            times.append(r.time if ok else np.inf)
+            gaps3.append(gap_at(r, 3.0))
+            nodes.append(r.nodes)
+            statuses.append(r.status)
+        per_config[label] = {"times": times, "gap_at_3s": gaps3, "nodes": nodes, "status": statuses}
+        done = [t for t in times if t is not None]
+        table.append({"config": label, "admitted": len(done),
+                      "within_3s": f"{sum(t <= 3.0 for t in done)}/{len(done)}" if done else "-",
+                      "median_t_1pct": median(done) if done else None,
+                      "median_gap_3s": median([g for g in gaps3 if g is not None]) if done else None,
+                      "median_nodes": median([n for n in nodes if n is not None]) if done else None})
+        print(f"  {label}: done")
+    _ratios(table, per_config)
+    print_table(table, ["config", "admitted", "within_3s", "median_t_1pct", "ratio_to_gurobi",
+                        "median_gap_3s", "median_nodes"], f"{name} (cap {cap:g} s, gap 1 %)")
+    return {"instances": n_instances, "cap": cap, "columns": first.n,
+            "binaries": int(first.integer.sum()), "rows": first.m,
+            "build_ms": build_ms, "warm_start_ms": ws_ms,
+            "compile_ms": median([i.compile_time for i in instances]) * 1e3,
+            "table": table, "per_instance": per_config,
+            "meta": [inst.meta for inst in instances]}
+
+
+def _ratios(table, per_config):
+    """Median time on the instances Gurobi was admitted to, divided by Gurobi's median there."""
+    if "gurobi" not in per_config:
+        return
+    g = per_config["gurobi"]["times"]
+    admitted = [k for k, t in enumerate(g) if t is not None]
+    if not admitted:
+        return
+    g_med = median([g[k] for k in admitted])
+    for row in table:
+        t = per_config[row["config"]]["times"]
+        row["ratio_to_gurobi"] = median([t[k] for k in admitted]) / g_med
+
+
+def tightening_study(name: str, n_instances: int, cap: float, seed: int) -> list[dict]:
+    """What bound tightening does to big-M and to the preset's solve time."""
+    make = CLASSES[name]
+    rng = np.random.default_rng(seed + 1)
+    rows = []
+    instances = [make(rng) for _ in range(n_instances)]
+    for mode in ("none", "propagate", "lp"):
+        Ms, Mi, ctimes, times = [], [], [], []
+        for inst in instances:
+            std = inst.model.compile(mode)
+            Ms.append(np.median(std.bigm.M) if std.bigm.M.size else 0.0)
+            Mi.append(np.median(std.bigm.M_interval) if std.bigm.M.size else 0.0)
+            ctimes.append(std.bigm.time)
+            r = solve(std, "scip", time_limit=cap, gap=0.01, warm_start=inst.warm_start)
+            times.append(r.time if r.status == "optimal" else np.inf)
+        rows.append({"tighten": mode, "median_M_interval": median(Mi), "median_M": median(Ms),
+                     "tighten_ms": median(ctimes) * 1e3, "median_t_1pct": median(times),
+                     "within_3s": f"{sum(t <= 3 for t in times)}/{len(times)}"})
+    print_table(rows, ["tighten", "median_M_interval", "median_M", "tighten_ms", "median_t_1pct",
+                       "within_3s"], f"{name}: bound tightening before big-M (scip preset)")
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m bench.mip", description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="about 2 minutes")
+    ap.add_argument("--instances", type=int, default=None)
+    ap.add_argument("--cap", type=float, default=None, help="time limit per solve (s)")
+    ap.add_argument("--classes", default=",".join(CLASSES))
+    ap.add_argument("--seed", type=int, default=0)
+    args = ap.parse_args(argv)
+    n = args.instances or (3 if args.quick else 20)
+    cap = args.cap or (5.0 if args.quick else 60.0)
+    out = {"quick": args.quick}
+    for name in args.classes.split(","):
+        out[name] = run_class(name, n, cap, args.quick, args.seed)
+        if name == "cartpole":
+            out[name]["tightening"] = tightening_study(name, max(2, n // 2), cap, args.seed)
+    path = write_json("mip", out)
+    print(f"\nwrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
