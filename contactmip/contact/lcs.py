@@ -150,17 +150,19 @@ def linearize(model, x_lin: np.ndarray, dt: float, bias: str = "explicit") -> LC
     else:
         Jn = Jt = np.zeros((0, n))
         phi0 = mu = np.zeros(0)
-    sizes = {"cn": nc, "beta": 2 * nc, "lam": nc, "jlo": nl, "jhi": nl}
+    fr = np.flatnonzero(mu > 0)  # frictionless contacts have no beta / lam pairs
+    nk = fr.size
+    sizes = {"cn": nc, "beta": 2 * nk, "lam": nk, "jlo": nl, "jhi": nl}
     slices, start = {}, 0
     for k in KINDS:
         slices[k] = slice(start, start + sizes[k])
         start += sizes[k]
     nf = start
-    Jbeta = np.empty((2 * nc, n))  # friction directions +t, -t per contact
-    Jbeta[0::2], Jbeta[1::2] = Jt, -Jt
+    Jbeta = np.empty((2 * nk, n))  # friction directions +t, -t per frictional contact
+    Jbeta[0::2], Jbeta[1::2] = Jt[fr], -Jt[fr]
     E = np.zeros((nl, n))
     E[np.arange(nl), model.limited] = 1.0
-    G = W * np.vstack([Jn, Jbeta, np.zeros((nc, n)), E, -E]).T  # (n, nf)
+    G = W * np.vstack([Jn, Jbeta, np.zeros((nk, n)), E, -E]).T  # (n, nf)
 
     I, Z = np.eye(n), np.zeros((n, n))
     if bias == "explicit":  # H v+ - (H + h Cv) v - h Cq q = ...
@@ -180,20 +182,20 @@ def linearize(model, x_lin: np.ndarray, dt: float, bias: str = "explicit") -> LC
     Yx[s["cn"], :n] = Jn
     y0[s["cn"]] = phi0 - Jn @ q0
     Yx[s["beta"], n:] = Jbeta
-    Yw[s["beta"], s["lam"]] = np.repeat(np.eye(nc), 2, axis=0)
-    Yw[s["lam"], s["cn"]] = np.diag(mu)
-    Yw[s["lam"], s["beta"]] = -np.repeat(np.eye(nc), 2, axis=1)
+    Yw[s["beta"], s["lam"]] = np.repeat(np.eye(nk), 2, axis=0)
+    Yw[s["lam"], s["cn"]] = np.diag(mu)[fr]
+    Yw[s["lam"], s["beta"]] = -np.repeat(np.eye(nk), 2, axis=1)
     Yx[s["jlo"], :n] = E
     y0[s["jlo"]] = -model.q_lo[model.limited]
     Yx[s["jhi"], :n] = -E
     y0[s["jhi"]] = model.q_hi[model.limited]
 
     fb = model.forces
-    w_max = np.concatenate([np.full(nc, fb.normal), np.repeat(mu * fb.normal, 2),
-                            np.full(nc, fb.speed), np.full(2 * nl, fb.joint)])
+    w_max = np.concatenate([np.full(nc, fb.normal), np.repeat(mu[fr] * fb.normal, 2),
+                            np.full(nk, fb.speed), np.full(2 * nl, fb.joint)])
     names = ([f"cn[{c.name}]" for c in pairs]
-             + [f"beta{sg}[{c.name}]" for c in pairs for sg in "+-"]
-             + [f"lam[{c.name}]" for c in pairs]
+             + [f"beta{sg}[{pairs[i].name}]" for i in fr for sg in "+-"]
+             + [f"lam[{pairs[i].name}]" for i in fr]
              + [f"jlo[{robot.joint_names[j]}]" for j in model.limited]
              + [f"jhi[{robot.joint_names[j]}]" for j in model.limited])
     return LCS(np.array(x_lin, float), h, Ex, Fx, Fu, Fw, e0, Yx, Yw, y0, slices, w_max, names)

@@ -29,11 +29,18 @@ class CartPoleConfig:
     # bounds add about 20 % (a warm start beyond them is reported by Horizon.assignment).
     v_max: tuple[float, float] = (20.0, 25.0)
     forces: ForceBounds = field(default_factory=ForceBounds)
+    mu: float | None = None  # wall friction; None keeps the URDF's 0.5
 
     @classmethod
     def thesis(cls, **kw) -> "CartPoleConfig":
         """The cost printed in the thesis, Q = diag(10, 100, 0.1, 0.1)."""
         return replace(cls(**kw), Q=(10.0, 100.0, 0.1, 0.1))
+
+    @classmethod
+    def frictionless(cls, **kw) -> "CartPoleConfig":
+        """Frictionless walls: one complementarity pair per wall and step (40 binaries at N =
+        20), the hybrid-MPC benchmark variant small enough for Gurobi's size-limited licence."""
+        return replace(cls(**kw), mu=0.0)
 
 
 def cartpole(config: CartPoleConfig = CartPoleConfig()) -> ContactModel:
@@ -43,7 +50,10 @@ def cartpole(config: CartPoleConfig = CartPoleConfig()) -> ContactModel:
     B = np.zeros((robot.n, 1))
     B[cart, 0] = 1.0
     effort = np.array(robot.model.effortLimit)[[cart]]
-    contacts = [ContactPair("pole_tip", robot.surfaces[s]) for s in ("left_wall", "right_wall")]
+    walls = [robot.surfaces[s] for s in ("left_wall", "right_wall")]
+    if config.mu is not None:
+        walls = [replace(w, mu=float(config.mu)) for w in walls]
+    contacts = [ContactPair("pole_tip", w) for w in walls]
     return ContactModel(
         name="cartpole", robot=robot, contacts=contacts, limited=np.zeros(0, dtype=int), B=B,
         u_lo=-effort, u_hi=effort, v_max=np.array(config.v_max, float),
