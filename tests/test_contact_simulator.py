@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from contactmip.contact import (HumanoidConfig, InputLimitError, InvalidStateError,
+from contactmip.contact import (CartPoleConfig, HumanoidConfig, InputLimitError, InvalidStateError,
                                 PenetrationError, Simulator, StateBoundsError, add_horizon,
                                 cartpole, humanoid, to_vector)
 from contactmip.contact.lqr import lqr
@@ -115,12 +115,15 @@ def test_pole_thrown_at_wall_stops_against_it(cp):
     assert vn_after == pytest.approx(-phi / traj.dt, abs=1e-8)  # gap closed exactly, no rebound
 
 
-@pytest.mark.parametrize("which", ["cartpole", "humanoid", "humanoid-all"])
+@pytest.mark.parametrize("which", ["cartpole", "cartpole-frictionless", "humanoid", "humanoid-all"])
 def test_miqp_rows_accept_the_fixed_linearisation_trajectory(cp, hm, which):
-    cm = {"cartpole": cp, "humanoid": hm,
-          "humanoid-all": humanoid(HumanoidConfig(contacts="all"))}[which]
-    x0 = np.array([0.3, 0.15, 2.0, 1.0]) if which == "cartpole" else cm.x_star.copy()
-    if which != "cartpole":
+    cm = {"cartpole": cp, "cartpole-frictionless": cartpole(CartPoleConfig.frictionless()),
+          "humanoid": hm, "humanoid-all": humanoid(HumanoidConfig(contacts="all"))}[which]
+    if which == "cartpole-frictionless":  # only the two normal pairs are left
+        assert cm.lcs(cm.x_star, cm.dt).pair_names == ["cn[pole_tip-left_wall]",
+                                                       "cn[pole_tip-right_wall]"]
+    x0 = np.array([0.3, 0.15, 2.0, 1.0]) if which.startswith("cartpole") else cm.x_star.copy()
+    if not which.startswith("cartpole"):
         x0[cm.n], x0[cm.n + 2] = 0.6, -0.5
     sim = Simulator(cm, relinearize=False)
     traj = sim.rollout(x0, lqr(cm), cm.horizon)
