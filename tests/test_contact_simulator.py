@@ -122,7 +122,8 @@ def test_miqp_rows_accept_the_fixed_linearisation_trajectory(cp, hm, which):
     if which == "cartpole-frictionless":  # only the two normal pairs are left
         assert cm.lcs(cm.x_star, cm.dt).pair_names == ["cn[pole_tip-left_wall]",
                                                        "cn[pole_tip-right_wall]"]
-    x0 = np.array([0.3, 0.15, 2.0, 1.0]) if which.startswith("cartpole") else cm.x_star.copy()
+    x0 = {"cartpole": np.array([0.3, 0.15, 2.0, 1.0]),  # tip reaches the right wall in N steps
+          "cartpole-frictionless": np.array([1.2, 0.2, 2.0, 1.0])}.get(which, cm.x_star.copy())
     if not which.startswith("cartpole"):
         x0[cm.n], x0[cm.n + 2] = 0.6, -0.5
     sim = Simulator(cm, relinearize=False)
