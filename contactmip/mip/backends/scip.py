@@ -21,8 +21,8 @@ PRESETS: dict[str, dict] = {
                 "heuristics_with_incumbent": "default", "presolving": "default", "params": {}},
     "contact": {"epigraph": "per_term", "separating": "off", "heuristics": "default",
                 "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
-    "footstep": {"epigraph": "per_term", "separating": "default", "heuristics": "default",
-                 "heuristics_with_incumbent": "default", "presolving": "default", "params": {}},
+    "footstep": {"epigraph": "per_term", "separating": "fast", "heuristics": "default",
+                 "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
 }
 
 _STATUS = {"optimal": "optimal", "gaplimit": "optimal", "timelimit": "time_limit",
