@@ -80,6 +80,10 @@ SECTIONS = [
      cli_section(["iris", "--world", "random2d", "--obstacles", "30", "--regions", "6"])),
     ("terrain: heightmap, safe cells, regions with planes (thesis 4.1.1)",
      cli_section(["terrain", "--scene", "cinderblocks"])),
+    ("mixed-integer footstep plan on random stepping stones (thesis Fig. 2-2)",
+     cli_section(["footsteps", "--scene", "random", "--seed", "1", "--steps", "6"])),
+    ("cart-pole thrown at a wall, LQR, Stewart-Trinkle time stepping (thesis 5.3.1)",
+     cli_section(["simulate", "--model", "cartpole", "--v0", "4", "2"])),
 ]
 
 
