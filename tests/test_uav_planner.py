@@ -96,8 +96,7 @@ def test_gurobi_oracle_agrees_on_a_small_model():
         pytest.skip("gurobi not installed")
     opts = PlannerOptions(degree=1, pieces=3, gap=1e-6)
     try:
-        g = plan(L_WORLD, L_BC, PlannerOptions(degree=1, pieces=3, gap=1e-6, backend="gurobi",
-                                               settings={}))
+        g = plan(L_WORLD, L_BC, PlannerOptions(degree=1, pieces=3, gap=1e-6, backend="gurobi"))
     except BackendUnavailable as err:
         pytest.skip(str(err))
     s = plan(L_WORLD, L_BC, opts)

@@ -80,7 +80,7 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
     check_endpoints(grown, domain, boundary)
     m, C, Hs, space = build_faces(grown, domain, boundary, options)
     res = solve(m, options.backend, time_limit=options.time_limit, gap=options.gap,
-                settings=options.settings)
+                settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
                                   f"pieces avoids these {len(grown)} obstacles: {res.message}")

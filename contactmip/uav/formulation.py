@@ -23,8 +23,10 @@ from .trajectory import BoundaryConditions, UAVResult
 
 
 # SCIP settings measured best on these problems (bench/uav): its primal heuristics cost far more
-# than they find here, and a light separation suffices.
-SCIP_UAV = {"heuristics": "off", "heuristics_with_incumbent": "off", "separating": "fast"}
+# than they find here (5x on the Fig. 3-4 world), a light separation suffices, and pseudo-cost
+# branching avoids strong branching's outer-approximation loops (about 2x fewer nodes).
+SCIP_UAV = {"heuristics": "off", "heuristics_with_incumbent": "off", "separating": "fast",
+            "params": {"branching/pscost/priority": 100000}}
 
 
 @dataclass(frozen=True)
@@ -42,7 +44,7 @@ class PlannerOptions:
     cost_order, continuity: None = velocity / jerk / snap for degree 1 / 3 / >= 4, and continuity
         of position, velocity, acceleration as far as the degree allows.
     gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
-        settings default to SCIP_UAV (pass {} for the back-end's generic preset).
+        settings None = SCIP_UAV for SCIP, the back-end's preset otherwise ({} = preset).
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
         see ``build``.
     implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
@@ -68,7 +70,7 @@ class PlannerOptions:
     gap: float = 0.01
     time_limit: float | None = None
     backend: str = "scip"
-    settings: dict = field(default_factory=lambda: dict(SCIP_UAV))
+    settings: dict | None = None
     disjunction: str = "bigm"
     implied: bool = True
     warm_start_tries: int = 0
@@ -76,6 +78,12 @@ class PlannerOptions:
 
     def space(self, dim: int) -> TrajectorySpace:
         return TrajectorySpace(Basis(self.basis, self.degree), self.pieces, dim, self.duration)
+
+    @property
+    def solver_settings(self) -> dict:
+        if self.settings is not None:
+            return dict(self.settings)
+        return dict(SCIP_UAV) if self.backend == "scip" else {}
 
     @property
     def order(self) -> int:
@@ -286,7 +294,7 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
         H0[a0, np.arange(options.pieces)] = 1.0
         ws = {H: H0}
     res = solve(m, options.backend, time_limit=options.time_limit, gap=options.gap,
-                warm_start=ws, settings=options.settings)
+                warm_start=ws, settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
                                   f"pieces through these {len(used)} regions: {res.message}")

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry import IrisOptions, ObstacleSet, Polytope
+from ..geometry import IrisOptions, ObstacleSet, Polytope, iris
 from ..geometry.seeding import SeedingOptions, auto_seed
 from ..geometry.worlds import box_vertices
 from .errors import UAVError
@@ -50,7 +50,12 @@ class Scene:
         res = auto_seed(obs, (self.lower, self.upper),
                         SeedingOptions(max_regions=self.n_regions, grid_points=grid_points),
                         IrisOptions(), seeds=self.seeds)
-        self.regions = [r for r in res.regions if r is not None]
+        regions = list(res.regions)
+        for i, seed in enumerate(self.seeds[:len(regions)]):
+            if not regions[i].contains(seed):   # IRIS may grow away from a seed near an obstacle
+                regions[i] = iris(obs, seed, (self.lower, self.upper),
+                                  IrisOptions(require_containment=seed[None])).region
+        self.regions = regions
         self.iris_time = time.perf_counter() - t0
         return self.regions
 

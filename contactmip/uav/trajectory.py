@@ -121,22 +121,20 @@ class PiecewisePolynomial:
 
 def face_maxima(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """max over t in [0, 1] of a_l' P(t) - b_l for one piece (power coefficients p (d+1, n)),
-    exactly: at the endpoints and the real roots of the derivative in [0, 1]."""
+    exactly: at the endpoints and the roots of the derivative in (0, 1). Real parts of all
+    roots are tried: extra points in [0, 1] can only confirm the maximum, and a real root
+    that rounding made slightly complex is not lost."""
     f = p @ A.T                      # (d+1, m): power coefficients of a_l' P(t)
     f[0] -= b
     out = np.empty(A.shape[0])
     for l in range(A.shape[0]):
-        c = f[:, l]
-        cand = [0.0, 1.0]
-        dc = npoly.polyder(c)
-        if np.any(dc != 0):
-            scale = np.abs(dc).max()
-            dc = np.where(np.abs(dc) <= 1e-14 * scale, 0.0, dc)
-            r = npoly.polyroots(np.trim_zeros(dc, "b")) if np.trim_zeros(dc, "b").size > 1 else []
-            r = np.asarray(r)
-            real = r[np.abs(np.imag(r)) <= 1e-9 * np.maximum(1.0, np.abs(r))].real
-            cand += real[(real > 0.0) & (real < 1.0)].tolist()
-        out[l] = npoly.polyval(np.asarray(cand), c).max()
+        dc = npoly.polyder(f[:, l])
+        dc[np.abs(dc) <= 1e-14 * max(np.abs(dc).max(initial=0.0), 1e-300)] = 0.0
+        dc = np.trim_zeros(dc, "b")
+        roots = npoly.polyroots(dc) if dc.size > 1 else np.zeros(0)
+        real = roots.real
+        t = np.concatenate([[0.0, 1.0], real[(real > 0.0) & (real < 1.0)]])
+        out[l] = npoly.polyval(t, f[:, l]).max()
     return out
 
 
