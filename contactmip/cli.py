@@ -14,6 +14,7 @@ SUBCOMMANDS = {
     "terrain": "contactmip.geometry.cli_terrain",
     "footsteps": "contactmip.footsteps.cli",
     "uav": "contactmip.uav.cli",
+    "lvis": "contactmip.lvis.cli",
 }
 
 

@@ -1,0 +1,105 @@
+"""`contactmip lvis train | eval | sample`: the LVIS pipeline from the command line (thesis ch. 5).
+
+    contactmip lvis train --model cartpole --minutes 20 --workers 2 --out runs/cp
+    contactmip lvis eval --run runs/cp --grid 11 --out out/lvis
+    contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+
+def register(sub) -> None:
+    p = sub.add_parser("lvis", help="LVIS: interval samples, training, DAgger, evaluation")
+    lsub = p.add_subparsers(dest="lvis_command", metavar="ACTION", required=True)
+
+    t = lsub.add_parser("train", help="DAgger data collection and training into a run directory "
+                                      "(resumes when the directory exists)")
+    t.add_argument("--model", default="cartpole", choices=["cartpole"])
+    t.add_argument("--minutes", type=float, required=True, help="wall-clock budget")
+    t.add_argument("--out", required=True, help="run directory")
+    g = t.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    g.add_argument("--ray", metavar="ADDRESS", help="run rollouts on a Ray cluster ('auto')")
+    t.add_argument("--seed", type=int, default=0)
+    _sample_options(t)
+    t.add_argument("--rollouts", type=int, default=3, help="rollouts per DAgger iteration")
+    t.add_argument("--steps", type=int, default=100, help="max steps per rollout")
+    t.add_argument("--epochs", type=int, default=50, help="training epochs per iteration")
+    t.add_argument("--batch-size", type=int, default=1, help="1 as in the original; larger is "
+                                                            "faster")
+    t.add_argument("--no-mirror", action="store_true", help="no (x,u)->(-x,-u) augmentation")
+    t.add_argument("--baselines", action="store_true",
+                   help="also train the upper-bound-only and lower-bound-only nets")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(func=run_train)
+
+    e = lsub.add_parser("eval", help="the 121-run grid of thesis 5.4.1 and the figures")
+    e.add_argument("--run", required=True, help="run directory made by 'lvis train'")
+    e.add_argument("--grid", type=int, default=11, help="grid size per axis (thesis: 11)")
+    e.add_argument("--out", required=True, help="output folder for figures and eval.json")
+    e.add_argument("--workers", type=int, default=2)
+    e.add_argument("--seconds", type=float, default=4.0)
+    e.add_argument("--slice-samples", type=int, default=9,
+                   help="fresh samples along the Fig. 5-4 slice (0: none)")
+    e.add_argument("--no-figures", action="store_true")
+    e.set_defaults(func=run_eval)
+
+    s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
+    s.add_argument("--model", default="cartpole", choices=["cartpole"])
+    s.add_argument("--x0", type=float, nargs="+", required=True,
+                   metavar="X", help="initial state (cart-pole: x theta xdot thetadot)")
+    _sample_options(s)
+    s.set_defaults(func=run_sample)
+
+
+def _sample_options(p) -> None:
+    p.add_argument("--time-limit", type=float, default=3.0, help="seconds per MIQP (default 3)")
+    p.add_argument("--gap", type=float, default=0.01, help="relative gap to stop at (0.01)")
+    p.add_argument("--backend", default="scip", help="contactmip.mip back-end (scip, bnb, gurobi)")
+
+
+def _sample_config(args):
+    from .sample import SampleConfig
+    return SampleConfig(time_limit=args.time_limit, gap=args.gap, backend=args.backend)
+
+
+def run_sample(args) -> int:
+    from .collect import model_by_name
+    from .sample import make_sample
+    cm, L = model_by_name(args.model)
+    s = make_sample(cm, np.array(args.x0, float), _sample_config(args), L, key="cli")
+    row = s.row()
+    print(json.dumps({k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+                      for k, v in row.items()}))
+    return 0
+
+
+def run_train(args) -> int:
+    from .collect import executor
+    from .dagger import DaggerConfig
+    from .nets import TrainConfig
+    from .run import RunConfig, RunDir, train
+    nets = ("cost", "policy", "upper", "lower") if args.baselines else ("cost", "policy")
+    cfg = RunConfig(model=args.model, seed=args.seed, sample=_sample_config(args),
+                    dagger=DaggerConfig(rollouts=args.rollouts, steps=args.steps),
+                    train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
+                    mirror=not args.no_mirror, nets=nets)
+    run = RunDir(args.out, cfg)
+    pool = executor(args.workers, args.ray)
+    print(f"run {run.path}: {pool.describe()}, {args.minutes:g} min", file=sys.stderr)
+    summary = train(run, args.minutes, pool, progress=not args.quiet)
+    print(json.dumps(summary))
+    return 0
+
+
+def run_eval(args) -> int:
+    from .evaluate import evaluate_run
+    report = evaluate_run(args.run, args.out, grid=args.grid, workers=args.workers,
+                          seconds=args.seconds, slice_samples=args.slice_samples,
+                          figures=not args.no_figures)
+    print(json.dumps(report["summary"]))
+    return 0

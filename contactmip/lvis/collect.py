@@ -1,0 +1,149 @@
+"""Running independent tasks (samples, DAgger rollouts, evaluation runs) in parallel.
+
+A task is a small frozen dataclass with a ``run()`` method and a ``name``; it carries plain data
+only (states, configs, net weights as numpy arrays), so any process can run it. Executors:
+
+- :class:`LocalPool` (the default): a process pool (``spawn``) of ``workers`` processes, or the
+  calling process itself for ``workers <= 1``;
+- :class:`RayPool`: the same tasks as Ray remote functions on a cluster (``address="auto"`` joins
+  a running one, ``"local"`` starts a local cluster of ``num_cpus``).
+
+Both yield ``(task, result)`` as tasks finish and stop at an optional deadline (running tasks are
+terminated; their work is not committed anywhere, so it is simply redone on resume).
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Iterator
+
+import numpy as np
+
+from contactmip.contact import ContactModel, cartpole, lqr
+
+from .sample import Sample, SampleConfig, make_sample
+
+MODELS = {"cartpole": cartpole}
+_CACHE: dict[str, tuple] = {}  # per process: model name -> (ContactModel, LQR); both immutable
+
+
+def model_by_name(name: str) -> tuple[ContactModel, object]:
+    """The contact model and its LQR, built once per process."""
+    if name not in MODELS:
+        raise ValueError(f"unknown model {name!r}; choose from {sorted(MODELS)}")
+    if name not in _CACHE:
+        cm = MODELS[name]()
+        _CACHE[name] = (cm, lqr(cm))
+    return _CACHE[name]
+
+
+@dataclass(frozen=True)
+class SampleTask:
+    """Independent samples from given states (one shard)."""
+
+    name: str
+    states: tuple[tuple[float, ...], ...]
+    config: SampleConfig = SampleConfig()
+    model: str = "cartpole"
+
+    def run(self) -> list[Sample]:
+        cm, L = model_by_name(self.model)
+        return [make_sample(cm, np.array(x), self.config, L, key=f"{self.name}-s{i:03d}")
+                for i, x in enumerate(self.states)]
+
+
+def _run(task):
+    return task.run()
+
+
+class LocalPool:
+    """Process pool executor (module doc); the worker processes live until :meth:`close` or a
+    deadline, so one pool serves many calls of :meth:`run`."""
+
+    def __init__(self, workers: int = 2):
+        self.workers = int(workers)
+        self._pool = None
+
+    def run(self, tasks: Iterable, deadline: float | None = None) -> Iterator[tuple]:
+        tasks = list(tasks)
+        if self.workers <= 1:
+            for t in tasks:
+                if deadline is not None and time.monotonic() > deadline:
+                    return
+                yield t, t.run()
+            return
+        if self._pool is None:
+            self._pool = mp.get_context("spawn").Pool(self.workers)
+        pending = {i: self._pool.apply_async(_run, (t,)) for i, t in enumerate(tasks)}
+        try:
+            while pending:
+                done = [i for i, r in pending.items() if r.ready()]
+                for i in done:
+                    yield tasks[i], pending.pop(i).get()
+                if not done:
+                    if deadline is not None and time.monotonic() > deadline:
+                        return
+                    time.sleep(0.05)
+        finally:
+            if pending:  # stopped early (deadline, Ctrl-C, a failed task): end the running work
+                self.close()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def describe(self) -> str:
+        return f"local process pool, {self.workers} worker(s)"
+
+
+class RayPool:
+    """Ray executor (module doc). Workers need ``contactmip`` importable: the package's parent
+    directory is put on their ``PYTHONPATH``."""
+
+    def __init__(self, address: str = "auto", num_cpus: int | None = None):
+        import ray
+        self.ray = ray
+        self.address = address
+        root = str(Path(__file__).resolve().parents[2])
+        env = {"env_vars": {"PYTHONPATH": root}}
+        self._owns = not ray.is_initialized()
+        if self._owns:
+            if address == "local":
+                ray.init(num_cpus=num_cpus, runtime_env=env, include_dashboard=False,
+                         log_to_driver=False)
+            else:
+                ray.init(address=address, runtime_env=env, log_to_driver=False)
+        self._remote = ray.remote(num_cpus=1)(_run)
+
+    def run(self, tasks: Iterable, deadline: float | None = None) -> Iterator[tuple]:
+        tasks = list(tasks)
+        refs = {self._remote.remote(t): t for t in tasks}
+        try:
+            while refs:
+                timeout = 0.5 if deadline is None else max(0.0, min(0.5, deadline - time.monotonic()))
+                ready, _ = self.ray.wait(list(refs), num_returns=1, timeout=timeout)
+                for r in ready:
+                    yield refs.pop(r), self.ray.get(r)
+                if not ready and deadline is not None and time.monotonic() > deadline:
+                    return
+        finally:
+            for r in refs:
+                self.ray.cancel(r, force=True)
+
+    def describe(self) -> str:
+        return f"Ray cluster at {self.address} ({int(self.ray.cluster_resources().get('CPU', 0))} CPUs)"
+
+    def close(self) -> None:
+        """Disconnect if this pool connected (the cluster itself keeps running unless it was
+        the local one started here)."""
+        if self._owns and self.ray.is_initialized():
+            self.ray.shutdown()
+
+
+def executor(workers: int = 2, ray_address: str | None = None):
+    """A :class:`RayPool` when ``ray_address`` is given, else a :class:`LocalPool`."""
+    return RayPool(ray_address) if ray_address else LocalPool(workers)

@@ -1,0 +1,159 @@
+"""Interval samples of the cost-to-go (thesis 5.3.2): one partially solved MIQP of eq. 5.4.
+
+From a state ``x0``: build eq. 5.4 (:func:`~.trajopt.build_trajopt`), warm-start it with the
+cheaper of the LQR and the learned controller simulated ``N`` steps on the optimiser's own
+linear model, solve until the time limit (3 s) or the gap (1 %), and keep ``x0``, the first
+input, ``J_lb`` (proven bound), ``J_ub`` (incumbent), the gap and how it was obtained.
+
+Every sample is checked (:func:`check_sample`): ``J_lb <= J_ub``, and ``J_ub`` equals the cost
+of the incumbent's inputs re-simulated open loop on the same linear model (Lemke steps, not the
+solver's values). A failure raises :class:`SampleCheckError`: it is a bug, never data.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field, fields
+from typing import Callable
+
+import numpy as np
+
+from contactmip.contact import ContactError, ContactModel, LCPFailure
+from contactmip.contact.lqr import LQR
+from contactmip.mip import solve
+
+from .errors import SampleCheckError
+from .trajopt import TrajOpt, build_trajopt
+
+
+@dataclass(frozen=True)
+class SampleConfig:
+    """How one sample is solved; defaults are the original's (reference-facts section 4)."""
+
+    time_limit: float | None = 3.0  # s, the original's offline limit
+    gap: float = 0.01  # relative MIP gap at which the solve stops (1 %)
+    backend: str = "scip"  # any contactmip.mip back-end
+    N: int | None = None  # horizon; None: the model's (cart-pole 20)
+    threads: int = 1  # one thread per sample: samples run in parallel instead
+    tighten: str = "none"  # bound tightening before big-M ("none", "propagate", "lp")
+    params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
+    check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
+    check_atol: float = 1e-3  # ... and absolute
+
+    def settings(self) -> dict:
+        return {"params": dict(self.params)} if self.params else {}
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["params"] = [list(p) for p in self.params]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SampleConfig":
+        d = dict(d)
+        d["params"] = tuple(tuple(p) for p in d.get("params", ()))
+        return cls(**d)
+
+
+@dataclass
+class Sample:
+    """One interval sample, flat so it is one Parquet row (see :mod:`.dataset`)."""
+
+    key: str  # unique id: task and step, e.g. "it0003/r01/s042"
+    x0: list[float]
+    u: list[float]  # first input of the incumbent (NaN when there is none)
+    J_lb: float
+    J_ub: float
+    gap: float
+    status: str
+    solve_time: float
+    nodes: int
+    backend: str
+    warm_start: str  # which simulated controller seeded the solver ("" when none was feasible)
+    ws_lqr: float  # cost of the LQR rollout (inf: infeasible for the horizon's bounds)
+    ws_learned: float  # cost of the learned controller's rollout (inf: none / infeasible)
+    resim_cost: float  # J_ub re-computed by open-loop re-simulation (the check)
+    model: str
+    dt: float
+    N: int
+    Q: list[float]
+    R: list[float]
+    walls: list[float]  # surface offsets along their normals (environment parameters)
+    mu: list[float]
+    iteration: int = -1
+    rollout: int = -1
+    step: int = -1
+    applied: str = ""  # DAgger: which action was applied after this sample ("expert"/"learned")
+    extra: dict = field(default_factory=dict, repr=False)  # not stored
+
+    @property
+    def usable(self) -> bool:
+        """Has a finite interval (an incumbent and a bound)."""
+        return bool(np.isfinite(self.J_ub) and np.isfinite(self.J_lb))
+
+    def row(self) -> dict:
+        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
+        return d
+
+    @classmethod
+    def from_row(cls, row: dict) -> "Sample":
+        names = {f.name for f in fields(cls)} - {"extra"}
+        return cls(**{k: v for k, v in row.items() if k in names})
+
+
+def environment(cm: ContactModel) -> tuple[list[float], list[float]]:
+    """Wall offsets ``n . p`` and friction of each contact surface (the environment's numbers)."""
+    walls = [float(c.surface.normal @ c.surface.point) for c in cm.contacts]
+    return walls, [float(c.surface.mu) for c in cm.contacts]
+
+
+def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> float:
+    """The two checks of the module doc; returns the re-simulated cost (NaN without incumbent)."""
+    tol = 1e-6 * max(1.0, abs(sample.J_ub)) if np.isfinite(sample.J_ub) else 0.0
+    if sample.J_lb > sample.J_ub + tol:
+        raise SampleCheckError(f"sample {sample.key}: J_lb {sample.J_lb:.9g} > J_ub "
+                               f"{sample.J_ub:.9g} (status {sample.status})")
+    if result.x is None:
+        return float("nan")
+    U = result.value(to.horizon.u)
+    try:
+        traj = to.simulator.rollout(to.x0, _open_loop(U), to.horizon.N)
+    except (ContactError, LCPFailure) as err:
+        raise SampleCheckError(f"sample {sample.key}: incumbent inputs cannot be re-simulated: "
+                               f"{err}") from err
+    cost = to.cost(traj.x, traj.u)
+    if abs(cost - sample.J_ub) > config.check_atol + config.check_rtol * abs(cost):
+        raise SampleCheckError(f"sample {sample.key}: J_ub {sample.J_ub:.9g} differs from its "
+                               f"re-simulated cost {cost:.9g}")
+    return cost
+
+
+def _open_loop(U: np.ndarray) -> Callable:
+    k = iter(range(U.shape[0]))
+    return lambda x: U[next(k)]
+
+
+def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
+                learned: Callable | None = None, key: str = "") -> Sample:
+    """One checked interval sample from ``x0`` (module doc)."""
+    t0 = time.perf_counter()
+    to = build_trajopt(cm, x0, N=config.N, lqr_ctrl=lqr_ctrl)
+    ctrls = {"lqr": lqr_ctrl}
+    if learned is not None:
+        ctrls["learned"] = learned
+    name, ws, _, costs = to.best_warm_start(ctrls)
+    res = solve(to.model, config.backend, time_limit=config.time_limit, gap=config.gap,
+                warm_start=ws, threads=config.threads, tighten=config.tighten,
+                settings=config.settings())
+    walls, mu = environment(cm)
+    has = res.x is not None
+    s = Sample(key=key, x0=[float(v) for v in to.x0],
+               u=[float(v) for v in (res.value(to.horizon.u)[0] if has else np.full(cm.nu, np.nan))],
+               J_lb=float(res.bound), J_ub=float(res.objective) if has else float("inf"),
+               gap=float(res.gap), status=res.status, solve_time=float(res.time),
+               nodes=int(res.nodes), backend=res.backend, warm_start=name or "",
+               ws_lqr=float(costs.get("lqr", np.inf)), ws_learned=float(costs.get("learned", np.inf)),
+               resim_cost=float("nan"), model=cm.name, dt=float(cm.dt), N=int(to.horizon.N),
+               Q=np.diag(cm.Q).tolist(), R=np.diag(cm.R).tolist(), walls=walls, mu=mu)
+    s.resim_cost = check_sample(to, res, s, config)
+    s.extra = {"wall_time": time.perf_counter() - t0}
+    return s
