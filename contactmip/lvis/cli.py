@@ -26,6 +26,7 @@ def register(sub) -> None:
     g.add_argument("--ray", metavar="ADDRESS", help="run rollouts on a Ray cluster ('auto')")
     t.add_argument("--seed", type=int, default=0)
     _sample_options(t)
+    t.add_argument("--iterations", type=int, help="stop once this many DAgger iterations are done")
     t.add_argument("--rollouts", type=int, default=3, help="rollouts per DAgger iteration")
     t.add_argument("--steps", type=int, default=100, help="max steps per rollout")
     t.add_argument("--epochs", type=int, default=50, help="training epochs per iteration")
@@ -91,7 +92,7 @@ def run_train(args) -> int:
     run = RunDir(args.out, cfg)
     pool = executor(args.workers, args.ray)
     print(f"run {run.path}: {pool.describe()}, {args.minutes:g} min", file=sys.stderr)
-    summary = train(run, args.minutes, pool, progress=not args.quiet)
+    summary = train(run, args.minutes, pool, progress=not args.quiet, iterations=args.iterations)
     print(json.dumps(summary))
     return 0
 

@@ -37,14 +37,6 @@ FREE, STICK, SLIDE_POS, SLIDE_NEG = 0, 1, 2, 3
 
 
 @dataclass
-class _Mode:
-    active: np.ndarray  # contacts with zero gap
-    stick: np.ndarray  # of those, sticking ones
-    sign: np.ndarray  # friction = sign * mu * cn per active contact (0 when sticking)
-    free: np.ndarray
-
-
-@dataclass
 class StepSolution:
     u: np.ndarray
     cost: float
@@ -55,7 +47,12 @@ class StepSolution:
 
 
 class OneStep:
-    """The one-step contact MIQP of a model with one input, solved by its contact modes."""
+    """The one-step contact MIQP of a model with one input, solved by its contact modes.
+
+    Built once: the table of modes (per contact free / stick / slide +t / slide -t, keeping
+    those with no more zero-gap and zero-slip equations than velocities) as selection arrays, so
+    a tick solves every mode at once with batched 2x2-style solves and interval reductions.
+    """
 
     def __init__(self, cm: ContactModel, dt: float | None = None, state_bounds: bool = True,
                  tol: float = 1e-9):
@@ -66,37 +63,59 @@ class OneStep:
             raise NoContactModeError(f"{cm.name}: joint-limit pairs are not enumerated")
         self.cm, self.h = cm, float(cm.dt if dt is None else dt)
         self.state_bounds, self.tol = state_bounds, tol
-        r = cm.robot
         self.points = [c.point for c in cm.contacts]
         self.nrm = np.array([c.surface.normal for c in cm.contacts])
         self.tan = np.array([c.surface.tangent for c in cm.contacts])
         self.spt = np.array([c.surface.point for c in cm.contacts])
         self.mu = np.array([c.surface.mu for c in cm.contacts])
-        self.W = r.weight
+        self.W = cm.robot.weight
         self.cn_max, self.lam_max = cm.forces.normal, cm.forces.speed
         self.B = cm.B[:, 0]
-        n = cm.n
+        n, nc = cm.n, len(self.points)
         self.n = n
-        self.modes = []
-        for combo in itertools.product((FREE, STICK, SLIDE_POS, SLIDE_NEG), repeat=len(self.points)):
-            c = np.array(combo)
-            act = np.flatnonzero(c != FREE)
-            if act.size > n:  # more zero gaps than velocities: generically no solution
+        combos, kidx, alpha, beta, gamma, delta, used = [], [], [], [], [], [], []
+        for combo in itertools.product((FREE, STICK, SLIDE_POS, SLIDE_NEG), repeat=nc):
+            # unknown j: a force along Pn[:, k] * alpha + Pt[:, k] * beta; equation j: the row
+            # gamma * (zero gap) + delta * (zero slip) of contact k
+            unk = []
+            for k, md in enumerate(combo):
+                if md == FREE:
+                    continue
+                sign = {STICK: 0.0, SLIDE_POS: 1.0, SLIDE_NEG: -1.0}[md]
+                unk.append((k, 1.0, sign * self.mu[k], 1.0, 0.0))
+                if md == STICK:
+                    unk.append((k, 0.0, 1.0, 0.0, 1.0))
+            if len(unk) > n:  # more equations than velocities: generically no solution
                 continue
-            self.modes.append((combo, _Mode(act, np.flatnonzero(c == STICK),
-                                            np.select([c == SLIDE_POS, c == SLIDE_NEG], [1.0, -1.0])[act],
-                                            np.flatnonzero(c == FREE))))
-        # velocity and position bounds as the horizon has them (contact.horizon)
-        self.v_max = cm.v_max
-        self.q_lo, self.q_hi = cm.q_lo, cm.q_hi
+            unk += [(0, 0.0, 0.0, 0.0, 0.0)] * (n - len(unk))
+            combos.append(combo)
+            used.append([j < sum(1 + (m == STICK) for m in combo if m != FREE) for j in range(n)])
+            for lst, col in zip((kidx, alpha, beta, gamma, delta), zip(*unk)):
+                lst.append(col)
+        self.combos = combos
+        self.kidx = np.array(kidx, dtype=int)  # (M, n)
+        self.alpha, self.beta = np.array(alpha), np.array(beta)
+        self.gamma, self.delta = np.array(gamma), np.array(delta)
+        self.used = np.array(used)
+        M = len(combos)
+        c = np.array(combos)  # (M, nc)
+        onehot = (self.kidx[:, None, :] == np.arange(nc)[None, :, None]) & self.used[:, None, :]
+        self.S_cn = (onehot & (self.gamma[:, None, :] == 1.0)).astype(float)  # (M, nc, n)
+        self.S_ft = onehot * self.beta[:, None, :]  # friction from each unknown
+        self.slide = np.select([c == SLIDE_POS, c == SLIDE_NEG], [1.0, -1.0])  # (M, nc)
+        self.pad = np.zeros((M, n, n))
+        self.pad[~self.used] = 0.0
+        for m in range(M):
+            for j in np.flatnonzero(~self.used[m]):
+                self.pad[m, j, j] = 1.0
+        self.v_max, self.q_lo, self.q_hi = cm.v_max, cm.q_lo, cm.q_hi
 
     def affine_step(self, x):
         """Next velocity ``v+ = a + b u + Pn cn + Pt ft`` of eq. 5.1 at the linearisation point
         ``x`` (where the bias derivatives drop out), and the gap data ``phi0, Jn, Jt``."""
         r, h, n = self.cm.robot, self.h, self.n
         q, v = x[:n], x[n:]
-        H = r.mass_matrix(q)
-        Hinv = np.linalg.inv(H)
+        Hinv = np.linalg.inv(r.mass_matrix(q))
         J = r.point_jacobians(q, self.points)
         p = r.point_positions(q, self.points)
         Jn = np.einsum("ki,kin->kn", self.nrm, J)
@@ -104,8 +123,8 @@ class OneStep:
         phi0 = np.einsum("ki,ki->k", p - self.spt, self.nrm)
         a = v - h * Hinv @ r.bias(q, v)
         b = h * Hinv @ self.B
-        Pn = h * self.W * Hinv @ Jn.T
-        Pt = h * self.W * Hinv @ Jt.T
+        Pn = (h * self.W) * Hinv @ Jn.T
+        Pt = (h * self.W) * Hinv @ Jt.T
         return a, b, Pn, Pt, phi0, Jn, Jt
 
     def solve(self, x, Wq: np.ndarray, g: np.ndarray, R: float) -> StepSolution:
@@ -114,80 +133,56 @@ class OneStep:
         cm, h, n, tol = self.cm, self.h, self.n, self.tol
         a, b, Pn, Pt, phi0, Jn, Jt = self.affine_step(x)
         q = x[:n]
-        xs, us = cm.x_star, float(cm.u_star[0])
-        best = None
-        for combo, m in self.modes:
-            k = m.active
-            cols = Pn[:, k] + Pt[:, k] * (m.sign * self.mu[k])
-            C = np.hstack([cols, Pt[:, m.stick]])  # unknowns: cn of active, ft of sticking
-            E = np.vstack([Jn[k], Jt[m.stick]])  # zero gap rows, zero slip rows
-            e = np.concatenate([phi0[k] / h, np.zeros(m.stick.size)])  # gap = phi0 + h Jn v+
-            if C.shape[1]:
-                A = E @ C
-                if abs(np.linalg.det(A)) < 1e-12:
-                    continue
-                Ai = np.linalg.inv(A)
-                f0, f1 = -Ai @ (e + E @ a), -Ai @ (E @ b)
-                va, vb = a + C @ f0, b + C @ f1
-            else:
-                f0 = f1 = np.zeros(0)
-                va, vb = a, b
-            rows0, rows1 = [], []
-            na = k.size
-            cn0, cn1 = f0[:na], f1[:na]
-            rows0 += [cn0, self.cn_max - cn0]
-            rows1 += [cn1, -cn1]
-            if m.stick.size:
-                pos = np.searchsorted(k, m.stick)
-                ft0, ft1 = f0[na:], f1[na:]
-                mc0, mc1 = self.mu[m.stick] * cn0[pos], self.mu[m.stick] * cn1[pos]
-                rows0 += [mc0 - ft0, mc0 + ft0]
-                rows1 += [mc1 - ft1, mc1 + ft1]
-            sl = m.sign != 0
-            if sl.any():  # sliding: speed against the friction, multiplier lam = |s| <= lam_max
-                ks = k[sl]
-                s0, s1 = -m.sign[sl] * (Jt[ks] @ va), -m.sign[sl] * (Jt[ks] @ vb)
-                rows0 += [s0, self.lam_max - s0]
-                rows1 += [s1, -s1]
-            if m.free.size:  # free: gap open, some lam >= |s| within its bound
-                kf = m.free
-                rows0 += [phi0[kf] + h * Jn[kf] @ va, self.lam_max - Jt[kf] @ va,
-                          self.lam_max + Jt[kf] @ va]
-                rows1 += [h * Jn[kf] @ vb, -Jt[kf] @ vb, Jt[kf] @ vb]
-            if self.state_bounds:
-                qa, qb = q + h * va, h * vb
-                rows0 += [self.v_max - va, self.v_max + va, self.q_hi - qa, qa - self.q_lo]
-                rows1 += [-vb, vb, -qb, qb]
-            r0, r1 = np.concatenate(rows0), np.concatenate(rows1)
-            lo, hi = float(cm.u_lo[0]), float(cm.u_hi[0])
-            scale = 1.0 + np.abs(r0)
-            up, dn = r1 > 1e-14, r1 < -1e-14
-            flat = ~(up | dn)
-            if (r0[flat] < -tol * scale[flat]).any():
-                continue
-            if up.any():
-                lo = max(lo, float(np.max(-(r0[up] + tol * scale[up]) / r1[up])))
-            if dn.any():
-                hi = min(hi, float(np.min(-(r0[dn] + tol * scale[dn]) / r1[dn])))
-            if lo > hi:
-                continue
-            xa = np.concatenate([q + h * va, va]) - xs
-            xb = np.concatenate([h * vb, vb])
-            alpha = xb @ Wq @ xb + R
-            beta = 2 * xa @ Wq @ xb + g @ xb - 2 * R * us
-            u = min(max(-beta / (2 * alpha), lo), hi)
-            cost = float(alpha * u * u + beta * u + xa @ Wq @ xa + g @ xa + R * us * us)
-            if best is None or cost < best[0]:
-                best = (cost, u, combo, k, m, f0 + f1 * u, xa + xs + xb * u)
-        if best is None:
+        k = self.kidx
+        C = Pn.T[k] * self.alpha[..., None] + Pt.T[k] * self.beta[..., None]  # (M, j, n)
+        E = Jn[k] * self.gamma[..., None] + Jt[k] * self.delta[..., None]  # (M, j, n)
+        e = phi0[k] * self.gamma / h
+        A = np.einsum("mjn,min->mji", E, C) + self.pad
+        det = np.linalg.det(A)
+        ok = np.abs(det) > 1e-12
+        A[~ok] = np.eye(n)
+        rhs = np.stack([-(e + E @ a), -(E @ b)], axis=-1) * self.used[..., None]  # (M, j, 2)
+        f = np.linalg.solve(A, rhs)  # (M, j, 2): f0, f1 of each unknown
+        va = a + np.einsum("mjn,mj->mn", C, f[..., 0])
+        vb = b + np.einsum("mjn,mj->mn", C, f[..., 1])
+        cn = np.einsum("mkj,mjs->mks", self.S_cn, f)  # (M, nc, 2)
+        ft = np.einsum("mkj,mjs->mks", self.S_ft, f)
+        s0, s1 = va @ Jt.T, vb @ Jt.T  # tangential speed (M, nc)
+        mc = self.mu[None, :, None] * cn
+        r0 = [cn[..., 0], self.cn_max - cn[..., 0], mc[..., 0] - ft[..., 0], mc[..., 0] + ft[..., 0],
+              phi0 + h * va @ Jn.T, self.lam_max - s0, self.lam_max + s0, -self.slide * s0]
+        r1 = [cn[..., 1], -cn[..., 1], mc[..., 1] - ft[..., 1], mc[..., 1] + ft[..., 1],
+              h * vb @ Jn.T, -s1, s1, -self.slide * s1]
+        if self.state_bounds:
+            qa, qb = q + h * va, h * vb
+            r0 += [self.v_max - va, self.v_max + va, self.q_hi - qa, qa - self.q_lo]
+            r1 += [-vb, vb, -qb, qb]
+        r0, r1 = np.concatenate(r0, axis=1), np.concatenate(r1, axis=1)
+        slack = r0 + tol * (1.0 + np.abs(r0))
+        up, dn = r1 > 1e-12, r1 < -1e-12
+        flat_bad = (~(up | dn) & (slack < 0)).any(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = -slack / r1
+        lo = np.maximum(cm.u_lo[0], np.max(np.where(up, bound, -np.inf), axis=1))
+        hi = np.minimum(cm.u_hi[0], np.min(np.where(dn, bound, np.inf), axis=1))
+        feas = ok & ~flat_bad & (lo <= hi)
+        if not feas.any():
             raise NoContactModeError(f"{cm.name}: no contact mode of the one-step problem is "
                                      f"feasible at x = {np.round(x, 4).tolist()}")
-        cost, u, combo, k, m, f, x1 = best
-        cn, ft = np.zeros(len(self.points)), np.zeros(len(self.points))
-        cn[k] = f[:k.size]
-        ft[k] = m.sign * self.mu[k] * cn[k]
-        ft[m.stick] = f[k.size:]
-        return StepSolution(np.array([u]), cost, combo, cn, ft, x1)
+        xa = np.hstack([q + h * va, va]) - cm.x_star
+        xb = np.hstack([h * vb, vb])
+        us = float(cm.u_star[0])
+        xaW, xbW = xa @ Wq, xb @ Wq
+        al = np.einsum("mi,mi->m", xbW, xb) + R
+        be = 2 * np.einsum("mi,mi->m", xaW, xb) + xb @ g - 2 * R * us
+        ga = np.einsum("mi,mi->m", xaW, xa) + xa @ g + R * us * us
+        u = np.clip(-be / (2 * al), lo, hi)
+        cost = np.where(feas, al * u * u + be * u + ga, np.inf)
+        m = int(np.argmin(cost))
+        um = float(u[m])
+        return StepSolution(np.array([um]), float(cost[m]), self.combos[m],
+                            cn[m, :, 0] + cn[m, :, 1] * um, ft[m, :, 0] + ft[m, :, 1] * um,
+                            xa[m] + cm.x_star + xb[m] * um)
 
 
 @dataclass

@@ -168,8 +168,10 @@ def fit_all(run: RunDir, st: dict, samples, epochs: int | None = None, progress=
     return out
 
 
-def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: bool = True) -> dict:
-    """DAgger until ``minutes`` have passed (module doc); returns a summary."""
+def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: bool = True,
+          iterations: int | None = None) -> dict:
+    """DAgger until ``minutes`` have passed or the checkpoint reaches iteration ``iterations``
+    (module doc); returns a summary."""
     from tqdm import tqdm
     cfg = run.config
     deadline = time.monotonic() + 60.0 * minutes
@@ -184,7 +186,7 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
              "executor": pool.describe(), "minutes": minutes})
     interrupted = False
     try:
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and (iterations is None or st["iteration"] < iterations):
             it = st["iteration"]
             prog.iteration = it
             learned = st["trainers"]["cost"].net.numpy()

@@ -1,0 +1,213 @@
+"""The evaluation protocol of thesis 5.4.1 and the summary of a run.
+
+Each controller runs ``seconds`` (4 s) from the centred upright state with initial cart velocity
+``linspace(-8, 8, grid)`` x pole velocity ``linspace(-pi, pi, grid)`` (121 runs for grid 11), at
+100 Hz on the re-linearised plant (the LCS rebuilt at every state). The score of a run is its
+accumulated running cost ``sum dt (x'Qx + u'Ru)``; a run is *stabilised* when that cost is below
+100 (the original's threshold for the cart-pole) and it ends near upright
+(``|theta| <= 0.1 rad``, ``|thetadot| <= 0.5 rad/s``). A run whose plant step or controller
+fails is not stabilised and keeps the cost accumulated until then (``failed`` says why).
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from contactmip.contact import ContactError, LCPFailure, Simulator
+
+from .collect import LocalPool, model_by_name
+from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
+from .errors import NoContactModeError
+from .nets import NumpyMLP
+from .trajopt import tolerant_lemke
+
+STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
+UPRIGHT = (0.1, 0.5)  # |theta| [rad], |thetadot| [rad/s] at the end of a stabilised run
+CONTROLLERS = ("LVIS", "MPC + LQR", "policy net")
+BASELINES = {"upper-bound only": "upper", "lower-bound only": "lower"}
+
+
+def grid_states(cm, grid: int = 11) -> np.ndarray:
+    """Initial states of the grid, row-major over (cart velocity, pole velocity)."""
+    xd, td = np.linspace(-8, 8, grid), np.linspace(-np.pi, np.pi, grid)
+    X = np.zeros((grid * grid, cm.nx))
+    X[:, 2] = np.repeat(xd, grid)
+    X[:, 3] = np.tile(td, grid)
+    return X
+
+
+def make_controller(name: str, cm, L, nets: dict[str, NumpyMLP]):
+    """A controller of the evaluation by its display name."""
+    if name == "LVIS":
+        return lvis_controller(cm, nets["cost"])
+    if name == "MPC + LQR":
+        return mpc_lqr_controller(cm, L)
+    if name == "policy net":
+        return PolicyController(cm, nets["policy"])
+    if name in BASELINES:
+        c = lvis_controller(cm, nets[BASELINES[name]])
+        c.name = name
+        return c
+    raise ValueError(f"unknown controller {name!r}")
+
+
+def episode(cm, controller, x0, seconds: float = 4.0, dt: float = 0.01):
+    """One run (module doc): ``(cost, final state, ticks, failure message, states)``."""
+    plant = Simulator(cm, dt=dt, relinearize=True, solver=tolerant_lemke)
+    x = np.array(x0, float)
+    Q, R, xs, us = cm.Q, cm.R, cm.x_star, cm.u_star
+    cost, failed, X = 0.0, "", [x]
+    steps = int(round(seconds / dt))
+    for k in range(steps):
+        try:
+            u = cm.clip_input(controller(x))
+        except NoContactModeError as err:
+            failed = f"controller at tick {k}: {err}"
+            break
+        dx, du = x - xs, u - us
+        cost += dt * float(dx @ Q @ dx + du @ R @ du)
+        try:
+            x = plant.step(x, u, check_penetration=False).x_next
+        except (ContactError, LCPFailure) as err:
+            failed = f"plant at tick {k}: {err}"
+            break
+        X.append(x)
+    return cost, x, len(X) - 1, failed, np.array(X)
+
+
+def stabilised(cost: float, x, failed: str) -> bool:
+    return bool(not failed and cost < STABLE_COST and abs(x[1]) <= UPRIGHT[0]
+                and abs(x[3]) <= UPRIGHT[1])
+
+
+@dataclass(frozen=True)
+class EvalTask:
+    """Runs of one controller from some grid states."""
+
+    name: str
+    controller: str
+    nets: dict
+    states: tuple[tuple[float, ...], ...]
+    index: tuple[int, ...]
+    seconds: float = 4.0
+    model: str = "cartpole"
+
+    def run(self) -> list[dict]:
+        cm, L = model_by_name(self.model)
+        out = []
+        for i, x0 in zip(self.index, self.states):
+            ctrl = make_controller(self.controller, cm, L, self.nets)
+            cost, x, ticks, failed, _ = episode(cm, ctrl, x0, self.seconds)
+            lat = np.array(ctrl.latency) * 1e3
+            out.append({"controller": self.controller, "index": i, "x0": list(x0),
+                        "cost": cost, "final": x.tolist(), "ticks": ticks, "failed": failed,
+                        "stabilised": stabilised(cost, x, failed),
+                        "latency_ms_p50": float(np.median(lat)) if lat.size else None,
+                        "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else None})
+        return out
+
+
+def evaluate_grid(nets: dict, controllers=CONTROLLERS, grid: int = 11, seconds: float = 4.0,
+                  pool=None, model: str = "cartpole") -> dict[str, list[dict]]:
+    """Every controller on the grid; runs per controller in grid order."""
+    cm, _ = model_by_name(model)
+    X = grid_states(cm, grid)
+    chunk = grid
+    tasks = [EvalTask(f"{c}/{s}", c, nets, tuple(tuple(v) for v in X[s:s + chunk]),
+                      tuple(range(s, min(s + chunk, len(X)))), seconds, model)
+             for c in controllers for s in range(0, len(X), chunk)]
+    pool = pool or LocalPool(2)
+    runs = {c: [None] * len(X) for c in controllers}
+    for _, res in pool.run(tasks):
+        for r in res:
+            runs[r["controller"]][r["index"]] = r
+    return runs
+
+
+def summarise(runs: dict[str, list[dict]]) -> dict:
+    out = {}
+    for c, rs in runs.items():
+        costs = np.array([r["cost"] for r in rs])
+        stab = np.array([r["stabilised"] for r in rs])
+        out[c] = {"stabilised": int(stab.sum()), "runs": len(rs),
+                  "mean_cost": float(costs.mean()), "median_cost": float(np.median(costs)),
+                  "mean_cost_stabilised": float(costs[stab].mean()) if stab.any() else None,
+                  "failed": int(sum(bool(r["failed"]) for r in rs))}
+    return out
+
+
+def dataset_stats(samples, run_events: list[dict], workers_hint: int | None = None) -> dict:
+    """Sample quality (thesis Fig. 5-5 numbers) and collection rate of a run."""
+    gaps = np.array([s.gap for s in samples if s.usable])
+    times = np.array([s.solve_time for s in samples if np.isfinite(s.solve_time)])
+    backends = sorted({s.backend for s in samples})
+    starts = [e for e in run_events if e.get("event") == "start"]
+    stops = [e for e in run_events if e.get("event") == "stop"]
+    wall = sum(b["time"] - a["time"] for a, b in zip(starts, stops))
+    workers = workers_hint or _workers(starts)
+    return {"samples": len(samples), "usable": int(gaps.size),
+            "within_1pct": float(np.mean(gaps <= 0.01)) if gaps.size else None,
+            "median_gap": float(np.median(gaps)) if gaps.size else None,
+            "median_solve_time": float(np.median(times)) if times.size else None,
+            "check_failed": sum(s.status == "check_failed" for s in samples),
+            "backends": backends, "wall_minutes": wall / 60.0, "workers": workers,
+            "samples_per_hour_per_core": (len(samples) / (wall / 3600.0) / workers
+                                          if wall > 0 and workers else None)}
+
+
+def _workers(starts) -> int | None:
+    for e in starts:
+        desc = e.get("executor", "")
+        if "worker" in desc:
+            return int(desc.split(",")[1].split()[0])
+        if "CPUs" in desc:
+            return int(desc.split("(")[1].split()[0])
+    return None
+
+
+def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float = 4.0,
+                 slice_samples: int = 9, figures: bool = True) -> dict:
+    """Grid evaluation of a run's nets, its dataset statistics, figures and ``eval.json``."""
+    from .run import RunDir
+    run = RunDir(run_path)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    nets = run.nets()
+    controllers = list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
+    pool = LocalPool(workers)
+    try:
+        runs = evaluate_grid(nets, controllers, grid, seconds, pool, run.config.model)
+        samples = run.dataset.samples()
+        events = run.events()
+        report = {"summary": {"grid": grid, "seconds": seconds,
+                              "controllers": summarise(runs),
+                              "dataset": dataset_stats(samples, events),
+                              "training": _training(events)},
+                  "runs": runs}
+        if figures:
+            from contactmip.viz import lvis as fig
+            report["figures"] = fig.all_figures(run, runs, nets, samples, events, out, grid,
+                                                slice_samples, pool)
+    finally:
+        pool.close()
+    (out / "eval.json").write_text(json.dumps(report, indent=1, default=_num))
+    return report
+
+
+def _training(events) -> dict:
+    tr = [e for e in events if e.get("event") == "train"]
+    return {"rounds": len(tr), "samples": tr[-1]["samples"] if tr else 0,
+            "seconds": float(sum(e.get("seconds", 0.0) for e in tr)),
+            "final_losses": {k: {"train": v["train"], "val": v["val"]}
+                             for k, v in tr[-1]["losses"].items()} if tr else {}}
+
+
+def _num(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    raise TypeError(type(v))

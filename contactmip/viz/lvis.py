@@ -1,0 +1,157 @@
+"""Figures of an LVIS run (thesis 5.4.1): Fig. 5-4 intervals and the learned cost along a slice,
+Fig. 5-5 gap histogram, Fig. 5-7 accumulated-cost grids, Fig. 5-8 learned vs LQR cost-to-go, the
+training curve, and the Fig. 5-6 recovery as a GIF (``contactmip.viz.contact.animate``)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import LogNorm  # noqa: E402
+
+
+def intervals_slice(samples, net, lqr_ctrl, path, axis: int = 2, label: str = "cart velocity [m/s]"):
+    """Fig. 5-4: each sample's [J_lb, J_ub] as a connected pair over ``x0[axis]`` (other states 0),
+    with the learned cost and the LQR cost-to-go along the same line."""
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    xs = np.array([s.x0[axis] for s in samples])
+    for s, x in zip(samples, xs):
+        ax.plot([x, x], [s.J_lb, s.J_ub], "-o", color="0.35", ms=3, lw=1)
+    line = np.linspace(xs.min(), xs.max(), 200) if xs.size else np.linspace(-8, 8, 200)
+    X = np.zeros((line.size, 4))
+    X[:, axis] = line
+    ax.plot(line, [float(net(x)[0]) for x in X], color="C2", lw=2, label="learned cost-to-go")
+    ax.plot(line, [lqr_ctrl.cost_to_go(x) for x in X], color="C3", lw=1.5, label="LQR cost-to-go")
+    ax.plot([], [], "-o", color="0.35", ms=3, label="sample [J_lb, J_ub]")
+    ax.set(xlabel=label, ylabel="cost-to-go", title="Interval samples and the learned cost (Fig. 5-4)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def gap_histogram(samples, path, time_limit: float):
+    """Fig. 5-5: optimality gap (J_ub - J_lb) / J_ub of every usable sample, log counts."""
+    path = Path(path)
+    g = np.clip([s.gap for s in samples if s.usable], 0, 1)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.hist(g, bins=40, range=(0, 1), color="C0")
+    ax.set_yscale("log")
+    backends = ", ".join(sorted({s.backend for s in samples}))
+    ax.set(xlabel=f"mixed-integer optimality gap after {time_limit:g} s",
+           ylabel="number of optimisations",
+           title=f"Cart-pole, {len(g)} samples ({backends}); "
+                 f"{np.mean(g <= 0.01) * 100:.1f} % within 1 %")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def cost_grids(runs: dict, grid: int, path):
+    """Fig. 5-7: accumulated cost of each controller over the (cart, pole) velocity grid, one
+    shared logarithmic colour scale; stabilised runs marked with a dot."""
+    path = Path(path)
+    names = list(runs)
+    C = {c: np.array([r["cost"] for r in runs[c]]).reshape(grid, grid) for c in names}
+    lo = max(1e-1, min(float(v[v > 0].min()) for v in C.values()))
+    hi = max(float(v.max()) for v in C.values())
+    fig, axs = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4.2), squeeze=False)
+    xd, td = np.linspace(-8, 8, grid), np.linspace(-np.pi, np.pi, grid)
+    for ax, c in zip(axs[0], names):
+        im = ax.imshow(C[c].T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]),
+                       aspect="auto", norm=LogNorm(lo, hi), cmap="viridis")
+        st = np.array([r["stabilised"] for r in runs[c]]).reshape(grid, grid)
+        gx, gt = np.meshgrid(xd, td, indexing="ij")
+        ax.plot(gx[st], gt[st], "w.", ms=3)
+        ax.set(title=f"{c}: {int(st.sum())}/{grid * grid} stabilised",
+               xlabel="initial cart velocity [m/s]", ylabel="initial pole velocity [rad/s]")
+    fig.colorbar(im, ax=axs[0].tolist(), label="accumulated cost")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def cost_to_go_slice(net, lqr_ctrl, path, n: int = 41):
+    """Fig. 5-8: learned cost-to-go and the LQR cost-to-go on the q1 = q2 = 0 slice."""
+    path = Path(path)
+    xd, td = np.linspace(-8, 8, n), np.linspace(-np.pi, np.pi, n)
+    J = np.zeros((n, n))
+    S = np.zeros((n, n))
+    for i, a in enumerate(xd):
+        for j, b in enumerate(td):
+            x = np.array([0.0, 0.0, a, b])
+            J[i, j], S[i, j] = float(net(x)[0]), lqr_ctrl.cost_to_go(x)
+    lo, hi = min(J.min(), S.min()), max(J.max(), S.max())
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2))
+    for ax, M, t in zip(axs, (J, S), ("(a) learned cost-to-go", "(b) LQR cost-to-go")):
+        im = ax.imshow(M.T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]), aspect="auto",
+                       vmin=lo, vmax=hi, cmap="viridis")
+        ax.set(title=t, xlabel="cart velocity [m/s]", ylabel="pole velocity [rad/s]")
+    fig.colorbar(im, ax=axs.tolist(), label="cost-to-go")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def training_curve(events, path):
+    """Training and validation loss of each net per epoch across the DAgger iterations, and the
+    dataset size."""
+    path = Path(path)
+    tr = [e for e in events if e.get("event") == "train"]
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for name in (tr[0]["losses"] if tr else {}):
+        curve = np.array([c for e in tr for c in e["losses"][name]["curve"]], float)
+        ep = np.arange(len(curve))
+        axs[0].plot(ep, curve[:, 0], label=f"{name} train")
+        axs[0].plot(ep, curve[:, 1], "--", label=f"{name} validation")
+    axs[0].set(yscale="log", xlabel="epoch (all iterations)", ylabel="loss",
+               title="Training curve (cost: interval hinge, policy: MSE)")
+    axs[0].legend(fontsize=8)
+    axs[1].plot([e["iteration"] for e in tr], [e["samples"] for e in tr], "o-")
+    axs[1].set(xlabel="DAgger iteration", ylabel="samples trained on", title="Dataset size")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def recovery_animation(cm, controller, path, x0=(0.0, 0.0, 0.0, 8.0), seconds: float = 1.5,
+                       dt: float = 0.01):
+    """Fig. 5-6: the LVIS controller recovering from a pole velocity of 8 rad/s; GIF."""
+    from contactmip.contact import Simulator
+    from contactmip.lvis.trajopt import tolerant_lemke
+
+    from .contact import animate
+    sim = Simulator(cm, dt=dt, relinearize=True, solver=tolerant_lemke)
+    traj = sim.rollout(np.array(x0, float), controller, int(round(seconds / dt)))
+    animate(cm, traj, path)
+    return Path(path), traj
+
+
+def all_figures(run, runs, nets, samples, events, out, grid, slice_samples, pool) -> dict:
+    """Every figure of an evaluation into ``out``; returns {figure: file}."""
+    from contactmip.lvis.collect import SampleTask, model_by_name
+    from contactmip.lvis.controllers import lvis_controller
+    cm, L = model_by_name(run.config.model)
+    out = Path(out)
+    paths = {}
+    if slice_samples:
+        states = tuple((0.0, 0.0, float(v), 0.0) for v in np.linspace(-8, 8, slice_samples))
+        tasks = [SampleTask(f"slice{i}", (s,), run.config.sample, run.config.model)
+                 for i, s in enumerate(states)]
+        fresh = [s for _, res in pool.run(tasks) for s in res if s.usable]
+        paths["fig5_4"] = str(intervals_slice(fresh, nets["cost"], L, out / "fig5_4_intervals.png"))
+    paths["fig5_5"] = str(gap_histogram(samples, out / "fig5_5_gaps.png",
+                                        run.config.sample.time_limit or 0))
+    paths["fig5_7"] = str(cost_grids(runs, grid, out / "fig5_7_cost_grids.png"))
+    paths["fig5_8"] = str(cost_to_go_slice(nets["cost"], L, out / "fig5_8_cost_to_go.png"))
+    paths["training"] = str(training_curve(events, out / "training_curve.png"))
+    gif, _ = recovery_animation(cm, lvis_controller(cm, nets["cost"]), out / "fig5_6_recovery.gif")
+    paths["fig5_6"] = str(gif)
+    return paths

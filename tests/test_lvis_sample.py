@@ -1,0 +1,59 @@
+"""Interval samples (thesis 5.3.2): the two checks on real samples, and that they catch a lie."""
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from contactmip.contact import cartpole, lqr
+from contactmip.lvis.errors import SampleCheckError
+from contactmip.lvis.sample import SampleConfig, check_sample, make_sample
+from contactmip.lvis.trajopt import build_trajopt
+from contactmip.mip import solve
+
+CFG = SampleConfig(time_limit=2.0, gap=0.01)
+
+
+@pytest.fixture(scope="module")
+def cp():
+    cm = cartpole()
+    return cm, lqr(cm)
+
+
+@pytest.mark.parametrize("x0", [[0.0, 0.0, 0.0, 1.0], [0.1, -0.05, 0.5, 0.3]])
+def test_real_samples_pass_their_checks(cp, x0):
+    cm, L = cp
+    s = make_sample(cm, x0, CFG, L, key="t")
+    assert s.usable and s.J_lb <= s.J_ub + 1e-9
+    # the interval contains the optimum: it is at most the LQR warm start's cost
+    assert s.J_ub <= s.ws_lqr + 1e-6
+    assert abs(s.resim_cost - s.J_ub) <= 1e-3 * s.J_ub
+    assert -20.0 - 1e-9 <= s.u[0] <= 20.0 + 1e-9
+    assert s.N == 20 and s.dt == 0.025 and s.walls == [-1.5, -1.5]
+
+
+def test_checks_reject_a_wrong_upper_bound_and_a_crossed_interval(cp):
+    cm, L = cp
+    to = build_trajopt(cm, [0.0, 0.0, 0.0, 1.0], lqr_ctrl=L)
+    _, ws, _, _ = to.best_warm_start({"lqr": L})
+    res = solve(to.model, "scip", time_limit=2.0, gap=0.01, warm_start=ws)
+    good = make_sample(cm, [0.0, 0.0, 0.0, 1.0], CFG, L, key="ok")
+    liar = dataclasses.replace(good, J_ub=res.objective * 0.9, J_lb=res.objective * 0.5)
+    with pytest.raises(SampleCheckError, match="re-simulated"):
+        check_sample(to, res, liar, CFG)
+    crossed = dataclasses.replace(good, J_lb=good.J_ub * 1.5)
+    with pytest.raises(SampleCheckError, match="J_lb"):
+        check_sample(to, res, crossed, CFG)
+
+
+def test_sample_cli_prints_one_json_line(capsys):
+    from contactmip.cli import main
+    assert main(["lvis", "sample", "--model", "cartpole", "--x0", "0", "0", "0", "1",
+                 "--time-limit", "2"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 1
+    row = json.loads(lines[0])
+    for k in ("J_lb", "J_ub", "gap", "status", "u"):
+        assert k in row
+    assert row["J_lb"] <= row["J_ub"]
+    assert np.isclose(row["gap"], (row["J_ub"] - row["J_lb"]) / row["J_ub"], atol=1e-9)
