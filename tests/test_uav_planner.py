@@ -145,3 +145,20 @@ def test_verify_catches_a_violation():
     rep = res.verify()
     assert not rep.ok and rep.worst_violation > 1e-3
     assert rep.where.startswith("piece 1")
+
+
+def test_splits_cover_the_chain_in_order():
+    from contactmip.uav.formulation import splits
+    out = splits([3, 1, 2], 6, 100)
+    assert len(out) == 10                                    # C(5, 2) compositions
+    for a in out:
+        assert a.size == 6 and a[0] == 3 and a[-1] == 2
+        runs = [int(r) for i, r in enumerate(a) if i == 0 or r != a[i - 1]]
+        assert runs == [3, 1, 2]
+
+
+def test_warm_start_gives_the_same_optimum():
+    cold = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, gap=1e-6, warm_start_tries=0))
+    warm = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, gap=1e-6))
+    assert warm.solver["warm_start"] in ("accepted", "rejected")
+    assert warm.objective == pytest.approx(cold.objective, rel=1e-5)

@@ -53,7 +53,8 @@ class PlannerOptions:
         that do not overlap (consecutive pieces share a point).
     warm_start_tries: start the solver from the cheapest of this many splits of the pieces
         over the shortest chain of overlapping regions (one convex solve each; our addition).
-        Default 0: with SCIP it did not shorten the proof on our scenes (bench/uav).
+        It rarely shortens the proof, but with heuristics off it is what gives an incumbent
+        early (the office scene found none in 200 s without it).
     polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
     """
@@ -73,7 +74,7 @@ class PlannerOptions:
     settings: dict | None = None
     disjunction: str = "bigm"
     implied: bool = True
-    warm_start_tries: int = 0
+    warm_start_tries: int = 20
     polish: bool = True
 
     def space(self, dim: int) -> TrajectorySpace:

@@ -116,10 +116,10 @@ def clusters(rng: np.random.Generator, n_clusters: int = 5, per_cluster: int = 1
     """Fig. 3-7: 500 small obstacles in 5 clusters (Gaussian about uniform centres)."""
     lower, upper = np.zeros(2), np.full(2, 20.0)
     start, goal = np.array([1.0, 19.0]), np.array([19.0, 1.0])
-    centres = rng.uniform(4.0, 16.0, (n_clusters, 2))
+    centres = rng.uniform(3.0, 17.0, (n_clusters, 2))
     obstacles = []
     for c in centres:
-        pts = c + rng.normal(scale=1.5, size=(per_cluster, 2))
+        pts = c + rng.normal(scale=0.8, size=(per_cluster, 2))
         half = rng.uniform(0.05, 0.2, (per_cluster, 2))
         for V in box_vertices(pts, half):
             if min(np.abs(V - start).max(axis=1).min(), np.abs(V - goal).max(axis=1).min()) > 0.5:
