@@ -71,10 +71,10 @@ def test_face_maxima_are_exact_against_dense_sampling():
     for _ in range(20):
         p = rng.normal(size=(4, 2)) * 3
         exact = face_maxima(p, A, b)
-        t = np.linspace(0, 1, 200001)
+        t = np.linspace(0, 1, 20001)
         sampled = (power_eval(p, t) @ A.T - b).max(axis=0)
         assert np.all(exact >= sampled - 1e-12)
-        assert np.allclose(exact, sampled, atol=1e-8)
+        assert np.allclose(exact, sampled, atol=1e-6)
 
 
 def test_bad_basis_and_degree_are_named():

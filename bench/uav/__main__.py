@@ -1,8 +1,8 @@
 """UAV planner benchmark (thesis 3.3): the Fig. 3-6 protocol and the single scenes.
 
     python -m bench.uav            # Fig. 3-6: 20 worlds per bar; all scenes
-    python -m bench.uav --quick    # about 2 minutes: 2 worlds per bar, 2 and 4 obstacles,
-                                   # the Fig. 3-4 world in degrees 1, 3, 5
+    python -m bench.uav --quick    # a few minutes: 2 worlds per bar, 2 and 4 obstacles,
+                                   # the Fig. 3-4 world in degrees 1, 3, 5, the Fig. 3-5 world
     python -m bench.uav --resume   # skip runs already in bench/results/uav-runs.jsonl
 
 Every mixed-integer solve is to a proven 1 % gap (the original's), capped by --time-limit; a
@@ -141,13 +141,13 @@ def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
         return {"solved": True, "time": time.perf_counter() - t0, "objective": s.objective,
                 "verified": bool(s.verify().ok)}
     add("simple deg 5 (re-solve)", "smooth", deg5)
-    if quick:
-        return rows
-    rng = np.random.default_rng(seed)
     r57 = scenes.random_world(np.random.default_rng(seed * 1000 + 55), 5, 7)
     r57.grow_regions()
     add("random 5 obst, 7 regions", "random-5-7", lambda: run_regions(r57, 3, time_limit)[1])
     add("random 5 obst, faces", "random-5-faces", lambda: run_faces(r57, time_limit))
+    if quick:
+        return rows
+    rng = np.random.default_rng(seed)
     for name, make in (("clusters", lambda: scenes.clusters(rng)),
                        ("forest", lambda: scenes.forest()), ("office", lambda: scenes.office())):
         def job(make=make):
