@@ -1,6 +1,4 @@
 """The Parquet dataset: append-only shards, torn shards skipped with a warning, mirroring."""
-import dataclasses
-
 import numpy as np
 import pytest
 
@@ -26,7 +24,7 @@ def test_append_read_and_torn_shard(tmp_path):
     assert ds.manifest()["shards"] == {"a.parquet": {"rows": 3}, "b.parquet": {"rows": 1}}
     got = ds.samples()
     assert [s.key for s in got] == ["a-0", "a-1", "a-2", "b-0"]
-    assert dataclasses.replace(got[1], extra={}) == dataclasses.replace(a[1], extra={})
+    assert got[1] == a[1]
     # a torn shard: the first half of a real one
     raw = (tmp_path / "d" / "b.parquet").read_bytes()
     (tmp_path / "d" / "c.parquet").write_bytes(raw[: len(raw) // 2])
@@ -42,3 +40,11 @@ def test_mirror_doubles_with_negated_states_and_inputs():
     Xm, Tm, Um, valm = training_arrays(s, mirror=True)
     assert np.array_equal(Xm[10:], -X) and np.array_equal(Um[10:], -U)
     assert np.array_equal(Tm[10:], T) and np.array_equal(valm[10:], val)
+
+
+def test_validation_split_is_about_a_fifth_and_stable():
+    s = [fake(f"it0000-r{r:02d}-s{k:03d}", [k, 0, 0, 0], 1.0, 2.0) for r in range(4) for k in range(100)]
+    _, _, _, val = training_arrays(s, val_frac=0.2)
+    assert 0.14 < val.mean() < 0.26
+    _, _, _, again = training_arrays(s[::-1], val_frac=0.2)
+    assert np.array_equal(again[::-1], val)

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import json
+import signal
 import sys
 
 import numpy as np
@@ -90,11 +91,16 @@ def run_train(args) -> int:
                     train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
                     mirror=not args.no_mirror, nets=nets)
     run = RunDir(args.out, cfg)
+    signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops like Ctrl-C: committed data stays
     pool = executor(args.workers, args.ray)
     print(f"run {run.path}: {pool.describe()}, {args.minutes:g} min", file=sys.stderr)
     summary = train(run, args.minutes, pool, progress=not args.quiet, iterations=args.iterations)
     print(json.dumps(summary))
     return 0
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 def run_eval(args) -> int:

@@ -104,7 +104,6 @@ class OneStep:
         self.S_ft = onehot * self.beta[:, None, :]  # friction from each unknown
         self.slide = np.select([c == SLIDE_POS, c == SLIDE_NEG], [1.0, -1.0])  # (M, nc)
         self.pad = np.zeros((M, n, n))
-        self.pad[~self.used] = 0.0
         for m in range(M):
             for j in np.flatnonzero(~self.used[m]):
                 self.pad[m, j, j] = 1.0

@@ -13,6 +13,7 @@ Mirror augmentation for the symmetric cart-pole, ``(x, u) -> (-x, -u)`` with the
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import warnings
@@ -134,8 +135,5 @@ def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float
 
 
 def _bucket(key: str) -> float:
-    """A stable value in [0, 1) from a sample key (FNV-1a), independent of Python's hash seed."""
-    h = 0xcbf29ce484222325
-    for b in key.encode():
-        h = ((h ^ b) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-    return (h >> 11) / float(1 << 53)
+    """A stable value in [0, 1) from a sample key (BLAKE2b), independent of Python's hash seed."""
+    return int.from_bytes(hashlib.blake2b(key.encode(), digest_size=8).digest(), "big") / 2.0**64

@@ -145,8 +145,7 @@ def dataset_stats(samples, run_events: list[dict], workers_hint: int | None = No
     times = np.array([s.solve_time for s in samples if np.isfinite(s.solve_time)])
     backends = sorted({s.backend for s in samples})
     starts = [e for e in run_events if e.get("event") == "start"]
-    stops = [e for e in run_events if e.get("event") == "stop"]
-    wall = sum(b["time"] - a["time"] for a, b in zip(starts, stops))
+    wall = _wall_seconds(run_events)
     workers = workers_hint or _workers(starts)
     return {"samples": len(samples), "usable": int(gaps.size),
             "within_1pct": float(np.mean(gaps <= 0.01)) if gaps.size else None,
@@ -156,6 +155,19 @@ def dataset_stats(samples, run_events: list[dict], workers_hint: int | None = No
             "backends": backends, "wall_minutes": wall / 60.0, "workers": workers,
             "samples_per_hour_per_core": (len(samples) / (wall / 3600.0) / workers
                                           if wall > 0 and workers else None)}
+
+
+def _wall_seconds(events) -> float:
+    """Summed length of the run's sessions: each from its start event to the last event before
+    the next start (a killed session has no stop event)."""
+    total, t0, last = 0.0, None, None
+    for e in events:
+        if e.get("event") == "start":
+            if t0 is not None:
+                total += last - t0
+            t0 = e["time"]
+        last = e["time"]
+    return total + (last - t0 if t0 is not None else 0.0)
 
 
 def _workers(starts) -> int | None:

@@ -90,7 +90,7 @@ class RunDir:
 
     def log(self, event: dict) -> None:
         with open(self.path / "logs" / "events.jsonl", "a") as f:
-            f.write(json.dumps({"time": time.time(), **event}) + "\n")
+            f.write(json.dumps({**event, "time": time.time()}) + "\n")
 
     def events(self) -> list[dict]:
         p = self.path / "logs" / "events.jsonl"

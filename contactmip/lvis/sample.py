@@ -11,8 +11,7 @@ solver's values). A failure raises :class:`SampleCheckError`: it is a bug, never
 """
 from __future__ import annotations
 
-import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, fields
 from typing import Callable
 
 import numpy as np
@@ -83,7 +82,6 @@ class Sample:
     rollout: int = -1
     step: int = -1
     applied: str = ""  # DAgger: which action was applied after this sample ("expert"/"learned")
-    extra: dict = field(default_factory=dict, repr=False)  # not stored
 
     @property
     def usable(self) -> bool:
@@ -91,12 +89,11 @@ class Sample:
         return bool(np.isfinite(self.J_ub) and np.isfinite(self.J_lb))
 
     def row(self) -> dict:
-        d = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extra"}
-        return d
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
     @classmethod
     def from_row(cls, row: dict) -> "Sample":
-        names = {f.name for f in fields(cls)} - {"extra"}
+        names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in row.items() if k in names})
 
 
@@ -135,7 +132,6 @@ def _open_loop(U: np.ndarray) -> Callable:
 def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
                 learned: Callable | None = None, key: str = "") -> Sample:
     """One checked interval sample from ``x0`` (module doc)."""
-    t0 = time.perf_counter()
     to = build_trajopt(cm, x0, N=config.N, lqr_ctrl=lqr_ctrl)
     ctrls = {"lqr": lqr_ctrl}
     if learned is not None:
@@ -155,5 +151,4 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
                resim_cost=float("nan"), model=cm.name, dt=float(cm.dt), N=int(to.horizon.N),
                Q=np.diag(cm.Q).tolist(), R=np.diag(cm.R).tolist(), walls=walls, mu=mu)
     s.resim_cost = check_sample(to, res, s, config)
-    s.extra = {"wall_time": time.perf_counter() - t0}
     return s

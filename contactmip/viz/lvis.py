@@ -59,9 +59,11 @@ def cost_grids(runs: dict, grid: int, path):
     path = Path(path)
     names = list(runs)
     C = {c: np.array([r["cost"] for r in runs[c]]).reshape(grid, grid) for c in names}
-    lo = max(1e-1, min(float(v[v > 0].min()) for v in C.values()))
+    lo = max(1e-1, min(float(v[v > 0].min(initial=np.inf)) for v in C.values()))
     hi = max(float(v.max()) for v in C.values())
-    fig, axs = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4.2), squeeze=False)
+    C = {c: np.clip(v, lo, hi) for c, v in C.items()}  # a zero cost (x0 at rest) at the floor
+    fig, axs = plt.subplots(1, len(names), figsize=(4.4 * len(names), 4.2), squeeze=False,
+                            constrained_layout=True)
     xd, td = np.linspace(-8, 8, grid), np.linspace(-np.pi, np.pi, grid)
     for ax, c in zip(axs[0], names):
         im = ax.imshow(C[c].T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]),
@@ -88,7 +90,7 @@ def cost_to_go_slice(net, lqr_ctrl, path, n: int = 41):
             x = np.array([0.0, 0.0, a, b])
             J[i, j], S[i, j] = float(net(x)[0]), lqr_ctrl.cost_to_go(x)
     lo, hi = min(J.min(), S.min()), max(J.max(), S.max())
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4.2), constrained_layout=True)
     for ax, M, t in zip(axs, (J, S), ("(a) learned cost-to-go", "(b) LQR cost-to-go")):
         im = ax.imshow(M.T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]), aspect="auto",
                        vmin=lo, vmax=hi, cmap="viridis")
