@@ -162,3 +162,13 @@ def test_warm_start_gives_the_same_optimum():
     warm = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, gap=1e-6))
     assert warm.solver["warm_start"] in ("accepted", "rejected")
     assert warm.objective == pytest.approx(cold.objective, rel=1e-5)
+
+
+@pytest.mark.parametrize("degree", [1, 3])
+def test_hull_disjunction_and_no_implied_rows_reach_the_same_optimum(degree):
+    base = dict(degree=degree, pieces=4, gap=1e-6, warm_start_tries=0)
+    ref = plan(L_WORLD, L_BC, PlannerOptions(**base))
+    for variant in (dict(disjunction="hull"), dict(implied=False)):
+        res = plan(L_WORLD, L_BC, PlannerOptions(**base, **variant))
+        assert res.verify().ok
+        assert res.objective == pytest.approx(ref.objective, rel=1e-5)
