@@ -22,7 +22,7 @@ def test_net_trained_on_known_intervals_lands_inside_them():
     T = np.stack([mid - 0.5, mid + 0.5 + np.abs(x[:, 0])], 1)  # intervals of varying width
     val = rng.random(300) < 0.2
     torch.manual_seed(0)
-    tr = Trainer(MLP(1, 1, (24, 24)), "interval", TrainConfig(epochs=150, batch_size=8))
+    tr = Trainer(MLP(1, 1, (24, 24)), "interval", TrainConfig(epochs=100, batch_size=16, lr=1e-2))
     hist = tr.fit(x, T, val, torch.Generator().manual_seed(0))
     assert hist[-1]["train"] < hist[0]["train"]
     with torch.no_grad():
