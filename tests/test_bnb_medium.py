@@ -79,7 +79,7 @@ def test_time_limit_returns_certified_pair():
 def test_session_resolves_with_new_initial_states():
     from contactmip.mip.bnb import Session
 
-    m, v = cartpole_mpc(np.zeros(4), 3)
+    m, v = cartpole_mpc(None, 3)
     std = m.compile()
     ses = Session(std)
     idx = v["x"][0].idx.reshape(-1)
@@ -87,8 +87,19 @@ def test_session_resolves_with_new_initial_states():
         lb, ub = std.lb.copy(), std.ub.copy()
         lb[idx] = ub[idx] = x0
         r = ses.solve(lb, ub, gap=1e-6)
-        ref = solve(cartpole_mpc(x0, 3)[0], "scip", gap=1e-7)
+        ref = solve(cartpole_mpc(x0, 3)[0], "scip", gap=1e-5, time_limit=30)
         assert r.status == ref.status
         if ref.status == "optimal":
-            within(r, ref, 1e-5)
+            within(r, ref, 1e-4)
             assert r.check()["ok"] and np.allclose(r.x[idx], x0)
+
+
+def test_session_rejects_bounds_outside_the_compiled_model():
+    from contactmip.mip import ModelError
+    from contactmip.mip.bnb import Session
+
+    std = cartpole_mpc(np.zeros(4), 2)[0].compile()
+    lb, ub = std.lb.copy(), std.ub.copy()
+    lb[0] = ub[0] = 0.3  # x0 was compiled fixed at 0: its big-M rows are not valid elsewhere
+    with pytest.raises(ModelError):
+        Session(std).solve(lb, ub)

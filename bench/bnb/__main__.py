@@ -51,7 +51,7 @@ def one_step(count, seed=5):
     Session that keeps the solver between ticks (the controller's use)."""
     from contactmip.mip.bnb import Session
 
-    m, v = cartpole_mpc(np.zeros(4), 1)
+    m, v = cartpole_mpc(None, 1)
     base = m.compile()
     session = Session(base)
     idx = v["x"][0].idx.reshape(-1)

@@ -45,14 +45,17 @@ class CartPole:
 
 
 def cartpole_mpc(x0, N: int = 20, sys: CartPole = CartPole(), Q=None, R=1.0):
-    """The N-step MIQP; returns (model, vars dict). 4(N+1) + N + 4N columns, 2N binaries."""
+    """The N-step MIQP; returns (model, vars dict). 4(N+1) + N + 4N columns, 2N binaries.
+    ``x0=None`` leaves the initial state free in its box (big-M valid for every x0, for a
+    Session that fixes it per solve)."""
     A, B, C, E = sys.discrete()
     Q = np.eye(4) if Q is None else Q
     S = sys.lqr(Q, np.array([[R]]))
     m = Model(f"cartpole-N{N}", problem_class="contact")
     xm = np.asarray(sys.x_max)
     x = m.add_vars((N + 1, 4), lb=-xm, ub=xm, name="x")
-    m.set_bounds(x[0], lb=x0, ub=x0)
+    if x0 is not None:
+        m.set_bounds(x[0], lb=x0, ub=x0)
     u = m.add_vars((N, 1), lb=-sys.u_max, ub=sys.u_max, name="u")
     lam_max = sys.k * (sys.x_max[0] + sys.l * sys.x_max[1] - sys.d)
     lam = m.add_vars((N, 2), lb=0.0, ub=lam_max, name="lam")

@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from ..errors import ModelError
 from ..model import StandardForm
 from ..result import Result
 from .search import Search, Settings
@@ -15,7 +16,8 @@ SESSION_DEFAULTS = {"presolve": False, "propagate": 0, "neighbourhood_nodes": 0,
 
 
 class Session:
-    """``Session(std).solve(lb=, ub=)``: the same rows and cost, new bounds each call.
+    """``Session(std).solve(lb=, ub=)``: the same rows and cost, new bounds each call. The new
+    bounds must lie inside the compiled model's (its big-M rows were derived from them).
 
     ``warm_start``: a full point (its integers are repaired against the new bounds), or None to
     re-use the previous call's solution the same way. Pseudo-costs carry over between calls.
@@ -32,6 +34,10 @@ class Session:
         t0 = time.perf_counter()
         lb = self.std.lb if lb is None else np.asarray(lb, dtype=float)
         ub = self.std.ub if ub is None else np.asarray(ub, dtype=float)
+        if lb.shape != self.std.lb.shape or ub.shape != self.std.ub.shape or \
+                (lb < self.std.lb).any() or (ub > self.std.ub).any():
+            raise ModelError("Session.solve: bounds must have the model's size and lie inside the "
+                             "compiled bounds (big-M was computed from them)")
         start = self.previous if warm_start is None else np.asarray(warm_start, dtype=float)
         out = self.search.run(time_limit, gap, None, lb, ub, start=start)
         if out.x is not None:
