@@ -98,6 +98,7 @@ class StandardForm:
     bigm: BigMReport | None = None
     problem_class: str = "generic"
     row_names: list[tuple[int, str]] = field(default_factory=list)  # (first row, block name)
+    _qp: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -112,11 +113,14 @@ class StandardForm:
         return float(self.w @ (r * r) + self.q @ x + self.c0)
 
     def qp(self) -> tuple[sp.csc_array, np.ndarray, float]:
-        """The cost as 0.5 x'P x + p.x + const."""
-        WF = sp.diags_array(self.w) @ self.F
-        P = sp.csc_array(2.0 * (self.F.T @ WF))
-        p = 2.0 * (WF.T @ self.g) + self.q
-        return P, p, float(self.w @ (self.g * self.g) + self.c0)
+        """The cost as 0.5 x'P x + p.x + const (computed once; the cost data are not changed
+        after compile)."""
+        if self._qp is None:
+            WF = sp.diags_array(self.w) @ self.F
+            P = sp.csc_array(2.0 * (self.F.T @ WF))
+            p = 2.0 * (WF.T @ self.g) + self.q
+            self._qp = (P, p, float(self.w @ (self.g * self.g) + self.c0))
+        return self._qp
 
     def residuals(self, x: np.ndarray) -> dict:
         """Independent check of a point: worst violation of each constraint family."""
@@ -227,10 +231,16 @@ class Model:
         """Change bounds of existing variables (e.g. to fix binaries or update a state)."""
         lbs, ubs = self.lb, self.ub
         idx = var.idx.reshape(-1)
-        if lb is not None:
-            lbs[idx] = _vector(lb, idx.size, f"bounds of {var.name}")
-        if ub is not None:
-            ubs[idx] = _vector(ub, idx.size, f"bounds of {var.name}")
+        for value, target in ((lb, lbs), (ub, ubs)):
+            if value is not None:
+                try:
+                    v = np.broadcast_to(np.asarray(value, dtype=float), var.shape).reshape(-1)
+                except ValueError:
+                    raise ModelError(f"bounds of {var.name}: shape {np.shape(value)} does not "
+                                     f"fit {var.shape}") from None
+                if np.isnan(v).any():
+                    raise ModelError(f"bounds of {var.name}: NaN value")
+                target[idx] = v
         if (lbs[idx] > ubs[idx]).any():
             raise ModelError(f"bounds of {var.name}: lower bound above upper bound")
         self._lb, self._ub = [lbs], [ubs]

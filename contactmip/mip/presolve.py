@@ -46,7 +46,8 @@ def propagate(A: sp.csr_array, lo, hi, lb, ub, integer, rounds: int = 20, tol: f
         np.maximum.at(lb_n, c, new_lb - tol * (1 + np.abs(new_lb)))
         ub_n[integer] = np.floor(ub_n[integer] + 1e-6)
         lb_n[integer] = np.ceil(lb_n[integer] - 1e-6)
-        gain = np.maximum(ub - ub_n, lb_n - lb)
+        with np.errstate(invalid="ignore"):  # inf - inf where a bound stays infinite
+            gain = np.maximum(ub - ub_n, lb_n - lb)
         scale = 1 + np.minimum(np.abs(ub_n), np.abs(lb_n))
         lb, ub = lb_n, ub_n
         if (lb > ub + 1e-7 * (1 + np.abs(ub))).any():
@@ -62,8 +63,9 @@ def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float =
     """Min and max of each listed column over the LP relaxation (HiGHS, warm-started)."""
     import highspy
 
-    h = highspy.Highs()
-    h.silent()
+    from .highs import new_highs
+
+    h = new_highs()
     h.setOptionValue("threads", 1)
     inf = highspy.kHighsInf
     n = lb.size

@@ -25,10 +25,6 @@ from .trajectory import BoundaryConditions, UAVResult
 # SCIP settings measured best on these problems (bench/uav): its primal heuristics cost far more
 # than they find here (5x on the Fig. 3-4 world), a light separation suffices, and pseudo-cost
 # branching avoids strong branching's outer-approximation loops (about 2x fewer nodes).
-SCIP_UAV = {"heuristics": "off", "heuristics_with_incumbent": "off", "separating": "fast",
-            "params": {"branching/pscost/priority": 100000}}
-
-
 @dataclass(frozen=True)
 class PlannerOptions:
     """Defaults of Drake's MISOSTrajectoryProblem (reference-facts section 3).
@@ -44,7 +40,7 @@ class PlannerOptions:
     cost_order, continuity: None = velocity / jerk / snap for degree 1 / 3 / >= 4, and continuity
         of position, velocity, acceleration as far as the degree allows.
     gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
-        settings None = SCIP_UAV for SCIP, the back-end's preset otherwise ({} = preset).
+        settings None = the back-end's preset for problem class "uav".
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
         see ``build``.
     implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
@@ -82,9 +78,7 @@ class PlannerOptions:
 
     @property
     def solver_settings(self) -> dict:
-        if self.settings is not None:
-            return dict(self.settings)
-        return dict(SCIP_UAV) if self.backend == "scip" else {}
+        return {} if self.settings is None else dict(self.settings)
 
     @property
     def order(self) -> int:

@@ -23,6 +23,11 @@ PRESETS: dict[str, dict] = {
                 "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
     "footstep": {"epigraph": "per_term", "separating": "fast", "heuristics": "default",
                  "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
+    # measured in bench.uav: heuristics off ~5x faster on Fig. 3-4, pseudo-cost branching
+    # priority ~2x fewer nodes
+    "uav": {"epigraph": "per_term", "separating": "fast", "heuristics": "off",
+            "heuristics_with_incumbent": "off", "presolving": "default",
+            "params": {"branching/pscost/priority": 100000}},
 }
 
 _STATUS = {"optimal": "optimal", "gaplimit": "optimal", "timelimit": "time_limit",

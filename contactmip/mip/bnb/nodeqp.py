@@ -24,6 +24,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable
+from ..highs import new_highs
 from ..model import StandardForm
 
 ACTIVE, LOWER, IMMUTABLE = 1, 2, 4  # DAQP constraint-state bits
@@ -97,8 +98,7 @@ class HighsCheck:
         self.idx = np.arange(n, dtype=np.int32)
 
     def _highs(self, model):
-        h = self.hs.Highs()
-        h.silent()
+        h = new_highs()
         h.setOptionValue("threads", 1)
         h.passModel(model)
         return h
