@@ -5,23 +5,20 @@ series 4, 8, 12, 20 steps. Per configuration: median time to a proven 1 % and 0.
 its own solve), the fraction proven to 0.1 % within 10 s and 60 s, and, where its size-limited
 licence admits the model, Gurobi on the same instance as a time ratio. ``--levers`` measures
 each formulation / warm-start / SCIP-setting lever on a sub-suite. Results go to
-``bench/footsteps/results.json``.
+``bench/results/footsteps.json`` (``footsteps-levers.json``).
 """
 from __future__ import annotations
 
 import argparse
-import json
 import time
-from pathlib import Path
 
 import numpy as np
 
-from bench.report import fmt, machine, median, print_table
+from bench.report import fmt, median, print_table, write_json
 from contactmip.footsteps import FormulationOptions, plan_footsteps, random_stepping_stones
 from contactmip.footsteps.errors import FootstepSolveError
 from contactmip.mip import BackendUnavailable
 
-OUT = Path(__file__).resolve().parent / "results.json"
 
 LEVERS = {
     "default": {},
@@ -100,12 +97,11 @@ def main(argv=None) -> int:
     ap.add_argument("--levers", action="store_true", help="measure each lever on a sub-suite")
     ap.add_argument("--seeds", type=int, default=None)
     ap.add_argument("--time-limit", type=float, default=None)
-    ap.add_argument("--out", default=str(OUT))
     args = ap.parse_args(argv)
     seeds = args.seeds or (3 if args.quick else 20)
     limit = args.time_limit or (10.0 if args.quick else 60.0)
     scaling = (4, 8) if args.quick else (4, 8, 12, 20)
-    results = {"machine": machine(), "time_limit": limit, "seeds": seeds}
+    results = {"time_limit": limit, "seeds": seeds}
     t0 = time.perf_counter()
 
     def suite(n_steps, n):
@@ -133,8 +129,8 @@ def main(argv=None) -> int:
                            "gurobi_admitted", "scip_over_gurobi_1pct", "verified"],
                     f"SCIP default (time limit {limit:g} s)")
     results["wall_time"] = time.perf_counter() - t0
-    Path(args.out).write_text(json.dumps(results, indent=1, default=float))
-    print(f"wrote {args.out} ({results['wall_time']:.0f} s)")
+    path = write_json("footsteps-levers" if args.levers else "footsteps", results)
+    print(f"wrote {path} ({results['wall_time']:.0f} s)")
     return 0
 
 
