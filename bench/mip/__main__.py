@@ -41,7 +41,7 @@ def configs(problem_class: str, quick: bool):
             ("scip-block", "scip", {"epigraph": "block", "separating": "default",
                                     "heuristics": "default", "heuristics_with_incumbent": "default"}),
             ("scip-preset", "scip", {})]
-    if quick:
+    if quick or problem_class != "footstep":  # the epigraph form matters most for footsteps
         rows = [r for r in rows if r[0] != "scip-block"]
     if backend_available("bnb"):
         rows.append(("bnb", "bnb", {}))
