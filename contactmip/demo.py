@@ -82,6 +82,8 @@ SECTIONS = [
      cli_section(["terrain", "--scene", "cinderblocks"])),
     ("mixed-integer footstep plan on random stepping stones (thesis Fig. 2-2)",
      cli_section(["footsteps", "--scene", "random", "--seed", "1", "--steps", "6"])),
+    ("UAV trajectory inside convex regions for all t, then the min-snap re-solve (Fig. 3-4)",
+     cli_section(["uav", "--scene", "simple", "--degree", "3", "--smooth"])),
     ("cart-pole thrown at a wall, LQR, Stewart-Trinkle time stepping (thesis 5.3.1)",
      cli_section(["simulate", "--model", "cartpole", "--v0", "4", "2"])),
 ]
