@@ -39,6 +39,12 @@ def register(sub) -> None:
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=run_train)
 
+    f = lsub.add_parser("fit", help="more training epochs of a run's nets on its whole dataset "
+                                    "(no new samples); checkpointed like a DAgger round")
+    f.add_argument("--run", required=True, help="run directory made by 'lvis train'")
+    f.add_argument("--epochs", type=int, required=True)
+    f.set_defaults(func=run_fit)
+
     e = lsub.add_parser("eval", help="the 121-run grid of thesis 5.4.1 and the figures")
     e.add_argument("--run", required=True, help="run directory made by 'lvis train'")
     e.add_argument("--grid", type=int, default=11, help="grid size per axis (thesis: 11)")
@@ -96,6 +102,13 @@ def run_train(args) -> int:
     print(f"run {run.path}: {pool.describe()}, {args.minutes:g} min", file=sys.stderr)
     summary = train(run, args.minutes, pool, progress=not args.quiet, iterations=args.iterations)
     print(json.dumps(summary))
+    return 0
+
+
+def run_fit(args) -> int:
+    from .run import RunDir, fit_round
+    run = RunDir(args.run)
+    print(json.dumps(fit_round(run, args.epochs)))
     return 0
 
 

@@ -199,14 +199,21 @@ def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float
                               "dataset": dataset_stats(samples, events),
                               "training": _training(events)},
                   "runs": runs}
+        _write(out / "eval.json", report)  # the grid is kept even if a figure fails
         if figures:
             from contactmip.viz import lvis as fig
             report["figures"] = fig.all_figures(run, runs, nets, samples, events, out, grid,
                                                 slice_samples, pool)
+            _write(out / "eval.json", report)
     finally:
         pool.close()
-    (out / "eval.json").write_text(json.dumps(report, indent=1, default=_num))
     return report
+
+
+def _write(path: Path, report: dict) -> None:
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(report, indent=1, default=_num))
+    tmp.replace(path)
 
 
 def _training(events) -> dict:

@@ -228,7 +228,7 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
     return {"iteration": st["iteration"], "samples": n, "trained_on": st["trained_on"]}
 
 
-def _train_round(run: RunDir, st: dict, bar, prog: Progress) -> None:
+def _train_round(run: RunDir, st: dict, bar, prog: Progress, epochs: int | None = None) -> dict:
     samples = run.dataset.samples()
     t0 = time.perf_counter()
 
@@ -237,7 +237,18 @@ def _train_round(run: RunDir, st: dict, bar, prog: Progress) -> None:
         if bar is not None:
             bar.set_postfix(prog.postfix())
 
-    losses = fit_all(run, st, samples, progress=show)
+    losses = fit_all(run, st, samples, epochs=epochs, progress=show)
     st["trained_on"] = len(samples)
-    run.log({"event": "train", "iteration": st["iteration"], "samples": len(samples),
-             "seconds": time.perf_counter() - t0, "losses": losses})
+    event = {"event": "train", "iteration": st["iteration"], "samples": len(samples),
+             "seconds": time.perf_counter() - t0, "losses": losses}
+    run.log(event)
+    return event
+
+
+def fit_round(run: RunDir, epochs: int) -> dict:
+    """``epochs`` more epochs of every net on the whole dataset, checkpointed (thesis 5.4.1
+    trained the cart-pole for 500 epochs in all); returns the final losses."""
+    st = run.load_state()
+    event = _train_round(run, st, None, Progress(st["iteration"]), epochs)
+    run.save_state(st)
+    return {k: {"train": v["train"], "val": v["val"]} for k, v in event["losses"].items()}

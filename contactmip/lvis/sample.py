@@ -111,7 +111,8 @@ def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> f
                                f"{sample.J_ub:.9g} (status {sample.status})")
     if result.x is None:
         return float("nan")
-    U = result.value(to.horizon.u)
+    # the solver's inputs meet their bounds to its feasibility tolerance (20.0000002 N)
+    U = np.clip(result.value(to.horizon.u), to.contact_model.u_lo, to.contact_model.u_hi)
     try:
         traj = to.simulator.rollout(to.x0, _open_loop(U), to.horizon.N)
     except (ContactError, LCPFailure) as err:
@@ -143,7 +144,8 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
     walls, mu = environment(cm)
     has = res.x is not None
     s = Sample(key=key, x0=[float(v) for v in to.x0],
-               u=[float(v) for v in (res.value(to.horizon.u)[0] if has else np.full(cm.nu, np.nan))],
+               u=[float(v) for v in (cm.clip_input(res.value(to.horizon.u)[0]) if has
+                                     else np.full(cm.nu, np.nan))],
                J_lb=float(res.bound), J_ub=float(res.objective) if has else float("inf"),
                gap=float(res.gap), status=res.status, solve_time=float(res.time),
                nodes=int(res.nodes), backend=res.backend, warm_start=name or "",
