@@ -57,8 +57,15 @@ class DaqpEngine:
         s.update(settings)
         self.model.settings = s
 
-    def solve(self, f: np.ndarray, bl: np.ndarray, bu: np.ndarray, sense: np.ndarray) -> QPAnswer:
-        self.model.update(f=f, bupper=bu, blower=bl, sense=sense)
+    def solve(self, f: np.ndarray, bl: np.ndarray, bu: np.ndarray,
+              sense: np.ndarray | None) -> QPAnswer:
+        """``sense=None`` keeps the working set (and its factorisation) of the previous solve;
+        passing a sense array refactors it from scratch (~1.6 ms on the 184-column cart-pole,
+        more than a typical solve)."""
+        if sense is None:
+            self.model.update(f=f, bupper=bu, blower=bl)
+        else:
+            self.model.update(f=f, bupper=bu, blower=bl, sense=sense)
         x, _, flag, info = self.model.solve()
         return QPAnswer(int(flag), np.array(x), np.array(info["lam"]), int(info["iterations"]))
 
@@ -132,13 +139,21 @@ class HighsCheck:
 
 
 @dataclass
+class Basis:
+    """A node's final working set (as multipliers), to warm-start its children when the
+    engine's own state cannot be used."""
+
+    lam: np.ndarray
+
+
+@dataclass
 class NodeSolution:
     """A node's outcome: ``status`` optimal | infeasible (certified) | unresolved."""
 
     status: str
     bound: float  # certified lower bound on the node (inf when certified infeasible)
     x: np.ndarray | None
-    sense: np.ndarray | None  # active set to warm-start the children
+    sense: Basis | None  # active set to warm-start the children
     method: str  # daqp | highs-qp | farkas | none
 
 
@@ -180,13 +195,16 @@ class NodeSolver:
         self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
         bl = np.concatenate([std.lb, self.lo])
         bu = np.concatenate([std.ub, self.hi])
-        sense = np.concatenate([self._col_sense(std.lb, std.ub), self.row_sense])
+        sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
+                                self.row_sense])
         self.engine = engine if engine is not None else DaqpEngine(
             H, p, self.A, bl, bu, sense, daqp_settings or {})
+        self.row_eq = self.row_sense == EQUALITY
+        self._warm = False  # the engine holds the working set of a successful solve
         self._check_args = (P, p, std.A)
         self._check = None
         self.stats = {"daqp": 0, "daqp_time": 0.0, "daqp_iterations": 0, "daqp_infeasible": 0,
-                      "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
+                      "daqp_fail": 0, "daqp_retry": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
     @property
@@ -199,10 +217,6 @@ class NodeSolver:
 
     def primal(self, x: np.ndarray) -> float:
         return float(0.5 * x @ (self.Pd @ x) + self.p @ x + self.const)
-
-    @staticmethod
-    def _col_sense(lb, ub):
-        return np.where(lb == ub, EQUALITY, 0).astype(np.int32)
 
     def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """The Lagrangian dual function at ``lam`` (any values): a valid lower bound."""
@@ -253,24 +267,35 @@ class NodeSolver:
                 return np.inf
         return -np.inf
 
-    def solve(self, lb: np.ndarray, ub: np.ndarray, sense: np.ndarray | None,
+    def _sense(self, basis: Basis | None, fixed: np.ndarray) -> np.ndarray:
+        """DAQP constraint states: the basis' active sides, equalities and fixed columns."""
+        if basis is None:
+            sense = np.concatenate([np.zeros(self.n, dtype=np.int32), self.row_sense])
+        else:
+            lam = basis.lam
+            sense = np.where(lam > 0, ACTIVE, np.where(lam < 0, ACTIVE | LOWER, 0)).astype(np.int32)
+            sense[self.n:][self.row_eq] = EQUALITY
+        sense[:self.n][fixed] = EQUALITY
+        return sense
+
+    def solve(self, lb: np.ndarray, ub: np.ndarray, basis: Basis | None,
               center: np.ndarray | None = None, tol: float = np.inf,
               refine: int = 3) -> NodeSolution:
-        """Solve one node; every returned bound and infeasibility is certified. The proximal
-        term is centred at ``center`` (e.g. the parent's solution) and re-centred up to
-        ``refine`` times while primal value - bound > ``tol``."""
+        """Solve one node; every returned bound and infeasibility is certified. ``basis``: the
+        parent's working set (None: cold). The proximal term is centred at ``center`` (e.g.
+        the parent's solution) and re-centred up to ``refine`` times while primal value -
+        bound > ``tol``."""
         st = self.stats
         bl = np.concatenate([lb, self.lo])
         bu = np.concatenate([ub, self.hi])
-        col = self._col_sense(lb, ub)
-        if sense is None:
-            sense = np.concatenate([col, self.row_sense])
-        else:
-            sense = sense.copy()
-            sense[:self.n] = np.where(col == EQUALITY, EQUALITY, sense[:self.n] & (ACTIVE | LOWER))
+        # warm start from the engine's own state -- the previous solve's working set, usually a
+        # sibling's or the parent's, a few bounds away -- without refactorising it: measured
+        # ~3x faster per node than re-loading the parent's sense (bench/bnb, cart-pole)
+        sense = None if basis is not None and self._warm else self._sense(basis, lb == ub)
         f = self.p.copy()
         last = None
-        for it in range(refine + 1):
+        it = 0
+        while it <= refine:
             if center is not None:
                 f[self.Z] = self.p[self.Z] - self.eps * np.clip(center[self.Z], lb[self.Z], ub[self.Z])
             t0 = time.perf_counter()
@@ -280,30 +305,34 @@ class NodeSolver:
             st["daqp_iterations"] += ans.iterations
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
                 and np.isfinite(ans.x).all()
+            self._warm = ok
             if not ok:
+                if last is None and sense is None:  # the inherited working set may be the
+                    st["daqp_retry"] += 1  # trouble: once more from the parent's sense
+                    sense = self._sense(basis, lb == ub)
+                    continue
                 break
+            sense = None  # re-centred solves continue from this working set
             b = self.bound(ans.lam, lb, ub)
             x = np.clip(ans.x, lb, ub)
-            lam = ans.lam
-            sense = np.where(lam > 0, ACTIVE, np.where(lam < 0, ACTIVE | LOWER, 0)).astype(np.int32)
-            sense[self.n:] = np.where(self.row_sense == EQUALITY, EQUALITY, sense[self.n:])
-            sense[:self.n] = np.where(col == EQUALITY, EQUALITY, sense[:self.n])
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
-            last = NodeSolution("optimal", b, x, sense, "daqp")
+            last = NodeSolution("optimal", b, x, Basis(ans.lam), "daqp")
             if it == refine or self.primal(x) - b <= tol:
                 return last
             st["refinements"] += 1
             center = x
+            it += 1
         if last is not None:  # a re-centred solve failed: the previous answer stands
             return last
         if ans.flag == -1:
             st["daqp_infeasible"] += 1
         else:
             st["daqp_fail"] += 1
-        return self._second_opinion(lb, ub)
+        return self.second_opinion(lb, ub)
 
-    def _second_opinion(self, lb, ub) -> NodeSolution:
+    def second_opinion(self, lb, ub) -> NodeSolution:
+        """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound."""
         st = self.stats
         t0 = time.perf_counter()
         ray = self.check.farkas(lb, ub)

@@ -161,17 +161,31 @@ class Search:
             y = sol.x.copy()
             y[self.ints] = np.round(xi)
             cost = verified(self.std, y)
-            if cost is not None:
-                if tree.offer(y, cost):
-                    tree.prune(tree.threshold(gap, cfg.abs_gap))
+            left = np.flatnonzero(free)
+            if not left.size and (cost is None or cost - bound > self._tol(tree, gap, bound)):
+                # a leaf left unverified or with a loose bound: ask the second method
+                alt = self.solver.second_opinion(lb, ub)
+                if alt.status == "infeasible" and cost is None:
+                    return [], None
+                if alt.status == "optimal":
+                    bound = max(bound, alt.bound)
+                    z = alt.x.copy()
+                    z[self.ints] = np.round(z[self.ints])
+                    alt_cost = verified(self.std, z)
+                    if alt_cost is not None and (cost is None or alt_cost < cost):
+                        y, cost = z, alt_cost
+            if cost is not None and tree.offer(y, cost):
+                tree.prune(tree.threshold(gap, cfg.abs_gap))
+            if bound >= tree.threshold(gap, cfg.abs_gap):
                 tree.close(bound)
                 return [], None
-            # integral but not verified (an inexact answer): split on a free column if any
-            left = np.flatnonzero(free)
             if not left.size:
                 tree.close(bound)
-                self.stats["unresolved_leaves"] += 1
+                if cost is None:
+                    self.stats["unresolved_leaves"] += 1
                 return [], None
+            # integral but unverified, or verified with a bound too loose to close the node
+            # (an inexact answer): split on a free column
             return self._split(node, bound, int(left[0]), node.lbI[left[0]] + 0.5, sol.sense,
                                center=sol.x), 0
         if self.nodes == 1 or self.nodes % cfg.heuristic_every == 0:
