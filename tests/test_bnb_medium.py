@@ -1,9 +1,12 @@
-"""bnb on cart-pole-between-walls hybrid MPC MIQPs against SCIP and (where its licence admits
-the model) Gurobi; warm starts (full, binaries only, shifted plans) and the anytime trace."""
+"""bnb on the project's cart-pole hybrid MPC MIQPs (contactmip.contact via
+contactmip.lvis.trajopt) against SCIP and (where its licence admits the model) Gurobi; warm
+starts (full, binaries only, shifted plans), the anytime trace and Session re-solves."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from bench.bnb.instances import cartpole_mpc, cartpole_states
+from bench.bnb.instances import cartpole_frictionless_instance, draw_state, one_step
 from contactmip.mip import BackendUnavailable, backend_available, solve
 from contactmip.mip.bnb.heuristics import shift_plan
 
@@ -15,20 +18,21 @@ def within(r, ref, gap):
     assert r.objective <= ref.objective * (1 + gap) + 1e-6
 
 
-def feasible_state(seed, N):
-    for x0 in cartpole_states(30, seed=seed):
-        m, v = cartpole_mpc(x0, N)
-        r = solve(m, "bnb", gap=1e-2, time_limit=30)
+def feasible_state(seed, N, frictionless=True):
+    rng = np.random.default_rng(seed)
+    for _ in range(30):
+        P = one_step(draw_state(rng), frictionless, N=N)
+        r = solve(P.model, "bnb", gap=1e-2, time_limit=30)
         if r.status == "optimal":
-            return m, v, r
+            return P, r
     raise AssertionError("no feasible initial state")
 
 
 def test_short_horizon_against_scip():
-    m, v, r = feasible_state(1, 6)
-    ref = solve(m, "scip", gap=1e-6, time_limit=60)
+    P, _ = feasible_state(1, 6, frictionless=False)
+    ref = solve(P.model, "scip", gap=1e-6, time_limit=60)
     assert ref.status == "optimal"
-    r = solve(m, "bnb", gap=1e-6, time_limit=60)
+    r = solve(P.model, "bnb", gap=1e-6, time_limit=60)
     assert r.status == "optimal" and r.check()["ok"]
     within(r, ref, 1e-5)
     ts, bs, objs = np.array(r.trace).T
@@ -38,68 +42,72 @@ def test_short_horizon_against_scip():
 
 @pytest.mark.skipif(not backend_available("gurobi"), reason="gurobi not installed")
 def test_horizon_ten_against_gurobi():
-    m, v, _ = feasible_state(2, 10)
+    P, _ = feasible_state(2, 10)
     try:
-        ref = solve(m, "gurobi", gap=1e-6, time_limit=60)
+        ref = solve(P.model, "gurobi", gap=1e-6, time_limit=60)
     except BackendUnavailable:
         pytest.skip("model beyond the gurobi pip licence")
-    r = solve(m, "bnb", gap=1e-4, time_limit=60)
+    r = solve(P.model, "bnb", gap=1e-4, time_limit=60)
     assert r.status == "optimal" and r.check()["ok"]
     within(r, ref, 1e-4)
 
 
 def test_warm_starts_full_binaries_only_and_shifted():
-    m, v, r = feasible_state(3, 8)
-    full = solve(m, "bnb", gap=1e-3, warm_start=r)
+    P, r = feasible_state(3, 8)
+    z = P.horizon.z
+    full = solve(P.model, "bnb", gap=1e-3, warm_start=r)
     assert full.warm_start == "accepted" and full.objective <= r.objective + 1e-6
-    zs = r.value(v["z"])
-    part = solve(m, "bnb", gap=1e-3, warm_start={v["z"]: zs})
+    zs = r.value(z)
+    part = solve(P.model, "bnb", gap=1e-3, warm_start={z: zs})
     assert part.warm_start in ("accepted", "rejected") and part.check()["ok"]
     assert abs(part.objective - r.objective) <= 1e-3 * r.objective + 1e-6
     shifted = shift_plan(zs)
     assert shifted.shape == zs.shape and (shifted[:-1] == zs[1:]).all() and (shifted[-1] == zs[-1]).all()
     # next problem of a receding-horizon sequence, warm-started with the shifted plan
-    x1 = r.value(v["x"])[1]
-    m2, v2 = cartpole_mpc(x1, 8)
-    nxt = solve(m2, "bnb", gap=1e-3, warm_start={v2["z"]: shifted}, time_limit=30)
-    ref = solve(m2, "scip", gap=1e-3, time_limit=60)
+    P2 = one_step(r.value(P.horizon.x)[1], True, N=8)
+    nxt = solve(P2.model, "bnb", gap=1e-3, warm_start={P2.horizon.z: shifted}, time_limit=30)
+    ref = solve(P2.model, "scip", gap=1e-3, time_limit=60)
     within(nxt, ref, 2e-3)
 
 
 def test_time_limit_returns_certified_pair():
-    m, v, _ = feasible_state(4, 20)
-    r = solve(m, "bnb", gap=0.0, time_limit=0.3)
-    ref = solve(m, "scip", gap=1e-4, time_limit=60)
+    inst = cartpole_frictionless_instance(np.random.default_rng(4))
+    std = inst.model.compile()
+    r = solve(std, "bnb", gap=0.0, time_limit=0.3, warm_start=inst.warm_start)
+    ref = solve(std, "scip", gap=1e-4, time_limit=60, warm_start=inst.warm_start)
     assert r.status in ("time_limit", "optimal")
     assert r.bound <= ref.objective * (1 + 1e-6)
     if r.x is not None:
-        assert r.check()["ok"] and r.objective >= ref.bound - 1e-6 * ref.bound
+        assert r.check()["ok"] and r.objective >= ref.bound - 1e-6 * abs(ref.bound)
 
 
-def test_session_resolves_with_new_initial_states():
+def test_session_resolves_with_new_bounds():
+    """The controller's re-solve: the same rows, the input limits tightened per call."""
     from contactmip.mip.bnb import Session
 
-    m, v = cartpole_mpc(None, 3)
-    std = m.compile()
+    P, _ = feasible_state(9, 3)
+    std = P.model.compile()
     ses = Session(std)
-    idx = v["x"][0].idx.reshape(-1)
-    for x0 in cartpole_states(6, seed=9):
+    idx = P.horizon.u.idx.reshape(-1)
+    for scale in (1.0, 0.6, 0.3, 0.1, 0.02):
         lb, ub = std.lb.copy(), std.ub.copy()
-        lb[idx] = ub[idx] = x0
+        lb[idx], ub[idx] = scale * std.lb[idx], scale * std.ub[idx]
         r = ses.solve(lb, ub, gap=1e-6)
-        ref = solve(cartpole_mpc(x0, 3)[0], "scip", gap=1e-5, time_limit=30)
+        ref = solve(replace(std, lb=lb, ub=ub), "scip", gap=1e-5, time_limit=30)
         assert r.status == ref.status
         if ref.status == "optimal":
             within(r, ref, 1e-4)
-            assert r.check()["ok"] and np.allclose(r.x[idx], x0)
+            assert r.check()["ok"] and (r.x[idx] <= ub[idx] + 1e-9).all()
 
 
 def test_session_rejects_bounds_outside_the_compiled_model():
     from contactmip.mip import ModelError
     from contactmip.mip.bnb import Session
 
-    std = cartpole_mpc(np.zeros(4), 2)[0].compile()
+    P = one_step(np.array([0.0, 0.0, 1.0, 0.5]), True, N=2)
+    std = P.model.compile()
     lb, ub = std.lb.copy(), std.ub.copy()
-    lb[0] = ub[0] = 0.3  # x0 was compiled fixed at 0: its big-M rows are not valid elsewhere
+    j = int(P.horizon.x.idx.reshape(-1)[0])
+    lb[j] = ub[j] = std.lb[j] + 0.3  # x0 was compiled fixed: its big-M rows are not valid elsewhere
     with pytest.raises(ModelError):
         Session(std).solve(lb, ub)
