@@ -48,3 +48,11 @@ def test_validation_split_is_about_a_fifth_and_stable():
     assert 0.14 < val.mean() < 0.26
     _, _, _, again = training_arrays(s[::-1], val_frac=0.2)
     assert np.array_equal(again[::-1], val)
+
+
+def test_run_wall_time_counts_sessions_only():
+    from contactmip.lvis.evaluate import _wall_seconds
+    ev = [{"event": "start", "time": 0.0}, {"event": "rollout", "time": 50.0},  # killed
+          {"event": "start", "time": 100.0}, {"event": "train", "time": 130.0},
+          {"event": "stop", "time": 160.0}, {"event": "train", "time": 900.0}]  # a later 'fit'
+    assert _wall_seconds(ev) == 50.0 + 60.0

@@ -158,15 +158,20 @@ def dataset_stats(samples, run_events: list[dict], workers_hint: int | None = No
 
 
 def _wall_seconds(events) -> float:
-    """Summed length of the run's sessions: each from its start event to the last event before
-    the next start (a killed session has no stop event)."""
+    """Summed length of the run's collection sessions: each from its start event to its stop
+    event, or, for a killed session, to its last event before the next start."""
     total, t0, last = 0.0, None, None
     for e in events:
-        if e.get("event") == "start":
-            if t0 is not None:
+        kind = e.get("event")
+        if kind == "start":
+            if t0 is not None:  # the previous session was killed
                 total += last - t0
-            t0 = e["time"]
-        last = e["time"]
+            t0 = last = e["time"]
+        elif t0 is not None:
+            last = e["time"]
+            if kind == "stop":
+                total += last - t0
+                t0 = last = None
     return total + (last - t0 if t0 is not None else 0.0)
 
 

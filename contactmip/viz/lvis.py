@@ -80,7 +80,8 @@ def cost_grids(runs: dict, grid: int, path):
 
 
 def cost_to_go_slice(net, lqr_ctrl, path, n: int = 41):
-    """Fig. 5-8: learned cost-to-go and the LQR cost-to-go on the q1 = q2 = 0 slice."""
+    """Fig. 5-8: learned cost-to-go and the LQR cost-to-go on the q1 = q2 = 0 slice, one shared
+    logarithmic colour scale."""
     path = Path(path)
     xd, td = np.linspace(-8, 8, n), np.linspace(-np.pi, np.pi, n)
     J = np.zeros((n, n))
@@ -89,11 +90,12 @@ def cost_to_go_slice(net, lqr_ctrl, path, n: int = 41):
         for j, b in enumerate(td):
             x = np.array([0.0, 0.0, a, b])
             J[i, j], S[i, j] = float(net(x)[0]), lqr_ctrl.cost_to_go(x)
-    lo, hi = min(J.min(), S.min()), max(J.max(), S.max())
+    hi = max(J.max(), S.max())
+    norm = LogNorm(max(1.0, min(J.min(), S.min())), hi)  # one log scale: both shapes visible
     fig, axs = plt.subplots(1, 2, figsize=(10, 4.2), constrained_layout=True)
     for ax, M, t in zip(axs, (J, S), ("(a) learned cost-to-go", "(b) LQR cost-to-go")):
-        im = ax.imshow(M.T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]), aspect="auto",
-                       vmin=lo, vmax=hi, cmap="viridis")
+        im = ax.imshow(np.clip(M, norm.vmin, hi).T, origin="lower", aspect="auto", norm=norm,
+                       extent=(xd[0], xd[-1], td[0], td[-1]), cmap="viridis")
         ax.set(title=t, xlabel="cart velocity [m/s]", ylabel="pole velocity [rad/s]")
     fig.colorbar(im, ax=axs.tolist(), label="cost-to-go")
     fig.savefig(path, dpi=120)
