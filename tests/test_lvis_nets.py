@@ -56,3 +56,16 @@ def test_save_and_load_round_trip_without_pickle(tmp_path):
     with torch.no_grad():
         assert torch.equal(back.net(torch.as_tensor(X)), tr.net(torch.as_tensor(X)))
     assert back.opt.state_dict()["state"][0]["step"] == tr.opt.state_dict()["state"][0]["step"]
+
+
+def test_mirror_averaged_net_is_even_with_odd_gradient():
+    from contactmip.lvis.nets import MirrorAveraged
+    torch.manual_seed(4)
+    m = MirrorAveraged(MLP(4).numpy())
+    for x in np.random.default_rng(5).normal(size=(4, 4)):
+        v, g = m.value_and_grad(x)
+        v2, g2 = m.value_and_grad(-x)
+        assert np.isclose(v, v2) and np.allclose(g, -g2)
+        eps = 1e-6 * np.eye(4)
+        fd = [(m(x + e)[0] - m(x - e)[0]) / 2e-6 for e in eps]
+        assert np.allclose(g, fd, rtol=1e-5, atol=1e-7)

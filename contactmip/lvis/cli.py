@@ -54,6 +54,8 @@ def register(sub) -> None:
     e.add_argument("--slice-samples", type=int, default=9,
                    help="fresh samples along the Fig. 5-4 slice (0: none)")
     e.add_argument("--no-figures", action="store_true")
+    e.add_argument("--mirror-averaged", action="store_true",
+                   help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the net")
     e.set_defaults(func=run_eval)
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
@@ -120,6 +122,6 @@ def run_eval(args) -> int:
     from .evaluate import evaluate_run
     report = evaluate_run(args.run, args.out, grid=args.grid, workers=args.workers,
                           seconds=args.seconds, slice_samples=args.slice_samples,
-                          figures=not args.no_figures)
+                          figures=not args.no_figures, mirrored=args.mirror_averaged)
     print(json.dumps(report["summary"]))
     return 0

@@ -21,13 +21,14 @@ from contactmip.contact import ContactError, LCPFailure, Simulator
 from .collect import LocalPool, model_by_name
 from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
 from .errors import NoContactModeError
-from .nets import NumpyMLP
+from .nets import MirrorAveraged, NumpyMLP
 from .trajopt import tolerant_lemke
 
 STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
 UPRIGHT = (0.1, 0.5)  # |theta| [rad], |thetadot| [rad/s] at the end of a stabilised run
 CONTROLLERS = ("LVIS", "MPC + LQR", "policy net")
 BASELINES = {"upper-bound only": "upper", "lower-bound only": "lower"}
+MIRRORED = "LVIS (mirror-averaged)"  # LVIS on the even part of the learned cost
 
 
 def grid_states(cm, grid: int = 11) -> np.ndarray:
@@ -47,6 +48,10 @@ def make_controller(name: str, cm, L, nets: dict[str, NumpyMLP]):
         return mpc_lqr_controller(cm, L)
     if name == "policy net":
         return PolicyController(cm, nets["policy"])
+    if name == MIRRORED:
+        c = lvis_controller(cm, MirrorAveraged(nets["cost"]))
+        c.name = name
+        return c
     if name in BASELINES:
         c = lvis_controller(cm, nets[BASELINES[name]])
         c.name = name
@@ -186,14 +191,15 @@ def _workers(starts) -> int | None:
 
 
 def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float = 4.0,
-                 slice_samples: int = 9, figures: bool = True) -> dict:
+                 slice_samples: int = 9, figures: bool = True, mirrored: bool = False) -> dict:
     """Grid evaluation of a run's nets, its dataset statistics, figures and ``eval.json``."""
     from .run import RunDir
     run = RunDir(run_path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     nets = run.nets()
-    controllers = list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
+    controllers = (list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
+                   + ([MIRRORED] if mirrored else []))
     pool = LocalPool(workers)
     try:
         runs = evaluate_grid(nets, controllers, grid, seconds, pool, run.config.model)

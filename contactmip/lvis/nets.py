@@ -103,6 +103,25 @@ class NumpyMLP:
         return y, g / self.in_scale
 
 
+@dataclass
+class MirrorAveraged:
+    """``(J(x) + J(-x)) / 2`` of a net: the even part, exact for a mirror-symmetric system such as
+    the cart-pole (thesis 5.4.1), whose true cost-to-go is even; mirror augmentation makes the
+    net nearly even, this makes it exactly so at two forward passes per call."""
+
+    net: NumpyMLP
+
+    def __call__(self, x) -> np.ndarray:
+        x = np.asarray(x, float)
+        return 0.5 * (self.net(x) + self.net(-x))
+
+    def value_and_grad(self, x) -> tuple[float, np.ndarray]:
+        x = np.asarray(x, float)
+        a, ga = self.net.value_and_grad(x)
+        b, gb = self.net.value_and_grad(-x)
+        return 0.5 * (a + b), 0.5 * (ga - gb)
+
+
 def hinge_interval(y: torch.Tensor, lb: torch.Tensor, ub: torch.Tensor) -> torch.Tensor:
     """Eq. 5.10 per sample: zero inside ``[lb, ub]``, the L1 distance to it outside."""
     return torch.relu(lb - y) + torch.relu(y - ub)
