@@ -54,6 +54,10 @@ class DaqpEngine:
             raise BackendUnavailable(f"bnb: DAQP setup failed (flag {flag})")
         s = self.model.settings
         s["eq_reduction"] = 1  # measured ~7x faster per warm-started node on the cart-pole
+        # the default singularity tolerance (3.7e-11) makes DAQP claim infeasibility on ~90 % of
+        # the cart-pole nodes that are feasible but degenerate (fixed contact modes make gap
+        # rows parallel); at 1e-12 it solves ~85 % of them (bench/bnb, HiGHS-checked)
+        s["sing_tol"] = 1e-12
         s.update(settings)
         self.model.settings = s
 
@@ -204,7 +208,7 @@ class NodeSolver:
         self._check_args = (P, p, std.A)
         self._check = None
         self.stats = {"daqp": 0, "daqp_time": 0.0, "daqp_iterations": 0, "daqp_infeasible": 0,
-                      "daqp_fail": 0, "daqp_retry": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
+                      "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
     @property
@@ -294,8 +298,7 @@ class NodeSolver:
         sense = None if basis is not None and self._warm else self._sense(basis, lb == ub)
         f = self.p.copy()
         last = None
-        it = 0
-        while it <= refine:
+        for it in range(refine + 1):
             if center is not None:
                 f[self.Z] = self.p[self.Z] - self.eps * np.clip(center[self.Z], lb[self.Z], ub[self.Z])
             t0 = time.perf_counter()
@@ -307,10 +310,6 @@ class NodeSolver:
                 and np.isfinite(ans.x).all()
             self._warm = ok
             if not ok:
-                if last is None and sense is None:  # the inherited working set may be the
-                    st["daqp_retry"] += 1  # trouble: once more from the parent's sense
-                    sense = self._sense(basis, lb == ub)
-                    continue
                 break
             sense = None  # re-centred solves continue from this working set
             b = self.bound(ans.lam, lb, ub)
@@ -322,7 +321,6 @@ class NodeSolver:
                 return last
             st["refinements"] += 1
             center = x
-            it += 1
         if last is not None:  # a re-centred solve failed: the previous answer stands
             return last
         if ans.flag == -1:
