@@ -72,3 +72,13 @@ def test_mpc_lqr_stabilises_a_small_push_and_lvis_runs(cp):
     ctrl = lvis_controller(cm, net)
     _, _, ticks, failed, _ = episode(cm, ctrl, [0, 0, 0.5, 0.3], 0.2)
     assert ticks == 20 and len(ctrl.latency) == 20
+
+
+def test_full_miqp_controller_matches_lqr_near_upright(cp):
+    from contactmip.lvis.controllers import MIQPController
+    cm, L = cp
+    ctrl = MIQPController(cm, L, time_limit=2.0, gap=1e-4)
+    x = np.array([0.02, -0.01, 0.05, 0.02])  # far from the walls: the LQR is nearly optimal
+    u = ctrl(x)  # (it differs by the LCS's Euler step and the linearisation at x vs upright)
+    assert np.allclose(u, L(x), rtol=0.05)
+    assert len(ctrl.latency) == 1
