@@ -165,7 +165,7 @@ class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
     def __init__(self, std: StandardForm, eps: float = 1e-3, engine=None,
-                 daqp_settings: dict | None = None):
+                 daqp_settings: dict | None = None, int_tol: float = 1e-5):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -188,6 +188,7 @@ class NodeSolver:
             if d.min() ** 2 < 1e-12 * d.max() ** 2:
                 raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
         self.eps = eps
+        self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.Pd = Pd
         bad = self.Z[~(np.isfinite(std.lb[self.Z]) & np.isfinite(std.ub[self.Z]))]
         if bad.size:
@@ -271,6 +272,10 @@ class NodeSolver:
                 return np.inf
         return -np.inf
 
+    def _integral(self, x: np.ndarray) -> bool:
+        xi = x[self.ints]
+        return bool((np.abs(xi - np.round(xi)) <= self.int_tol).all())
+
     def _sense(self, basis: Basis | None, fixed: np.ndarray) -> np.ndarray:
         """DAQP constraint states: the basis' active sides, equalities and fixed columns."""
         if basis is None:
@@ -284,11 +289,13 @@ class NodeSolver:
 
     def solve(self, lb: np.ndarray, ub: np.ndarray, basis: Basis | None,
               center: np.ndarray | None = None, tol: float = np.inf,
-              refine: int = 3) -> NodeSolution:
+              refine: int = 3, cutoff: float = -np.inf) -> NodeSolution:
         """Solve one node; every returned bound and infeasibility is certified. ``basis``: the
         parent's working set (None: cold). The proximal term is centred at ``center`` (e.g.
         the parent's solution) and re-centred up to ``refine`` times while primal value -
-        bound > ``tol``."""
+        bound > ``tol`` and a tighter bound can change the caller's decision: the point is
+        integral (the node may close) or its value reaches ``cutoff`` (it may be pruned). A
+        fractional node below the cutoff is branched whatever its bound, so it is not refined."""
         st = self.stats
         bl = np.concatenate([lb, self.lo])
         bu = np.concatenate([ub, self.hi])
@@ -317,7 +324,8 @@ class NodeSolver:
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
             last = NodeSolution("optimal", b, x, Basis(ans.lam), "daqp")
-            if it == refine or self.primal(x) - b <= tol:
+            value = self.primal(x)
+            if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)):
                 return last
             st["refinements"] += 1
             center = x

@@ -93,7 +93,8 @@ class Search:
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
         if not hasattr(self, "solver"):
-            self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine)
+            self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
+                                     int_tol=self.cfg.int_tol)
         return ""
 
     def _tol(self, tree: Tree, gap: float, bound: float) -> float:
@@ -134,7 +135,8 @@ class Search:
                 self.stats["propagate_pruned"] += 1
                 return [], None
             node.lbI, node.ubI = lb[self.ints], ub[self.ints]
-        sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound))
+        sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound),
+                                cutoff=tree.threshold(gap, cfg.abs_gap))
         self.nodes += 1
         if sol.status == "infeasible":
             return [], None
@@ -240,7 +242,8 @@ class Search:
                         l2[j] = np.floor(xi[k]) + 1
                     else:
                         u2[j] = np.floor(xi[k])
-                    s = self.solver.solve(l2, u2, sense, center, self._tol(tree, gap, bound))
+                    s = self.solver.solve(l2, u2, sense, center, self._tol(tree, gap, bound),
+                                          cutoff=tree.threshold(gap, self.cfg.abs_gap))
                     self.stats["strong_solves"] += 1
                     cb = np.inf if s.status == "infeasible" else (
                         max(s.bound, bound) if s.status == "optimal" else bound)
