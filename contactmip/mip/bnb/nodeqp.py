@@ -315,7 +315,7 @@ class NodeSolver:
             st["daqp_iterations"] += ans.iterations
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
                 and np.isfinite(ans.x).all()
-            self._warm = ok
+            self._warm = ok or ans.flag == -1  # an infeasible answer leaves a usable working set
             if not ok:
                 break
             sense = None  # re-centred solves continue from this working set

@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..errors import ModelError
 from ..model import StandardForm
@@ -93,6 +94,7 @@ class Search:
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
         if not hasattr(self, "solver"):
+            self._A_coo = sp.coo_array(std.A)  # propagation's format, converted once
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      int_tol=self.cfg.int_tol)
         return ""
@@ -125,7 +127,7 @@ class Search:
         if cfg.propagate:
             t0 = time.perf_counter()
             try:
-                lb, ub = propagate(self.std.A, self.std.lo, self.std.hi, lb, ub, self.std.integer,
+                lb, ub = propagate(self._A_coo, self.std.lo, self.std.hi, lb, ub, self.std.integer,
                                    rounds=cfg.propagate)
             except InfeasibleBounds:
                 lb = None
