@@ -111,6 +111,10 @@ class HighsCheck:
     def _highs(self, model):
         h = new_highs()
         h.setOptionValue("threads", 1)
+        # iteration caps (not time): a check that hits one answers "not optimal", which the
+        # node solver treats as unresolved -- never as a proof
+        h.setOptionValue("simplex_iteration_limit", 100_000)
+        h.setOptionValue("qp_iteration_limit", 100_000)
         h.passModel(model)
         return h
 

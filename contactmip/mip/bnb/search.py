@@ -39,7 +39,7 @@ class Settings:
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
     int_tol: float = 1e-5
     abs_gap: float = 1e-6
-    node_limit: int | None = None
+    node_limit: int | None = 1_000_000  # a cap, so a run without a time limit always ends
 
     @classmethod
     def from_dict(cls, values: dict) -> "Settings":
