@@ -82,3 +82,12 @@ def test_bad_data_is_a_typed_error():
         lemke(np.eye(2), np.array([np.nan, 1.0]))
     with pytest.raises(InvalidStateError):
         lemke(np.eye(3), np.ones(2))
+
+
+def test_round_off_negative_q_is_solved_by_zero_without_pivoting():
+    # a gap that is zero up to round-off on a degenerate (zero) column: w = 0 is the solution
+    M = np.array([[0.0, 0.0], [0.0, 1.0]])
+    q = np.array([-1.8e-14, 0.5])
+    res = lemke(M, q)
+    np.testing.assert_array_equal(res.z, 0.0)
+    assert res.residual <= 1e-13

@@ -27,7 +27,6 @@ from contactmip.lvis.dagger import initial_state
 from contactmip.lvis.evaluate import dataset_stats, grid_states
 from contactmip.lvis.nets import MLP
 from contactmip.lvis.sample import SampleConfig, make_sample
-from contactmip.lvis.trajopt import tolerant_lemke
 from contactmip.mip import BackendUnavailable, backend_available
 
 
@@ -56,7 +55,7 @@ def sample_quality(X, backend: str, N: int | None, time_limit: float = 3.0) -> d
 
 
 def latency(cm, controller, X, seconds: float) -> dict:
-    plant = Simulator(cm, dt=0.01, relinearize=True, solver=tolerant_lemke)
+    plant = Simulator(cm, dt=0.01, relinearize=True)
     for x0 in X:
         x = np.array(x0, float)
         for _ in range(int(seconds / 0.01)):

@@ -43,8 +43,8 @@ def lemke(M, q, max_pivots: int | None = None, tol: float = 1e-9) -> LCPResult:
     if not (np.isfinite(M).all() and np.isfinite(q).all()):
         raise InvalidStateError("LCP data contains NaN or inf")
     scale = max(1.0, float(np.abs(M).max(initial=0.0)), float(np.abs(q).max(initial=0.0)))
-    if (q >= 0).all():
-        return LCPResult(np.zeros(n), q.copy(), 0, 0.0)
+    if (q >= -tol * scale).all():  # w = 0 solves it (a gap that is zero up to round-off)
+        return LCPResult(np.zeros(n), np.maximum(q, 0.0), 0, float(max(0.0, -q.min(initial=0.0))))
     max_pivots = max_pivots or 50 * (n + 1) + 100
     z0 = 2 * n
     # tableau of  w - M z - d z0 = q : columns w (0..n-1), z (n..2n-1), z0 (2n), rhs

@@ -23,7 +23,6 @@ from .controllers import lvis_controller
 from .errors import NoContactModeError, SampleCheckError
 from .nets import NumpyMLP
 from .sample import Sample, SampleConfig, make_sample
-from .trajopt import tolerant_lemke
 
 
 @dataclass(frozen=True)
@@ -67,7 +66,7 @@ class RolloutTask:
         cm, L = model_by_name(self.model)
         rng = np.random.default_rng(self.seed)
         learned = lvis_controller(cm, self.learned)
-        plant = Simulator(cm, dt=cm.dt, relinearize=True, solver=tolerant_lemke)
+        plant = Simulator(cm, dt=cm.dt, relinearize=True)
         theta = 1  # index of the pole angle in the cart-pole state
         x, out = np.array(self.x0, float), []
         for k in range(self.dagger.steps):

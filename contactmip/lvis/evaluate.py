@@ -22,7 +22,6 @@ from .collect import LocalPool, model_by_name
 from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
 from .errors import NoContactModeError
 from .nets import MirrorAveraged, NumpyMLP
-from .trajopt import tolerant_lemke
 
 STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
 UPRIGHT = (0.1, 0.5)  # |theta| [rad], |thetadot| [rad/s] at the end of a stabilised run
@@ -61,7 +60,7 @@ def make_controller(name: str, cm, L, nets: dict[str, NumpyMLP]):
 
 def episode(cm, controller, x0, seconds: float = 4.0, dt: float = 0.01):
     """One run (module doc): ``(cost, final state, ticks, failure message, states)``."""
-    plant = Simulator(cm, dt=dt, relinearize=True, solver=tolerant_lemke)
+    plant = Simulator(cm, dt=dt, relinearize=True)
     x = np.array(x0, float)
     Q, R, xs, us = cm.Q, cm.R, cm.x_star, cm.u_star
     cost, failed, X = 0.0, "", [x]

@@ -15,23 +15,9 @@ from typing import Callable
 
 import numpy as np
 
-from contactmip.contact import (ContactError, ContactModel, Horizon, LCPResult, Simulator,
-                                add_horizon, lemke)
+from contactmip.contact import ContactError, ContactModel, Horizon, Simulator, add_horizon
 from contactmip.contact.lqr import LQR, lqr
 from contactmip.mip import Model
-
-
-def tolerant_lemke(M, q, tol: float = 1e-9) -> LCPResult:
-    """Lemke's method, except that ``w = 0`` is accepted when ``q >= -tol * scale``.
-
-    ``contact.lemke`` pivots whenever some ``q_i < 0``, even at -1e-14 (a gap that is zero up to
-    round-off), and on the degenerate friction columns of a pole linearised upright (zero
-    tangential Jacobian) it then ends in ray termination although ``w = 0`` solves the LCP."""
-    q = np.asarray(q, dtype=float)
-    scale = max(1.0, float(np.abs(M).max(initial=0.0)), float(np.abs(q).max(initial=0.0)))
-    if (q >= -tol * scale).all():
-        return LCPResult(np.zeros(q.size), np.maximum(q, 0.0), 0, float(max(0.0, -q.min())))
-    return lemke(M, q, tol=tol)
 
 
 @dataclass
@@ -82,7 +68,7 @@ def build_trajopt(cm: ContactModel, x0, N: int | None = None, lqr_ctrl: LQR | No
     N = cm.horizon if N is None else int(N)
     lqr_ctrl = lqr_ctrl or lqr(cm)
     x0 = cm.check_state(x0)
-    sim = Simulator(cm, relinearize=False, x_lin=x0, solver=tolerant_lemke)
+    sim = Simulator(cm, relinearize=False, x_lin=x0)
     m = Model(name, problem_class="contact")
     hz = add_horizon(m, sim.lcs, x0, N, contact_model=cm)
     Qd, Rd = np.diag(cm.Q), np.diag(cm.R)

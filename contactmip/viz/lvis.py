@@ -129,10 +129,9 @@ def recovery_animation(cm, controller, path, x0=(0.0, 0.0, 0.0, 8.0), seconds: f
                        dt: float = 0.01):
     """Fig. 5-6: the LVIS controller recovering from a pole velocity of 8 rad/s; GIF."""
     from contactmip.contact import Simulator
-    from contactmip.lvis.trajopt import tolerant_lemke
 
     from .contact import animate
-    sim = Simulator(cm, dt=dt, relinearize=True, solver=tolerant_lemke)
+    sim = Simulator(cm, dt=dt, relinearize=True)
     traj = sim.rollout(np.array(x0, float), controller, int(round(seconds / dt)))
     animate(cm, traj, path)
     return Path(path), traj
