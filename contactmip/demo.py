@@ -74,6 +74,21 @@ def cli_section(argv: list[str]):
     return section
 
 
+def lvis_section(out: Path, rng: np.random.Generator) -> dict:
+    """A short LVIS training (DAgger, interval samples, hinge-loss net) and its evaluation grid;
+    the thesis-scale run is `contactmip lvis train --minutes 120`."""
+    from contactmip.cli import main
+    run, figs = out / "lvis" / "run", out / "lvis"
+    steps = [["lvis", "train", "--model", "cartpole", "--minutes", "2", "--steps", "25",
+              "--epochs", "100", "--batch-size", "16", "--out", str(run)],
+             ["lvis", "eval", "--run", str(run), "--grid", "5", "--slice-samples", "3",
+              "--out", str(figs)]]
+    for argv in steps:
+        if main(argv) != 0:
+            raise RuntimeError(f"demo step `contactmip {' '.join(argv)}` exited non-zero")
+    return {"lvis": {"run": str(run), "figures": str(figs)}}
+
+
 SECTIONS = [
     ("mixed-integer layer", mip_section),
     ("IRIS regions, automatically seeded (thesis 3.2.1)",
@@ -86,6 +101,8 @@ SECTIONS = [
      cli_section(["uav", "--scene", "simple", "--degree", "3", "--smooth"])),
     ("cart-pole thrown at a wall, LQR, Stewart-Trinkle time stepping (thesis 5.3.1)",
      cli_section(["simulate", "--model", "cartpole", "--v0", "4", "2"])),
+    ("LVIS on the cart-pole: a 2-minute training and a 5 x 5 evaluation grid (thesis 5.4.1)",
+     lvis_section),
 ]
 
 

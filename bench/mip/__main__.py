@@ -155,7 +155,8 @@ def main(argv=None) -> int:
         out[name] = run_class(name, n, cap, args.quick, args.seed)
         if name == "cartpole":
             out[name]["tightening"] = tightening_study(name, max(2, n // 2), cap, args.seed)
-    path = write_json("mip", out)
+    classes = args.classes.split(",")
+    path = write_json("mip" if set(classes) == set(CLASSES) else "mip-" + "-".join(classes), out)
     print(f"\nwrote {path}")
     return 0
 
