@@ -30,8 +30,10 @@ class Settings:
 
     eps: float = 1e-3  # regularisation of zero-cost columns in the DAQP solve
     presolve: bool = True
-    reliability: int = 2  # strong-branch a candidate until it has this many pseudo-cost samples
-    strong_candidates: int = 4
+    # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole
+    # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching
+    reliability: int = 1
+    strong_candidates: int = 2
     heuristic_every: int = 20  # rounding + QP repair every k nodes (and at the root)
     neighbourhood_nodes: int = 300  # node budget of the warm-start neighbourhood search
     plunge: float = 0.5  # dive while the child's bound is within this share of the gap
