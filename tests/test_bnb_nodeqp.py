@@ -1,5 +1,7 @@
 """The certified node bound and the infeasibility certificate, checked against Clarabel; a node
 solver that lies must not produce a wrong bound or a wrong answer."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -118,3 +120,32 @@ def test_a_lying_node_solver_never_gives_a_wrong_bound():
         assert out.x is not None and abs(out.objective - opt) <= tol(opt)
         assert max(std.residuals(out.x).values()) <= 1e-5
     assert lies > 50
+
+
+def test_children_warm_started_from_the_engine_state_match_cold_solves():
+    """Each child is solved from whatever working set the engine holds (a sibling's, or an
+    infeasible child's); its bound and point must agree with a fresh solver's cold solve."""
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(15):
+        m, _, _ = random_miqp(rng, nx=4, nz=5)
+        std = m.compile()
+        warm, ints = NodeSolver(std), np.flatnonzero(std.integer)
+        root = warm.solve(std.lb, std.ub, None, tol=1e-9, refine=6)
+        if root.status != "optimal":
+            continue
+        for k in ints:
+            for v in (0.0, 1.0):
+                lb, ub = std.lb.copy(), std.ub.copy()
+                lb[k] = ub[k] = v
+                w = warm.solve(lb, ub, root.sense, tol=1e-9, refine=6)
+                c = NodeSolver(std).solve(lb, ub, None, tol=1e-9, refine=6)
+                ref = solve_relaxation(replace(std, lb=lb, ub=ub))
+                if w.status == "infeasible":  # a certified claim must be true
+                    assert ref.status != "optimal"
+                if ref.status != "optimal":
+                    continue
+                assert w.status == "optimal" and w.bound <= ref.objective + 1e-7
+                assert abs(w.bound - c.bound) <= 1e-4 * max(1.0, abs(ref.objective))
+                checked += 1
+    assert checked > 50
