@@ -63,7 +63,7 @@ def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float =
     """Min and max of each listed column over the LP relaxation (HiGHS, warm-started)."""
     import highspy
 
-    from .highs import new_highs
+    from .quiet import new_highs
 
     h = new_highs()
     h.setOptionValue("threads", 1)

@@ -8,10 +8,12 @@ approximation than one for the whole sum (``"block"``). Settings are chosen per 
 from __future__ import annotations
 
 import time
+from contextlib import nullcontext
 
 import numpy as np
 
 from ..model import StandardForm
+from ..quiet import silenced_stdout
 from ..result import Result
 
 # Per problem class. "heuristics_with_incumbent": setting used when a complete feasible warm start
@@ -106,7 +108,8 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     build = time.perf_counter() - t_build
 
     t0 = time.perf_counter()
-    m.optimize()
+    with nullcontext() if verbose else silenced_stdout():  # SoPlex's tolerance warnings
+        m.optimize()
     solve_time = time.perf_counter() - t0
     status = _STATUS.get(m.getStatus(), "error")
     xs, obj = None, np.inf

@@ -24,7 +24,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable
-from ..highs import new_highs
+from ..quiet import new_highs
 from ..model import StandardForm
 
 ACTIVE, LOWER, IMMUTABLE = 1, 2, 4  # DAQP constraint-state bits
