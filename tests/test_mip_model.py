@@ -137,23 +137,3 @@ def test_vectorised_building_has_no_per_element_objects():
     std = m.compile()
     assert std.m == 220 and std.A.nnz == 400 + 4000
 
-
-def test_default_backend_is_chosen_per_problem_class_with_fallback():
-    from contactmip.mip import backend_available
-
-    m = Model(problem_class="contact")
-    x = m.add_vars(3, lb=-1, ub=1)
-    z = m.add_vars(3, kind="binary")
-    m.implies(z, x <= -0.5)
-    m.add(z.sum() >= 1)
-    m.add_cost_squares(x - 0.2)
-    r = solve(m, gap=1e-8)
-    assert r.backend == ("bnb" if backend_available("bnb") else "scip")
-    assert r.objective == pytest.approx(0.49, abs=1e-6)  # one x at -0.5 (0.49), others at 0.2
-    m.add_soc(1.0, x[:2])  # cones: bnb declines, SCIP takes it
-    r = solve(m, gap=1e-8)
-    assert r.backend == "scip" and r.objective == pytest.approx(0.49, abs=1e-5)
-    generic = Model()
-    y = generic.add_vars(2, lb=0, ub=1)
-    generic.add_cost_squares(y - 0.5)
-    assert solve(generic).backend == "scip"

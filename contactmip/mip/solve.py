@@ -16,10 +16,10 @@ BACKENDS = {
     "gurobi": "contactmip.mip.backends.gurobi",
     "bnb": "contactmip.mip.backends.bnb",
 }
-# the default back-end per problem class, chosen by bench.mip / bench.bnb (where it wins);
-# any class not listed, or a model the first choice cannot take, goes to SCIP
-DEFAULT_BACKEND = {"contact": "bnb"}
-FALLBACK_BACKEND = "scip"
+# SCIP for every class: on the original cart-pole (with friction) its contact preset proves 1 %
+# in 0.78 s median against bnb's 4.0 s; on the frictionless variant the two are within 15 %
+# (bench.mip, bench.bnb). Switch a class here once bnb wins on it.
+DEFAULT_BACKEND = "scip"
 
 
 def backend_available(name: str) -> bool:
@@ -38,8 +38,7 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
     incumbent (``objective``) and proven ``bound`` with status "time_limit". ``warm_start`` is a
     full vector, a previous Result, or ``{Var: values}``; ``tighten`` ("none", "propagate",
     "lp") tightens bounds before big-M is computed. ``settings`` override the back-end's preset
-    for the model's problem class. ``backend="default"`` picks per problem class
-    (``DEFAULT_BACKEND``: our branch and bound for contact MIQPs) and falls back to SCIP.
+    for the model's problem class. ``backend="default"`` is ``DEFAULT_BACKEND``.
     """
     t0 = time.perf_counter()
     if backend != "default" and backend not in BACKENDS:
@@ -47,23 +46,7 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
     if gap < 0 or (time_limit is not None and not time_limit > 0):
         raise ModelError("gap must be >= 0 and time_limit > 0")
     std = model.compile(tighten) if isinstance(model, Model) else model
-    if backend == "default":
-        name = DEFAULT_BACKEND.get(std.problem_class, FALLBACK_BACKEND)
-        if name != FALLBACK_BACKEND and not backend_available(name):
-            name = FALLBACK_BACKEND
-        try:
-            return _solve_with(name, std, t0, time_limit, gap, warm_start, threads, settings, verbose)
-        except BackendUnavailable as err:  # e.g. cones, or a cost bnb cannot certify
-            if name == FALLBACK_BACKEND:
-                raise
-            result = _solve_with(FALLBACK_BACKEND, std, t0, time_limit, gap, warm_start, threads,
-                                 settings, verbose)
-            result.message = f"{name} declined ({err}); {result.message}"
-            return result
-    return _solve_with(backend, std, t0, time_limit, gap, warm_start, threads, settings, verbose)
-
-
-def _solve_with(name, std, t0, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
+    name = DEFAULT_BACKEND if backend == "default" else backend
     if std.bigm is not None and std.bigm.infeasible:
         return Result("infeasible", None, np.inf, np.inf, time.perf_counter() - t0, 0, name, std,
                       message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
