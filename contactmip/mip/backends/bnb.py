@@ -2,7 +2,7 @@
 
 Binary/integer MIQPs with a cost strictly convex on the columns it touches and finite bounds on
 the others; anything else raises :class:`BackendUnavailable` naming the reason (use SCIP).
-``settings`` override :class:`contactmip.mip.bnb.Settings` fields; presets per problem class.
+``settings`` override :class:`contactmip.mip.bnb.Settings` fields (defaults there).
 """
 from __future__ import annotations
 
@@ -12,9 +12,6 @@ import numpy as np
 
 from ..model import StandardForm
 from ..result import Result
-
-PRESETS: dict[str, dict] = {"generic": {}, "contact": {}, "footstep": {}}
-
 
 def available() -> bool:
     try:
@@ -28,7 +25,7 @@ def available() -> bool:
 def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
     from ..bnb import Search, Settings
 
-    cfg = {**PRESETS.get(std.problem_class, PRESETS["generic"]), **settings}
+    cfg = dict(settings)
     s = Settings.from_dict(cfg)
     t0 = time.perf_counter()
     out = Search(std, s).run(time_limit, gap, warm_start)
