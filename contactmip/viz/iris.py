@@ -100,9 +100,9 @@ def plot_terrain(path: Path, result) -> Path:
     hm = result.heightmap
     lo, hi = hm.extent
     ext = (lo[0], hi[0], lo[1], hi[1])
-    fig, axes = plt.subplots(1, 3, figsize=(15, 5))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 5), layout="constrained")
     im = axes[0].imshow(hm.heights, origin="lower", extent=ext, cmap="terrain")
-    fig.colorbar(im, ax=axes[0], shrink=0.6, label="height (m)")
+    fig.colorbar(im, ax=axes[0], shrink=0.6, label="height (m)", location="bottom")
     axes[0].set_title("heightmap")
     axes[1].imshow(result.safe, origin="lower", extent=ext, cmap="RdYlGn", vmin=0, vmax=1)
     axes[1].set_title("safe cells")
