@@ -157,9 +157,6 @@ class VarNames:
         index = np.unravel_index(j - start, shape)
         return f"{name}[{','.join(str(int(i)) for i in index)}]"
 
-    def all(self, n: int) -> list[str]:
-        return [self(j) for j in range(n)]
-
 
 class Model:
     """A mixed-integer convex model built with vectorised expressions.
