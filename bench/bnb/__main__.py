@@ -6,6 +6,10 @@ Instances: ``bench.mip.instances.cartpole_frictionless_instance`` (horizon 20, 1
 each solver given the instance's rollout warm start. ``--friction`` adds the 160-binary
 friction class (bnb and SCIP only). Prints a table and writes bench/results/bnb.json.
 ``--quick``: 6 instances, 60 one-step ticks, a 15 s cap.
+
+``--humanoid`` runs only the humanoid MIQPs of issue #3 (``instances.humanoid_instance``, 380
+binaries; 10 instances, 4 with ``--quick``): the gap of bnb and SCIP after 3 s, against the thesis'
+Fig. 5-5 (Gurobi), stored under ``"humanoid"`` in bnb.json (the file's other entries are kept).
 """
 from __future__ import annotations
 
@@ -20,11 +24,19 @@ import numpy as np
 from contactmip.mip import BackendUnavailable, backend_available, solve
 from contactmip.mip.result import relative_gap
 
-from .instances import cartpole_frictionless_instance, cartpole_instance, draw_state, one_step
+from bench.report import print_table
+
+from .instances import (cartpole_frictionless_instance, cartpole_instance, draw_state,
+                        humanoid_instance, one_step)
 
 GAP = 0.01
 SOLVERS = ("bnb", "scip", "gurobi")
 QP_KEYS = ("daqp_time", "farkas_time", "highs_qp_time")
+HUMANOID_SIZE = {"rows": 2060, "columns": 981, "binaries": 380}  # reference-facts section 4
+# Fig. 5-5 (thesis text lines 3721-3733): Gurobi, 3 s, ~33,700 samples; a histogram of gaps in
+# [0, 1] and "an additional 932 samples" with gaps 1.1 .. 106 (10^6, superscript lost?) off the
+# plot, "less than 3%".
+THESIS_FIG_5_5 = {"samples": 33700, "gap_above_1": 932, "share_gap_above_1": 932 / 33700}
 
 
 def run_one(std, backend, cap, warm_start):
@@ -127,13 +139,116 @@ def one_step_ticks(count, frictionless, seed=5):
     return out
 
 
+def gap_by(r, t):
+    """Relative gap of the anytime trace at solver time ``t`` (inf before both bounds exist)."""
+    before = [(b, o) for tt, b, o in r.trace if tt <= t]
+    if r.time <= t:
+        before.append((r.bound, r.objective))
+    b, o = before[-1] if before else (-np.inf, np.inf)
+    return relative_gap(o, b)
+
+
+def humanoid(count, seed=3, limit=3.0):
+    """bnb and SCIP on ``count`` humanoid MIQPs with a ``limit`` s time limit."""
+    rng = np.random.default_rng(seed)
+    rows, size = [], None
+    for i in range(count):
+        inst = humanoid_instance(rng)
+        std = inst.model.compile()
+        size = {"rows": std.m, "columns": std.n, "binaries": int(std.integer.sum()),
+                "fixed_columns": int((std.lb == std.ub).sum())}
+        row = {"instance": i, **inst.meta}
+        for b in ("bnb", "scip"):
+            try:
+                r = solve(std, b, gap=GAP, time_limit=limit, warm_start=inst.warm_start)
+            except BackendUnavailable as err:
+                row[b] = {"skipped": str(err)}
+                continue
+            row[b] = {"status": r.status, "gap": r.gap, "gap_trace_3s": gap_by(r, limit),
+                      "bound": r.bound, "objective": r.objective, "nodes": r.nodes,
+                      "time": r.time, "warm_start": r.warm_start,
+                      "check_ok": r.check(tol=1e-4)["ok"], "message": r.message}
+            if b == "bnb":
+                row[b]["stats"] = r.settings["stats"]
+        rows.append(row)
+        print(i, {b: (row[b].get("status"), round(row[b].get("gap", np.nan), 4),
+                      round(row[b].get("time", np.nan), 2)) for b in ("bnb", "scip")}, flush=True)
+    summary = {}
+    for b in ("bnb", "scip"):
+        res = [r[b] for r in rows if "gap" in r[b]]
+        if not res:
+            continue
+        g = np.array([x["gap"] for x in res])
+        summary[b] = {"instances": len(res), "median_gap": float(np.median(g)),
+                      "le_1pct": float(np.mean(g <= 0.01)), "le_10pct": float(np.mean(g <= 0.10)),
+                      "le_50pct": float(np.mean(g <= 0.50)), "le_100pct": float(np.mean(g <= 1.0)),
+                      "median_gap_trace_3s": float(np.median([x["gap_trace_3s"] for x in res])),
+                      "median_time": float(np.median([x["time"] for x in res])),
+                      "max_time": float(max(x["time"] for x in res)),
+                      "median_nodes": float(np.median([x["nodes"] for x in res])),
+                      "check_failures": sum(not x["check_ok"] for x in res)}
+    ratios = [r["bnb"]["gap"] / r["scip"]["gap"] for r in rows
+              if "gap" in r["bnb"] and "gap" in r["scip"] and 0 < r["scip"]["gap"] < np.inf
+              and np.isfinite(r["bnb"]["gap"])]
+    if ratios:
+        summary["bnb_over_scip_gap_median_ratio"] = float(np.median(ratios))
+        summary["ratio_pairs"] = len(ratios)
+    return {"limit": limit, "size": size, "reference_size": HUMANOID_SIZE,
+            "thesis_fig_5_5": THESIS_FIG_5_5, "summary": summary, "rows": rows}
+
+
+def print_humanoid(h):
+    size, ref = h["size"], h["reference_size"]
+    print(f"\nhumanoid MIQP: {size['rows']} rows, {size['columns']} columns "
+          f"({size['fixed_columns']} fixed), {size['binaries']} binaries; reference "
+          f"{ref['rows']} rows, {ref['columns']} columns, {ref['binaries']} binaries: "
+          + ", ".join(f"{k} {'ok' if size[k] == ref[k] else 'DIFFERS'}" for k in ref))
+    s = h["summary"]
+    table = [{"solver": b, **s[b]} for b in ("bnb", "scip") if b in s]
+    print_table(table, ["solver", "instances", "median_gap", "le_1pct", "le_10pct", "le_50pct",
+                        "le_100pct", "median_gap_trace_3s", "median_time", "max_time",
+                        "median_nodes", "check_failures"],
+                f"humanoid, gap {GAP:.0%}, time limit {h['limit']:g} s (gap = Result.gap at stop)")
+    for b in ("bnb", "scip"):
+        skipped = [r[b]["skipped"] for r in h["rows"] if "skipped" in r[b]]
+        if skipped:
+            print(f"{b} refused {len(skipped)} instance(s): {skipped[0]}")
+        over = [r[b]["time"] for r in h["rows"] if r[b].get("time", 0) > 1.5 * h["limit"]]
+        if over:
+            print(f"{b} overran the {h['limit']:g} s limit on {len(over)} instance(s) (up to "
+                  f"{max(over):.1f} s): gap is at its stop, median_gap_trace_3s at the limit")
+    if "bnb_over_scip_gap_median_ratio" in s:
+        print(f"median gap ratio bnb/scip: {s['bnb_over_scip_gap_median_ratio']:.3g} "
+              f"({s['ratio_pairs']} pairs)")
+    t = h["thesis_fig_5_5"]
+    print(f"thesis Fig. 5-5 (Gurobi, 3 s): {t['gap_above_1']} of ~{t['samples']} samples "
+          f"({t['share_gap_above_1']:.1%}) had a gap > 1, the rest a histogram over [0, 1] "
+          f"(no median printed); here the share with gap > 1 is "
+          + ", ".join(f"{b} {1 - s[b]['le_100pct']:.0%}" for b in ("bnb", "scip") if b in s))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m bench.bnb")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--instances", type=int, default=None)
     ap.add_argument("--friction", action="store_true", help="also the 160-binary friction class")
     ap.add_argument("--ticks", type=int, default=None, help="one-step controller solves")
+    ap.add_argument("--humanoid", action="store_true", help="only the humanoid MIQPs (issue #3)")
     args = ap.parse_args(argv)
+    out = Path(__file__).resolve().parents[1] / "results" / "bnb.json"
+    if args.humanoid:
+        env = {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg(),
+               "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")}
+        h = humanoid(args.instances or (4 if args.quick else 10))
+        env["loadavg_end"] = os.getloadavg()
+        h["env"] = env
+        print_humanoid(h)
+        results = json.loads(out.read_text()) if out.exists() else {}
+        results["humanoid"] = h
+        out.parent.mkdir(exist_ok=True)
+        out.write_text(json.dumps(results, indent=1, default=float))
+        print(f"wrote {out}")
+        return
     count = args.instances or (6 if args.quick else 20)
     cap = 15.0 if args.quick else 60.0
     ticks = args.ticks or (60 if args.quick else 300)
@@ -162,7 +277,6 @@ def main(argv=None):
         print(json.dumps({k: v for k, v in summary.items() if k not in SOLVERS}, indent=1))
     print("\none-step controller MIQP (horizon 1):")
     print(json.dumps(results["one_step"], indent=1))
-    out = Path(__file__).resolve().parents[1] / "results" / "bnb.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps(results, indent=1, default=float))
     print(f"wrote {out}")
