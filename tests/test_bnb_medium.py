@@ -111,3 +111,28 @@ def test_session_rejects_bounds_outside_the_compiled_model():
     lb[j] = ub[j] = std.lb[j] + 0.3  # x0 was compiled fixed: its big-M rows are not valid elsewhere
     with pytest.raises(ModelError):
         Session(std).solve(lb, ub)
+
+
+def test_no_qp_starts_after_the_deadline(monkeypatch):
+    """A fake clock that moves only while a node QP is solved (1 s each): with a 4.5 s limit no
+    QP may start after the deadline (strong branching, re-centring, heuristics and the HiGHS
+    second opinion all check it), and the time-limit answer is a valid [bound, objective]."""
+    import contactmip.mip.bnb.nodeqp as nodeqp
+
+    inst = cartpole_frictionless_instance(np.random.default_rng(8))
+    std = inst.model.compile()
+    clock = {"t": 0.0}
+    starts = []
+    solve_qp = nodeqp.DaqpEngine.solve
+
+    def slow(self, *args):
+        starts.append(clock["t"])
+        clock["t"] += 1.0
+        return solve_qp(self, *args)
+
+    monkeypatch.setattr(nodeqp.DaqpEngine, "solve", slow)
+    monkeypatch.setattr(nodeqp.time, "perf_counter", lambda: clock["t"])
+    r = solve(std, "bnb", gap=1e-6, time_limit=4.5, warm_start=inst.warm_start)
+    assert r.status == "time_limit" and r.check()["ok"]
+    assert max(starts) < 4.5, starts
+    assert np.isfinite(r.bound) and r.bound <= r.objective

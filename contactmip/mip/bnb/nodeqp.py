@@ -118,6 +118,11 @@ class HighsCheck:
         h.passModel(model)
         return h
 
+    def limit(self, seconds: float) -> None:
+        """Wall-clock cap of the next HiGHS runs (a run stopped by it answers "not optimal")."""
+        for h in (self.lp, self.qp):
+            h.setOptionValue("time_limit", float(max(seconds, 1e-3)))
+
     def _bounds(self, h, lb, ub):
         h.changeColsBounds(self.n, self.idx, np.where(np.isfinite(lb), lb, -self.inf),
                            np.where(np.isfinite(ub), ub, self.inf))
@@ -212,6 +217,8 @@ class NodeSolver:
         self._warm = False  # the engine holds the working set of a successful solve
         self._check_args = (P, p, std.A)
         self._check = None
+        # the search's deadline: after it, no re-centring and HiGHS gets only the time left
+        self.deadline = np.inf
         self.stats = {"daqp": 0, "daqp_time": 0.0, "daqp_iterations": 0, "daqp_infeasible": 0,
                       "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
@@ -329,7 +336,8 @@ class NodeSolver:
                 b = last.bound
             last = NodeSolution("optimal", b, x, Basis(ans.lam), "daqp")
             value = self.primal(x)
-            if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)):
+            if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
+                    or time.perf_counter() >= self.deadline:
                 return last
             st["refinements"] += 1
             center = x
@@ -345,6 +353,10 @@ class NodeSolver:
         """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound."""
         st = self.stats
         t0 = time.perf_counter()
+        if t0 >= self.deadline:  # out of time: unresolved, so the node is kept, never pruned
+            st["unresolved"] += 1
+            return NodeSolution("unresolved", -np.inf, None, None, "none")
+        self.check.limit(self.deadline - t0)
         ray = self.check.farkas(lb, ub)
         st["farkas"] += 1
         st["farkas_time"] += time.perf_counter() - t0
@@ -352,6 +364,7 @@ class NodeSolver:
             st["farkas_certified"] += 1
             return NodeSolution("infeasible", np.inf, None, None, "farkas")
         t0 = time.perf_counter()
+        self.check.limit(self.deadline - t0)
         ans = self.check.solve_qp(lb, ub)
         st["highs_qp"] += 1
         st["highs_qp_time"] += time.perf_counter() - t0

@@ -194,7 +194,8 @@ class Search:
             # (an inexact answer): split on a free column
             return self._split(node, bound, int(left[0]), node.lbI[left[0]] + 0.5, sol.sense,
                                center=sol.x), 0
-        if self.nodes == 1 or self.nodes % cfg.heuristic_every == 0:
+        if (self.nodes == 1 or self.nodes % cfg.heuristic_every == 0) and \
+                time.perf_counter() < self.solver.deadline:
             if self._repair(tree, sol.x, lb, ub, sol.sense):
                 tree.prune(tree.threshold(gap, cfg.abs_gap))
                 if bound >= tree.threshold(gap, cfg.abs_gap):
@@ -237,10 +238,15 @@ class Search:
             order = np.argsort(-score)
             picks = [i for i in order if unrel[i]][: self.cfg.strong_candidates]
             for i in picks:
+                if time.perf_counter() >= self.solver.deadline:
+                    break
                 k = int(cand[i])
                 j = self.ints[k]
                 res = []
                 for up in (False, True):
+                    if up and time.perf_counter() >= self.solver.deadline:
+                        res.append(bound)  # out of time: the up child keeps the parent's bound
+                        continue
                     l2, u2 = lb.copy(), ub.copy()
                     if up:
                         l2[j] = np.floor(xi[k]) + 1
@@ -348,6 +354,10 @@ class Search:
         if msg:
             return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
+        self.solver.deadline = deadline
+        # the dual function at zero multipliers (the cost's minimum over the zero-cost boxes):
+        # a floor for every node, and the root's bound if its relaxation is left unresolved
+        floor = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
         if warm_start is not None and warm_start.complete:
             x = warm_start.x
             cost = verified(self.std, x) if warm_start.feasible else None
@@ -357,12 +367,12 @@ class Search:
                 self._repair(tree, x, self.lb, self.ub, None)
         elif start is not None:
             self._repair(tree, start, self.lb, self.ub, None)
-        root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
+        root = Node(floor, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         sol = self.solver.solve(lb, ub, None, None, self._tol(tree, gap, -np.inf))
         self._root_x = sol.x if sol.status == "optimal" else None
         self._root_sense = sol.sense
-        self._root_bound = sol.bound if sol.status == "optimal" else -np.inf
+        self._root_bound = max(sol.bound, floor) if sol.status == "optimal" else floor
         if sol.status == "infeasible":
             self.nodes = 1
             return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
