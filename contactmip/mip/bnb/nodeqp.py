@@ -196,6 +196,11 @@ class NodeSolver:
             d = np.diag(self.chol[0])
             if d.min() ** 2 < 1e-12 * d.max() ** 2:
                 raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
+        self.PQQ_inv = sla.cho_solve(self.chol, np.eye(self.Q.size)) if self.Q.size else None
+        self.AT = np.ascontiguousarray(self.A.T)
+        self.hi_finite, self.lo_finite = np.isfinite(self.hi), np.isfinite(self.lo)
+        self.hi0 = np.where(self.hi_finite, self.hi, 0.0)
+        self.lo0 = np.where(self.lo_finite, self.lo, 0.0)
         self.eps = eps
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.Pd = Pd
@@ -237,31 +242,34 @@ class NodeSolver:
     def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """The Lagrangian dual function at ``lam`` (any values): a valid lower bound."""
         n = self.n
-        lam = np.nan_to_num(np.asarray(lam, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-        lb_lam = lam[:n].copy()
-        row = lam[n:]
-        row = np.where(np.isfinite(self.hi), np.maximum(row, 0.0), 0.0) + \
-            np.where(np.isfinite(self.lo), np.minimum(row, 0.0), 0.0)
-        r = self.p + self.A.T @ row
-        lq = lb_lam[self.Q]
-        lq = np.where(np.isfinite(ub[self.Q]), np.maximum(lq, 0.0), 0.0) + \
-            np.where(np.isfinite(lb[self.Q]), np.minimum(lq, 0.0), 0.0)
-        r[self.Q] += lq
-        with np.errstate(invalid="ignore"):
-            support = np.where(row > 0, row * self.hi, np.where(row < 0, row * self.lo, 0.0))
-            qsupport = np.where(lq > 0, lq * ub[self.Q], np.where(lq < 0, lq * lb[self.Q], 0.0))
-            rz, lz, uz = r[self.Z], lb[self.Z], ub[self.Z]
-            box = np.where(rz > 0, rz * lz, np.where(rz < 0, rz * uz, 0.0))
-        value = self.const - support.sum() - qsupport.sum()
-        if np.isnan(box).any() or not np.isfinite(box).all():
-            return -np.inf
-        value += box.sum()
+        lam = np.asarray(lam, dtype=float)
+        if not np.isfinite(lam).all():
+            lam = np.nan_to_num(lam, nan=0.0, posinf=0.0, neginf=0.0)
+        # sign-correct the row multipliers: a side without a finite bound takes none
+        up = np.maximum(lam[n:], 0.0) * self.hi_finite
+        down = np.minimum(lam[n:], 0.0) * self.lo_finite
+        r = self.p + self.AT @ (up + down)
+        lbQ, ubQ = lb[self.Q], ub[self.Q]
+        ubQ_finite, lbQ_finite = np.isfinite(ubQ), np.isfinite(lbQ)
+        qup = np.maximum(lam[self.Q], 0.0) * ubQ_finite
+        qdown = np.minimum(lam[self.Q], 0.0) * lbQ_finite
+        r[self.Q] += qup + qdown
+        ubQ0, lbQ0 = np.where(ubQ_finite, ubQ, 0.0), np.where(lbQ_finite, lbQ, 0.0)
+        rz, lz, uz = r[self.Z], lb[self.Z], ub[self.Z]
+        rzp, rzn = np.maximum(rz, 0.0), np.minimum(rz, 0.0)
+        # sum over rows and Q bounds of lam_i^+ hi_i - lam_i^- lo_i, and min over the Z box
+        support = up @ self.hi0 + down @ self.lo0 + qup @ ubQ0 + qdown @ lbQ0
+        box = rzp @ lz + rzn @ uz
+        value = self.const - support + box
         if self.Q.size:
             rq = r[self.Q]
-            xq = -sla.cho_solve(self.chol, rq)
+            xq = -(self.PQQ_inv @ rq)
             value += 0.5 * xq @ (self.PQQ @ xq) + rq @ xq
-        # floating-point safety: a relative margin on the largest term summed
-        scale = 1.0 + abs(self.const) + np.abs(box).sum() + np.abs(support).sum() + np.abs(qsupport).sum()
+        if not np.isfinite(value):
+            return -np.inf
+        # floating-point safety: a relative margin on the largest terms summed
+        scale = 1.0 + abs(self.const) + rzp @ np.abs(lz) - rzn @ np.abs(uz) + \
+            up @ np.abs(self.hi0) - down @ np.abs(self.lo0) + qup @ np.abs(ubQ0) - qdown @ np.abs(lbQ0)
         return float(value - 1e-10 * scale)
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
