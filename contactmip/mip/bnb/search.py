@@ -378,6 +378,8 @@ class Search:
             return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         root.bound = self._root_bound
+        if sol.status == "optimal":  # its first visit continues from the root's working set
+            root.sense, root.center = sol.sense, sol.x
         self._pending_neighbourhood = True
         if tree.incumbent is not None:
             self._pending_neighbourhood = False
