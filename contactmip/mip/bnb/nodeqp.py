@@ -60,6 +60,16 @@ class DaqpEngine:
         s["sing_tol"] = 1e-12
         s.update(settings)
         self.model.settings = s
+        self.default_iterations = self.iterations = int(s["iter_limit"])
+
+    def limit_iterations(self, k: int) -> None:
+        """Cap the next solves at ``k`` iterations (DAQP answers "not optimal" when it is hit)."""
+        k = int(min(max(k, 1), self.default_iterations))
+        if k != self.iterations:
+            s = self.model.settings
+            s["iter_limit"] = k
+            self.model.settings = s
+            self.iterations = k
 
     def solve(self, f: np.ndarray, bl: np.ndarray, bu: np.ndarray,
               sense: np.ndarray | None) -> QPAnswer:
@@ -224,6 +234,7 @@ class NodeSolver:
         self._check = None
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
+        self._per_iteration = 0.0  # slowest DAQP iteration seen (s), to cap solves by the deadline
         self.stats = {"daqp": 0, "daqp_time": 0.0, "daqp_iterations": 0, "daqp_infeasible": 0,
                       "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
@@ -328,10 +339,14 @@ class NodeSolver:
             if center is not None:
                 f[self.Z] = self.p[self.Z] - self.eps * np.clip(center[self.Z], lb[self.Z], ub[self.Z])
             t0 = time.perf_counter()
+            if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
+                self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
             ans = self.engine.solve(f, bl, bu, sense)
+            dt = time.perf_counter() - t0
             st["daqp"] += 1
-            st["daqp_time"] += time.perf_counter() - t0
+            st["daqp_time"] += dt
             st["daqp_iterations"] += ans.iterations
+            self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
                 and np.isfinite(ans.x).all()
             self._warm = ok or ans.flag == -1  # an infeasible answer leaves a usable working set
