@@ -23,8 +23,13 @@ PRESETS: dict[str, dict] = {
                 "heuristics_with_incumbent": "default", "presolving": "default", "params": {}},
     "contact": {"epigraph": "per_term", "separating": "off", "heuristics": "default",
                 "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
-    "footstep": {"epigraph": "per_term", "separating": "fast", "heuristics": "default",
-                 "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
+    # measured in bench.footsteps --small (2-6 steps, 12 seeds, interleaved): separating off,
+    # heuristics fast (the default set runs Ipopt sub-NLPs, 1.7 s of a 2.3 s 6-step solve) and
+    # inference branching (strong branching was half the solve) take 6 steps from 0.62 to
+    # 0.28 s median to 1 %, 8 steps 0.52 -> 0.26 s, 12 steps no slower
+    "footstep": {"epigraph": "per_term", "separating": "off", "heuristics": "fast",
+                 "heuristics_with_incumbent": "off", "presolving": "default",
+                 "params": {"branching/inference/priority": 100000}},
     # measured in bench.uav: heuristics off ~5x faster on Fig. 3-4, pseudo-cost branching
     # priority ~2x fewer nodes
     "uav": {"epigraph": "per_term", "separating": "fast", "heuristics": "off",
