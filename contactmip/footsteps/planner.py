@@ -6,6 +6,7 @@ import time
 import numpy as np
 
 from contactmip.mip import Result, solve
+from contactmip.mip.solve import DEFAULT_BACKEND
 
 from .errors import FootstepInfeasible, FootstepSolveError
 from .formulation import FootstepModel, FormulationOptions, build_model
@@ -46,15 +47,21 @@ def extract_plan(fm: FootstepModel, x: np.ndarray) -> list[Step]:
 
 def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: float = DEFAULT_GAP,
                    time_limit: float | None = None, options: FormulationOptions | None = None,
-                   warm_start="heuristic", settings: dict | None = None, tighten: str = "none",
+                   warm_start="auto", settings: dict | None = None, tighten: str = "none",
                    threads: int = 1) -> Plan:
     """Solve the MIQCQP of thesis 2.2.4 for ``problem``.
 
-    ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), None, a list
-    of :class:`Step` to place last (a previous receding-horizon plan shifted), or anything
-    :func:`contactmip.mip.solve` takes. Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
+    ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), "auto" (the
+    default: the rounding heuristic except for SCIP, whose own heuristics find as good an
+    incumbent sooner: measured in ``bench.footsteps --small``, the rounding's 4-9 Clarabel
+    solves cost more than they save at 2-12 steps), None, a list of :class:`Step` to place last
+    (a previous receding-horizon plan shifted), or anything :func:`contactmip.mip.solve` takes.
+    Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.
     """
+    if isinstance(warm_start, str) and warm_start == "auto":
+        warm_start = None if (DEFAULT_BACKEND if backend == "default" else backend) == "scip" \
+            else "heuristic"
     t0 = time.perf_counter()
     fm = build_model(problem, options)
     std = fm.model.compile(tighten)
@@ -86,6 +93,10 @@ def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: di
     if result.x is None:
         raise FootstepSolveError(f"{result.backend} stopped ({result.status}: {result.message}) "
                                  f"without a plan after {result.time:.2f} s")
-    info = {**info, "solver_time": result.time, "x": result.x}
+    first = next((t for t, _, up in result.trace if np.isfinite(up)), None)
+    info = {**info, "solver_time": result.time, "x": result.x,
+            "backend_build_time": result.settings.get("build_time"),
+            "backend_solve_time": result.settings.get("solve_time"),
+            "first_incumbent_time": first}
     return Plan(extract_plan(fm, result.x), result.status, result.objective, result.bound,
                 result.gap, elapsed, result.nodes, result.backend, pb, info)

@@ -32,13 +32,13 @@ class RecedingResult:
 
 def receding_horizon(problem: FootstepProblem, horizon: int = 4, execute: int = 2,
                      max_replans: int = 40, goal_tolerance: float = 0.05, shift: bool = True,
-                     **solve_kw) -> RecedingResult:
+                     start="auto", **solve_kw) -> RecedingResult:
     """Walk ``problem`` by replanning ``horizon`` (2-6) steps and executing ``execute`` of them.
 
     Each replan starts from the last two executed steps (the stance foot last) with the same
     regions, goal and weights; ``shift`` warm-starts it with the unexecuted rest of the
-    previous plan (else the rounding heuristic). Stops when both feet are within
-    ``goal_tolerance`` of their goal poses or a plan takes no step.
+    previous plan (else ``start``, a ``warm_start`` of :func:`plan_footsteps`). Stops when
+    both feet are within ``goal_tolerance`` of their goal poses or a plan takes no step.
     """
     if not 2 <= horizon <= 12 or not 1 <= execute <= horizon:
         raise FootstepProblemError("receding horizon: need 2 <= horizon <= 12, 1 <= execute <= horizon")
@@ -54,11 +54,12 @@ def receding_horizon(problem: FootstepProblem, horizon: int = 4, execute: int = 
         feet = {a.foot: a.pose, b.foot: b.pose}
         sub = problem.with_(start_right=feet["right"], start_left=feet["left"], first=a.foot,
                             n_steps=horizon, name=f"{problem.name}-rh")
-        ws = rest if shift and rest else "heuristic"
+        ws = rest if shift and rest else start
         plan = plan_footsteps(sub, warm_start=ws, **solve_kw)
         result.solves.append({"time": plan.time, "gap": plan.gap, "status": plan.status,
                               "moves": plan.n_moves, "warm_start": plan.info.get("warm_start"),
-                              "from": "shifted" if ws is rest else "heuristic"})
+                              "from": "shifted" if ws is rest else
+                              (start if isinstance(start, str) else "none" if start is None else "given")})
         moves = plan.steps[2:]
         if not moves:
             break
