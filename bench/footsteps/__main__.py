@@ -1,4 +1,4 @@
-"""Footstep MIQCQP benchmark: ``python -m bench.footsteps [--quick] [--levers]``.
+"""Footstep MIQCQP benchmark: ``python -m bench.footsteps [--quick] [--levers] [--small]``.
 
 Suite (Fig. 2-2): 20 seeded random stepping-stone scenes, 10 regions, 12 free steps; scaling
 series 4, 8, 12, 20 steps. Per configuration: median time to a proven 1 % and 0.1 % gap (each
@@ -6,10 +6,18 @@ its own solve), the fraction proven to 0.1 % within 10 s and 60 s, and, where it
 licence admits the model, Gurobi on the same instance as a time ratio. ``--levers`` measures
 each formulation / warm-start / SCIP-setting lever on a sub-suite. Results go to
 ``bench/results/footsteps.json`` (``footsteps-levers.json``).
+
+``--small`` (issue #6, receding-horizon use): 2, 4 and 6 steps over ``--seeds`` (default 8)
+stepping-stone scenes and the receding-horizon cinder-block course, "before" (the rounding
+warm start and the earlier SCIP footstep preset) against "after" (the library's defaults),
+interleaved per instance; median time to a proven 1 % and 0.1 % gap split into model build,
+warm start, SCIP model creation and SCIP optimize, and the time to the first incumbent;
+Gurobi where its licence admits the model (``footsteps-small.json``).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
@@ -35,6 +43,13 @@ LEVERS = {
 }
 
 
+# The library before issue #6: rounding warm start, SCIP footstep preset with fast separation,
+# default heuristics and SCIP's default (reliability pseudo-cost) branching.
+BEFORE = {"warm_start": "heuristic",
+          "settings": {"separating": "fast", "heuristics": "default", "params": {}}}
+SMALL_CONFIGS = {"before": BEFORE, "after": {}}
+
+
 def run_one(problem, gap, time_limit, backend="scip", **kw) -> dict:
     try:
         plan = plan_footsteps(problem, backend, gap=gap, time_limit=time_limit, **kw)
@@ -47,7 +62,11 @@ def run_one(problem, gap, time_limit, backend="scip", **kw) -> dict:
     return {"admitted": True, "solved": plan.status == "optimal", "time": plan.time,
             "objective": plan.objective, "bound": plan.bound, "verify": ok, "moves": plan.n_moves,
             "warm_start": plan.info.get("warm_start"),
-            "heuristic_objective": plan.info.get("heuristic_objective")}
+            "heuristic_objective": plan.info.get("heuristic_objective"),
+            "split": {"build": plan.info.get("build_time"), "start": plan.info.get("heuristic_time", 0.0),
+                      "scip_model": plan.info.get("backend_build_time"),
+                      "optimize": plan.info.get("backend_solve_time"),
+                      "first_incumbent": plan.info.get("first_incumbent_time")}}
 
 
 def measure(problems, time_limit, config: dict, gurobi: bool) -> dict:
@@ -85,6 +104,95 @@ def summarise(rows, time_limit) -> dict:
     return out
 
 
+def measure_small(n_steps, seeds, limit, gurobi: bool) -> dict:
+    """Before/after (and Gurobi) on the same instances, interleaved so that load drifts hit both."""
+    rows = []
+    for s in range(seeds):
+        pb = random_stepping_stones(np.random.default_rng(s), n_steps=n_steps).with_(name=f"s{s}-n{n_steps}")
+        row = {"seed": pb.name}
+        for tag, gap in (("1pct", 1e-2), ("0.1pct", 1e-3)):
+            for name, cfg in SMALL_CONFIGS.items():
+                row[f"{name}_{tag}"] = run_one(pb, gap, limit, **cfg)
+            if gurobi:
+                row[f"gurobi_{tag}"] = run_one(pb, gap, limit, backend="gurobi", warm_start=None)
+        rows.append(row)
+    out = {}
+    for name in list(SMALL_CONFIGS) + (["gurobi"] if gurobi else []):
+        for tag in ("1pct", "0.1pct"):
+            rs = [r[f"{name}_{tag}"] for r in rows if r[f"{name}_{tag}"].get("admitted")]
+            if not rs:
+                out[f"{name}_{tag}"] = {"admitted": 0}
+                continue
+            t = [r["time"] if r.get("solved") else None for r in rs]
+            d = {"admitted": len(rs), "median": _median_censored(t, limit),
+                 "max": max(limit if v is None else v for v in t),
+                 "verified": all(r.get("verify", False) for r in rs)}
+            if name != "gurobi":
+                for k in ("build", "start", "scip_model", "optimize", "first_incumbent"):
+                    vals = [r["split"][k] for r in rs if r["split"].get(k) is not None]
+                    d[k] = float(np.median(vals)) if vals else None
+            out[f"{name}_{tag}"] = d
+        if name != "gurobi" and gurobi:
+            for tag in ("1pct", "0.1pct"):
+                ratios = [r[f"{name}_{tag}"]["time"] / max(r[f"gurobi_{tag}"]["time"], 1e-3) for r in rows
+                          if r[f"gurobi_{tag}"].get("solved") and r[f"{name}_{tag}"].get("solved")]
+                out[f"{name}_{tag}"]["over_gurobi"] = median(ratios) if ratios else None
+    # same optimum: each configuration's plan within the requested gap of every proven bound
+    worst = 0.0
+    for r in rows:
+        for tag, gap in (("1pct", 1e-2), ("0.1pct", 1e-3)):
+            rs = [r[k] for k in r if k.endswith("_" + tag) and isinstance(r[k], dict) and r[k].get("solved")]
+            if rs:
+                lb = max(x["bound"] for x in rs)
+                worst = max(worst, max(x["objective"] / lb - 1 - gap / (1 - gap) for x in rs) if lb > 0 else 0.0)
+    return {"rows": rows, "summary": out, "consistent": worst <= 1e-6, "worst_excess": worst}
+
+
+def measure_receding(horizon, limit) -> dict:
+    """Per-replan solve times of the receding-horizon cinder-block walk, before and after."""
+    from contactmip.footsteps.receding import receding_horizon
+    from contactmip.footsteps.terrain_scenes import cinderblocks
+    pb = cinderblocks()
+    out = {}
+    for name, cfg in SMALL_CONFIGS.items():
+        kw = {"settings": cfg.get("settings"), "start": cfg.get("warm_start", "auto")}
+        for tag, gap in (("1pct", 1e-2), ("0.1pct", 1e-3)):
+            r = receding_horizon(pb, horizon=horizon, execute=2, gap=gap, time_limit=limit, **kw)
+            t = r.times
+            out[f"{name}_{tag}"] = {"replans": int(t.size), "median": float(np.median(t)),
+                                    "max": float(t.max()), "verified": r.verify().ok,
+                                    "all_optimal": all(s["status"] == "optimal" for s in r.solves),
+                                    "starts": [s["warm_start"] for s in r.solves]}
+    return out
+
+
+def small(args, limit) -> dict:
+    from contactmip.mip.solve import backend_available
+    seeds = args.seeds or 8
+    gurobi = backend_available("gurobi")
+    res = {"seeds": seeds, "time_limit": limit, "load_before": os.getloadavg(), "steps": {}, "receding": {}}
+    table = []
+    for n in (2, 4, 6):
+        print(f"small: {n} steps, {seeds} seeds", flush=True)
+        res["steps"][n] = m = measure_small(n, seeds, limit, gurobi)
+        for key, d in m["summary"].items():
+            table.append({"set": f"steps-{n}", "config": key, **d})
+    for h in (4, 6):
+        print(f"small: receding horizon {h} on the cinder-block course", flush=True)
+        res["receding"][h] = rh = measure_receding(h, limit)
+        for key, d in rh.items():
+            table.append({"set": f"receding-{h}", "config": key, "admitted": d["replans"],
+                          **{k: d[k] for k in ("median", "max", "verified")}})
+    res["load_after"] = os.getloadavg()
+    print_table(table, ["set", "config", "admitted", "median", "max", "build", "start", "scip_model",
+                        "optimize", "first_incumbent", "over_gurobi", "verified"],
+                f"small plans, median s to the proven gap ({seeds} seeds; load "
+                f"{res['load_before'][0]:.2f} -> {res['load_after'][0]:.2f})")
+    bad = [n for n, m in res["steps"].items() if not m["consistent"]]
+    print("same optimum within the gap in every configuration:", "yes" if not bad else f"NO at {bad}")
+    return res
+
+
 def _median_censored(times, limit):
     """Median with unsolved instances counted at the time limit (a lower bound on the truth)."""
     vals = [limit if t is None else t for t in times]
@@ -95,6 +203,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench.footsteps", description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help="about two minutes: fewer seeds, 10 s limit")
     ap.add_argument("--levers", action="store_true", help="measure each lever on a sub-suite")
+    ap.add_argument("--small", action="store_true",
+                    help="2-6-step plans and the receding-horizon course, before vs after (issue #6)")
     ap.add_argument("--seeds", type=int, default=None)
     ap.add_argument("--time-limit", type=float, default=None)
     args = ap.parse_args(argv)
@@ -108,6 +218,11 @@ def main(argv=None) -> int:
         return [random_stepping_stones(np.random.default_rng(s), n_steps=n_steps).with_(name=f"s{s}-n{n_steps}")
                 for s in range(n)]
 
+    if args.small:
+        results = {**small(args, args.time_limit or 30.0), "wall_time": time.perf_counter() - t0}
+        path = write_json("footsteps-small", results)
+        print(f"wrote {path} ({results['wall_time']:.0f} s)")
+        return 0
     if args.levers:
         results["levers"] = {}
         for name, cfg in LEVERS.items():
