@@ -28,25 +28,27 @@ from contactmip.footsteps.errors import FootstepSolveError
 from contactmip.mip import BackendUnavailable
 
 
+# The library before issue #6: rounding warm start, SCIP footstep preset with fast separation,
+# default heuristics and SCIP's default (reliability pseudo-cost) branching.
+BEFORE = {"warm_start": "heuristic",
+          "settings": {"separating": "fast", "heuristics": "default", "params": {}}}
+
 LEVERS = {
     "default": {},
-    "no_warm_start": {"warm_start": None},
+    "rounding_warm_start": {"warm_start": "heuristic"},
     "shared_sectors": {"options": FormulationOptions(sectors="shared")},
     "loose_bounds": {"options": FormulationOptions(tight_bounds=False)},
     "no_symmetry": {"options": FormulationOptions(symmetry=False)},
     "original_formulation": {"options": FormulationOptions(tight_bounds=False, symmetry=False),
                              "warm_start": None},
     "scip_block_epigraph": {"settings": {"epigraph": "block"}},
-    "scip_heur_off_with_start": {"settings": {"heuristics_with_incumbent": "off"}},
+    "scip_heur_off_with_start": {"warm_start": "heuristic",
+                                 "settings": {"heuristics_with_incumbent": "off"}},
     "scip_separating_fast": {"settings": {"separating": "fast"}},
+    "scip_pscost_branching": {"settings": {"params": {}}},
     "scip_presolve_aggressive": {"settings": {"presolving": "aggressive"}},
+    "before_issue6": BEFORE,
 }
-
-
-# The library before issue #6: rounding warm start, SCIP footstep preset with fast separation,
-# default heuristics and SCIP's default (reliability pseudo-cost) branching.
-BEFORE = {"warm_start": "heuristic",
-          "settings": {"separating": "fast", "heuristics": "default", "params": {}}}
 SMALL_CONFIGS = {"before": BEFORE, "after": {}}
 
 
