@@ -54,8 +54,9 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), "auto" (the
     default: the rounding heuristic except for SCIP, whose own heuristics find as good an
     incumbent sooner: measured in ``bench.footsteps --small``, the rounding's 4-9 Clarabel
-    solves cost more than they save at 2-12 steps), None, a list of :class:`Step` to place last
-    (a previous receding-horizon plan shifted), or anything :func:`contactmip.mip.solve` takes.
+    solves cost 50-170 ms, more than they save at 2-8 steps; at 12 steps the two break even),
+    None, a list of :class:`Step` to place last (a previous receding-horizon plan shifted), or
+    anything :func:`contactmip.mip.solve` takes.
     Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.
     """
