@@ -9,7 +9,7 @@ friction class (bnb and SCIP only). Prints a table and writes bench/results/bnb.
 
 ``--humanoid`` runs only the humanoid MIQPs of issue #3 (``instances.humanoid_instance``, 380
 binaries; 10 instances, 4 with ``--quick``): the gap of bnb and SCIP after 3 s, against the thesis'
-Fig. 5-5 (Gurobi), stored under ``"humanoid"`` in bnb.json (the file's other entries are kept).
+Fig. 5-5 (Gurobi), written to bench/results/bnb-humanoid.json.
 """
 from __future__ import annotations
 
@@ -243,10 +243,9 @@ def main(argv=None):
         env["loadavg_end"] = os.getloadavg()
         h["env"] = env
         print_humanoid(h)
-        results = json.loads(out.read_text()) if out.exists() else {}
-        results["humanoid"] = h
+        out = out.with_name("bnb-humanoid.json")
         out.parent.mkdir(exist_ok=True)
-        out.write_text(json.dumps(results, indent=1, default=float))
+        out.write_text(json.dumps(h, indent=1, default=float))
         print(f"wrote {out}")
         return
     count = args.instances or (6 if args.quick else 20)
