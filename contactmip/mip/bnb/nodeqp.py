@@ -183,7 +183,7 @@ class NodeSolution:
 class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
-    def __init__(self, std: StandardForm, eps: float = 1e-3, engine=None,
+    def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
                  daqp_settings: dict | None = None, int_tol: float = 1e-5):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")

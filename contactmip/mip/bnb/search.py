@@ -28,7 +28,10 @@ from .tree import Node, Tree
 class Settings:
     """Tuning knobs of the search (all measured in bench/bnb)."""
 
-    eps: float = 1e-3  # regularisation of zero-cost columns in the DAQP solve
+    # regularisation of zero-cost columns in the DAQP solve; on the 20 frictionless cart-pole
+    # instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within 3 s), 3e-3 36 s,
+    # 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal bound loosens)
+    eps: float = 1e-2
     presolve: bool = True
     # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole
     # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching
