@@ -7,6 +7,7 @@ import pytest
 from contactmip.cli import main
 from contactmip.footsteps import (FootstepProblem, FootstepProblemError, Region, RobotParams,
                                   check_reachability_approximation, random_stepping_stones)
+from contactmip.footsteps.planner import plan_footsteps
 from contactmip.footsteps.receding import receding_horizon
 from contactmip.footsteps.robot import circles_from_step_limits
 from contactmip.footsteps.scenes import START_LEFT, START_RIGHT
@@ -82,3 +83,15 @@ def test_receding_horizon_walks_a_corridor_to_the_goal():
     assert report.ok, report.failures
     assert res.reached
     assert len(res.solves) >= 2 and any(s["from"] == "shifted" for s in res.solves)
+
+
+def test_narrow_gap_is_passed_sideways():
+    """Fig. 2-8: the only way past the wall (x in [1.0, 1.2]) is turned about 90 degrees."""
+    from contactmip.footsteps.terrain_scenes import narrow_gap
+
+    plan = plan_footsteps(narrow_gap(), gap=1e-2, time_limit=60)
+    assert plan.status == "optimal" and plan.verify().ok
+    poses = np.array([s.pose for s in plan.steps])
+    at_wall = poses[(poses[:, 0] >= 1.0) & (poses[:, 0] <= 1.2)]
+    assert len(at_wall) and np.all(np.abs(at_wall[:, 3]) >= 1.2)
+    assert poses[-1, 0] > 1.2 + 0.3

@@ -18,7 +18,9 @@ BODY = (0.3, 0.7)  # robot bounding box: depth (x) x shoulder width (y), m (our 
 def narrow_gap(gap_width: float = 0.55, n_steps: int = 16, slices: int = 16) -> FootstepProblem:
     """Fig. 2-8: a wall at x in [1.0, 1.2] with a gap narrower than the robot's shoulders but
     wider than its depth; IRIS regions of the body box's (x, y, yaw) free space, seeded facing
-    forward on both sides and turned +-1.3 rad in the gap. Only a sideways pass gets through."""
+    forward on both sides and turned +-1.3 rad in the gap. Only a sideways pass gets through.
+    Drake's default weights: with the Fig. 2-2 script's (goal 100, a trim reward of 100 nominal
+    steps squared per unused step) the optimum stops 0.3 m short of the wall."""
     h = 0.5 * gap_width
     walls = [np.array([[1.0, h], [1.2, h], [1.2, 1.5], [1.0, 1.5]]),
              np.array([[1.0, -1.5], [1.2, -1.5], [1.2, -h], [1.0, -h]])]
@@ -28,7 +30,7 @@ def narrow_gap(gap_width: float = 0.55, n_steps: int = 16, slices: int = 16) -> 
     regions = tuple(Region(res.region.A, res.region.b)
                     for res in (iris(obstacles, np.array(s), (lower, upper)) for s in seeds))
     return FootstepProblem(regions, START_RIGHT, START_LEFT, np.array([2.1, 0.0, 0.0, 0.0]),
-                           RobotParams(), CostWeights.fig22(), n_steps, name="gap")
+                           RobotParams(), CostWeights(), n_steps, name="gap")
 
 
 def cinderblock_terrain(resolution: float = 0.04, options: TerrainOptions | None = None):
