@@ -29,12 +29,14 @@ def tol(v):
 @pytest.mark.parametrize("seed", range(8))
 def test_random_miqps_match_enumeration(seed):
     rng = np.random.default_rng(1000 + seed)
-    infeasible = 0
+    infeasible, neighbourhood = 0, 0
     for i in range(25):
         m, _, _ = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
         std = m.compile()
         opt = enumerate_optimum(std)
-        r = solve(std, "bnb", gap=1e-7)
+        # every third instance also runs the warm-start neighbourhood search (off by default)
+        r = solve(std, "bnb", gap=1e-7, settings={"neighbourhood_nodes": 300} if i % 3 == 0 else {})
+        neighbourhood += r.settings["stats"]["neighbourhood_nodes"]
         if not np.isfinite(opt):
             infeasible += 1
             assert r.status == "infeasible", r.message
@@ -45,6 +47,7 @@ def test_random_miqps_match_enumeration(seed):
         assert r.check()["ok"]
         assert all(b <= opt + tol(opt) for _, b, _ in r.trace)
     assert infeasible < 25
+    assert neighbourhood > 0  # the neighbourhood's answers were checked above too
 
 
 def test_node_limit_keeps_a_valid_bound():

@@ -38,7 +38,11 @@ class Settings:
     reliability: int = 1
     strong_candidates: int = 2
     heuristic_every: int = 20  # rounding + QP repair every k nodes (and at the root)
-    neighbourhood_nodes: int = 300  # node budget of the warm-start neighbourhood search
+    # node budget of the warm-start neighbourhood search; off by default: on the 20 frictionless
+    # cart-pole instances (interleaved) 300 nodes took 31 s in all, 17/20 within 3 s, against
+    # 27 s and 20/20 without (16 % fewer nodes; it rarely improved the start), and on 6 friction
+    # instances the median fell from 5.3 to 4.6 s
+    neighbourhood_nodes: int = 0
     plunge: float = 0.5  # dive while the child's bound is within this share of the gap
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
