@@ -16,9 +16,11 @@ BACKENDS = {
     "gurobi": "contactmip.mip.backends.gurobi",
     "bnb": "contactmip.mip.backends.bnb",
 }
-# SCIP for every class: on the original cart-pole (with friction) its contact preset proves 1 %
-# in 0.78 s median against bnb's 4.0 s; on the frictionless variant the two are within 15 %
-# (bench.mip, bench.bnb). Switch a class here once bnb wins on it.
+# SCIP for every class. On the frictionless cart-pole bnb now wins (bench.bnb, 20 instances:
+# 0.87 s median to 1 % against SCIP's 1.71 s), but the "contact" class also holds the original
+# cart-pole with friction, where SCIP's contact preset proved 1 % in 0.78 s median against
+# bnb's 4.0 s (bench.mip; bnb 4.6 s on 6 instances after its eps and neighbourhood changes).
+# Switch a class here once bnb wins on all of it.
 DEFAULT_BACKEND = "scip"
 
 
