@@ -18,8 +18,8 @@ BACKENDS = {
 }
 # SCIP for every class. On the frictionless cart-pole bnb now wins (bench.bnb, 20 instances:
 # 0.87 s median to 1 % against SCIP's 1.71 s), but the "contact" class also holds the original
-# cart-pole with friction, where SCIP's contact preset proved 1 % in 0.78 s median against
-# bnb's 4.0 s (bench.mip; bnb 4.6 s on 6 instances after its eps and neighbourhood changes).
+# cart-pole with friction, where SCIP's contact preset still wins: 1.80 s median against
+# bnb's 3.26 s on 6 instances in one run (bnb unsolved in 20 s on one of them).
 # Switch a class here once bnb wins on all of it.
 DEFAULT_BACKEND = "scip"
 
