@@ -5,12 +5,12 @@ controller MIQP, the humanoid trajectory MIQP (horizon 10, 380 binaries) and ran
 the brute-force tests."""
 from __future__ import annotations
 
-import time
 from functools import lru_cache
 
 import numpy as np
 
-from bench.mip.instances import Instance, cartpole_frictionless_instance, cartpole_instance
+from bench.mip.instances import (Instance, cartpole_frictionless_instance, cartpole_instance,
+                                 trajopt_instance)
 from contactmip.mip import Model
 
 __all__ = ["cartpole_frictionless_instance", "cartpole_instance", "humanoid_instance", "one_step",
@@ -38,21 +38,13 @@ def _humanoid_model():
 def humanoid_instance(rng) -> Instance:
     """The humanoid's MIQP of eq. 5.4 (horizon 10 from its config) from the nominal standing state
     with base lateral velocity ~ U[-1.5, 1.5] m/s and angular velocity ~ U[-pi, pi] rad/s (the box
-    of the thesis' 15 x 15 evaluation grid); warm start as ``bench.mip.instances._cartpole``."""
-    from contactmip.lvis.trajopt import build_trajopt
-
+    of the thesis' 15 x 15 evaluation grid); warm start as for the cart-pole."""
     cm, ctrl = _humanoid_model()
     j = cm.robot.joint_index
     x0 = cm.x_star.copy()
     x0[cm.n + j("base_y")] = rng.uniform(-1.5, 1.5)
     x0[cm.n + j("base_theta")] = rng.uniform(-np.pi, np.pi)
-    t0 = time.perf_counter()
-    P = build_trajopt(cm, x0, lqr_ctrl=ctrl)
-    t1 = time.perf_counter()
-    name, ws, cost, _ = P.best_warm_start({"lqr": ctrl, "zero": lambda x: np.zeros(cm.nu)})
-    return Instance(P.model, ws, {"x0": x0.tolist(), "warm_start": name, "warm_cost": cost,
-                                  "model_ms": (t1 - t0) * 1e3,
-                                  "warm_start_ms": (time.perf_counter() - t1) * 1e3})
+    return trajopt_instance(cm, ctrl, x0)
 
 
 def draw_state(rng) -> np.ndarray:

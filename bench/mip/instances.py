@@ -26,24 +26,29 @@ class Instance:
     std: object = None
 
 
+def trajopt_instance(cm, ctrl, x0) -> Instance:
+    """Eq. 5.4 from ``x0`` with the cheaper of the LQR and zero-input rollouts as warm start."""
+    from contactmip.lvis.trajopt import build_trajopt
+
+    t0 = time.perf_counter()
+    P = build_trajopt(cm, x0, lqr_ctrl=ctrl)
+    t1 = time.perf_counter()
+    name, ws, cost, _ = P.best_warm_start({"lqr": ctrl, "zero": lambda x: np.zeros(cm.nu)})
+    return Instance(P.model, ws, {"x0": x0.tolist(), "warm_start": name, "warm_cost": cost,
+                                  "model_ms": (t1 - t0) * 1e3,
+                                  "warm_start_ms": (time.perf_counter() - t1) * 1e3})
+
+
 def _cartpole(rng, frictionless: bool) -> Instance:
     from contactmip.contact import CartPoleConfig, cartpole
     from contactmip.contact.lqr import lqr
-    from contactmip.lvis.trajopt import build_trajopt
 
     key = "frictionless" if frictionless else "friction"
     if key not in _cache:
         cm = cartpole(CartPoleConfig.frictionless() if frictionless else CartPoleConfig())
         _cache[key] = (cm, lqr(cm))
     cm, ctrl = _cache[key]
-    x0 = np.array([0.0, 0.0, rng.uniform(-8, 8), rng.uniform(-np.pi, np.pi)])
-    t0 = time.perf_counter()
-    P = build_trajopt(cm, x0, lqr_ctrl=ctrl)
-    t1 = time.perf_counter()
-    name, ws, cost, costs = P.best_warm_start({"lqr": ctrl, "zero": lambda x: np.zeros(cm.nu)})
-    return Instance(P.model, ws, {"x0": x0.tolist(), "warm_start": name, "warm_cost": cost,
-                                  "model_ms": (t1 - t0) * 1e3,
-                                  "warm_start_ms": (time.perf_counter() - t1) * 1e3})
+    return trajopt_instance(cm, ctrl, np.array([0.0, 0.0, rng.uniform(-8, 8), rng.uniform(-np.pi, np.pi)]))
 
 
 def cartpole_instance(rng) -> Instance:
