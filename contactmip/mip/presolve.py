@@ -16,47 +16,91 @@ class InfeasibleBounds(ModelError):
     """Propagation proved the rows infeasible (a lower bound crossed an upper bound)."""
 
 
-def propagate(A: sp.csr_array, lo, hi, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):
-    """Tighten ``lb, ub`` from rows ``lo <= A x <= hi``; returns new (lb, ub)."""
-    A = sp.coo_array(A)
-    r, c, a = A.row, A.col, A.data
-    lb, ub = lb.copy(), ub.copy()
-    m = A.shape[0]
-    for _ in range(rounds):
-        lo_x = np.where(a > 0, lb[c], ub[c])  # value of x_j giving the minimum contribution
-        hi_x = np.where(a > 0, ub[c], lb[c])
-        cmin, cmax = a * np.where(np.isfinite(lo_x), lo_x, 0), a * np.where(np.isfinite(hi_x), hi_x, 0)
-        inf_min, inf_max = ~np.isfinite(lo_x), ~np.isfinite(hi_x)
-        minact = np.bincount(r, cmin, m)
-        maxact = np.bincount(r, cmax, m)
-        nmin = np.bincount(r, inf_min, m)
-        nmax = np.bincount(r, inf_max, m)
-        # residual activity of the row without entry (i, j); finite only if no other infinite term
-        minres = np.where(nmin[r] - inf_min == 0, minact[r] - cmin, -np.inf)
-        maxres = np.where(nmax[r] - inf_max == 0, maxact[r] - cmax, np.inf)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            from_hi = (hi[r] - minres) / a  # a x_j <= hi - minres
-            from_lo = (lo[r] - maxres) / a  # a x_j >= lo - maxres
-        new_ub = np.where(a > 0, from_hi, from_lo)
-        new_lb = np.where(a > 0, from_lo, from_hi)
-        new_ub[np.isnan(new_ub)] = np.inf
-        new_lb[np.isnan(new_lb)] = -np.inf
-        ub_n, lb_n = ub.copy(), lb.copy()
-        np.minimum.at(ub_n, c, new_ub + tol * (1 + np.abs(new_ub)))
-        np.maximum.at(lb_n, c, new_lb - tol * (1 + np.abs(new_lb)))
-        ub_n[integer] = np.floor(ub_n[integer] + 1e-6)
-        lb_n[integer] = np.ceil(lb_n[integer] - 1e-6)
-        with np.errstate(invalid="ignore"):  # inf - inf where a bound stays infinite
-            gain = np.maximum(ub - ub_n, lb_n - lb)
-        scale = 1 + np.minimum(np.abs(ub_n), np.abs(lb_n))
-        lb, ub = lb_n, ub_n
-        if (lb > ub + 1e-7 * (1 + np.abs(ub))).any():
-            j = int(np.argmax(lb - ub))
-            raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb[j]:.6g} > ub {ub[j]:.6g}")
-        lb = np.minimum(lb, ub)
-        if not (np.nan_to_num(gain, posinf=1.0) > 1e-6 * scale).any():
-            break
-    return lb, ub
+class Propagator:
+    """Activity-based bound propagation over fixed rows ``lo <= A x <= hi``: for each entry
+    a_ij, a_ij x_j lies within the row's side minus the residual activity of its other terms
+    over the box. The row structure is sorted by column once, so a call (the branch and bound
+    runs one per node) costs a few vectorised passes per round."""
+
+    def __init__(self, A: sp.spmatrix | sp.sparray, lo: np.ndarray, hi: np.ndarray):
+        A = sp.csr_array(A)
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        order = np.argsort(A.indices, kind="stable")  # by column, rows ascending within
+        keep = A.data[order] != 0
+        order = order[keep]
+        self.r, self.c, self.a = rows[order], A.indices[order], A.data[order]
+        self.m = A.shape[0]
+        self.pos = self.a > 0
+        self.cols, self.starts = np.unique(self.c, return_index=True)
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        self.lo_r, self.hi_r = self.lo[self.r], self.hi[self.r]
+
+    def activity(self, lb, ub):
+        """Interval range [min, max] of each row's ``A x`` over the box (infinite where a term
+        needs an infinite bound)."""
+        lo_x = np.where(self.pos, lb[self.c], ub[self.c])
+        hi_x = np.where(self.pos, ub[self.c], lb[self.c])
+        fin_lo, fin_hi = np.isfinite(lo_x), np.isfinite(hi_x)
+        amin = np.bincount(self.r, self.a * np.where(fin_lo, lo_x, 0.0), self.m).astype(float)
+        amax = np.bincount(self.r, self.a * np.where(fin_hi, hi_x, 0.0), self.m).astype(float)
+        amin[np.bincount(self.r, ~fin_lo, self.m) > 0] = -np.inf
+        amax[np.bincount(self.r, ~fin_hi, self.m) > 0] = np.inf
+        return amin, amax
+
+    def __call__(self, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):
+        """Tightened copies of ``lb, ub``; raises :class:`InfeasibleBounds` when a lower bound
+        crosses an upper one. Each round carries bounds one row further (along a horizon, one
+        time step per round)."""
+        r, c, a, pos, m = self.r, self.c, self.a, self.pos, self.m
+        lb, ub = np.array(lb, dtype=float), np.array(ub, dtype=float)
+        if not self.c.size:
+            return lb, ub
+        ints = np.flatnonzero(integer)
+        for _ in range(rounds):
+            lbc, ubc = lb[c], ub[c]
+            lo_x = np.where(pos, lbc, ubc)  # value of x_j giving the entry's minimum contribution
+            hi_x = np.where(pos, ubc, lbc)
+            fin_lo, fin_hi = np.isfinite(lo_x), np.isfinite(hi_x)
+            cmin = a * np.where(fin_lo, lo_x, 0.0)
+            cmax = a * np.where(fin_hi, hi_x, 0.0)
+            # residual activity of the row without entry (i, j); finite only if no other
+            # infinite term
+            minres = np.bincount(r, cmin, m)[r] - cmin
+            maxres = np.bincount(r, cmax, m)[r] - cmax
+            if not fin_lo.all():
+                inf_min = ~fin_lo
+                minres[np.bincount(r, inf_min, m)[r] - inf_min > 0] = -np.inf
+            if not fin_hi.all():
+                inf_max = ~fin_hi
+                maxres[np.bincount(r, inf_max, m)[r] - inf_max > 0] = np.inf
+            with np.errstate(invalid="ignore", divide="ignore"):
+                from_hi = (self.hi_r - minres) / a  # a x_j <= hi - minres
+                from_lo = (self.lo_r - maxres) / a  # a x_j >= lo - maxres
+            new_ub = np.where(pos, from_hi, from_lo)
+            new_lb = np.where(pos, from_lo, from_hi)
+            new_ub += tol * (1 + np.abs(new_ub))
+            new_lb -= tol * (1 + np.abs(new_lb))
+            ub_n, lb_n = ub.copy(), lb.copy()
+            # fmin/fmax ignore the NaNs of inf - inf, which bound nothing
+            ub_n[self.cols] = np.fmin(ub[self.cols], np.fmin.reduceat(new_ub, self.starts))
+            lb_n[self.cols] = np.fmax(lb[self.cols], np.fmax.reduceat(new_lb, self.starts))
+            ub_n[ints] = np.floor(ub_n[ints] + 1e-6)
+            lb_n[ints] = np.ceil(lb_n[ints] - 1e-6)
+            if (lb_n > ub_n + 1e-7 * (1 + np.abs(ub_n))).any():
+                j = int(np.argmax(lb_n - ub_n))
+                raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb_n[j]:.6g} > ub {ub_n[j]:.6g}")
+            with np.errstate(invalid="ignore"):  # inf - inf where a bound stays infinite
+                scale = 1e-6 * (1 + np.minimum(np.abs(ub_n), np.abs(lb_n)))
+                moved = ((ub_n < ub - scale) | (lb_n > lb + scale)).any()
+            lb, ub = np.minimum(lb_n, ub_n), ub_n
+            if not moved:
+                break
+        return lb, ub
+
+
+def propagate(A, lo, hi, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):
+    """Tighten ``lb, ub`` from rows ``lo <= A x <= hi`` (one-off :class:`Propagator`)."""
+    return Propagator(A, lo, hi)(lb, ub, integer, rounds, tol)
 
 
 def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float = 1e-7):

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import StandardForm, interval_range
-from ..presolve import propagate
+from ..model import StandardForm
+from ..presolve import Propagator
 
 
 @dataclass
@@ -20,18 +20,19 @@ class Presolved:
     dead: int  # integer columns fixed because nothing depends on them
 
 
-def presolve(std: StandardForm, touched: np.ndarray, tol: float = 1e-9) -> Presolved:
+def presolve(std: StandardForm, prop: Propagator, touched: np.ndarray, rounds: int = 20,
+             tol: float = 1e-9) -> Presolved:
     """Tightened column bounds; raises presolve.InfeasibleBounds when the rows are infeasible.
-    ``touched``: columns that appear in the cost."""
+    ``prop``: the propagator of ``std``'s rows; ``touched``: columns that appear in the cost."""
     ints = std.integer
     free0 = ints & (std.lb < std.ub)
-    lb, ub = propagate(std.A, std.lo, std.hi, std.lb, std.ub, ints)
+    lb, ub = prop(std.lb, std.ub, ints, rounds)
     fixed_bounds = int((free0 & (lb == ub)).sum())
     # dead: every row through the column is redundant over the whole box
-    lo_a, hi_a = interval_range(std.A, np.zeros(std.m), lb, ub)
+    lo_a, hi_a = prop.activity(lb, ub)
     scale = 1.0 + np.abs(np.where(np.isfinite(std.hi), std.hi, 0.0)) + np.abs(np.where(np.isfinite(std.lo), std.lo, 0.0))
     redundant = (lo_a >= std.lo - tol * scale) & (hi_a <= std.hi + tol * scale)
-    nonred = abs(std.A).T @ (~redundant).astype(float)
+    nonred = np.bincount(prop.c, ~redundant[prop.r], std.n)
     dead = ints & (lb < ub) & (nonred == 0) & ~touched & (std.q == 0)
     # a dead column with only redundant rows: each row is satisfied at any value, so fix at lb
     ub = np.where(dead, lb, ub)

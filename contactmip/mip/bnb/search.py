@@ -10,11 +10,10 @@ import time
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..errors import ModelError
 from ..model import StandardForm
-from ..presolve import InfeasibleBounds, propagate
+from ..presolve import InfeasibleBounds, Propagator
 from ..result import relative_gap
 from ..warmstart import WarmStart
 from .branching import PseudoCosts
@@ -91,19 +90,20 @@ class Search:
         when presolve proves infeasibility."""
         std = self.std
         lb, ub = lb.copy(), ub.copy()
+        if not hasattr(self, "prop"):
+            self.prop = Propagator(std.A, std.lo, std.hi)  # presolve's and every node's
         if self.cfg.presolve:
             if not hasattr(self, "_touched"):
                 P, _, _ = std.qp()
-                self._touched = np.asarray(abs(P).sum(axis=0) > 0).reshape(-1)
+                self._touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
             try:
-                pre = presolve(replace(std, lb=lb, ub=ub), self._touched)
+                pre = presolve(replace(std, lb=lb, ub=ub), self.prop, self._touched)
             except InfeasibleBounds as err:
                 return str(err)
             lb, ub = pre.lb, pre.ub
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
         if not hasattr(self, "solver"):
-            self._A_coo = sp.coo_array(std.A)  # propagation's format, converted once
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      int_tol=self.cfg.int_tol)
         return ""
@@ -136,8 +136,7 @@ class Search:
         if cfg.propagate:
             t0 = time.perf_counter()
             try:
-                lb, ub = propagate(self._A_coo, self.std.lo, self.std.hi, lb, ub, self.std.integer,
-                                   rounds=cfg.propagate)
+                lb, ub = self.prop(lb, ub, self.std.integer, rounds=cfg.propagate)
             except InfeasibleBounds:
                 lb = None
             self.stats["propagate_time"] += time.perf_counter() - t0
