@@ -113,6 +113,28 @@ def test_session_rejects_bounds_outside_the_compiled_model():
         Session(std).solve(lb, ub)
 
 
+def test_session_follows_relinearised_ticks():
+    """The controller's tick: the one-step MIQP rebuilt at each new state (new dynamics rows,
+    sides, big-M and bounds, same structure) re-solved in one Session, against fresh solves."""
+    from contactmip.mip import ModelError
+    from contactmip.mip.bnb import Session
+
+    rng = np.random.default_rng(11)
+    for frictionless in (True, False):
+        ses = None
+        for _ in range(12):
+            std = one_step(draw_state(rng), frictionless).model.compile()
+            ses = ses or Session(std)
+            r = ses.solve(std=std, gap=1e-6)
+            ref = solve(std, "scip", gap=1e-6, time_limit=30)
+            assert r.status == ref.status == "optimal"
+            within(r, ref, 1e-4)
+            assert r.check()["ok"] and r.bound <= ref.objective + 1e-6 * (1 + abs(ref.objective))
+    other = one_step(draw_state(rng), True, N=2).model.compile()
+    with pytest.raises(ModelError):
+        ses.solve(std=other)
+
+
 def test_no_qp_starts_after_the_deadline(monkeypatch):
     """A fake clock that moves only while a node QP is solved (1 s each): with a 4.5 s limit no
     QP may start after the deadline (strong branching, re-centring, heuristics and the HiGHS

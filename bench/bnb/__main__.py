@@ -114,10 +114,13 @@ def summarise(rows, solvers):
 
 def one_step_ticks(count, frictionless, seed=5):
     """Solve times (s) of the horizon-1 controller MIQP per back-end, on compiled models (the
-    model build is the controller's, timed apart)."""
+    model build is the controller's, timed apart), and of bnb's ``Session`` following the ticks
+    (each tick's model re-linearised at its state; the Session keeps its workspaces)."""
+    from contactmip.mip.bnb import Session
+
     rng = np.random.default_rng(seed)
     times = {b: [] for b in SOLVERS if backend_available(b)}
-    build, status = [], []
+    build, status, session_t, session = [], [], [], None
     for _ in range(count):
         t0 = time.perf_counter()
         std = one_step(draw_state(rng), frictionless).model.compile()
@@ -132,8 +135,18 @@ def one_step_ticks(count, frictionless, seed=5):
             times[b].append(time.perf_counter() - t0)
             if b == "bnb":
                 status.append(r.status)
+                ref = r
+        if "bnb" in times:
+            session = session or Session(std)
+            t0 = time.perf_counter()
+            rs = session.solve(std=std, gap=1e-4)
+            session_t.append(time.perf_counter() - t0)
+            if rs.status != ref.status or abs(rs.objective - ref.objective) > 1e-3 * (1 + abs(ref.objective)):
+                status.append(f"session disagrees ({rs.status} {rs.objective:.6g})")
     out = {"build_p50_ms": 1e3 * float(np.median(build)),
            "bnb_statuses": {s: status.count(s) for s in set(status)}}
+    if session_t:
+        times["bnb_session"] = session_t
     for b, t in times.items():
         out[b] = {"p50_ms": 1e3 * float(np.percentile(t, 50)), "p99_ms": 1e3 * float(np.percentile(t, 99))}
     return out

@@ -19,21 +19,53 @@ class InfeasibleBounds(ModelError):
 class Propagator:
     """Activity-based bound propagation over fixed rows ``lo <= A x <= hi``: for each entry
     a_ij, a_ij x_j lies within the row's side minus the residual activity of its other terms
-    over the box. The row structure is sorted by column once, so a call (the branch and bound
-    runs one per node) costs a few vectorised passes per round."""
+    over the box.
+
+    The box is held as one vector ``B = [ub; -lb]``, so every bound is an upper bound and every
+    update a minimum: an entry's minimum contribution to its row is ``-|a| B[k_min]`` and its
+    maximum ``|a| B[k_max]``; the row's upper side bounds ``B[k_max]`` and its lower side
+    ``B[k_min]``. The index arrays are built once per set of row values, so a round (the branch
+    and bound runs a few per node) is a couple of dozen vectorised operations."""
 
     def __init__(self, A: sp.spmatrix | sp.sparray, lo: np.ndarray, hi: np.ndarray):
         A = sp.csr_array(A)
-        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        order = np.argsort(A.indices, kind="stable")  # by column, rows ascending within
-        keep = A.data[order] != 0
-        order = order[keep]
-        self.r, self.c, self.a = rows[order], A.indices[order], A.data[order]
-        self.m = A.shape[0]
-        self.pos = self.a > 0
-        self.cols, self.starts = np.unique(self.c, return_index=True)
+        self.m, self.n = A.shape
+        self.indptr, self.indices = A.indptr.copy(), A.indices.copy()
+        self.keep = np.flatnonzero(A.data)
+        rows = np.repeat(np.arange(self.m), np.diff(A.indptr))
+        self.r, self.c = rows[self.keep], A.indices[self.keep]
+        self.rows2 = np.concatenate([self.r, self.r + self.m])  # min halves, then max halves
+        self._values(A.data, lo, hi)
+
+    def _values(self, data, lo, hi):
+        n, c, r = self.n, self.c, self.r
+        a = np.asarray(data, float)[self.keep]
+        pos = a > 0
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
-        self.lo_r, self.hi_r = self.lo[self.r], self.hi[self.r]
+        inv = 1.0 / np.abs(a)
+        self.coef = np.concatenate([-np.abs(a), np.abs(a)])
+        # candidate for B[target] = (hi - min residual) / |a|, then (max residual - lo) / |a|
+        self.w = np.concatenate([inv, -inv])
+        self.side = np.concatenate([self.hi[r] * inv, -self.lo[r] * inv])
+        if getattr(self, "pos", None) is None or not np.array_equal(pos, self.pos):
+            k_min = np.where(pos, n + c, c)  # B entry of the term's minimum
+            k_max = np.where(pos, c, n + c)
+            self.k = np.concatenate([k_min, k_max])
+            target = np.concatenate([k_max, k_min])
+            self.perm = np.argsort(target, kind="stable")
+            self.targets, self.starts = np.unique(target[self.perm], return_index=True)
+        self.a, self.pos = a, pos
+
+    def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> None:
+        """New rows: only the values are replaced when ``A`` has the same nonzeros (a controller
+        tick), else the structure is built again."""
+        A = sp.csr_array(A)
+        if np.array_equal(A.indptr, self.indptr) and np.array_equal(A.indices, self.indices) \
+                and np.array_equal(np.flatnonzero(A.data), self.keep):
+            self._values(A.data, lo, hi)
+        else:
+            self.pos = None
+            self.__init__(A, lo, hi)
 
     def activity(self, lb, ub):
         """Interval range [min, max] of each row's ``A x`` over the box (infinite where a term
@@ -51,51 +83,36 @@ class Propagator:
         """Tightened copies of ``lb, ub``; raises :class:`InfeasibleBounds` when a lower bound
         crosses an upper one. Each round carries bounds one row further (along a horizon, one
         time step per round)."""
-        r, c, a, pos, m = self.r, self.c, self.a, self.pos, self.m
-        lb, ub = np.array(lb, dtype=float), np.array(ub, dtype=float)
-        if not self.c.size:
-            return lb, ub
+        n, m2 = self.n, 2 * self.m
+        B = np.concatenate([np.asarray(ub, float), -np.asarray(lb, float)])
         ints = np.flatnonzero(integer)
-        for _ in range(rounds):
-            lbc, ubc = lb[c], ub[c]
-            lo_x = np.where(pos, lbc, ubc)  # value of x_j giving the entry's minimum contribution
-            hi_x = np.where(pos, ubc, lbc)
-            fin_lo, fin_hi = np.isfinite(lo_x), np.isfinite(hi_x)
-            cmin = a * np.where(fin_lo, lo_x, 0.0)
-            cmax = a * np.where(fin_hi, hi_x, 0.0)
-            # residual activity of the row without entry (i, j); finite only if no other
-            # infinite term
-            minres = np.bincount(r, cmin, m)[r] - cmin
-            maxres = np.bincount(r, cmax, m)[r] - cmax
-            if not fin_lo.all():
-                inf_min = ~fin_lo
-                minres[np.bincount(r, inf_min, m)[r] - inf_min > 0] = -np.inf
-            if not fin_hi.all():
-                inf_max = ~fin_hi
-                maxres[np.bincount(r, inf_max, m)[r] - inf_max > 0] = np.inf
-            with np.errstate(invalid="ignore", divide="ignore"):
-                from_hi = (self.hi_r - minres) / a  # a x_j <= hi - minres
-                from_lo = (self.lo_r - maxres) / a  # a x_j >= lo - maxres
-            new_ub = np.where(pos, from_hi, from_lo)
-            new_lb = np.where(pos, from_lo, from_hi)
-            new_ub += tol * (1 + np.abs(new_ub))
-            new_lb -= tol * (1 + np.abs(new_lb))
-            ub_n, lb_n = ub.copy(), lb.copy()
-            # fmin/fmax ignore the NaNs of inf - inf, which bound nothing
-            ub_n[self.cols] = np.fmin(ub[self.cols], np.fmin.reduceat(new_ub, self.starts))
-            lb_n[self.cols] = np.fmax(lb[self.cols], np.fmax.reduceat(new_lb, self.starts))
-            ub_n[ints] = np.floor(ub_n[ints] + 1e-6)
-            lb_n[ints] = np.ceil(lb_n[ints] - 1e-6)
-            if (lb_n > ub_n + 1e-7 * (1 + np.abs(ub_n))).any():
-                j = int(np.argmax(lb_n - ub_n))
-                raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb_n[j]:.6g} > ub {ub_n[j]:.6g}")
-            with np.errstate(invalid="ignore"):  # inf - inf where a bound stays infinite
-                scale = 1e-6 * (1 + np.minimum(np.abs(ub_n), np.abs(lb_n)))
-                moved = ((ub_n < ub - scale) | (lb_n > lb + scale)).any()
-            lb, ub = np.minimum(lb_n, ub_n), ub_n
+        ints2 = np.concatenate([ints, ints + n])
+        for _ in range(rounds if self.r.size else 0):
+            X = B[self.k]
+            finite = np.isfinite(X)
+            all_finite = np.count_nonzero(finite) == finite.size  # (cheaper than .all())
+            C = self.coef * (X if all_finite else np.where(finite, X, 0.0))
+            res = np.bincount(self.rows2, C, m2)[self.rows2] - C  # the row's other terms
+            cand = self.side - self.w * res
+            if not all_finite:  # another term of the row is unbounded: no bound from it
+                inf = ~finite
+                cand[np.bincount(self.rows2, inf, m2)[self.rows2] - inf > 0] = np.inf
+            cand += tol * (1.0 + np.abs(cand))
+            Bn = B.copy()
+            # fmin ignores the NaNs of inf - inf, which bound nothing
+            Bn[self.targets] = np.fmin(B[self.targets], np.fmin.reduceat(cand[self.perm], self.starts))
+            Bn[ints2] = np.floor(Bn[ints2] + 1e-6)
+            if np.count_nonzero(Bn[:n] + Bn[n:] < -1e-7 * (1 + np.abs(Bn[:n]))):  # ub < lb
+                j = int(np.argmin(Bn[:n] + Bn[n:]))
+                raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {-Bn[n + j]:.6g} "
+                                       f"> ub {Bn[j]:.6g}")
+            big, big_n = np.minimum(B, 1e300), np.minimum(Bn, 1e300)  # no inf - inf below
+            moved = np.count_nonzero(big_n < big - 1e-6 * (1.0 + np.abs(big_n)))
+            B = Bn
             if not moved:
                 break
-        return lb, ub
+        ub = B[:n]
+        return np.minimum(-B[n:], ub), ub
 
 
 def propagate(A, lo, hi, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):

@@ -62,6 +62,13 @@ class DaqpEngine:
         self.model.settings = s
         self.default_iterations = self.iterations = int(s["iter_limit"])
 
+    def set_rows(self, A: np.ndarray) -> None:
+        """A new row matrix of the same shape (the sides come with the next solve); DAQP keeps
+        its working set as the warm start."""
+        flag = self.model.update(A=A)
+        if flag is not None and flag < 0:
+            raise BackendUnavailable(f"bnb: DAQP update failed (flag {flag})")
+
     def limit_iterations(self, k: int) -> None:
         """Cap the next solves at ``k`` iterations (DAQP answers "not optimal" when it is hit)."""
         k = int(min(max(k, 1), self.default_iterations))
@@ -190,8 +197,6 @@ class NodeSolver:
         P, p, const = std.qp()
         self.n, self.m = std.n, std.m
         self.p, self.const = p, const
-        self.A = std.A.toarray()
-        self.lo, self.hi = std.lo.copy(), std.hi.copy()
         Pd = P.toarray()
         touched = (np.abs(Pd) > 0).any(axis=0)
         self.Q, self.Z = np.flatnonzero(touched), np.flatnonzero(~touched)
@@ -207,10 +212,7 @@ class NodeSolver:
             if d.min() ** 2 < 1e-12 * d.max() ** 2:
                 raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
         self.PQQ_inv = sla.cho_solve(self.chol, np.eye(self.Q.size)) if self.Q.size else None
-        self.AT = np.ascontiguousarray(self.A.T)
-        self.hi_finite, self.lo_finite = np.isfinite(self.hi), np.isfinite(self.lo)
-        self.hi0 = np.where(self.hi_finite, self.hi, 0.0)
-        self.lo0 = np.where(self.lo_finite, self.lo, 0.0)
+        self._rows(std.A, std.lo, std.hi)
         self.eps = eps
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.Pd = Pd
@@ -221,17 +223,14 @@ class NodeSolver:
                 "bound needs finite boxes on columns outside the cost); give it bounds or use scip")
         H = Pd.copy()
         H[self.Z, self.Z] += eps
-        self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
         bl = np.concatenate([std.lb, self.lo])
         bu = np.concatenate([std.ub, self.hi])
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
                                 self.row_sense])
         self.engine = engine if engine is not None else DaqpEngine(
             H, p, self.A, bl, bu, sense, daqp_settings or {})
-        self.row_eq = self.row_sense == EQUALITY
         self._warm = False  # the engine holds the working set of a successful solve
-        self._check_args = (P, p, std.A)
-        self._check = None
+        self._P = P
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
         self._per_iteration = 0.0  # slowest DAQP iteration seen (s), to cap solves by the deadline
@@ -239,39 +238,59 @@ class NodeSolver:
                       "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
+    def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> None:
+        self._A_sparse = A
+        self.A = A.toarray()
+        self.lo, self.hi = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
+        self.AT = np.ascontiguousarray(self.A.T)
+        self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
+        self.row_eq = self.row_sense == EQUALITY
+        # the dual function's multipliers: the Q columns' bounds, then the rows
+        self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
+        self._check = None
+
+    def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """New row values of the same shape and equality pattern (a controller tick): the DAQP
+        workspace is updated in place and keeps its working set as the warm start. Returns
+        False (nothing changed) when the equality rows differ; the caller rebuilds then."""
+        lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+        eq = np.isfinite(lo) & (lo == hi)
+        if A.shape != self._A_sparse.shape or not np.array_equal(eq, self.row_eq):
+            return False
+        self._rows(A, lo, hi)
+        self.engine.set_rows(self.A)
+        return True
+
     @property
     def check(self) -> HighsCheck:
         """HiGHS models, built on the first doubtful answer (most solves never need them)."""
         if self._check is None:
-            P, p, A = self._check_args
-            self._check = HighsCheck(P, p, A, self.lo, self.hi)
+            self._check = HighsCheck(self._P, self.p, self._A_sparse, self.lo, self.hi)
         return self._check
 
     def primal(self, x: np.ndarray) -> float:
         return float(0.5 * x @ (self.Pd @ x) + self.p @ x + self.const)
 
     def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
-        """The Lagrangian dual function at ``lam`` (any values): a valid lower bound."""
-        n = self.n
-        lam = np.asarray(lam, dtype=float)
-        if not np.isfinite(lam).all():
-            lam = np.nan_to_num(lam, nan=0.0, posinf=0.0, neginf=0.0)
-        # sign-correct the row multipliers: a side without a finite bound takes none
-        up = np.maximum(lam[n:], 0.0) * self.hi_finite
-        down = np.minimum(lam[n:], 0.0) * self.lo_finite
-        r = self.p + self.AT @ (up + down)
-        lbQ, ubQ = lb[self.Q], ub[self.Q]
-        ubQ_finite, lbQ_finite = np.isfinite(ubQ), np.isfinite(lbQ)
-        qup = np.maximum(lam[self.Q], 0.0) * ubQ_finite
-        qdown = np.minimum(lam[self.Q], 0.0) * lbQ_finite
-        r[self.Q] += qup + qdown
-        ubQ0, lbQ0 = np.where(ubQ_finite, ubQ, 0.0), np.where(lbQ_finite, lbQ, 0.0)
-        rz, lz, uz = r[self.Z], lb[self.Z], ub[self.Z]
-        rzp, rzn = np.maximum(rz, 0.0), np.minimum(rz, 0.0)
+        """The Lagrangian dual function at ``lam`` (any values): a valid lower bound. The
+        multipliers taken are those of the rows and of the Q columns' bounds (module doc)."""
+        y = np.asarray(lam, dtype=float)[self.g_index]
+        if np.count_nonzero(np.isfinite(y)) != y.size:
+            y = np.nan_to_num(y, nan=0.0, posinf=0.0, neginf=0.0)
+        hi = np.concatenate([ub[self.Q], self.hi])
+        lo = np.concatenate([lb[self.Q], self.lo])
+        fh, fl = np.isfinite(hi), np.isfinite(lo)
+        # sign-correct: a side without a finite bound takes no multiplier
+        up = np.maximum(y, 0.0) * fh
+        down = np.minimum(y, 0.0) * fl
+        yq = up + down
+        r = self.p + self.AT @ yq[self.Q.size:]
+        r[self.Q] += yq[:self.Q.size]
         # sum over rows and Q bounds of lam_i^+ hi_i - lam_i^- lo_i, and min over the Z box
-        support = up @ self.hi0 + down @ self.lo0 + qup @ ubQ0 + qdown @ lbQ0
-        box = rzp @ lz + rzn @ uz
-        value = self.const - support + box
+        support = up * np.where(fh, hi, 0.0) + down * np.where(fl, lo, 0.0)
+        rz = r[self.Z]
+        box = np.where(rz > 0, rz * lb[self.Z], rz * ub[self.Z])
+        value = self.const - support.sum() + box.sum()
         if self.Q.size:
             rq = r[self.Q]
             xq = -(self.PQQ_inv @ rq)
@@ -279,8 +298,7 @@ class NodeSolver:
         if not np.isfinite(value):
             return -np.inf
         # floating-point safety: a relative margin on the largest terms summed
-        scale = 1.0 + abs(self.const) + rzp @ np.abs(lz) - rzn @ np.abs(uz) + \
-            up @ np.abs(self.hi0) - down @ np.abs(self.lo0) + qup @ np.abs(ubQ0) - qdown @ np.abs(lbQ0)
+        scale = 1.0 + abs(self.const) + np.abs(box).sum() + np.abs(support).sum()
         return float(value - 1e-10 * scale)
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:

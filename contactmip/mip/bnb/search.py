@@ -32,6 +32,7 @@ class Settings:
     # 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal bound loosens)
     eps: float = 1e-2
     presolve: bool = True
+    presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
     # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole
     # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching
     reliability: int = 1
@@ -85,6 +86,22 @@ class Search:
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0}
 
     # -- set-up ---------------------------------------------------------------------------
+    def rebind(self, std: StandardForm) -> bool:
+        """Take ``std``'s rows and bounds in place of the current ones (same shape, integers
+        and cost: a controller tick whose linearisation moved); False when the node solver
+        cannot be updated in place (the equality pattern changed, or a zero-cost column lost
+        a finite bound), and then nothing is changed."""
+        if hasattr(self, "solver"):
+            Z = self.solver.Z
+            if not (np.isfinite(std.lb[Z]).all() and np.isfinite(std.ub[Z]).all()):
+                return False
+            if not self.solver.set_rows(std.A, std.lo, std.hi):
+                return False
+        if hasattr(self, "prop"):
+            self.prop.set_rows(std.A, std.lo, std.hi)
+        self.std = std
+        return True
+
     def _setup(self, lb: np.ndarray, ub: np.ndarray) -> str:
         """Presolve the box and build the node solver (once per Search); returns a message
         when presolve proves infeasibility."""
@@ -97,7 +114,8 @@ class Search:
                 P, _, _ = std.qp()
                 self._touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
             try:
-                pre = presolve(replace(std, lb=lb, ub=ub), self.prop, self._touched)
+                pre = presolve(replace(std, lb=lb, ub=ub), self.prop, self._touched,
+                               self.cfg.presolve_rounds)
             except InfeasibleBounds as err:
                 return str(err)
             lb, ub = pre.lb, pre.ub
@@ -361,9 +379,6 @@ class Search:
             return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
         self.solver.deadline = deadline
-        # the dual function at zero multipliers (the cost's minimum over the zero-cost boxes):
-        # a floor for every node, and the root's bound if its relaxation is left unresolved
-        floor = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
         if warm_start is not None and warm_start.complete:
             x = warm_start.x
             cost = verified(self.std, x) if warm_start.feasible else None
@@ -371,18 +386,27 @@ class Search:
                 tree.offer(x, cost)
             else:
                 self._repair(tree, x, self.lb, self.ub, None)
-        elif start is not None:
-            self._repair(tree, start, self.lb, self.ub, None)
-        root = Node(floor, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
+        root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         sol = self.solver.solve(lb, ub, None, None, self._tol(tree, gap, -np.inf))
-        self._root_x = sol.x if sol.status == "optimal" else None
-        self._root_sense = sol.sense
-        self._root_bound = max(sol.bound, floor) if sol.status == "optimal" else floor
         if sol.status == "infeasible":
             self.nodes = 1
             return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
+        self._root_x = sol.x if sol.status == "optimal" else None
+        self._root_sense = sol.sense
+        if sol.status == "optimal":
+            self._root_bound = sol.bound
+            if self.solver._integral(sol.x):  # an integral root is the first incumbent
+                y = sol.x.copy()
+                y[self.ints] = np.round(y[self.ints])
+                cost = verified(self.std, y)
+                if cost is not None:
+                    tree.offer(y, cost)
+        else:  # the dual function at zero multipliers: the cost's minimum over the box
+            self._root_bound = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
+        if start is not None and tree.incumbent is None:
+            self._repair(tree, start, self.lb, self.ub, None)
         root.bound = self._root_bound
         if sol.status == "optimal":  # its first visit continues from the root's working set
             root.sense, root.center = sol.sense, sol.x

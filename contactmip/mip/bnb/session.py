@@ -1,6 +1,8 @@
-"""Re-solving one MIQP structure with new column bounds -- the online controller's tick, or the
-next problem of a receding-horizon sequence -- without rebuilding anything: the DAQP workspace,
-the Cholesky factor, HiGHS models, pseudo-costs and the previous solution are kept."""
+"""Re-solving one MIQP structure with new column bounds, or new row values of the same shape --
+the online controller's tick (its one-step MIQP re-linearised at the new state), or the next
+problem of a receding-horizon sequence -- without rebuilding anything: the DAQP workspace
+(updated in place, its working set the warm start), the Cholesky factor of the cost, the
+propagator's structure, pseudo-costs and the previous solution are kept."""
 from __future__ import annotations
 
 import time
@@ -12,12 +14,18 @@ from ..model import StandardForm
 from ..result import Result
 from .search import Search, Settings
 
-SESSION_DEFAULTS = {"presolve": False, "propagate": 0, "neighbourhood_nodes": 0, "strong_candidates": 0}
+# a tick is re-solved from the previous answer: no strong branching, node propagation or
+# neighbourhood search, and a short presolve (3 rounds fix the binaries the current state rules
+# out at the first steps: on the one-step cart-pole, both of them, so the tick is one QP)
+SESSION_DEFAULTS = {"presolve": True, "presolve_rounds": 3, "propagate": 0,
+                    "neighbourhood_nodes": 0, "strong_candidates": 0}
 
 
 class Session:
     """``Session(std).solve(lb=, ub=)``: the same rows and cost, new bounds each call. The new
     bounds must lie inside the compiled model's (its big-M rows were derived from them).
+    ``Session(std).solve(std=new)``: a model compiled from the same builder at a new state
+    (same columns, integers, cost and row shape; rows, sides, bounds and big-M may differ).
 
     ``warm_start``: a full point (its integers are repaired against the new bounds), or None to
     re-use the previous call's solution the same way. Pseudo-costs carry over between calls.
@@ -25,13 +33,32 @@ class Session:
 
     def __init__(self, std: StandardForm, settings: dict | None = None):
         self.std = std
-        self.search = Search(std, Settings.from_dict({**SESSION_DEFAULTS, **(settings or {})}))
+        self.settings = Settings.from_dict({**SESSION_DEFAULTS, **(settings or {})})
+        self.search = Search(std, self.settings)
         self.previous: np.ndarray | None = None
 
+    def _rebind(self, std: StandardForm) -> None:
+        old = self.std
+        same = std.n == old.n and std.m == old.m and np.array_equal(std.integer, old.integer) \
+            and std.A.shape == old.A.shape and std.F.shape == old.F.shape \
+            and all(np.array_equal(a, b) for a, b in ((std.F.data, old.F.data),
+                    (std.F.indices, old.F.indices), (std.F.indptr, old.F.indptr), (std.g, old.g),
+                    (std.w, old.w), (std.q, old.q))) and std.c0 == old.c0
+        if not same:
+            raise ModelError("Session.solve(std=...): the new model must have the compiled "
+                             "model's columns, integers, cost and row count")
+        if not self.search.rebind(std):  # the node solver could not be updated in place
+            pc = self.search.pc
+            self.search = Search(std, self.settings)
+            self.search.pc = pc
+        self.std = std
+
     def solve(self, lb: np.ndarray | None = None, ub: np.ndarray | None = None, *,
-              time_limit: float | None = None, gap: float = 1e-4,
-              warm_start: np.ndarray | None = None) -> Result:
+              std: StandardForm | None = None, time_limit: float | None = None,
+              gap: float = 1e-4, warm_start: np.ndarray | None = None) -> Result:
         t0 = time.perf_counter()
+        if std is not None:
+            self._rebind(std)
         lb = self.std.lb if lb is None else np.asarray(lb, dtype=float)
         ub = self.std.ub if ub is None else np.asarray(ub, dtype=float)
         if lb.shape != self.std.lb.shape or ub.shape != self.std.ub.shape or \
