@@ -57,12 +57,11 @@ def solve_relaxation(std: StandardForm, fix: dict[int, float] | None = None,
     push(sp.vstack([std.A[hi_rows], -std.A[lo_rows], eye[ub_cols], -eye[lb_cols]]),
          np.concatenate([std.hi[hi_rows], -std.lo[lo_rows], ub[ub_cols], -lb[lb_cols]]),
          clarabel.NonnegativeConeT)
-    for c in std.cones:
-        G, h = c.G, c.h
-        if c.kind == "rsoc":  # ||r||^2 <= u v  <=>  ||(u - v, 2 r)|| <= u + v
-            G = sp.vstack([G[[0]] + G[[1]], G[[0]] - G[[1]], 2 * G[2:]])
-            h = np.concatenate([[h[0] + h[1], h[0] - h[1]], 2 * h[2:]])
-        push(-G, h, clarabel.SecondOrderConeT)  # s = G x + h in the cone
+    if std.cones:  # s = G x + h in each second-order cone (rotated ones converted)
+        G, h, sizes = std.soc_stack()
+        blocks_A.append(-G)
+        blocks_b.append(h)
+        cones += [clarabel.SecondOrderConeT(k) for k in sizes]
     if blocks_A:
         A = sp.csc_matrix(sp.vstack(blocks_A))
         b = np.concatenate(blocks_b)

@@ -41,6 +41,15 @@ class Cone:
         # ||rest||^2 <= u w  <=>  ||(2 rest, u - w)|| <= u + w
         return max(viol, float(np.hypot(2 * np.linalg.norm(rest), u - w) - (u + w)) / 2)
 
+    def as_soc(self) -> tuple[sp.csr_array, np.ndarray]:
+        """(G', h') with the cone as ||G'[1:] x + h'[1:]|| <= G'[0] x + h'[0]; a rotated cone
+        becomes ||(u - v, 2 r)|| <= u + v (one sparse product)."""
+        if self.kind == "soc":
+            return sp.csr_array(self.G), self.h
+        k = self.G.shape[0]
+        T = sp.csr_array(sp.block_diag([np.array([[1.0, 1.0], [1.0, -1.0]]), 2.0 * sp.identity(k - 2)]))
+        return sp.csr_array(T @ self.G), T @ self.h
+
 
 @dataclass
 class Implication:
@@ -99,6 +108,7 @@ class StandardForm:
     problem_class: str = "generic"
     row_names: list[tuple[int, str]] = field(default_factory=list)  # (first row, block name)
     _qp: tuple | None = field(default=None, repr=False, compare=False)
+    _socs: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -121,6 +131,17 @@ class StandardForm:
             p = 2.0 * (WF.T @ self.g) + self.q
             self._qp = (P, p, float(self.w @ (self.g * self.g) + self.c0))
         return self._qp
+
+    def soc_stack(self) -> tuple[sp.csr_array, np.ndarray, list[int]]:
+        """Every cone in second-order form (``Cone.as_soc``) stacked: (G, h, cone sizes), G with
+        n columns; computed once."""
+        if self._socs is None:
+            parts = [c.as_soc() for c in self.cones]
+            G = sp.vstack([sp.csr_array((g.data, g.indices, g.indptr), shape=(g.shape[0], self.n))
+                           for g, _ in parts], format="csr") if parts else sp.csr_array((0, self.n))
+            h = np.concatenate([hh for _, hh in parts]) if parts else np.zeros(0)
+            self._socs = (G, h, [g.shape[0] for g, _ in parts])
+        return self._socs
 
     def residuals(self, x: np.ndarray) -> dict:
         """Independent check of a point: worst violation of each constraint family."""

@@ -13,7 +13,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from .sos import sos_structure, triangle_pairs
+from .sos import sos_structure
 from .space import TrajectorySpace
 from .trajectory import BoundaryConditions, PiecewisePolynomial
 
@@ -67,14 +67,11 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
 
     blocks_A, blocks_b = [zero_A, nn_A], [zero_b, nn_b]
     cones = [clarabel.ZeroConeT(zero_A.shape[0]), clarabel.NonnegativeConeT(nn_A.shape[0])]
-    col = space.nvar
-    for _ in range(K):
-        for size in st.sizes:
-            m = len(triangle_pairs(size))
-            blocks_A.append(-eye[col:col + m])
-            blocks_b.append(np.zeros(m))
-            cones.append(clarabel.NonnegativeConeT(1) if size == 1 else clarabel.PSDTriangleConeT(size))
-            col += m
+    # every Gram matrix in its cone: the multiplier columns in order, one block
+    blocks_A.append(-eye[space.nvar:])
+    blocks_b.append(np.zeros(n_s))
+    cones += [clarabel.NonnegativeConeT(1) if size == 1 else clarabel.PSDTriangleConeT(size)
+              for _ in range(K) for size in st.sizes]
     A = sp.csc_matrix(sp.vstack(blocks_A))
     b = np.concatenate(blocks_b)
     Q = space.cost_matrix(cost_order, cost_weight)

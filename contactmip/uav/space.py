@@ -53,10 +53,11 @@ class TrajectorySpace:
         face l (eq. 3.9), ordered (piece, face, power): returns (M, c) with q = M x + c."""
         pieces = np.atleast_1d(np.asarray(pieces, dtype=int))
         d1, m = self.basis.size, A.shape[0]
-        block = -np.einsum("ln,ki->likn", A, self.basis.T).reshape(m * d1, self.block)
-        sel = sp.csr_array((np.ones(pieces.size), (np.arange(pieces.size), pieces)),
-                           shape=(pieces.size, self.N))
-        M = sp.csr_array(sp.kron(sel, sp.csr_array(block)))
+        blk = sp.csr_array(-np.einsum("ln,ki->likn", A, self.basis.T).reshape(m * d1, self.block))
+        k = pieces.size  # the block repeated down the rows, shifted to each piece's columns
+        indices = (blk.indices[None, :] + (pieces * self.block)[:, None]).reshape(-1)
+        indptr = np.concatenate([[0], (blk.indptr[1:][None, :] + blk.nnz * np.arange(k)[:, None]).reshape(-1)])
+        M = sp.csr_array((np.tile(blk.data, k), indices, indptr), shape=(k * blk.shape[0], self.nvar))
         c = np.zeros((pieces.size, m, d1))
         c[:, :, 0] = b
         return M, c.reshape(-1)

@@ -88,7 +88,7 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     m.hideOutput(not verbose)
     x = _add_columns(m, std)
     _add_rows(m, std, x)
-    cone_aux = [_add_cone(m, c, x) for c in std.cones]
+    cone_aux = _add_cones(m, std, x)
     epi = _add_objective(m, std, x, cfg["epigraph"])
 
     level = {"default": ps.SCIP_PARAMSETTING.DEFAULT, "off": ps.SCIP_PARAMSETTING.OFF,
@@ -169,28 +169,30 @@ def _add_rows(m, std, x):
 
 
 def _affine_vars(m, G, h, x, lb=None):
-    """Auxiliary variables y = G x + h (one per row), optionally with lower bounds."""
+    """Auxiliary variables y = G x + h (one per row of CSR ``G``), optionally with lower bounds."""
     ys = []
     for i in range(G.shape[0]):
         y = m.addVar(lb=None if lb is None or lb[i] is None else lb[i], ub=None)
-        row = G[[i]]
-        m.addCons(y == _linexpr(x, row.indices, row.data) + float(h[i]))
+        s, e = G.indptr[i], G.indptr[i + 1]
+        m.addCons(y == _linexpr(x, G.indices[s:e], G.data[s:e]) + float(h[i]))
         ys.append(y)
     return ys
 
 
-def _add_cone(m, cone, x):
-    """SOC as sum y_i^2 <= y_0^2, y_0 >= 0 (SCIP's SOC handler detects it); rotated cones via
-    ||(2 r, u - v)|| <= u + v."""
+def _add_cones(m, std, x):
+    """Each cone as sum y_i^2 <= y_0^2, y_0 >= 0 (SCIP's SOC handler detects it), from
+    ``std.soc_stack`` (rotated cones as ||(u - v, 2 r)|| <= u + v); returns (G, h, ys) per cone."""
     import pyscipopt as ps
-    G, h = cone.G, cone.h
-    if cone.kind == "rsoc":
-        import scipy.sparse as sp
-        G = sp.csr_array(sp.vstack([G[[0]] + G[[1]], G[[0]] - G[[1]], 2 * G[2:]]))
-        h = np.concatenate([[h[0] + h[1], h[0] - h[1]], 2 * h[2:]])
-    ys = _affine_vars(m, G, h, x, lb=[0.0] + [None] * (G.shape[0] - 1))
-    m.addCons(ps.quicksum(y * y for y in ys[1:]) <= ys[0] * ys[0])
-    return (G, h, ys)
+
+    G, h, sizes = std.soc_stack()
+    out, start = [], 0
+    for k in sizes:
+        Gk = G[start:start + k]
+        ys = _affine_vars(m, Gk, h[start:start + k], x, lb=[0.0] + [None] * (k - 1))
+        m.addCons(ps.quicksum(y * y for y in ys[1:]) <= ys[0] * ys[0])
+        out.append((Gk, h[start:start + k], ys))
+        start += k
+    return out
 
 
 def _add_objective(m, std, x, epigraph):
