@@ -122,6 +122,39 @@ def test_a_lying_node_solver_never_gives_a_wrong_bound():
     assert lies > 50
 
 
+class WildMultipliers:
+    """DAQP's points with multipliers far from its own: a valid but very loose dual bound."""
+
+    def __init__(self, inner: DaqpEngine, rng):
+        self.inner, self.rng = inner, rng
+
+    def solve(self, f, bl, bu, sense):
+        ans = self.inner.solve(f, bl, bu, sense)
+        if ans.lam is None:
+            return ans
+        return QPAnswer(ans.flag, ans.x, 1e3 * self.rng.normal(size=ans.lam.size), ans.iterations)
+
+
+def test_the_root_bound_is_never_below_the_zero_multiplier_floor():
+    """Inexact multipliers can put the dual bound far below zero; the root keeps the floor
+    (the dual function at zero multipliers) under it, as the humanoid benchmark needs."""
+    rng = np.random.default_rng(5)
+    for i in range(10):
+        m, _, _ = random_miqp(rng, nx=3, nz=5)
+        std = m.compile()
+        honest = Search(std, Settings())
+        honest._setup(std.lb, std.ub)
+        search = Search(std, Settings(node_limit=0),
+                        engine=WildMultipliers(honest.solver.engine, np.random.default_rng(i)))
+        out = search.run(None, 1e-7, None)
+        if out.status == "infeasible":
+            continue
+        floor = search.solver.bound(np.zeros(std.n + std.m), search.lb, search.ub)
+        assert out.bound >= floor - 1e-9 * (1 + abs(floor))
+        opt = enumerate_optimum(std)
+        assert out.bound <= opt + tol(opt)
+
+
 def test_children_warm_started_from_the_engine_state_match_cold_solves():
     """Each child is solved from whatever working set the engine holds (a sibling's, or an
     infeasible child's); its bound and point must agree with a fresh solver's cold solve."""

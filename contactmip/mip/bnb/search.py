@@ -395,16 +395,17 @@ class Search:
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
         self._root_sense = sol.sense
+        # the dual function at zero multipliers (the cost's minimum over the box): a floor
+        # under the root's bound, which inexact multipliers can leave far below it
+        floor = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
+        self._root_bound = max(sol.bound, floor) if sol.status == "optimal" else floor
         if sol.status == "optimal":
-            self._root_bound = sol.bound
             if self.solver._integral(sol.x):  # an integral root is the first incumbent
                 y = sol.x.copy()
                 y[self.ints] = np.round(y[self.ints])
                 cost = verified(self.std, y)
                 if cost is not None:
                     tree.offer(y, cost)
-        else:  # the dual function at zero multipliers: the cost's minimum over the box
-            self._root_bound = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
         if start is not None and tree.incumbent is None:
             self._repair(tree, start, self.lb, self.ub, None)
         root.bound = self._root_bound
