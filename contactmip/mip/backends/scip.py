@@ -13,7 +13,7 @@ from contextlib import nullcontext
 import numpy as np
 
 from ..model import StandardForm
-from ..quiet import silenced_stdout
+from ..quiet import filtered_stderr, silenced_stdout
 from ..result import Result
 
 # Per problem class. "heuristics_with_incumbent": setting used when a complete feasible warm start
@@ -36,6 +36,9 @@ PRESETS: dict[str, dict] = {
             "heuristics_with_incumbent": "off", "presolving": "default",
             "params": {"branching/pscost/priority": 100000}},
 }
+
+# SoPlex without GMP, when SCIP asks for a tighter LP tolerance than it supports (harmless)
+SOPLEX_NOISE = ("Cannot set feasibility tolerance",)
 
 _STATUS = {"optimal": "optimal", "gaplimit": "optimal", "timelimit": "time_limit",
            "infeasible": "infeasible", "unbounded": "unbounded", "inforunbd": "infeasible",
@@ -113,7 +116,7 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     build = time.perf_counter() - t_build
 
     t0 = time.perf_counter()
-    with nullcontext() if verbose else silenced_stdout():  # SoPlex's tolerance warnings
+    with nullcontext() if verbose else silenced_stdout(), filtered_stderr(SOPLEX_NOISE):
         m.optimize()
     solve_time = time.perf_counter() - t0
     status = _STATUS.get(m.getStatus(), "error")
