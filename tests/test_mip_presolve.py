@@ -1,11 +1,12 @@
 """Bound propagation (contactmip.mip.presolve.Propagator): every bound it returns is implied by
 the rows (checked by LP min/max of each column), infeasibility claims are LP-infeasible, and
-row activities match a dense evaluation."""
+interval row ranges match a dense evaluation."""
 import numpy as np
 import pytest
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from contactmip.mip.model import interval_range
 from contactmip.mip.presolve import InfeasibleBounds, Propagator
 
 
@@ -71,11 +72,11 @@ def test_bounds_travel_one_row_per_round_and_integers_round():
     np.testing.assert_allclose(U, 0.5 + 0.5 * np.arange(n), atol=1e-7)
 
 
-def test_activity_matches_a_dense_evaluation():
+def test_interval_range_matches_a_dense_evaluation():
     rng = np.random.default_rng(2)
     for _ in range(50):
         A, lo, hi, lb, ub = random_rows(rng)
-        amin, amax = Propagator(sp.csr_array(A), lo, hi).activity(lb, ub)
+        amin, amax = interval_range(sp.csr_array(A), 0.0, lb, ub)
         with np.errstate(invalid="ignore"):
             terms_min = np.where(A > 0, A * lb, np.where(A < 0, A * ub, 0.0))
             terms_max = np.where(A > 0, A * ub, np.where(A < 0, A * lb, 0.0))

@@ -455,20 +455,22 @@ def _vector(value, size, what):
     return arr
 
 
-def interval_range(E: sp.csr_array, c: np.ndarray, lb: np.ndarray, ub: np.ndarray):
-    """Interval-arithmetic range [lo, hi] of each row of ``E x + c`` over the box [lb, ub]."""
+def interval_range(E: sp.csr_array, c, lb: np.ndarray, ub: np.ndarray):
+    """Interval-arithmetic range [lo, hi] of each row of ``E x + c`` over the box [lb, ub]; a
+    row is unbounded on a side where one of its terms needs an infinite bound."""
     E = sp.csr_array(E)
-    Ep, En = E.maximum(0), E.minimum(0)
-    with np.errstate(invalid="ignore"):  # 0 * inf
-        lbz = np.where(np.isfinite(lb), lb, 0.0)
-        ubz = np.where(np.isfinite(ub), ub, 0.0)
-        hi = Ep @ ubz + En @ lbz + c
-        lo = Ep @ lbz + En @ ubz + c
-    # a row is unbounded above if it uses a variable with an infinite bound on the needed side
-    inf_hi = (Ep @ np.isinf(ub).astype(float) + (-En) @ np.isinf(lb).astype(float)) > 0
-    inf_lo = (Ep @ np.isinf(lb).astype(float) + (-En) @ np.isinf(ub).astype(float)) > 0
-    hi[inf_hi] = np.inf
-    lo[inf_lo] = -np.inf
+    m = E.shape[0]
+    keep = E.data != 0
+    r = np.repeat(np.arange(m), np.diff(E.indptr))[keep]
+    j, a = E.indices[keep], E.data[keep]
+    pos = a > 0
+    lo_x = np.where(pos, lb[j], ub[j])  # the value of x_j at the term's minimum
+    hi_x = np.where(pos, ub[j], lb[j])
+    fin_lo, fin_hi = np.isfinite(lo_x), np.isfinite(hi_x)
+    lo = np.bincount(r, a * np.where(fin_lo, lo_x, 0.0), m).astype(float) + c
+    hi = np.bincount(r, a * np.where(fin_hi, hi_x, 0.0), m).astype(float) + c
+    lo[np.bincount(r, ~fin_lo, m) > 0] = -np.inf
+    hi[np.bincount(r, ~fin_hi, m) > 0] = np.inf
     return lo, hi
 
 

@@ -67,18 +67,6 @@ class Propagator:
             self.pos = None
             self.__init__(A, lo, hi)
 
-    def activity(self, lb, ub):
-        """Interval range [min, max] of each row's ``A x`` over the box (infinite where a term
-        needs an infinite bound)."""
-        lo_x = np.where(self.pos, lb[self.c], ub[self.c])
-        hi_x = np.where(self.pos, ub[self.c], lb[self.c])
-        fin_lo, fin_hi = np.isfinite(lo_x), np.isfinite(hi_x)
-        amin = np.bincount(self.r, self.a * np.where(fin_lo, lo_x, 0.0), self.m).astype(float)
-        amax = np.bincount(self.r, self.a * np.where(fin_hi, hi_x, 0.0), self.m).astype(float)
-        amin[np.bincount(self.r, ~fin_lo, self.m) > 0] = -np.inf
-        amax[np.bincount(self.r, ~fin_hi, self.m) > 0] = np.inf
-        return amin, amax
-
     def __call__(self, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):
         """Tightened copies of ``lb, ub``; raises :class:`InfeasibleBounds` when a lower bound
         crosses an upper one. Each round carries bounds one row further (along a horizon, one

@@ -212,6 +212,8 @@ class NodeSolver:
             if d.min() ** 2 < 1e-12 * d.max() ** 2:
                 raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
         self.PQQ_inv = sla.cho_solve(self.chol, np.eye(self.Q.size)) if self.Q.size else None
+        # the dual function's multipliers: the Q columns' bounds, then the rows
+        self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
         self._rows(std.A, std.lo, std.hi)
         self.eps = eps
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
@@ -245,8 +247,6 @@ class NodeSolver:
         self.AT = np.ascontiguousarray(self.A.T)
         self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
         self.row_eq = self.row_sense == EQUALITY
-        # the dual function's multipliers: the Q columns' bounds, then the rows
-        self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
         self._check = None
 
     def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> bool:

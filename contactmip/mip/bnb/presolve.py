@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import StandardForm
+from ..model import StandardForm, interval_range
 from ..presolve import Propagator
 
 
@@ -29,7 +29,7 @@ def presolve(std: StandardForm, prop: Propagator, touched: np.ndarray, rounds: i
     lb, ub = prop(std.lb, std.ub, ints, rounds)
     fixed_bounds = int((free0 & (lb == ub)).sum())
     # dead: every row through the column is redundant over the whole box
-    lo_a, hi_a = prop.activity(lb, ub)
+    lo_a, hi_a = interval_range(std.A, 0.0, lb, ub)
     scale = 1.0 + np.abs(np.where(np.isfinite(std.hi), std.hi, 0.0)) + np.abs(np.where(np.isfinite(std.lo), std.lo, 0.0))
     redundant = (lo_a >= std.lo - tol * scale) & (hi_a <= std.hi + tol * scale)
     nonred = np.bincount(prop.c, ~redundant[prop.r], std.n)
