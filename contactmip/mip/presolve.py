@@ -35,26 +35,26 @@ class Propagator:
         rows = np.repeat(np.arange(self.m), np.diff(A.indptr))
         self.r, self.c = rows[self.keep], A.indices[self.keep]
         self.rows2 = np.concatenate([self.r, self.r + self.m])  # min halves, then max halves
+        self.pos = None  # signs the index arrays below were built for
         self._values(A.data, lo, hi)
 
     def _values(self, data, lo, hi):
         n, c, r = self.n, self.c, self.r
         a = np.asarray(data, float)[self.keep]
         pos = a > 0
-        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         inv = 1.0 / np.abs(a)
         self.coef = np.concatenate([-np.abs(a), np.abs(a)])
         # candidate for B[target] = (hi - min residual) / |a|, then (max residual - lo) / |a|
         self.w = np.concatenate([inv, -inv])
-        self.side = np.concatenate([self.hi[r] * inv, -self.lo[r] * inv])
-        if getattr(self, "pos", None) is None or not np.array_equal(pos, self.pos):
+        self.side = np.concatenate([np.asarray(hi, float)[r] * inv, -np.asarray(lo, float)[r] * inv])
+        if self.pos is None or not np.array_equal(pos, self.pos):
             k_min = np.where(pos, n + c, c)  # B entry of the term's minimum
             k_max = np.where(pos, c, n + c)
             self.k = np.concatenate([k_min, k_max])
             target = np.concatenate([k_max, k_min])
             self.perm = np.argsort(target, kind="stable")
             self.targets, self.starts = np.unique(target[self.perm], return_index=True)
-        self.a, self.pos = a, pos
+            self.pos = pos
 
     def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> None:
         """New rows: only the values are replaced when ``A`` has the same nonzeros (a controller
@@ -64,7 +64,6 @@ class Propagator:
                 and np.array_equal(np.flatnonzero(A.data), self.keep):
             self._values(A.data, lo, hi)
         else:
-            self.pos = None
             self.__init__(A, lo, hi)
 
     def __call__(self, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):

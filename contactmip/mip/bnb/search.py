@@ -399,7 +399,9 @@ class Search:
         # under the root's bound, which inexact multipliers can leave far below it
         floor = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
         self._root_bound = max(sol.bound, floor) if sol.status == "optimal" else floor
+        root.bound = self._root_bound
         if sol.status == "optimal":
+            root.sense, root.center = sol.sense, sol.x  # its first visit continues from here
             if self.solver._integral(sol.x):  # an integral root is the first incumbent
                 y = sol.x.copy()
                 y[self.ints] = np.round(y[self.ints])
@@ -408,9 +410,6 @@ class Search:
                     tree.offer(y, cost)
         if start is not None and tree.incumbent is None:
             self._repair(tree, start, self.lb, self.ub, None)
-        root.bound = self._root_bound
-        if sol.status == "optimal":  # its first visit continues from the root's working set
-            root.sense, root.center = sol.sense, sol.x
         self._pending_neighbourhood = True
         if tree.incumbent is not None:
             self._pending_neighbourhood = False
