@@ -6,6 +6,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from contactmip.mip.kernels import csr_parts, violations
 from contactmip.mip.model import interval_range
 from contactmip.mip.presolve import InfeasibleBounds, Propagator
 
@@ -82,3 +83,43 @@ def test_interval_range_matches_a_dense_evaluation():
             terms_max = np.where(A > 0, A * ub, np.where(A < 0, A * lb, 0.0))
         np.testing.assert_allclose(amin, terms_min.sum(axis=1))
         np.testing.assert_allclose(amax, terms_max.sum(axis=1))
+
+
+def test_violations_match_a_dense_evaluation_and_nan_is_infinitely_bad():
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        A, lo, hi, lb, ub = random_rows(rng)
+        A[rng.random(A.shape) < 0.2] = 0.0
+        n = lb.size
+        integer = rng.random(n) < 0.5
+        x = rng.normal(size=n) * 2
+        rows, bounds, ints = violations(*csr_parts(sp.csr_array(A)), lo, hi, lb, ub, integer, x)
+        Ax = A @ x
+        assert rows == pytest.approx(max(0.0, (lo - Ax).max(), (Ax - hi).max()), abs=1e-12)
+        assert bounds == max(0.0, (lb - x).max(), (x - ub).max())
+        assert ints == max(0.0, np.abs(x - np.round(x))[integer].max(initial=0.0))
+        x[rng.integers(n)] = np.nan
+        assert violations(*csr_parts(sp.csr_array(A)), lo, hi, lb, ub, integer, x)[1] == np.inf
+
+
+def test_explicit_zeros_in_the_rows_change_nothing():
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        A, lo, hi, lb, ub = random_rows(rng)
+        dense = sp.csr_array(A)
+        full = sp.csr_array(np.where(A == 0, 1.0, A))
+        full.data[(A == 0).ravel()] = 0.0  # every entry stored, A's zeros as explicit zeros
+        assert full.nnz == A.size
+        ints = rng.random(lb.size) < 0.3
+        for E in (dense, full):
+            np.testing.assert_array_equal(interval_range(E, 0.0, lb, ub)[0],
+                                          interval_range(dense, 0.0, lb, ub)[0])
+        try:
+            want = Propagator(dense, lo, hi)(lb, ub, ints)
+        except InfeasibleBounds:
+            with pytest.raises(InfeasibleBounds):
+                Propagator(full, lo, hi)(lb, ub, ints)
+            continue
+        got = Propagator(full, lo, hi)(lb, ub, ints)
+        np.testing.assert_array_equal(got[0], want[0])
+        np.testing.assert_array_equal(got[1], want[1])

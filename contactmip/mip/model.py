@@ -16,6 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import ModelError, UnboundedBigMError
+from .kernels import csr_parts, interval_rows, violations
 from .expr import Affine, Constraint, Var, as_affine, vstack
 
 KINDS = {"continuous": 0, "binary": 1, "integer": 2}
@@ -146,16 +147,10 @@ class StandardForm:
     def residuals(self, x: np.ndarray) -> dict:
         """Independent check of a point: worst violation of each constraint family."""
         x = np.asarray(x, dtype=float)
-        Ax = self.A @ x
-        row = np.maximum(self.lo - Ax, Ax - self.hi)
-        bnd = np.maximum(self.lb - x, x - self.ub)
-        xi = x[self.integer]
-        return {
-            "rows": float(max(0.0, row.max(initial=0.0))),
-            "bounds": float(max(0.0, bnd.max(initial=0.0))),
-            "integrality": float(np.abs(xi - np.round(xi)).max(initial=0.0)),
-            "cones": float(max((c.residual(x) for c in self.cones), default=0.0)),
-        }
+        rows, bounds, ints = violations(*csr_parts(self.A), self.lo, self.hi, self.lb, self.ub,
+                                        self.integer, x)
+        return {"rows": rows, "bounds": bounds, "integrality": ints,
+                "cones": float(max((c.residual(x) for c in self.cones), default=0.0))}
 
     def row_block(self, i: int) -> str:
         starts = [s for s, _ in self.row_names]
@@ -458,20 +453,9 @@ def _vector(value, size, what):
 def interval_range(E: sp.csr_array, c, lb: np.ndarray, ub: np.ndarray):
     """Interval-arithmetic range [lo, hi] of each row of ``E x + c`` over the box [lb, ub]; a
     row is unbounded on a side where one of its terms needs an infinite bound."""
-    E = sp.csr_array(E)
-    m = E.shape[0]
-    keep = E.data != 0
-    r = np.repeat(np.arange(m), np.diff(E.indptr))[keep]
-    j, a = E.indices[keep], E.data[keep]
-    pos = a > 0
-    lo_x = np.where(pos, lb[j], ub[j])  # the value of x_j at the term's minimum
-    hi_x = np.where(pos, ub[j], lb[j])
-    fin_lo, fin_hi = np.isfinite(lo_x), np.isfinite(hi_x)
-    lo = np.bincount(r, a * np.where(fin_lo, lo_x, 0.0), m).astype(float) + c
-    hi = np.bincount(r, a * np.where(fin_hi, hi_x, 0.0), m).astype(float) + c
-    lo[np.bincount(r, ~fin_lo, m) > 0] = -np.inf
-    hi[np.bincount(r, ~fin_hi, m) > 0] = np.inf
-    return lo, hi
+    indptr, indices, data = csr_parts(E)
+    c = np.broadcast_to(np.asarray(c, dtype=float), (E.shape[0],)).copy()
+    return interval_rows(indptr, indices, data, c, np.asarray(lb, float), np.asarray(ub, float))
 
 
 def _interval_sides(imp: Implication, lb, ub, var_name):

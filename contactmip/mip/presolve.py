@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import ModelError
+from .kernels import csr_parts, propagate_rounds
 
 
 class InfeasibleBounds(ModelError):
@@ -19,87 +20,29 @@ class InfeasibleBounds(ModelError):
 class Propagator:
     """Activity-based bound propagation over fixed rows ``lo <= A x <= hi``: for each entry
     a_ij, a_ij x_j lies within the row's side minus the residual activity of its other terms
-    over the box.
-
-    The box is held as one vector ``B = [ub; -lb]``, so every bound is an upper bound and every
-    update a minimum: an entry's minimum contribution to its row is ``-|a| B[k_min]`` and its
-    maximum ``|a| B[k_max]``; the row's upper side bounds ``B[k_max]`` and its lower side
-    ``B[k_min]``. The index arrays are built once per set of row values, so a round (the branch
-    and bound runs a few per node) is a couple of dozen vectorised operations."""
+    over the box (compiled rounds: :func:`contactmip.mip.kernels.propagate_rounds`)."""
 
     def __init__(self, A: sp.spmatrix | sp.sparray, lo: np.ndarray, hi: np.ndarray):
-        A = sp.csr_array(A)
+        self.set_rows(A, lo, hi)
+
+    def set_rows(self, A: sp.spmatrix | sp.sparray, lo: np.ndarray, hi: np.ndarray) -> None:
+        """New rows (a controller tick re-linearised at its state)."""
+        self.indptr, self.indices, self.data = csr_parts(A)
         self.m, self.n = A.shape
-        self.indptr, self.indices = A.indptr.copy(), A.indices.copy()
-        self.keep = np.flatnonzero(A.data)
-        rows = np.repeat(np.arange(self.m), np.diff(A.indptr))
-        self.r, self.c = rows[self.keep], A.indices[self.keep]
-        self.rows2 = np.concatenate([self.r, self.r + self.m])  # min halves, then max halves
-        self.pos = None  # signs the index arrays below were built for
-        self._values(A.data, lo, hi)
-
-    def _values(self, data, lo, hi):
-        n, c, r = self.n, self.c, self.r
-        a = np.asarray(data, float)[self.keep]
-        pos = a > 0
-        inv = 1.0 / np.abs(a)
-        self.coef = np.concatenate([-np.abs(a), np.abs(a)])
-        # candidate for B[target] = (hi - min residual) / |a|, then (max residual - lo) / |a|
-        self.w = np.concatenate([inv, -inv])
-        self.side = np.concatenate([np.asarray(hi, float)[r] * inv, -np.asarray(lo, float)[r] * inv])
-        if self.pos is None or not np.array_equal(pos, self.pos):
-            k_min = np.where(pos, n + c, c)  # B entry of the term's minimum
-            k_max = np.where(pos, c, n + c)
-            self.k = np.concatenate([k_min, k_max])
-            target = np.concatenate([k_max, k_min])
-            self.perm = np.argsort(target, kind="stable")
-            self.targets, self.starts = np.unique(target[self.perm], return_index=True)
-            self.pos = pos
-
-    def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> None:
-        """New rows: only the values are replaced when ``A`` has the same nonzeros (a controller
-        tick), else the structure is built again."""
-        A = sp.csr_array(A)
-        if np.array_equal(A.indptr, self.indptr) and np.array_equal(A.indices, self.indices) \
-                and np.array_equal(np.flatnonzero(A.data), self.keep):
-            self._values(A.data, lo, hi)
-        else:
-            self.__init__(A, lo, hi)
+        self.lo = np.ascontiguousarray(lo, dtype=float)
+        self.hi = np.ascontiguousarray(hi, dtype=float)
 
     def __call__(self, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):
         """Tightened copies of ``lb, ub``; raises :class:`InfeasibleBounds` when a lower bound
         crosses an upper one. Each round carries bounds one row further (along a horizon, one
         time step per round)."""
-        n, m2 = self.n, 2 * self.m
-        B = np.concatenate([np.asarray(ub, float), -np.asarray(lb, float)])
-        ints = np.flatnonzero(integer)
-        ints2 = np.concatenate([ints, ints + n])
-        for _ in range(rounds if self.r.size else 0):
-            X = B[self.k]
-            finite = np.isfinite(X)
-            all_finite = np.count_nonzero(finite) == finite.size  # (cheaper than .all())
-            C = self.coef * (X if all_finite else np.where(finite, X, 0.0))
-            res = np.bincount(self.rows2, C, m2)[self.rows2] - C  # the row's other terms
-            cand = self.side - self.w * res
-            if not all_finite:  # another term of the row is unbounded: no bound from it
-                inf = ~finite
-                cand[np.bincount(self.rows2, inf, m2)[self.rows2] - inf > 0] = np.inf
-            cand += tol * (1.0 + np.abs(cand))
-            Bn = B.copy()
-            # fmin ignores the NaNs of inf - inf, which bound nothing
-            Bn[self.targets] = np.fmin(B[self.targets], np.fmin.reduceat(cand[self.perm], self.starts))
-            Bn[ints2] = np.floor(Bn[ints2] + 1e-6)
-            if np.count_nonzero(Bn[:n] + Bn[n:] < -1e-7 * (1 + np.abs(Bn[:n]))):  # ub < lb
-                j = int(np.argmin(Bn[:n] + Bn[n:]))
-                raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {-Bn[n + j]:.6g} "
-                                       f"> ub {Bn[j]:.6g}")
-            big, big_n = np.minimum(B, 1e300), np.minimum(Bn, 1e300)  # no inf - inf below
-            moved = np.count_nonzero(big_n < big - 1e-6 * (1.0 + np.abs(big_n)))
-            B = Bn
-            if not moved:
-                break
-        ub = B[:n]
-        return np.minimum(-B[n:], ub), ub
+        lb, ub, j = propagate_rounds(self.indptr, self.indices, self.data, self.lo, self.hi,
+                                     np.asarray(lb, float), np.asarray(ub, float),
+                                     np.asarray(integer, bool), int(rounds), float(tol))
+        if j >= 0:
+            raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb[j]:.6g} "
+                                   f"> ub {ub[j]:.6g}")
+        return lb, ub
 
 
 def propagate(A, lo, hi, lb, ub, integer, rounds: int = 20, tol: float = 1e-9):

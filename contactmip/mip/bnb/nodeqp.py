@@ -24,6 +24,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable
+from ..kernels import csr_parts, dual_bound
 from ..quiet import new_highs
 from ..model import StandardForm
 
@@ -211,7 +212,8 @@ class NodeSolver:
             d = np.diag(self.chol[0])
             if d.min() ** 2 < 1e-12 * d.max() ** 2:
                 raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
-        self.PQQ_inv = sla.cho_solve(self.chol, np.eye(self.Q.size)) if self.Q.size else None
+        self.PQQ_inv = np.ascontiguousarray(sla.cho_solve(self.chol, np.eye(self.Q.size))) \
+            if self.Q.size else np.zeros((0, 0))
         # the dual function's multipliers: the Q columns' bounds, then the rows
         self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
         self._rows(std.A, std.lo, std.hi)
@@ -242,9 +244,9 @@ class NodeSolver:
 
     def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> None:
         self._A_sparse = A
+        self._csr = csr_parts(A)
         self.A = A.toarray()
         self.lo, self.hi = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
-        self.AT = np.ascontiguousarray(self.A.T)
         self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
         self.row_eq = self.row_sense == EQUALITY
         self._check = None
@@ -274,32 +276,9 @@ class NodeSolver:
     def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """The Lagrangian dual function at ``lam`` (any values): a valid lower bound. The
         multipliers taken are those of the rows and of the Q columns' bounds (module doc)."""
-        y = np.asarray(lam, dtype=float)[self.g_index]
-        if np.count_nonzero(np.isfinite(y)) != y.size:
-            y = np.nan_to_num(y, nan=0.0, posinf=0.0, neginf=0.0)
-        hi = np.concatenate([ub[self.Q], self.hi])
-        lo = np.concatenate([lb[self.Q], self.lo])
-        fh, fl = np.isfinite(hi), np.isfinite(lo)
-        # sign-correct: a side without a finite bound takes no multiplier
-        up = np.maximum(y, 0.0) * fh
-        down = np.minimum(y, 0.0) * fl
-        yq = up + down
-        r = self.p + self.AT @ yq[self.Q.size:]
-        r[self.Q] += yq[:self.Q.size]
-        # sum over rows and Q bounds of lam_i^+ hi_i - lam_i^- lo_i, and min over the Z box
-        support = up * np.where(fh, hi, 0.0) + down * np.where(fl, lo, 0.0)
-        rz = r[self.Z]
-        box = np.where(rz > 0, rz * lb[self.Z], rz * ub[self.Z])
-        value = self.const - support.sum() + box.sum()
-        if self.Q.size:
-            rq = r[self.Q]
-            xq = -(self.PQQ_inv @ rq)
-            value += 0.5 * xq @ (self.PQQ @ xq) + rq @ xq
-        if not np.isfinite(value):
-            return -np.inf
-        # floating-point safety: a relative margin on the largest terms summed
-        scale = 1.0 + abs(self.const) + np.abs(box).sum() + np.abs(support).sum()
-        return float(value - 1e-10 * scale)
+        return dual_bound(np.asarray(lam, dtype=float)[self.g_index], self.p, self.const,
+                          *self._csr, self.Q, self.Z, lb, ub, self.lo, self.hi, self.PQQ,
+                          self.PQQ_inv)
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """Certify a HiGHS dual ray (either sign): inf when the node is proven infeasible."""

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import StandardForm, interval_range
+from ..kernels import live_rows_per_column
+from ..model import StandardForm
 from ..presolve import Propagator
 
 
@@ -20,20 +21,18 @@ class Presolved:
     dead: int  # integer columns fixed because nothing depends on them
 
 
-def presolve(std: StandardForm, prop: Propagator, touched: np.ndarray, rounds: int = 20,
-             tol: float = 1e-9) -> Presolved:
-    """Tightened column bounds; raises presolve.InfeasibleBounds when the rows are infeasible.
-    ``prop``: the propagator of ``std``'s rows; ``touched``: columns that appear in the cost."""
+def presolve(std: StandardForm, lb: np.ndarray, ub: np.ndarray, prop: Propagator,
+             touched: np.ndarray, rounds: int = 20, tol: float = 1e-9) -> Presolved:
+    """Tightened column bounds ``lb, ub`` of ``std``; raises presolve.InfeasibleBounds when the
+    rows are infeasible. ``prop``: the propagator of ``std``'s rows; ``touched``: columns that
+    appear in the cost."""
     ints = std.integer
-    free0 = ints & (std.lb < std.ub)
-    lb, ub = prop(std.lb, std.ub, ints, rounds)
-    fixed_bounds = int((free0 & (lb == ub)).sum())
+    free0 = ints & (lb < ub)
+    lb, ub = prop(lb, ub, ints, rounds)
+    fixed_bounds = int(np.count_nonzero(free0 & (lb == ub)))
     # dead: every row through the column is redundant over the whole box
-    lo_a, hi_a = interval_range(std.A, 0.0, lb, ub)
-    scale = 1.0 + np.abs(np.where(np.isfinite(std.hi), std.hi, 0.0)) + np.abs(np.where(np.isfinite(std.lo), std.lo, 0.0))
-    redundant = (lo_a >= std.lo - tol * scale) & (hi_a <= std.hi + tol * scale)
-    nonred = np.bincount(prop.c, ~redundant[prop.r], std.n)
-    dead = ints & (lb < ub) & (nonred == 0) & ~touched & (std.q == 0)
+    live = live_rows_per_column(prop.indptr, prop.indices, prop.data, prop.lo, prop.hi, lb, ub, tol)
+    dead = ints & (lb < ub) & (live == 0) & ~touched & (std.q == 0)
     # a dead column with only redundant rows: each row is satisfied at any value, so fix at lb
     ub = np.where(dead, lb, ub)
-    return Presolved(lb, ub, fixed_bounds, int(dead.sum()))
+    return Presolved(lb, ub, fixed_bounds, int(np.count_nonzero(dead)))

@@ -114,8 +114,7 @@ class Search:
                 P, _, _ = std.qp()
                 self._touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
             try:
-                pre = presolve(replace(std, lb=lb, ub=ub), self.prop, self._touched,
-                               self.cfg.presolve_rounds)
+                pre = presolve(std, lb, ub, self.prop, self._touched, self.cfg.presolve_rounds)
             except InfeasibleBounds as err:
                 return str(err)
             lb, ub = pre.lb, pre.ub
@@ -146,23 +145,29 @@ class Search:
             return True
         return False
 
+    def _propagated(self, lb, ub):
+        """The box after ``propagate`` rounds of bound propagation; (None, None) when they
+        prove it infeasible."""
+        if not self.cfg.propagate:
+            return lb, ub
+        t0 = time.perf_counter()
+        try:
+            lb, ub = self.prop(lb, ub, self.std.integer, rounds=self.cfg.propagate)
+        except InfeasibleBounds:
+            lb = ub = None
+            self.stats["propagate_pruned"] += 1
+        self.stats["propagate_time"] += time.perf_counter() - t0
+        return lb, ub
+
     # -- one node -------------------------------------------------------------------------
     def _process(self, tree: Tree, node: Node, gap: float):
         """Solve a node; returns (children, index of the child to dive into)."""
         cfg = self.cfg
-        lb, ub = self._box(node)
-        if cfg.propagate:
-            t0 = time.perf_counter()
-            try:
-                lb, ub = self.prop(lb, ub, self.std.integer, rounds=cfg.propagate)
-            except InfeasibleBounds:
-                lb = None
-            self.stats["propagate_time"] += time.perf_counter() - t0
-            if lb is None:  # activity bounds prove the node infeasible
-                self.nodes += 1
-                self.stats["propagate_pruned"] += 1
-                return [], None
-            node.lbI, node.ubI = lb[self.ints], ub[self.ints]
+        lb, ub = self._propagated(*self._box(node))
+        if lb is None:  # activity bounds prove the node infeasible
+            self.nodes += 1
+            return [], None
+        node.lbI, node.ubI = lb[self.ints], ub[self.ints]
         sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound),
                                 cutoff=tree.threshold(gap, cfg.abs_gap))
         self.nodes += 1
@@ -368,8 +373,10 @@ class Search:
         t0 = time.perf_counter()
         deadline = t0 + (time_limit if time_limit is not None else np.inf)
         tree = Tree(t0=t0)
-        self.std = self.std if lb is None and ub is None else replace(
-            self.std, lb=self.std.lb if lb is None else lb, ub=self.std.ub if ub is None else ub)
+        lb = self.std.lb if lb is None else lb
+        ub = self.std.ub if ub is None else ub
+        if lb is not self.std.lb or ub is not self.std.ub:
+            self.std = replace(self.std, lb=lb, ub=ub)
         self.nodes = 0
         self.stats = dict.fromkeys(self.stats, 0)
         if hasattr(self, "solver"):

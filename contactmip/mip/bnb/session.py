@@ -21,6 +21,13 @@ SESSION_DEFAULTS = {"presolve": True, "presolve_rounds": 3, "propagate": 0,
                     "neighbourhood_nodes": 0, "strong_candidates": 0}
 
 
+def _equal(a: np.ndarray, b: np.ndarray) -> bool:
+    """``np.array_equal`` with a byte comparison first (a tick compares a few small arrays, and
+    the byte test is ~20x cheaper; it differs only on -0.0 against 0.0)."""
+    return a is b or (a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()) \
+        or np.array_equal(a, b)
+
+
 class Session:
     """``Session(std).solve(lb=, ub=)``: the same rows and cost, new bounds each call. The new
     bounds must lie inside the compiled model's (its big-M rows were derived from them).
@@ -39,11 +46,10 @@ class Session:
 
     def _rebind(self, std: StandardForm) -> None:
         old = self.std
-        same = std.n == old.n and std.m == old.m and np.array_equal(std.integer, old.integer) \
-            and std.A.shape == old.A.shape and std.F.shape == old.F.shape \
-            and all(np.array_equal(a, b) for a, b in ((std.F.data, old.F.data),
-                    (std.F.indices, old.F.indices), (std.F.indptr, old.F.indptr), (std.g, old.g),
-                    (std.w, old.w), (std.q, old.q))) and std.c0 == old.c0
+        same = std.n == old.n and std.m == old.m and std.F.shape == old.F.shape \
+            and std.c0 == old.c0 and all(_equal(a, b) for a, b in (
+                (std.integer, old.integer), (std.F.data, old.F.data), (std.F.indices, old.F.indices),
+                (std.F.indptr, old.F.indptr), (std.g, old.g), (std.w, old.w), (std.q, old.q)))
         if not same:
             raise ModelError("Session.solve(std=...): the new model must have the compiled "
                              "model's columns, integers, cost and row count")

@@ -1,0 +1,236 @@
+"""Compiled inner loops (numba) of the per-node work on sparse rows: bound propagation rounds,
+interval row ranges, redundant rows, the Lagrangian dual bound of a node and a point's
+violations.
+
+Each replaces a few dozen whole-array numpy operations; on the controller's one-step MIQP (25
+columns) those cost more in call overhead than in arithmetic (a tick went from 0.8 to 0.3 ms).
+Rows are CSR arrays (:func:`csr_parts`); explicit zeros are skipped. Propagation and interval
+ranges sum in the order the numpy versions did, so their results are bit-for-bit the same.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+import scipy.sparse as sp
+
+_jit = numba.njit(cache=True, nogil=True)
+
+
+def csr_parts(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(indptr, indices, data) of ``A`` in CSR, as the kernels take them (no copy when ``A`` is
+    CSR already: a controller tick passes its rows every call). The kernels skip explicit
+    zeros."""
+    if not sp.issparse(A) or A.format != "csr":
+        A = sp.csr_array(A)
+    return A.indptr, A.indices, np.ascontiguousarray(A.data, dtype=np.float64)
+
+
+@_jit
+def interval_rows(indptr, indices, data, c, lb, ub):
+    """[lo, hi] of each row of ``A x + c`` over the box; -inf / inf where a term needs an
+    infinite bound."""
+    m = indptr.size - 1
+    lo = np.empty(m)
+    hi = np.empty(m)
+    for i in range(m):
+        s_lo = 0.0
+        s_hi = 0.0
+        inf_lo = False
+        inf_hi = False
+        for p in range(indptr[i], indptr[i + 1]):
+            a = data[p]
+            if a == 0.0:
+                continue
+            j = indices[p]
+            x_lo = lb[j] if a > 0 else ub[j]
+            x_hi = ub[j] if a > 0 else lb[j]
+            if np.isfinite(x_lo):
+                s_lo += a * x_lo
+            else:
+                inf_lo = True
+            if np.isfinite(x_hi):
+                s_hi += a * x_hi
+            else:
+                inf_hi = True
+        lo[i] = -np.inf if inf_lo else s_lo + c[i]
+        hi[i] = np.inf if inf_hi else s_hi + c[i]
+    return lo, hi
+
+
+@_jit
+def propagate_rounds(indptr, indices, data, lo, hi, lb, ub, integer, rounds, tol):
+    """Activity-based propagation, Jacobi style (every candidate of a round is computed from the
+    box at its start). The box is ``B = [ub; -lb]`` so every bound is an upper bound: an entry's
+    minimum contribution is ``-|a| B[k_min]``, its maximum ``|a| B[k_max]``; the row's upper side
+    bounds ``B[k_max]``, its lower side ``B[k_min]``. Returns (lb, ub, -1) or, when a lower bound
+    crosses an upper one, (lb, ub, that column)."""
+    n = lb.size
+    m = indptr.size - 1
+    B = np.empty(2 * n)
+    B[:n] = ub
+    B[n:] = -lb
+    Bn = B.copy()
+    for _ in range(rounds if indices.size else 0):
+        Bn[:] = B
+        for i in range(m):
+            # the row's min activity (sum of finite min terms, count of infinite ones), and max
+            s_min = 0.0
+            s_max = 0.0
+            k_min_inf = 0
+            k_max_inf = 0
+            for p in range(indptr[i], indptr[i + 1]):
+                a = data[p]
+                if a == 0.0:
+                    continue
+                j = indices[p]
+                x_min = B[n + j] if a > 0 else B[j]
+                x_max = B[j] if a > 0 else B[n + j]
+                if np.isfinite(x_min):
+                    s_min += -abs(a) * x_min
+                else:
+                    k_min_inf += 1
+                if np.isfinite(x_max):
+                    s_max += abs(a) * x_max
+                else:
+                    k_max_inf += 1
+            for p in range(indptr[i], indptr[i + 1]):
+                a = data[p]
+                if a == 0.0:
+                    continue
+                j = indices[p]
+                inv = 1.0 / abs(a)
+                k_lo = n + j if a > 0 else j  # B entry of the term's minimum
+                k_hi = j if a > 0 else n + j
+                # upper side: |a| B[k_hi] <= hi - (other terms' minimum)
+                x = B[k_lo]
+                own = np.isfinite(x)
+                if k_min_inf - (0 if own else 1) == 0:
+                    C = -abs(a) * x if own else 0.0
+                    cand = hi[i] * inv - inv * (s_min - C)
+                    cand += tol * (1.0 + abs(cand))
+                    if cand < Bn[k_hi]:
+                        Bn[k_hi] = cand
+                # lower side: |a| B[k_lo] <= (other terms' maximum) - lo
+                x = B[k_hi]
+                own = np.isfinite(x)
+                if k_max_inf - (0 if own else 1) == 0:
+                    C = abs(a) * x if own else 0.0
+                    cand = -lo[i] * inv + inv * (s_max - C)
+                    cand += tol * (1.0 + abs(cand))
+                    if cand < Bn[k_lo]:
+                        Bn[k_lo] = cand
+        moved = False
+        worst = 0
+        crossed = False
+        for j in range(n):
+            if integer[j]:
+                Bn[j] = np.floor(Bn[j] + 1e-6)
+                Bn[n + j] = np.floor(Bn[n + j] + 1e-6)
+            if Bn[j] + Bn[n + j] < -1e-7 * (1.0 + abs(Bn[j])):
+                crossed = True
+            if Bn[j] + Bn[n + j] < Bn[worst] + Bn[n + worst]:
+                worst = j
+        if crossed:
+            return -Bn[n:], Bn[:n].copy(), worst
+        for k in range(2 * n):
+            old = min(B[k], 1e300)
+            new = min(Bn[k], 1e300)
+            if new < old - 1e-6 * (1.0 + abs(new)):
+                moved = True
+            B[k] = Bn[k]
+        if not moved:
+            break
+    ub_out = B[:n].copy()
+    lb_out = np.minimum(-B[n:], ub_out)
+    return lb_out, ub_out, -1
+
+
+@_jit
+def dual_bound(y, p, const, indptr, indices, data, Q, Z, lb, ub, lo, hi, PQQ, PQQ_inv):
+    """The Lagrangian dual function of a node (nodeqp module doc) at multipliers ``y`` -- the
+    Q columns' bound multipliers, then the rows' -- minus a relative floating-point margin."""
+    nq = Q.size
+    m = lo.size
+    r = p.copy()
+    support = 0.0
+    absum = 0.0
+    for k in range(nq + m):
+        v = y[k]
+        if not np.isfinite(v):
+            v = 0.0
+        if k < nq:
+            up_side, lo_side = ub[Q[k]], lb[Q[k]]
+        else:
+            up_side, lo_side = hi[k - nq], lo[k - nq]
+        # sign-correct: a side without a finite bound takes no multiplier
+        if v > 0 and np.isfinite(up_side):
+            t = v * up_side
+        elif v < 0 and np.isfinite(lo_side):
+            t = v * lo_side
+        else:
+            v = 0.0
+            t = 0.0
+        support += t
+        absum += abs(t)
+        if k < nq:
+            r[Q[k]] += v
+        elif v != 0.0:
+            i = k - nq
+            for q in range(indptr[i], indptr[i + 1]):
+                r[indices[q]] += data[q] * v
+    box = 0.0
+    for k in range(Z.size):
+        j = Z[k]
+        t = r[j] * lb[j] if r[j] > 0 else r[j] * ub[j]
+        box += t
+        absum += abs(t)
+    value = const - support + box
+    if nq:
+        rq = np.empty(nq)
+        for k in range(nq):
+            rq[k] = r[Q[k]]
+        xq = -(PQQ_inv @ rq)
+        value += 0.5 * (xq @ (PQQ @ xq)) + rq @ xq
+    if not np.isfinite(value):
+        return -np.inf
+    return value - 1e-10 * (1.0 + abs(const) + absum)
+
+
+@_jit
+def live_rows_per_column(indptr, indices, data, lo, hi, lb, ub, tol):
+    """How many rows through each column are not redundant over the box (interval range inside
+    the sides, up to ``tol`` relative to the sides' size)."""
+    m = indptr.size - 1
+    c = np.zeros(m)
+    row_lo, row_hi = interval_rows(indptr, indices, data, c, lb, ub)
+    count = np.zeros(lb.size, dtype=np.int64)
+    for i in range(m):
+        scale = 1.0 + (abs(hi[i]) if np.isfinite(hi[i]) else 0.0) + \
+            (abs(lo[i]) if np.isfinite(lo[i]) else 0.0)
+        if row_lo[i] >= lo[i] - tol * scale and row_hi[i] <= hi[i] + tol * scale:
+            continue
+        for p in range(indptr[i], indptr[i + 1]):
+            if data[p] != 0.0:
+                count[indices[p]] += 1
+    return count
+
+
+@_jit
+def violations(indptr, indices, data, lo, hi, lb, ub, integer, x):
+    """Worst violation of the rows ``lo <= A x <= hi``, of the box and of integrality at ``x``
+    (each at least 0; inf where ``x`` is NaN)."""
+    rows = 0.0
+    for i in range(indptr.size - 1):
+        s = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            s += data[p] * x[indices[p]]
+        rows = max(rows, lo[i] - s, s - hi[i]) if s == s else np.inf
+    bounds = 0.0
+    ints = 0.0
+    for j in range(x.size):
+        if x[j] != x[j]:
+            return rows, np.inf, np.inf
+        bounds = max(bounds, lb[j] - x[j], x[j] - ub[j])
+        if integer[j]:
+            ints = max(ints, abs(x[j] - np.round(x[j])))
+    return rows, bounds, ints
