@@ -234,3 +234,17 @@ def violations(indptr, indices, data, lo, hi, lb, ub, integer, x):
         if integer[j]:
             ints = max(ints, abs(x[j] - np.round(x[j])))
     return rows, bounds, ints
+
+
+@_jit
+def squares_cost(indptr, indices, data, g, w, q, c0, x):
+    """sum_k w_k (F_k x + g_k)^2 + q.x + c0, F in CSR (StandardForm's cost)."""
+    total = c0
+    for k in range(indptr.size - 1):
+        r = g[k]
+        for p in range(indptr[k], indptr[k + 1]):
+            r += data[p] * x[indices[p]]
+        total += w[k] * r * r
+    for j in range(x.size):
+        total += q[j] * x[j]
+    return total

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import ModelError, UnboundedBigMError
-from .kernels import csr_parts, interval_rows, violations
+from .kernels import csr_parts, interval_rows, squares_cost, violations
 from .expr import Affine, Constraint, Var, as_affine, vstack
 
 KINDS = {"continuous": 0, "binary": 1, "integer": 2}
@@ -41,16 +41,6 @@ class Cone:
         viol = max(0.0, -u, -w)
         # ||rest||^2 <= u w  <=>  ||(2 rest, u - w)|| <= u + w
         return max(viol, float(np.hypot(2 * np.linalg.norm(rest), u - w) - (u + w)) / 2)
-
-    def as_soc(self) -> tuple[sp.csr_array, np.ndarray]:
-        """(G', h') with the cone as ||G'[1:] x + h'[1:]|| <= G'[0] x + h'[0]; a rotated cone
-        becomes ||(u - v, 2 r)|| <= u + v (one sparse product)."""
-        if self.kind == "soc":
-            return sp.csr_array(self.G), self.h
-        k = self.G.shape[0]
-        T = sp.csr_array(sp.block_diag([np.array([[1.0, 1.0], [1.0, -1.0]]), 2.0 * sp.identity(k - 2)]))
-        return sp.csr_array(T @ self.G), T @ self.h
-
 
 @dataclass
 class Implication:
@@ -120,8 +110,8 @@ class StandardForm:
         return self.A.shape[0]
 
     def objective(self, x: np.ndarray) -> float:
-        r = self.F @ x + self.g
-        return float(self.w @ (r * r) + self.q @ x + self.c0)
+        return float(squares_cost(*csr_parts(self.F), self.g, self.w, self.q, float(self.c0),
+                                  np.asarray(x, dtype=float)))
 
     def qp(self) -> tuple[sp.csc_array, np.ndarray, float]:
         """The cost as 0.5 x'P x + p.x + const (computed once; the cost data are not changed
@@ -134,14 +124,27 @@ class StandardForm:
         return self._qp
 
     def soc_stack(self) -> tuple[sp.csr_array, np.ndarray, list[int]]:
-        """Every cone in second-order form (``Cone.as_soc``) stacked: (G, h, cone sizes), G with
-        n columns; computed once."""
+        """Every cone in second-order form, stacked: (G, h, cone sizes), G with n columns, each
+        cone as ||G[1:] x + h[1:]|| <= G[0] x + h[0]; a rotated cone becomes
+        ||(u - v, 2 r)|| <= u + v. Computed once, in one sparse product for all cones."""
         if self._socs is None:
-            parts = [c.as_soc() for c in self.cones]
-            G = sp.vstack([sp.csr_array((g.data, g.indices, g.indptr), shape=(g.shape[0], self.n))
-                           for g, _ in parts], format="csr") if parts else sp.csr_array((0, self.n))
-            h = np.concatenate([hh for _, hh in parts]) if parts else np.zeros(0)
-            self._socs = (G, h, [g.shape[0] for g, _ in parts])
+            sizes = np.array([c.G.shape[0] for c in self.cones], dtype=int)
+            G = sp.vstack([sp.csr_array((c.G.data, c.G.indices, c.G.indptr),
+                                        shape=(c.G.shape[0], self.n)) for c in self.cones],
+                          format="csr") if self.cones else sp.csr_array((0, self.n))
+            h = np.concatenate([c.h for c in self.cones]) if self.cones else np.zeros(0)
+            # T maps each rotated cone's rows (u, v, r) to (u + v, u - v, 2 r), others unchanged
+            rotated = np.array([c.kind == "rsoc" for c in self.cones], dtype=bool)
+            first = np.cumsum(sizes) - sizes
+            pos = np.arange(h.size) - np.repeat(first, sizes)  # row within its cone
+            is_rot = np.repeat(rotated, sizes)
+            diag = np.where(is_rot & (pos >= 2), 2.0, np.where(is_rot & (pos == 1), -1.0, 1.0))
+            u = first[rotated]
+            rows = np.concatenate([np.arange(h.size), u, u + 1])
+            cols = np.concatenate([np.arange(h.size), u + 1, u])
+            vals = np.concatenate([diag, np.ones(2 * u.size)])
+            T = sp.csr_array((vals, (rows, cols)), shape=(h.size, h.size))
+            self._socs = (sp.csr_array(T @ G), T @ h, sizes.tolist())
         return self._socs
 
     def residuals(self, x: np.ndarray) -> dict:

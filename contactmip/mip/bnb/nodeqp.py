@@ -242,13 +242,16 @@ class NodeSolver:
                       "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
-    def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> None:
+    def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, eq=None) -> None:
+        """Take rows ``lo <= A x <= hi`` (``eq``: their equality mask, when known)."""
         self._A_sparse = A
         self._csr = csr_parts(A)
         self.A = A.toarray()
-        self.lo, self.hi = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
-        self.row_sense = np.where(np.isfinite(self.lo) & (self.lo == self.hi), EQUALITY, 0).astype(np.int32)
-        self.row_eq = self.row_sense == EQUALITY
+        self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
+        if eq is None:
+            eq = np.isfinite(self.lo) & (self.lo == self.hi)
+            self.row_sense = np.where(eq, EQUALITY, 0).astype(np.int32)
+            self.row_eq = eq
         self._check = None
 
     def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> bool:
@@ -259,7 +262,7 @@ class NodeSolver:
         eq = np.isfinite(lo) & (lo == hi)
         if A.shape != self._A_sparse.shape or not np.array_equal(eq, self.row_eq):
             return False
-        self._rows(A, lo, hi)
+        self._rows(A, lo, hi, eq)  # the same equality rows, so the same row senses
         self.engine.set_rows(self.A)
         return True
 
