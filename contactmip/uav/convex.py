@@ -44,19 +44,13 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
     n = space.nvar + n_s
 
     E, e_rhs = space.equality_rows(bc, continuity)
-    id_rows, id_rhs, offset = [], [], 0
-    for j, A, b in groups:
-        M, c = space.face_rows([j], A, b)
-        k = A.shape[0]
-        L = sp.kron(sp.identity(k), sp.csr_array(st.L))
-        S = sp.csr_array((np.ones(k * st.n_entries), (np.arange(k * st.n_entries),
-                          space.nvar + offset + np.arange(k * st.n_entries))), shape=(k * st.n_entries, n))
-        Mx = sp.hstack([M, sp.csr_array((M.shape[0], n_s))])
-        id_rows.append(Mx - L @ S)
-        id_rhs.append(-c)
-        offset += k * st.n_entries
-    zero_A = sp.vstack([sp.hstack([sp.csr_array(E), sp.csr_array((E.shape[0], n_s))])] + id_rows)
-    zero_b = np.concatenate([e_rhs] + id_rhs)
+    # q = M x + c = L s for every face polynomial, s its Gram entries (face-major, as the cones)
+    faces = [space.face_rows([j], A, b) for j, A, b in groups]
+    M = sp.vstack([f for f, _ in faces], format="csr")
+    L = sp.kron(sp.identity(K), sp.csr_array(st.L), format="csr")
+    zero_A = sp.vstack([sp.hstack([sp.csr_array(E), sp.csr_array((E.shape[0], n_s))]),
+                        sp.hstack([M, -L])])
+    zero_b = np.concatenate([e_rhs] + [-c for _, c in faces])
 
     eye = sp.identity(n, format="csr")
     diag = np.tile(st.diagonal, K)

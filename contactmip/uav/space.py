@@ -26,6 +26,7 @@ class TrajectorySpace:
             raise UAVError("piece durations must be finite and positive")
         self.block = basis.size * self.n
         self.nvar = self.N * self.block
+        self._equalities: dict[int, np.ndarray] = {}  # equality_rows by continuity
 
     def value_rows(self, j: int, t: float, order: int) -> np.ndarray:
         """(n, nvar): rows giving the physical order-th derivative of piece j at its time t."""
@@ -35,18 +36,23 @@ class TrajectorySpace:
         return R / self.durations[j] ** order
 
     def equality_rows(self, bc: BoundaryConditions, continuity: int) -> tuple[np.ndarray, np.ndarray]:
-        """Start/goal derivatives 0..min(continuity, 2) and continuity of 0..continuity."""
+        """Start/goal derivatives 0..min(continuity, 2) and continuity of 0..continuity. The
+        rows depend only on ``continuity`` and are built once (the planner's warm start and
+        polish ask for them a dozen times)."""
         if bc.dim != self.n:
             raise UAVError(f"boundary conditions are {bc.dim}-D, the trajectory {self.n}-D")
-        rows, rhs = [], []
-        for s in range(min(continuity, 2) + 1):
-            rows += [self.value_rows(0, 0.0, s), self.value_rows(self.N - 1, 1.0, s)]
-            rhs += [bc.start_derivatives()[s], bc.goal_derivatives()[s]]
-        for s in range(continuity + 1):
-            for j in range(self.N - 1):
-                rows.append(self.value_rows(j, 1.0, s) - self.value_rows(j + 1, 0.0, s))
-                rhs.append(np.zeros(self.n))
-        return np.vstack(rows), np.concatenate(rhs)
+        ends = min(continuity, 2) + 1
+        if continuity not in self._equalities:
+            rows = []
+            for s in range(ends):
+                rows += [self.value_rows(0, 0.0, s), self.value_rows(self.N - 1, 1.0, s)]
+            for s in range(continuity + 1):
+                for j in range(self.N - 1):
+                    rows.append(self.value_rows(j, 1.0, s) - self.value_rows(j + 1, 0.0, s))
+            self._equalities[continuity] = np.vstack(rows)
+        rhs = [v for s in range(ends) for v in (bc.start_derivatives()[s], bc.goal_derivatives()[s])]
+        rhs.append(np.zeros((continuity + 1) * (self.N - 1) * self.n))
+        return self._equalities[continuity], np.concatenate(rhs)
 
     def face_rows(self, pieces, A: np.ndarray, b: np.ndarray) -> tuple[sp.csr_array, np.ndarray]:
         """Power coefficients of q_{j,l}(t) = b_l - a_l' P_j(t) for j in ``pieces`` and every
