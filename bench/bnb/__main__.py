@@ -113,40 +113,45 @@ def summarise(rows, solvers):
 
 
 def one_step_ticks(count, frictionless, seed=5):
-    """Solve times (s) of the horizon-1 controller MIQP per back-end, on compiled models (the
-    model build is the controller's, timed apart), and of bnb's ``Session`` following the ticks
-    (each tick's model re-linearised at its state; the Session keeps its workspaces)."""
+    """Solve times (s) of the horizon-1 controller MIQP per back-end, and of bnb's ``Session``
+    following the ticks (each tick's model re-linearised at its state; the Session keeps its
+    workspaces). Each back-end runs its own pass over the same states, as a controller would:
+    build the tick's model (timed apart), solve it (timed), next tick -- so no other solver's
+    work sits between two of its ticks. Every answer is compared with the fresh bnb solve."""
     from contactmip.mip.bnb import Session
 
     rng = np.random.default_rng(seed)
-    times = {b: [] for b in SOLVERS if backend_available(b)}
-    build, status, session_t, session = [], [], [], None
-    for _ in range(count):
-        t0 = time.perf_counter()
-        std = one_step(draw_state(rng), frictionless).model.compile()
-        build.append(time.perf_counter() - t0)
-        for b in list(times):
+    states = [draw_state(rng) for _ in range(count)]
+    passes = [b for b in SOLVERS if backend_available(b)] + ["bnb_session"]
+    times, build, reference, status = {}, [], [], []
+    for b in passes:
+        session, t = None, []
+        for i, x0 in enumerate(states):
+            t0 = time.perf_counter()
+            std = one_step(x0, frictionless).model.compile()
+            if b == passes[0]:
+                build.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             try:
-                r = solve(std, b, gap=1e-4)
+                if b == "bnb_session":
+                    session = session or Session(std)
+                    r = session.solve(std=std, gap=1e-4)
+                else:
+                    r = solve(std, b, gap=1e-4)
             except BackendUnavailable:
-                del times[b]
-                continue
-            times[b].append(time.perf_counter() - t0)
+                break
+            t.append(time.perf_counter() - t0)
             if b == "bnb":
+                reference.append(r)
                 status.append(r.status)
-                ref = r
-        if "bnb" in times:
-            session = session or Session(std)
-            t0 = time.perf_counter()
-            rs = session.solve(std=std, gap=1e-4)
-            session_t.append(time.perf_counter() - t0)
-            if rs.status != ref.status or abs(rs.objective - ref.objective) > 1e-3 * (1 + abs(ref.objective)):
-                status.append(f"session disagrees ({rs.status} {rs.objective:.6g})")
+            elif reference:
+                ref = reference[i]
+                if r.status != ref.status or abs(r.objective - ref.objective) > 1e-3 * (1 + abs(ref.objective)):
+                    status.append(f"{b} disagrees ({r.status} {r.objective:.6g})")
+        if len(t) == count:
+            times[b] = t
     out = {"build_p50_ms": 1e3 * float(np.median(build)),
            "bnb_statuses": {s: status.count(s) for s in set(status)}}
-    if session_t:
-        times["bnb_session"] = session_t
     for b, t in times.items():
         out[b] = {"p50_ms": 1e3 * float(np.percentile(t, 50)), "p99_ms": 1e3 * float(np.percentile(t, 99))}
     return out
