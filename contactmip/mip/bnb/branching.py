@@ -6,17 +6,22 @@ import numpy as np
 
 
 class PseudoCosts:
-    """Per integer column: summed bound gains and counts, down and up."""
+    """Per integer column: summed bound gains and counts, down and up, and how often that side
+    was found infeasible (strong branching; no gain to average, but a measurement)."""
 
     def __init__(self, n_int: int, reliability: int = 2):
         self.sum = np.zeros((2, n_int))
         self.cnt = np.zeros((2, n_int))
+        self.infeasible = np.zeros((2, n_int))
         self.reliability = reliability
 
     def update(self, k: int, up: bool, gain: float, frac: float) -> None:
         if np.isfinite(gain) and frac > 1e-9:
             self.sum[int(up), k] += max(gain, 0.0) / frac
             self.cnt[int(up), k] += 1
+
+    def update_infeasible(self, k: int, up: bool) -> None:
+        self.infeasible[int(up), k] += 1
 
     def estimates(self) -> np.ndarray:
         """Mean gain per unit, columns never measured take the mean of the measured ones."""
@@ -36,4 +41,4 @@ class PseudoCosts:
         return np.maximum(down, 1e-6) * np.maximum(up, 1e-6)
 
     def unreliable(self, cand: np.ndarray) -> np.ndarray:
-        return self.cnt[:, cand].min(axis=0) < self.reliability
+        return (self.cnt[:, cand] + self.infeasible[:, cand]).min(axis=0) < self.reliability

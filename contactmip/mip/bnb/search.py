@@ -290,6 +290,8 @@ class Search:
                     frac = (xi[k] - np.floor(xi[k])) if not up else (np.floor(xi[k]) + 1 - xi[k])
                     if np.isfinite(cb):
                         self.pc.update(k, up, cb - bound, frac)
+                    elif s.status == "infeasible":  # measured: no need to strong-branch it again
+                        self.pc.update_infeasible(k, up)
                 best_sb[i] = tuple(res)
             score = self.pc.scores(cand, f)
             for i, (d, u) in best_sb.items():
