@@ -24,13 +24,18 @@ class PseudoCosts:
         self.infeasible[int(up), k] += 1
 
     def estimates(self) -> np.ndarray:
-        """Mean gain per unit, columns never measured take the mean of the measured ones."""
+        """Mean gain per unit, an infeasible side counted as the largest mean gain of its
+        direction; columns never measured take the mean of the measured ones."""
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = self.sum / self.cnt
         for d in range(2):
             seen = self.cnt[d] > 0
             fill = mean[d, seen].mean() if seen.any() else 1.0
+            top = mean[d, seen].max() if seen.any() else 1.0
             mean[d, ~seen] = fill
+            hit = self.infeasible[d] > 0
+            mean[d, hit] = (np.where(seen, self.sum[d], 0.0)[hit] + self.infeasible[d, hit] * top) / \
+                (self.cnt[d, hit] + self.infeasible[d, hit])
         return mean
 
     def scores(self, cand: np.ndarray, frac: np.ndarray) -> np.ndarray:
