@@ -137,3 +137,40 @@ def test_vectorised_building_has_no_per_element_objects():
     std = m.compile()
     assert std.m == 220 and std.A.nnz == 400 + 4000
 
+
+
+def test_soc_stack_holds_each_cone_in_second_order_form():
+    # mixed plain and rotated cones of several sizes: a point is inside a cone exactly when
+    # its stacked second-order row block is, and the stacked residual is 0 there
+    rng = np.random.default_rng(3)
+    m = Model("cones")
+    x = m.add_vars(5, lb=-3, ub=3)
+    kinds = []
+    for k in range(12):
+        d = int(rng.integers(1, 4))
+        W = rng.normal(size=(d + 2, 5))
+        if k % 2:
+            m.add_rsoc(W[0] @ x + 2.0, W[1] @ x + 2.0, W[2:] @ x)
+        else:
+            m.add_soc(W[0] @ x + 3.0, W[1:] @ x)
+        kinds.append(k % 2)
+    std = m.compile()
+    G, h, sizes = std.soc_stack()
+    assert sizes == [c.G.shape[0] for c in std.cones] and G.shape == (sum(sizes), std.n)
+    inside = outside = 0
+    for _ in range(300):
+        p = rng.uniform(-1.5, 1.5, std.n)
+        v = G @ p + h
+        start = 0
+        for cone, k in zip(std.cones, sizes):
+            stacked = np.linalg.norm(v[start + 1:start + k]) <= v[start]
+            w = cone.G @ p[:cone.G.shape[1]] + cone.h
+            if cone.kind == "rsoc":
+                direct = w[0] >= 0 and w[1] >= 0 and w[2:] @ w[2:] <= w[0] * w[1]
+            else:
+                direct = np.linalg.norm(w[1:]) <= w[0]
+            assert stacked == direct
+            inside += direct
+            outside += not direct
+            start += k
+    assert inside > 100 and outside > 100 and set(kinds) == {0, 1}
