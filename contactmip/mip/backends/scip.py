@@ -31,10 +31,12 @@ PRESETS: dict[str, dict] = {
                  "heuristics_with_incumbent": "off", "presolving": "default",
                  "params": {"branching/inference/priority": 100000}},
     # measured in bench.uav: heuristics off ~5x faster on Fig. 3-4, pseudo-cost branching
-    # priority ~2x fewer nodes
+    # priority ~2x fewer nodes; symmetry handled by orbital reduction only (usesymmetry 2):
+    # the office scene 21 -> 11 s (SCIP 10's dynamic lexicographic reduction spent 8 s of
+    # presolve adding 44k constraints), forest and 19 random Fig. 3-6 worlds unchanged
     "uav": {"epigraph": "per_term", "separating": "fast", "heuristics": "off",
             "heuristics_with_incumbent": "off", "presolving": "default",
-            "params": {"branching/pscost/priority": 100000}},
+            "params": {"branching/pscost/priority": 100000, "misc/usesymmetry": 2}},
 }
 
 # SoPlex without GMP, when SCIP asks for a tighter LP tolerance than it supports (harmless)
