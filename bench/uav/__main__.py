@@ -125,6 +125,7 @@ def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
 
     simple = scenes.simple()
     simple.grow_regions()
+    run_regions(simple, 1, time_limit)  # untimed: loads the compiled kernels (~0.2 s, once per process)
     add("simple deg 1", "simple-1", lambda: run_regions(simple, 1, time_limit)[1])
     cache = {}
 
