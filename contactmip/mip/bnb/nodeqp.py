@@ -219,7 +219,7 @@ class NodeSolver:
         self._rows(std.A, std.lo, std.hi)
         self.eps = eps
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
-        self.Pd = Pd
+        self.std = std
         bad = self.Z[~(np.isfinite(std.lb[self.Z]) & np.isfinite(std.ub[self.Z]))]
         if bad.size:
             raise BackendUnavailable(
@@ -274,7 +274,8 @@ class NodeSolver:
         return self._check
 
     def primal(self, x: np.ndarray) -> float:
-        return float(0.5 * x @ (self.Pd @ x) + self.p @ x + self.const)
+        """The cost at ``x`` (the model's sum of squares: cheaper than the dense P)."""
+        return self.std.objective(x)
 
     def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """The Lagrangian dual function at ``lam`` (any values): a valid lower bound. The
