@@ -16,10 +16,10 @@ BACKENDS = {
     "gurobi": "contactmip.mip.backends.gurobi",
     "bnb": "contactmip.mip.backends.bnb",
 }
-# SCIP for every class. On the frictionless cart-pole bnb now wins (bench.bnb, 20 instances:
-# 0.87 s median to 1 % against SCIP's 1.71 s), but the "contact" class also holds the original
-# cart-pole with friction, where SCIP's contact preset still wins: 1.80 s median against
-# bnb's 3.26 s on 6 instances in one run (bnb unsolved in 20 s on one of them).
+# SCIP for every class. On the frictionless cart-pole bnb wins (bench.bnb, 20 instances, one
+# run: 0.56 s median to 1 % against SCIP's 1.75 s), but the "contact" class also holds the
+# original cart-pole with friction, where SCIP's contact preset still wins: 1.75 s median
+# against bnb's 3.27 s on 10 instances (bench.bnb.__main__.suite, 30 s cap, one run).
 # Switch a class here once bnb wins on all of it.
 DEFAULT_BACKEND = "scip"
 
