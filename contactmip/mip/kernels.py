@@ -248,3 +248,26 @@ def squares_cost(indptr, indices, data, g, w, q, c0, x):
     for j in range(x.size):
         total += q[j] * x[j]
     return total
+
+
+@_jit
+def presolve_box(indptr, indices, data, lo, hi, lb, ub, integer, cost_free, rounds, tol):
+    """The branch and bound's root presolve in one call: propagation rounds, then integer
+    columns that are free of cost (``cost_free``) and whose every row is redundant over the box
+    fixed at their lower bound. Returns (lb, ub, integers fixed by propagation, dead columns
+    fixed, -1) or, when propagation proves the rows infeasible, (lb, ub, 0, 0, that column)."""
+    lb2, ub2, crossed = propagate_rounds(indptr, indices, data, lo, hi, lb, ub, integer, rounds, tol)
+    if crossed >= 0:
+        return lb2, ub2, 0, 0, crossed
+    live = live_rows_per_column(indptr, indices, data, lo, hi, lb2, ub2, tol)
+    fixed = 0
+    dead = 0
+    for j in range(lb.size):
+        if not integer[j]:
+            continue
+        if lb[j] < ub[j] and lb2[j] == ub2[j]:
+            fixed += 1
+        if lb2[j] < ub2[j] and live[j] == 0 and cost_free[j]:
+            ub2[j] = lb2[j]  # each of its rows holds at any value
+            dead += 1
+    return lb2, ub2, fixed, dead, -1

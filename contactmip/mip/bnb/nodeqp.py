@@ -62,13 +62,12 @@ class DaqpEngine:
         s.update(settings)
         self.model.settings = s
         self.default_iterations = self.iterations = int(s["iter_limit"])
+        self._new_rows = None  # rows set since the last solve
 
     def set_rows(self, A: np.ndarray) -> None:
-        """A new row matrix of the same shape (the sides come with the next solve); DAQP keeps
-        its working set as the warm start."""
-        flag = self.model.update(A=A)
-        if flag is not None and flag < 0:
-            raise BackendUnavailable(f"bnb: DAQP update failed (flag {flag})")
+        """A new row matrix of the same shape, handed to DAQP with the next solve's data (one
+        update call per tick); DAQP keeps its working set as the warm start."""
+        self._new_rows = A
 
     def limit_iterations(self, k: int) -> None:
         """Cap the next solves at ``k`` iterations (DAQP answers "not optimal" when it is hit)."""
@@ -84,10 +83,14 @@ class DaqpEngine:
         """``sense=None`` keeps the working set (and its factorisation) of the previous solve;
         passing a sense array refactors it from scratch (~1.6 ms on the 184-column cart-pole,
         more than a typical solve)."""
-        if sense is None:
-            self.model.update(f=f, bupper=bu, blower=bl)
-        else:
-            self.model.update(f=f, bupper=bu, blower=bl, sense=sense)
+        data = {"f": f, "bupper": bu, "blower": bl}
+        if sense is not None:
+            data["sense"] = sense
+        if self._new_rows is not None:
+            data["A"], self._new_rows = self._new_rows, None
+        flag = self.model.update(**data)
+        if flag is not None and flag < 0:
+            raise BackendUnavailable(f"bnb: DAQP update failed (flag {flag})")
         x, _, flag, info = self.model.solve()
         return QPAnswer(int(flag), np.array(x), np.array(info["lam"]), int(info["iterations"]))
 

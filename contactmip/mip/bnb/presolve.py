@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels import live_rows_per_column
+from ..kernels import presolve_box
 from ..model import StandardForm
-from ..presolve import Propagator
+from ..presolve import InfeasibleBounds, Propagator
 
 
 @dataclass
@@ -22,17 +22,15 @@ class Presolved:
 
 
 def presolve(std: StandardForm, lb: np.ndarray, ub: np.ndarray, prop: Propagator,
-             touched: np.ndarray, rounds: int = 20, tol: float = 1e-9) -> Presolved:
+             cost_free: np.ndarray, rounds: int = 20, tol: float = 1e-9) -> Presolved:
     """Tightened column bounds ``lb, ub`` of ``std``; raises presolve.InfeasibleBounds when the
-    rows are infeasible. ``prop``: the propagator of ``std``'s rows; ``touched``: columns that
-    appear in the cost."""
-    ints = std.integer
-    free0 = ints & (lb < ub)
-    lb, ub = prop(lb, ub, ints, rounds)
-    fixed_bounds = int(np.count_nonzero(free0 & (lb == ub)))
-    # dead: every row through the column is redundant over the whole box
-    live = live_rows_per_column(prop.indptr, prop.indices, prop.data, prop.lo, prop.hi, lb, ub, tol)
-    dead = ints & (lb < ub) & (live == 0) & ~touched & (std.q == 0)
-    # a dead column with only redundant rows: each row is satisfied at any value, so fix at lb
-    ub = np.where(dead, lb, ub)
-    return Presolved(lb, ub, fixed_bounds, int(np.count_nonzero(dead)))
+    rows are infeasible. ``prop``: the propagator of ``std``'s rows; ``cost_free``: columns
+    that appear nowhere in the cost. Dead: an integer column free of cost whose every row is
+    redundant over the whole box is fixed at its lower bound."""
+    lb, ub, fixed, dead, j = presolve_box(prop.indptr, prop.indices, prop.data, prop.lo, prop.hi,
+                                          np.asarray(lb, float), np.asarray(ub, float),
+                                          np.asarray(std.integer, bool), cost_free, int(rounds),
+                                          float(tol))
+    if j >= 0:
+        raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb[j]:.6g} > ub {ub[j]:.6g}")
+    return Presolved(lb, ub, int(fixed), int(dead))

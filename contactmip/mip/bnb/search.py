@@ -93,7 +93,7 @@ class Search:
         a finite bound), and then nothing is changed."""
         if hasattr(self, "solver"):
             Z = self.solver.Z
-            if not (np.isfinite(std.lb[Z]).all() and np.isfinite(std.ub[Z]).all()):
+            if not np.isfinite(std.lb[Z] + std.ub[Z]).all():  # both sides of every Z box
                 return False
             if not self.solver.set_rows(std.A, std.lo, std.hi):
                 return False
@@ -106,15 +106,15 @@ class Search:
         """Presolve the box and build the node solver (once per Search); returns a message
         when presolve proves infeasibility."""
         std = self.std
-        lb, ub = lb.copy(), ub.copy()
         if not hasattr(self, "prop"):
             self.prop = Propagator(std.A, std.lo, std.hi)  # presolve's and every node's
         if self.cfg.presolve:
-            if not hasattr(self, "_touched"):
+            if not hasattr(self, "_cost_free"):
                 P, _, _ = std.qp()
-                self._touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
+                touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
+                self._cost_free = ~touched & (std.q == 0)
             try:
-                pre = presolve(std, lb, ub, self.prop, self._touched, self.cfg.presolve_rounds)
+                pre = presolve(std, lb, ub, self.prop, self._cost_free, self.cfg.presolve_rounds)
             except InfeasibleBounds as err:
                 return str(err)
             lb, ub = pre.lb, pre.ub
