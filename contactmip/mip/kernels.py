@@ -1,6 +1,6 @@
-"""Compiled inner loops (numba) of the per-node work on sparse rows: bound propagation rounds,
-interval row ranges, redundant rows, the Lagrangian dual bound of a node and a point's
-violations.
+"""Compiled inner loops (numba) of the per-node work on sparse rows: bound propagation rounds
+and the root presolve built on them, interval row ranges, redundant rows, the Lagrangian dual
+bound of a node, a point's violations and the sum-of-squares cost.
 
 Each replaces a few dozen whole-array numpy operations; on the controller's one-step MIQP (25
 columns) those cost more in call overhead than in arithmetic (a tick went from 0.8 to 0.3 ms).
