@@ -34,7 +34,11 @@ class Settings:
     presolve: bool = True
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
     # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole
-    # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching
+    # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching.
+    # Since infeasible sides count as samples, strong branching ends within ~100 nodes; on the
+    # 20 frictionless h20 instances (same run) 2 / 3 / 4 candidates took median DAQP iterations
+    # 16.0k / 12.3k / 11.5k but the hardest 27k / 41k / 39k: with 4, bench.bnb's median fell
+    # from 3.45x to 2.70x Gurobi but only 18 of 20 finished within 3 s (20 with 2), so 2 stays
     reliability: int = 1
     strong_candidates: int = 2
     heuristic_every: int = 20  # rounding + QP repair every k nodes (and at the root)
