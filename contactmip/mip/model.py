@@ -42,6 +42,7 @@ class Cone:
         # ||rest||^2 <= u w  <=>  ||(2 rest, u - w)|| <= u + w
         return max(viol, float(np.hypot(2 * np.linalg.norm(rest), u - w) - (u + w)) / 2)
 
+
 @dataclass
 class Implication:
     """``z == when  =>  lo <= expr <= hi`` row-wise (one binary per row, or one for all)."""

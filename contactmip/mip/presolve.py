@@ -16,6 +16,11 @@ from .kernels import csr_parts, propagate_rounds
 class InfeasibleBounds(ModelError):
     """Propagation proved the rows infeasible (a lower bound crossed an upper bound)."""
 
+    @classmethod
+    def crossed(cls, j: int, lb: np.ndarray, ub: np.ndarray) -> "InfeasibleBounds":
+        """The error for column ``j``, whose propagated lower bound exceeds its upper one."""
+        return cls(f"bound propagation: variable {j} needs lb {lb[j]:.6g} > ub {ub[j]:.6g}")
+
 
 class Propagator:
     """Activity-based bound propagation over fixed rows ``lo <= A x <= hi``: for each entry
@@ -40,8 +45,7 @@ class Propagator:
                                      np.asarray(lb, float), np.asarray(ub, float),
                                      np.asarray(integer, bool), int(rounds), float(tol))
         if j >= 0:
-            raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb[j]:.6g} "
-                                   f"> ub {ub[j]:.6g}")
+            raise InfeasibleBounds.crossed(j, lb, ub)
         return lb, ub
 
 

@@ -237,7 +237,6 @@ class NodeSolver:
         self.engine = engine if engine is not None else DaqpEngine(
             H, p, self.A, bl, bu, sense, daqp_settings or {})
         self._warm = False  # the engine holds the working set of a successful solve
-        self._P = P
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
         self._per_iteration = 0.0  # slowest DAQP iteration seen (s), to cap solves by the deadline
@@ -273,7 +272,7 @@ class NodeSolver:
     def check(self) -> HighsCheck:
         """HiGHS models, built on the first doubtful answer (most solves never need them)."""
         if self._check is None:
-            self._check = HighsCheck(self._P, self.p, self._A_sparse, self.lo, self.hi)
+            self._check = HighsCheck(self.std.qp()[0], self.p, self._A_sparse, self.lo, self.hi)
         return self._check
 
     def primal(self, x: np.ndarray) -> float:

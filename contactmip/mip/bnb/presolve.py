@@ -32,5 +32,5 @@ def presolve(std: StandardForm, lb: np.ndarray, ub: np.ndarray, prop: Propagator
                                           np.asarray(std.integer, bool), cost_free, int(rounds),
                                           float(tol))
     if j >= 0:
-        raise InfeasibleBounds(f"bound propagation: variable {j} needs lb {lb[j]:.6g} > ub {ub[j]:.6g}")
+        raise InfeasibleBounds.crossed(j, lb, ub)
     return Presolved(lb, ub, int(fixed), int(dead))
