@@ -182,3 +182,55 @@ def test_children_warm_started_from_the_engine_state_match_cold_solves():
                 assert abs(w.bound - c.bound) <= 1e-4 * max(1.0, abs(ref.objective))
                 checked += 1
     assert checked > 50
+
+
+def test_stationary_multipliers_close_the_bound_that_noisy_ones_leave_open():
+    """Multipliers off by 1e-3 on a QP with wide zero-cost boxes lose |r_j| x width in the dual
+    bound; least-squares multipliers at the active-set solution recover it, and the bound stays
+    valid (Clarabel's optimum as the reference)."""
+    rng = np.random.default_rng(11)
+    checked, opened = 0, 0
+    for _ in range(20):
+        m, _, _ = random_miqp(rng, nx=4, nz=5)
+        std = m.compile()
+        ref = solve_relaxation(std)
+        if ref.status != "optimal":
+            continue
+        ns = NodeSolver(std)
+        sol = ns.solve(std.lb, std.ub, None, tol=1e-10, refine=6)
+        exact = ns.bound(ns.stationary_multipliers(sol.x, std.lb, std.ub), std.lb, std.ub)
+        assert exact <= ref.objective + 1e-7
+        assert exact >= ref.objective - 1e-6 * max(1, abs(ref.objective))
+        noisy = ns.bound(sol.sense.lam + rng.normal(scale=1e-3, size=std.n + std.m), std.lb, std.ub)
+        opened += noisy < ref.objective - 1e-4 * max(1, abs(ref.objective))
+        checked += 1
+    assert checked >= 10 and opened >= checked // 2
+
+
+def test_dependent_equalities_with_every_binary_fixed_are_solved():
+    """'Exactly one' over binaries that are all fixed makes DAQP's equalities dependent
+    (it refuses them with flag -6): the node is re-solved with the fixed boxes opened, and the
+    search matches enumeration."""
+    m = Model()
+    x = m.add_vars(2, lb=-5.0, ub=5.0, name="x")
+    z = m.add_vars(3, kind="binary", name="z")
+    m.exactly_one(z)
+    targets = np.array([[1.0, 2.0], [-2.0, 0.5], [3.0, -1.0]])
+    for k in range(3):  # z_k => x within 0.5 of target k
+        m.implies(z[k], x <= targets[k] + 0.5, name=f"up{k}")
+        m.implies(z[k], x >= targets[k] - 0.5, name=f"lo{k}")
+    m.add(x[0] + x[1] == 1.5, "line")
+    m.add_cost_squares(x - np.array([0.2, 0.1]))
+    std = m.compile()
+    ns = NodeSolver(std)
+    for k in range(3):
+        lb, ub = std.lb.copy(), std.ub.copy()
+        zi = np.flatnonzero(std.integer)
+        lb[zi] = ub[zi] = np.eye(3)[k]
+        sol = ns.solve(lb, ub, None)
+        assert sol.status in ("optimal", "infeasible")
+    res = solve(std, "bnb", gap=1e-6)
+    best = enumerate_optimum(std)
+    assert res.status == "optimal"
+    assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+    assert res.bound <= best + tol(best)

@@ -35,6 +35,7 @@ def enumerate_assignments(regions, bc, opts):
 def test_tiny_world_matches_enumeration(degree, pieces):
     opts = PlannerOptions(degree=degree, pieces=pieces, gap=1e-6)
     res = plan(L_WORLD, L_BC, opts)
+    assert res.solver["backend"] == ("bnb" if degree == 1 else "scip")  # the default by degree
     assert res.verify().ok
     best = enumerate_assignments(L_WORLD, L_BC, opts)
     assert res.objective == pytest.approx(best, rel=1e-4)

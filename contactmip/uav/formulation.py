@@ -40,7 +40,11 @@ class PlannerOptions:
     cost_order, continuity: None = velocity / jerk / snap for degree 1 / 3 / >= 4, and continuity
         of position, velocity, acceleration as far as the degree allows.
     gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
-        settings None = the back-end's preset for problem class "uav".
+        settings None = the back-end's preset for problem class "uav". backend None = our own
+        branch and bound ("bnb") for degree 1 (an MIQP) and SCIP otherwise (cones): at degree
+        1, with the warm start, bnb planned in 0.11 s against SCIP's 0.18 s on the Fig. 3-4
+        world, 0.22 against 0.27 s (median of 10 random worlds), 0.64 / 0.39 / 0.29 s against
+        1.06 / 0.54 / 0.26 s on the forest, office and clusters scenes.
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
         see ``build``.
     implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
@@ -66,7 +70,7 @@ class PlannerOptions:
     continuity: int | None = None
     gap: float = 0.01
     time_limit: float | None = None
-    backend: str = "scip"
+    backend: str | None = None
     settings: dict | None = None
     disjunction: str = "bigm"
     implied: bool = True
@@ -75,6 +79,13 @@ class PlannerOptions:
 
     def space(self, dim: int) -> TrajectorySpace:
         return TrajectorySpace(Basis(self.basis, self.degree), self.pieces, dim, self.duration)
+
+    @property
+    def solver(self) -> str:
+        """The back-end used: ``backend``, or by degree when it is None (see above)."""
+        if self.backend is not None:
+            return self.backend
+        return "bnb" if self.degree == 1 else "scip"
 
     @property
     def solver_settings(self) -> dict:
@@ -288,7 +299,7 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
         H0 = np.zeros((len(used), options.pieces))
         H0[a0, np.arange(options.pieces)] = 1.0
         ws = {H: H0}
-    res = solve(m, options.backend, time_limit=options.time_limit, gap=options.gap,
+    res = solve(m, options.solver, time_limit=options.time_limit, gap=options.gap,
                 warm_start=ws, settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "

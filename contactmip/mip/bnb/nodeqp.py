@@ -30,6 +30,20 @@ from ..model import StandardForm
 
 ACTIVE, LOWER, IMMUTABLE = 1, 2, 4  # DAQP constraint-state bits
 EQUALITY = ACTIVE | IMMUTABLE
+# DAQP's answer when its equalities (rows with lo == hi, and every column with lb == ub, which
+# it marks itself) are linearly dependent, e.g. "exactly one region" with all its binaries fixed
+OVERDETERMINED = -6
+WIDTH = 1e-9  # such columns are given this width (> DAQP's zero_tol 1e-11) and solved again
+
+
+def widened(bl: np.ndarray, bu: np.ndarray, n: int):
+    """Column boxes with lb == ub opened to WIDTH, so DAQP treats them as inequalities it may
+    drop from its working set; the node's dual bound is still taken on the true box."""
+    pinned = np.flatnonzero(bu[:n] - bl[:n] < WIDTH)
+    bl, bu = bl.copy(), bu.copy()
+    bl[pinned] -= WIDTH / 2
+    bu[pinned] += WIDTH / 2
+    return bl, bu
 
 
 @dataclass
@@ -51,6 +65,11 @@ class DaqpEngine:
 
         self.model = daqp.Model()
         flag, _ = self.model.setup(H, f, A, bu, bl, sense)
+        if flag == OVERDETERMINED:
+            bl, bu = widened(bl, bu, H.shape[0])
+            sense = sense.copy()
+            sense[:H.shape[0]] = 0
+            flag, _ = self.model.setup(H, f, A, bu, bl, sense)
         if flag < 0:
             raise BackendUnavailable(f"bnb: DAQP setup failed (flag {flag})")
         s = self.model.settings
@@ -89,6 +108,8 @@ class DaqpEngine:
         if self._new_rows is not None:
             data["A"], self._new_rows = self._new_rows, None
         flag = self.model.update(**data)
+        if flag == OVERDETERMINED:
+            return QPAnswer(flag, None, None, 0)
         if flag is not None and flag < 0:
             raise BackendUnavailable(f"bnb: DAQP update failed (flag {flag})")
         x, _, flag, info = self.model.solve()
@@ -286,6 +307,28 @@ class NodeSolver:
                           *self._csr, self.Q, self.Z, lb, ub, self.lo, self.hi, self.PQQ,
                           self.PQQ_inv)
 
+    def stationary_multipliers(self, x: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+                               tol: float = 1e-7) -> np.ndarray:
+        """Multipliers (DAQP's convention) of the sides active at ``x`` that best satisfy
+        stationarity P x + p + mu + A' lam = 0 on the Q columns and the Z columns strictly
+        inside their boxes, by least squares. A solver's multipliers that leave r_j != 0 on a
+        free Z column lose |r_j| times its box width in the dual bound; these do not, so the
+        caller keeps the better of the two (both are valid bounds)."""
+        P = self.std.qp()[0]
+        Ax = self._A_sparse @ x
+        scale = tol * (1.0 + np.abs(Ax))
+        rows = np.flatnonzero((np.abs(Ax - self.hi) <= scale) | (np.abs(Ax - self.lo) <= scale))
+        atQ = self.Q[(x[self.Q] <= lb[self.Q] + tol) | (x[self.Q] >= ub[self.Q] - tol)]
+        freeZ = self.Z[(x[self.Z] > lb[self.Z] + tol) & (x[self.Z] < ub[self.Z] - tol)]
+        cols = np.concatenate([self.Q, freeZ])
+        M = np.concatenate([np.eye(self.n)[np.ix_(cols, atQ)], self.A[np.ix_(rows, cols)].T], axis=1)
+        g = -(P @ x + self.p)[cols]
+        y = np.linalg.lstsq(M, g, rcond=None)[0] if M.size else np.zeros(0)
+        lam = np.zeros(self.n + self.m)
+        lam[atQ] = y[:atQ.size]
+        lam[self.n + rows] = y[atQ.size:]
+        return lam
+
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """Certify a HiGHS dual ray (either sign): inf when the node is proven infeasible."""
         if ray.size != self.m:
@@ -345,6 +388,10 @@ class NodeSolver:
             if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
                 self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
             ans = self.engine.solve(f, bl, bu, sense)
+            if ans.flag == OVERDETERMINED:  # dependent equalities: the fixed columns opened
+                bl, bu = widened(bl, bu, self.n)
+                sense = self._sense(basis, np.zeros(self.n, dtype=bool))
+                ans = self.engine.solve(f, bl, bu, sense)
             dt = time.perf_counter() - t0
             st["daqp"] += 1
             st["daqp_time"] += dt
@@ -395,7 +442,8 @@ class NodeSolver:
         st["highs_qp"] += 1
         st["highs_qp_time"] += time.perf_counter() - t0
         if ans.flag == 1 and np.isfinite(ans.x).all():
-            return NodeSolution("optimal", self.bound(ans.lam, lb, ub), np.clip(ans.x, lb, ub),
-                                None, "highs-qp")
+            x = np.clip(ans.x, lb, ub)
+            b = max(self.bound(ans.lam, lb, ub), self.bound(self.stationary_multipliers(x, lb, ub), lb, ub))
+            return NodeSolution("optimal", b, x, None, "highs-qp")
         st["unresolved"] += 1
         return NodeSolution("unresolved", -np.inf, None, None, "none")

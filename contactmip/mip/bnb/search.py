@@ -201,6 +201,11 @@ class Search:
             y[self.ints] = np.round(xi)
             cost = verified(self.std, y)
             left = np.flatnonzero(free)
+            if not left.size and cost is not None and cost - bound > self._tol(tree, gap, bound):
+                # a loose bound at a leaf is often the multipliers' error on free zero-cost
+                # columns times their box width: least-squares multipliers remove it
+                lam = self.solver.stationary_multipliers(sol.x, lb, ub)
+                bound = max(bound, self.solver.bound(lam, lb, ub))
             if not left.size and (cost is None or cost - bound > self._tol(tree, gap, bound)):
                 # a leaf left unverified or with a loose bound: ask the second method
                 alt = self.solver.second_opinion(lb, ub)
