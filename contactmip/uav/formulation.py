@@ -42,7 +42,7 @@ class PlannerOptions:
     gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
         settings None = the back-end's preset for problem class "uav". backend None = our own
         branch and bound ("bnb") for degree 1 (an MIQP) and SCIP otherwise (cones): at degree
-        1, with the warm start, bnb planned in 0.11 s against SCIP's 0.18 s on the Fig. 3-4
+        1, both with 20 warm-start tries, bnb planned in 0.11 s against SCIP's 0.18 s on the Fig. 3-4
         world, 0.22 against 0.27 s (median of 10 random worlds), 0.64 / 0.39 / 0.29 s against
         1.06 / 0.54 / 0.26 s on the forest, office and clusters scenes.
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
@@ -54,7 +54,9 @@ class PlannerOptions:
     warm_start_tries: start the solver from the cheapest of this many splits of the pieces
         over the shortest chain of overlapping regions (one convex solve each; our addition).
         It rarely shortens the proof, but with heuristics off it is what gives an incumbent
-        early (the office scene found none in 200 s without it).
+        early (the office scene found none in 200 s without it). None = 20 with SCIP, 3 with
+        bnb (degree 1: 12 worlds and the 3-D scenes, median plan 0.17 s with 3 tries against
+        0.30 / 0.19 / 0.20 s with 0 / 6 / 20; Fig. 3-4 world 0.07 against 0.12 s with 20).
     polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
     """
@@ -74,7 +76,7 @@ class PlannerOptions:
     settings: dict | None = None
     disjunction: str = "bigm"
     implied: bool = True
-    warm_start_tries: int = 20
+    warm_start_tries: int | None = None
     polish: bool = True
 
     def space(self, dim: int) -> TrajectorySpace:
@@ -86,6 +88,13 @@ class PlannerOptions:
         if self.backend is not None:
             return self.backend
         return "bnb" if self.degree == 1 else "scip"
+
+    @property
+    def tries(self) -> int:
+        """``warm_start_tries``, or by back-end when it is None (see above)."""
+        if self.warm_start_tries is not None:
+            return self.warm_start_tries
+        return 3 if self.solver == "bnb" else 20
 
     @property
     def solver_settings(self) -> dict:
@@ -223,7 +232,7 @@ def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
 def initial_assignment(space, bc, regions, chain, options) -> np.ndarray | None:
     """Cheapest feasible split of the shortest region chain (convex solves): a warm start."""
     best, best_cost = None, np.inf
-    for a in splits(chain, options.pieces, options.warm_start_tries):
+    for a in splits(chain, options.pieces, options.tries):
         sol = polish(space, bc, regions, a, options)
         if sol.status == "optimal" and sol.objective < best_cost:
             best, best_cost = a, sol.objective
@@ -294,7 +303,7 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     chain = region_chain(used, boundary, options.pieces)
     m, C, H, space = build(used, boundary, options)
     ws = None
-    a0 = initial_assignment(space, boundary, used, chain, options) if options.warm_start_tries else None
+    a0 = initial_assignment(space, boundary, used, chain, options) if options.tries else None
     if a0 is not None:
         H0 = np.zeros((len(used), options.pieces))
         H0[a0, np.arange(options.pieces)] = 1.0
