@@ -443,7 +443,8 @@ class NodeSolver:
         st["highs_qp_time"] += time.perf_counter() - t0
         if ans.flag == 1 and np.isfinite(ans.x).all():
             x = np.clip(ans.x, lb, ub)
-            b = max(self.bound(ans.lam, lb, ub), self.bound(self.stationary_multipliers(x, lb, ub), lb, ub))
+            b = max(self.bound(ans.lam, lb, ub),
+                    self.bound(self.stationary_multipliers(x, lb, ub), lb, ub))
             return NodeSolution("optimal", b, x, None, "highs-qp")
         st["unresolved"] += 1
         return NodeSolution("unresolved", -np.inf, None, None, "none")
