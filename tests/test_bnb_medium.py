@@ -145,14 +145,14 @@ def test_no_qp_starts_after_the_deadline(monkeypatch):
     std = inst.model.compile()
     clock = {"t": 0.0}
     starts = []
-    solve_qp = nodeqp.DaqpEngine.solve
+    solve_qp = nodeqp.SparseDualEngine.solve
 
     def slow(self, *args):
         starts.append(clock["t"])
         clock["t"] += 1.0
         return solve_qp(self, *args)
 
-    monkeypatch.setattr(nodeqp.DaqpEngine, "solve", slow)
+    monkeypatch.setattr(nodeqp.SparseDualEngine, "solve", slow)
     monkeypatch.setattr(nodeqp.time, "perf_counter", lambda: clock["t"])
     r = solve(std, "bnb", gap=1e-6, time_limit=4.5, warm_start=inst.warm_start)
     assert r.status == "time_limit" and r.check()["ok"]

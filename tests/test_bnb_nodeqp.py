@@ -8,7 +8,8 @@ import pytest
 from bench.bnb.instances import random_miqp
 from contactmip.mip import BackendUnavailable, Model, solve
 from contactmip.mip.bnb import NodeSolver, QPAnswer, Search, Settings
-from contactmip.mip.bnb.nodeqp import DaqpEngine
+from contactmip.mip.bnb.dualqp import SparseDualEngine
+from contactmip.mip.bnb.engine import DaqpEngine
 from contactmip.mip.convex import solve_relaxation
 from tests.test_bnb_bruteforce import enumerate_optimum, tol
 
@@ -74,9 +75,10 @@ def test_unsupported_models_raise_backend_unavailable():
 
 
 class LyingEngine:
-    """DAQP, but it lies: false infeasibility claims, garbage multipliers, perturbed points."""
+    """The node solver's engine, but it lies: false infeasibility claims (with garbage Farkas
+    rays or none), garbage multipliers, perturbed points."""
 
-    def __init__(self, inner: DaqpEngine, rng):
+    def __init__(self, inner, rng):
         self.inner, self.rng = inner, rng
         self.lies = 0
 
@@ -85,7 +87,8 @@ class LyingEngine:
         u = self.rng.uniform()
         if u < 0.25:
             self.lies += 1
-            return QPAnswer(-1, None, None, 0)
+            ray = self.rng.normal(size=bl.size - f.size) if u < 0.125 else None
+            return QPAnswer(-1, None, None, 0, ray=ray)
         if u < 0.5 and ans.lam is not None:
             self.lies += 1
             lam = ans.lam * self.rng.uniform(-3, 3, ans.lam.size) + self.rng.normal(size=ans.lam.size)
@@ -123,9 +126,9 @@ def test_a_lying_node_solver_never_gives_a_wrong_bound():
 
 
 class WildMultipliers:
-    """DAQP's points with multipliers far from its own: a valid but very loose dual bound."""
+    """The engine's points with multipliers far from its own: a valid but very loose bound."""
 
-    def __init__(self, inner: DaqpEngine, rng):
+    def __init__(self, inner, rng):
         self.inner, self.rng = inner, rng
 
     def solve(self, f, bl, bu, sense):
@@ -234,3 +237,64 @@ def test_dependent_equalities_with_every_binary_fixed_are_solved():
     assert res.status == "optimal"
     assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
     assert res.bound <= best + tol(best)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sparse_engine_agrees_with_daqp_on_random_qps(seed):
+    """Same regularised QP, two engines: the same status, point and certified bound, cold and
+    warm-started from the engine's own working set after a bound change."""
+    rng = np.random.default_rng(40 + seed)
+    compared = 0
+    for _ in range(20):
+        m, _, _ = random_miqp(rng, nx=4, nz=6)
+        std = m.compile()
+        ns = NodeSolver(std, qp_engine="daqp")
+        H = std.qp()[0].toarray()
+        H[ns.Z, ns.Z] += ns.eps
+        bl, bu = np.concatenate([std.lb, ns.lo]), np.concatenate([std.ub, ns.hi])
+        sense = ns._sense(None, std.lb == std.ub)
+        ours = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense)
+        theirs = DaqpEngine(H, ns.p, ns.A, bl, bu, sense)
+        boxes = [(bl, bu)]
+        for k in np.flatnonzero(std.integer)[:3]:
+            lo, hi = bl.copy(), bu.copy()
+            lo[k] = hi[k] = rng.integers(0, 2)
+            boxes.append((lo, hi))
+        for i, (lo, hi) in enumerate(boxes):
+            a = ours.solve(ns.p, lo, hi, sense if i == 0 else None)
+            b = theirs.solve(ns.p, lo, hi, sense if i == 0 else None)
+            if b.flag == 1 and a.flag == 1:
+                assert np.abs(a.x - b.x).max() <= 1e-6 * (1 + np.abs(b.x).max())
+                la = ns.bound(a.lam, lo[:std.n], hi[:std.n])
+                lb_ = ns.bound(b.lam, lo[:std.n], hi[:std.n])
+                assert la == pytest.approx(lb_, rel=1e-6, abs=1e-8)
+                compared += 1
+            elif a.flag == -1:  # our claim comes with a ray that proves it
+                assert ns.farkas_bound(a.ray, lo[:std.n], hi[:std.n]) == np.inf
+    assert compared >= 40
+
+
+def test_sparse_engine_rays_certify_infeasible_nodes():
+    """Nodes the sparse engine calls infeasible are closed by its own checked ray (no HiGHS),
+    and each is infeasible by an independent LP."""
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(9)
+    certified = 0
+    for _ in range(40):
+        m, _, _ = random_miqp(rng, nx=3, nz=6)
+        std = m.compile()
+        ns = NodeSolver(std)
+        ints = np.flatnonzero(std.integer)
+        lb, ub = std.lb.copy(), std.ub.copy()
+        lb[ints] = ub[ints] = rng.integers(0, 2, ints.size)
+        sol = ns.solve(lb, ub, None)
+        if sol.method != "engine-ray":
+            continue
+        certified += 1
+        A = std.A.toarray()
+        up, down = np.isfinite(std.hi), np.isfinite(std.lo)
+        lp = linprog(np.zeros(std.n), A_ub=np.vstack([A[up], -A[down]]),
+                     b_ub=np.concatenate([std.hi[up], -std.lo[down]]), bounds=list(zip(lb, ub)))
+        assert lp.status == 2  # infeasible
+    assert certified >= 5

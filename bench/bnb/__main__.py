@@ -31,7 +31,7 @@ from .instances import (cartpole_frictionless_instance, cartpole_instance, draw_
 
 GAP = 0.01
 SOLVERS = ("bnb", "scip", "gurobi")
-QP_KEYS = ("daqp_time", "farkas_time", "highs_qp_time")
+QP_KEYS = ("qp_time", "farkas_time", "highs_qp_time")
 HUMANOID_SIZE = {"rows": 2060, "columns": 981, "binaries": 380}  # reference-facts section 4
 # Fig. 5-5 (thesis text lines 3721-3733): Gurobi, 3 s, ~33,700 samples; a histogram of gaps in
 # [0, 1] and "an additional 932 samples" with gaps 1.1 .. 106 (10^6, superscript lost?) off the
@@ -100,13 +100,13 @@ def summarise(rows, solvers):
         tot = {k: sum(s.get(k, 0.0) for s in stats) for k in stats[0]}
         total = max(tot["total_time"], 1e-12)
         summary["bnb_time_split"] = {
-            "daqp": tot["daqp_time"] / total, "highs_farkas": tot["farkas_time"] / total,
+            "node_qp_engine": tot["qp_time"] / total, "highs_farkas": tot["farkas_time"] / total,
             "highs_qp": tot["highs_qp_time"] / total, "propagation": tot["propagate_time"] / total,
             "bookkeeping": 1.0 - sum(tot[k] for k in QP_KEYS) / total - tot["propagate_time"] / total}
         summary["bnb_nodes_per_s_median"] = float(np.median([s["nodes_per_s"] for s in stats]))
-        summary["bnb_per_qp_solve_ms"] = 1e3 * tot["daqp_time"] / max(tot["daqp"], 1)
-        summary["bnb_daqp_iterations_per_solve"] = tot["daqp_iterations"] / max(tot["daqp"], 1)
-        summary["bnb_strong_share_of_solves"] = tot["strong_solves"] / max(tot["daqp"], 1)
+        summary["bnb_per_qp_solve_ms"] = 1e3 * tot["qp_time"] / max(tot["qp"], 1)
+        summary["bnb_qp_iterations_per_solve"] = tot["qp_iterations"] / max(tot["qp"], 1)
+        summary["bnb_strong_share_of_solves"] = tot["strong_solves"] / max(tot["qp"], 1)
         summary["bnb_highs_calls_per_node"] = (tot["farkas"] + tot["highs_qp"]) / max(
             sum(r["bnb"]["nodes"] for r in feasible), 1)
     return summary

@@ -1,6 +1,7 @@
-"""Our own QP-based branch and bound for convex MIQPs (issue #3): DAQP node relaxations with
-certified Lagrangian bounds, HiGHS-checked infeasibility, reliability branching, plunging
-best-bound search and contact-oriented heuristics. Use it as ``solve(model, "bnb")``."""
+"""Our own QP-based branch and bound for convex MIQPs (issue #3): node relaxations by our sparse
+dual active-set engine (or DAQP) with certified Lagrangian bounds, checked Farkas rays for
+infeasibility, reliability branching, plunging best-bound search and contact-oriented
+heuristics. Use it as ``solve(model, "bnb")``."""
 from .nodeqp import NodeSolver, QPAnswer
 from .search import Outcome, Search, Settings
 from .session import Session

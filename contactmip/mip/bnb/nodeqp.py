@@ -1,5 +1,6 @@
-"""Node relaxations: a convex QP per node, solved by DAQP warm-started from the parent, with a
-bound certified from the solver's multipliers whatever their accuracy.
+"""Node relaxations: a convex QP per node, solved by an engine warm-started from the parent
+(our sparse dual active-set engine, :mod:`.dualqp`, or DAQP), with a bound certified from the
+engine's multipliers whatever their accuracy.
 
 Columns split into Q (touched by P; P_QQ must be positive definite) and Z (zero cost, finite
 bounds). For any multipliers ``lam`` (DAQP's convention: H x + f + [I; A]' lam = 0, positive on
@@ -8,11 +9,11 @@ upper, negative on lower sides) weak duality gives the closed-form lower bound
     g(lam) = min_{x_Q free} 0.5 x_Q' P_QQ x_Q + r_Q' x_Q + sum_{j in Z} min(r_j l_j, r_j u_j)
              - sum_i (lam_i^+ hi_i - lam_i^- lo_i) + const,   r = p + A' lam_rows (+ lam_Q),
 
-with the Z boxes kept in the inner minimisation. DAQP solves the QP with eps ||x_Z||^2 added
+with the Z boxes kept in the inner minimisation. The engine solves the QP with eps ||x_Z||^2 added
 (stability), centred at the parent's solution and re-centred (proximal point steps) while
 the primal-dual gap of the node exceeds the caller's tolerance; g is evaluated on the
-unregularised problem, so the bound stays valid. A claim of
-infeasibility is accepted only with a Farkas ray from HiGHS that is re-checked here.
+unregularised problem, so the bound stays valid. A claim of infeasibility is accepted only
+with a Farkas ray, the engine's or HiGHS's, that is re-checked here.
 """
 from __future__ import annotations
 
@@ -23,98 +24,12 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ..errors import BackendUnavailable
+from ..errors import BackendUnavailable, ModelError
 from ..kernels import csr_parts, dual_bound
+from .dualqp import SparseDualEngine
+from .engine import ACTIVE, EQUALITY, LOWER, OVERDETERMINED, DaqpEngine, QPAnswer, widened
 from ..quiet import new_highs
 from ..model import StandardForm
-
-ACTIVE, LOWER, IMMUTABLE = 1, 2, 4  # DAQP constraint-state bits
-EQUALITY = ACTIVE | IMMUTABLE
-# DAQP's answer when its equalities (rows with lo == hi, and every column with lb == ub, which
-# it marks itself) are linearly dependent, e.g. "exactly one region" with all its binaries fixed
-OVERDETERMINED = -6
-WIDTH = 1e-9  # such columns are given this width (> DAQP's zero_tol 1e-11) and solved again
-
-
-def widened(bl: np.ndarray, bu: np.ndarray, n: int):
-    """Column boxes with lb == ub opened to WIDTH, so DAQP treats them as inequalities it may
-    drop from its working set; the node's dual bound is still taken on the true box."""
-    pinned = np.flatnonzero(bu[:n] - bl[:n] < WIDTH)
-    bl, bu = bl.copy(), bu.copy()
-    bl[pinned] -= WIDTH / 2
-    bu[pinned] += WIDTH / 2
-    return bl, bu
-
-
-@dataclass
-class QPAnswer:
-    """What a QP engine claims: flag 1 optimal, -1 infeasible, anything else a failure."""
-
-    flag: int
-    x: np.ndarray | None
-    lam: np.ndarray | None  # n bound multipliers then m row multipliers
-    iterations: int
-
-
-class DaqpEngine:
-    """DAQP on one workspace; bounds and the warm-start active set change per node."""
-
-    def __init__(self, H: np.ndarray, f: np.ndarray, A: np.ndarray, bl: np.ndarray,
-                 bu: np.ndarray, sense: np.ndarray, settings: dict):
-        import daqp
-
-        self.model = daqp.Model()
-        flag, _ = self.model.setup(H, f, A, bu, bl, sense)
-        if flag == OVERDETERMINED:
-            bl, bu = widened(bl, bu, H.shape[0])
-            sense = sense.copy()
-            sense[:H.shape[0]] = 0
-            flag, _ = self.model.setup(H, f, A, bu, bl, sense)
-        if flag < 0:
-            raise BackendUnavailable(f"bnb: DAQP setup failed (flag {flag})")
-        s = self.model.settings
-        s["eq_reduction"] = 1  # measured ~7x faster per warm-started node on the cart-pole
-        # the default singularity tolerance (3.7e-11) makes DAQP claim infeasibility on ~90 % of
-        # the cart-pole nodes that are feasible but degenerate (fixed contact modes make gap
-        # rows parallel); at 1e-12 it solves ~85 % of them (bench/bnb, HiGHS-checked)
-        s["sing_tol"] = 1e-12
-        s.update(settings)
-        self.model.settings = s
-        self.default_iterations = self.iterations = int(s["iter_limit"])
-        self._new_rows = None  # rows set since the last solve
-
-    def set_rows(self, A: np.ndarray) -> None:
-        """A new row matrix of the same shape, handed to DAQP with the next solve's data (one
-        update call per tick); DAQP keeps its working set as the warm start."""
-        self._new_rows = A
-
-    def limit_iterations(self, k: int) -> None:
-        """Cap the next solves at ``k`` iterations (DAQP answers "not optimal" when it is hit)."""
-        k = int(min(max(k, 1), self.default_iterations))
-        if k != self.iterations:
-            s = self.model.settings
-            s["iter_limit"] = k
-            self.model.settings = s
-            self.iterations = k
-
-    def solve(self, f: np.ndarray, bl: np.ndarray, bu: np.ndarray,
-              sense: np.ndarray | None) -> QPAnswer:
-        """``sense=None`` keeps the working set (and its factorisation) of the previous solve;
-        passing a sense array refactors it from scratch (~1.6 ms on the 184-column cart-pole,
-        more than a typical solve)."""
-        data = {"f": f, "bupper": bu, "blower": bl}
-        if sense is not None:
-            data["sense"] = sense
-        if self._new_rows is not None:
-            data["A"], self._new_rows = self._new_rows, None
-        flag = self.model.update(**data)
-        if flag == OVERDETERMINED:
-            return QPAnswer(flag, None, None, 0)
-        if flag is not None and flag < 0:
-            raise BackendUnavailable(f"bnb: DAQP update failed (flag {flag})")
-        x, _, flag, info = self.model.solve()
-        return QPAnswer(int(flag), np.array(x), np.array(info["lam"]), int(info["iterations"]))
-
 
 class HighsCheck:
     """HiGHS as the second method: Farkas rays for infeasibility, and an exact QP fallback."""
@@ -209,14 +124,14 @@ class NodeSolution:
     bound: float  # certified lower bound on the node (inf when certified infeasible)
     x: np.ndarray | None
     sense: Basis | None  # active set to warm-start the children
-    method: str  # daqp | highs-qp | farkas | none
+    method: str  # engine | highs-qp | farkas | none
 
 
 class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
-                 daqp_settings: dict | None = None, int_tol: float = 1e-5):
+                 qp_engine: str = "sparse", int_tol: float = 1e-5):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -255,14 +170,18 @@ class NodeSolver:
         bu = np.concatenate([std.ub, self.hi])
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
                                 self.row_sense])
-        self.engine = engine if engine is not None else DaqpEngine(
-            H, p, self.A, bl, bu, sense, daqp_settings or {})
+        if engine is None:
+            engines = {"sparse": SparseDualEngine, "daqp": DaqpEngine}
+            if qp_engine not in engines:
+                raise ModelError(f"bnb: qp_engine must be one of {sorted(engines)}, not {qp_engine!r}")
+            engine = engines[qp_engine](H, p, self.A, bl, bu, sense)
+        self.engine = engine
         self._warm = False  # the engine holds the working set of a successful solve
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
-        self._per_iteration = 0.0  # slowest DAQP iteration seen (s), to cap solves by the deadline
-        self.stats = {"daqp": 0, "daqp_time": 0.0, "daqp_iterations": 0, "daqp_infeasible": 0,
-                      "daqp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
+        self._per_iteration = 0.0  # slowest engine iteration seen (s), to cap solves by the deadline
+        self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
+                      "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
     def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, eq=None) -> None:
@@ -278,8 +197,8 @@ class NodeSolver:
         self._check = None
 
     def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> bool:
-        """New row values of the same shape and equality pattern (a controller tick): the DAQP
-        workspace is updated in place and keeps its working set as the warm start. Returns
+        """New row values of the same shape and equality pattern (a controller tick): the
+        engine is updated in place and keeps its working set as the warm start. Returns
         False (nothing changed) when the equality rows differ; the caller rebuilds then."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         eq = np.isfinite(lo) & (lo == hi)
@@ -353,7 +272,7 @@ class NodeSolver:
         return bool((np.abs(xi - np.round(xi)) <= self.int_tol).all())
 
     def _sense(self, basis: Basis | None, fixed: np.ndarray) -> np.ndarray:
-        """DAQP constraint states: the basis' active sides, equalities and fixed columns."""
+        """Constraint states (DAQP's bits): the basis' active sides, equalities, fixed columns."""
         if basis is None:
             sense = np.concatenate([np.zeros(self.n, dtype=np.int32), self.row_sense])
         else:
@@ -393,9 +312,9 @@ class NodeSolver:
                 sense = self._sense(basis, np.zeros(self.n, dtype=bool))
                 ans = self.engine.solve(f, bl, bu, sense)
             dt = time.perf_counter() - t0
-            st["daqp"] += 1
-            st["daqp_time"] += dt
-            st["daqp_iterations"] += ans.iterations
+            st["qp"] += 1
+            st["qp_time"] += dt
+            st["qp_iterations"] += ans.iterations
             self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
                 and np.isfinite(ans.x).all()
@@ -407,7 +326,7 @@ class NodeSolver:
             x = np.clip(ans.x, lb, ub)
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
-            last = NodeSolution("optimal", b, x, Basis(ans.lam), "daqp")
+            last = NodeSolution("optimal", b, x, Basis(ans.lam), "engine")
             value = self.primal(x)
             if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
                     or time.perf_counter() >= self.deadline:
@@ -417,9 +336,12 @@ class NodeSolver:
         if last is not None:  # a re-centred solve failed: the previous answer stands
             return last
         if ans.flag == -1:
-            st["daqp_infeasible"] += 1
+            st["qp_infeasible"] += 1
+            if ans.ray is not None and self.farkas_bound(ans.ray, lb, ub) == np.inf:
+                st["qp_ray_certified"] += 1
+                return NodeSolution("infeasible", np.inf, None, None, "engine-ray")
         else:
-            st["daqp_fail"] += 1
+            st["qp_fail"] += 1
         return self.second_opinion(lb, ub)
 
     def second_opinion(self, lb, ub) -> NodeSolution:

@@ -27,16 +27,20 @@ from .tree import Node, Tree
 class Settings:
     """Tuning knobs of the search (all measured in bench/bnb)."""
 
-    # regularisation of zero-cost columns in the DAQP solve; on the 20 frictionless cart-pole
-    # instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within 3 s), 3e-3 36 s,
+    # regularisation of zero-cost columns in the node QP; measured with DAQP on the 20
+    # frictionless cart-pole instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within 3 s), 3e-3 36 s,
     # 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal bound loosens)
     eps: float = 1e-2
+    # node QP engine: "sparse" (ours, contactmip.mip.bnb.dualqp) or "daqp"; on the 20
+    # frictionless h20 cart-pole instances (interleaved) the median went 0.876 -> 0.492 s and
+    # QP time 14.6 -> 5.4 s with sparse (1.5x the iterations, ~4x cheaper each)
+    qp_engine: str = "sparse"
     presolve: bool = True
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
     # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole
     # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching.
     # Since infeasible sides count as samples, strong branching ends within ~100 nodes; on the
-    # 20 frictionless h20 instances (same run) 2 / 3 / 4 candidates took median DAQP iterations
+    # 20 frictionless h20 instances (same run, DAQP) 2 / 3 / 4 candidates took median iterations
     # 16.0k / 12.3k / 11.5k but the hardest 27k / 41k / 39k: with 4, bench.bnb's median fell
     # from 3.45x to 2.70x Gurobi but only 18 of 20 finished within 3 s (20 with 2), so 2 stays
     reliability: int = 1
@@ -126,7 +130,7 @@ class Search:
         self.lb, self.ub = lb, ub
         if not hasattr(self, "solver"):
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
-                                     int_tol=self.cfg.int_tol)
+                                     qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
         return ""
 
     def _tol(self, tree: Tree, gap: float, bound: float) -> float:
@@ -458,7 +462,7 @@ class Search:
         s = dict(self.stats)
         if hasattr(self, "solver"):
             s.update(self.solver.stats)
-        qp = s.get("daqp_time", 0.0) + s.get("farkas_time", 0.0) + s.get("highs_qp_time", 0.0)
+        qp = s.get("qp_time", 0.0) + s.get("farkas_time", 0.0) + s.get("highs_qp_time", 0.0)
         s.update(total_time=total, node_qp_time=qp, bookkeeping_time=max(total - qp, 0.0),
                  nodes_per_s=self.nodes / total if total > 0 else 0.0)
         return s

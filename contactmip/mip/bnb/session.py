@@ -1,8 +1,8 @@
 """Re-solving one MIQP structure with new column bounds, or new row values of the same shape --
 the online controller's tick (its one-step MIQP re-linearised at the new state), or the next
-problem of a receding-horizon sequence -- without rebuilding anything: the DAQP workspace
-(updated in place, its working set the warm start), the Cholesky factor of the cost, the
-propagator's structure, pseudo-costs and the previous solution are kept."""
+problem of a receding-horizon sequence -- without rebuilding anything: the node QP engine's
+workspace (updated in place, its working set the warm start), the Cholesky factor of the cost,
+the propagator's structure, pseudo-costs and the previous solution are kept."""
 from __future__ import annotations
 
 import time

@@ -1,0 +1,356 @@
+"""A sparse dual active-set QP engine for the node relaxations (Goldfarb & Idnani 1983, in
+the least-distance form DAQP uses: Arnstrom et al. 2022), written for our structure.
+
+    min 0.5 x'Hx + f'x   s.t.  bl <= [I; A] x <= bu        (rows with bl == bu: equalities)
+
+With H = R'R and w = R x + R^-T f this is min 0.5 ||w||^2 s.t. dl <= M w <= du, M = [I; A] R^-1.
+The cost of the contact MIQPs is block diagonal, so M keeps the sparsity of A: the primal check
+of an iteration touches nnz(M) entries instead of DAQP's dense (n + m) x n. The working set's
+Gram matrix M_W M_W' is held as a dense LDL' factor, updated when a constraint joins and
+downdated when one leaves; a solve starts from the previous solve's working set (the warm start
+between parent and child). Multipliers come out in DAQP's convention (H x + f + [I; A]' lam = 0,
+positive on upper sides), so the node solver certifies its bound from them as from DAQP's.
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from ..errors import BackendUnavailable
+from .engine import ACTIVE, IMMUTABLE, LOWER, QPAnswer
+
+# reassociation lets the triangular solves' dot products vectorise (~1.4x); no "nnan"/"ninf":
+# the sides hold infinities and the kernels test for them
+_jit = numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "nsz", "arcp"})
+
+
+@_jit
+def _row_dot(Mp, Mi, Mx, i, w):
+    s = 0.0
+    for q in range(Mp[i], Mp[i + 1]):
+        s += Mx[q] * w[Mi[q]]
+    return s
+
+
+@_jit
+def _add(Mp, Mi, Mx, k, sk, W, side, nW, L, D, scratch, tol):
+    """Append constraint k (side sk) to the LDL' factor of G_WW; returns the new pivot, or
+    -1.0 (factor unchanged) when m_k is dependent on the working set (pivot <= tol)."""
+    for q in range(Mp[k], Mp[k + 1]):
+        scratch[Mi[q]] = Mx[q]
+    y = L[nW]
+    for a in range(nW):
+        i = W[a]
+        s = 0.0
+        for q in range(Mp[i], Mp[i + 1]):
+            s += Mx[q] * scratch[Mi[q]]
+        y[a] = side[a] * sk * s
+    for q in range(Mp[k], Mp[k + 1]):
+        scratch[Mi[q]] = 0.0
+    # forward solve L z = g (unit lower), then l = z / D
+    piv = 1.0  # rows of M are normalised: m_k . m_k = 1
+    for a in range(nW):
+        z = y[a]
+        for b in range(a):
+            z -= L[a, b] * y[b]
+        y[a] = z
+    for a in range(nW):
+        piv -= y[a] * y[a] / D[a]
+        y[a] = y[a] / D[a]
+    if piv <= tol or nW == W.size - 1:  # at most n independent rows in n dimensions
+        return -1.0
+    L[nW, nW] = 1.0
+    D[nW] = piv
+    W[nW] = k
+    side[nW] = sk
+    return piv
+
+
+@_jit
+def _remove(p, W, side, eqW, mu, nW, L, D, work):
+    """Delete position p of the working set: rank-one update of the trailing factor with
+    column p (Gill, Golub, Murray & Saunders), then shift rows and columns."""
+    for r in range(p + 1, nW):
+        work[r] = L[r, p]
+    alpha = D[p]
+    for j in range(p + 1, nW):
+        pj = work[j]
+        dj = D[j] + alpha * pj * pj
+        beta = pj * alpha / dj
+        alpha = D[j] * alpha / dj
+        D[j] = dj
+        for r in range(j + 1, nW):
+            work[r] -= pj * L[r, j]
+            L[r, j] += beta * work[r]
+    for r in range(p, nW - 1):
+        for c in range(p):
+            L[r, c] = L[r + 1, c]
+        for c in range(p, r + 1):
+            L[r, c] = L[r + 1, c + 1]
+        L[r, r] = 1.0
+        D[r] = D[r + 1]
+        W[r] = W[r + 1]
+        side[r] = side[r + 1]
+        eqW[r] = eqW[r + 1]
+        mu[r] = mu[r + 1]
+    for c in range(nW):
+        L[nW - 1, c] = 0.0
+    return nW - 1
+
+
+@_jit
+def _csp(b, nW, L, D, z, valid, out):
+    """Solve L D L' out = -b (the working set's equality-constrained dual). ``z`` holds the
+    forward solution L z = -b, of which the first ``valid`` entries are still current (rows
+    above a change of the working set keep theirs, as DAQP does)."""
+    for a in range(valid, nW):
+        t = -b[a]
+        for c in range(a):
+            t -= L[a, c] * z[c]
+        z[a] = t
+    for a in range(nW):
+        out[a] = z[a] / D[a]
+    for a in range(nW - 1, 0, -1):  # L' out = z, row-wise (L is row-major)
+        z = out[a]
+        for c in range(a):
+            out[c] -= L[a, c] * z
+
+
+@_jit
+def _keep(dl, du, W, side, eqW, mu, nW, L, D, inW, work):
+    """The working set carried into a solve with new sides: sides that became infinite leave,
+    equalities are re-marked."""
+    a = 0
+    while a < nW:
+        i = W[a]
+        if not np.isfinite(du[i] if side[a] > 0 else dl[i]):
+            inW[i] = False
+            nW = _remove(a, W, side, eqW, mu, nW, L, D, work)
+            continue
+        eqW[a] = dl[i] == du[i]
+        a += 1
+    return nW
+
+
+@_jit
+def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, primal_tol,
+              dual_tol, sing_tol, scratch, work, b, mustar, zf, ray, skip):
+    """Iterate from the working set W[:nW]; returns (flag, nW, iterations). flag 1: optimal
+    (w, mu hold the solution), -1: infeasible (ray: a dual ray over all constraints), -4:
+    iteration limit. Equalities (dl == du) are never removed."""
+    N = dl.size
+    it = 0
+    valid = 0
+    for i in range(N):
+        skip[i] = False
+    for a in range(nW):
+        mu[a] = 0.0
+    while it < max_iter:
+        it += 1
+        for a in range(nW):
+            i = W[a]
+            b[a] = side[a] * (du[i] if side[a] > 0 else dl[i])
+        _csp(b, nW, L, D, zf, valid, mustar)
+        valid = nW
+        # dual feasibility of the step's target
+        block, best = -1, np.inf
+        for a in range(nW):
+            if not eqW[a] and mustar[a] < -dual_tol:
+                ratio = mu[a] / (mu[a] - mustar[a])
+                if ratio < best or (ratio == best and mustar[a] < mustar[block]):
+                    block, best = a, ratio
+        if block >= 0:
+            for a in range(nW):
+                mu[a] += best * (mustar[a] - mu[a])
+                if not eqW[a] and mu[a] < 0.0:
+                    mu[a] = 0.0
+            inW[W[block]] = False
+            nW = _remove(block, W, side, eqW, mu, nW, L, D, work)
+            valid = min(valid, block)
+            continue
+        for a in range(nW):
+            mu[a] = mustar[a]
+        # w = -M_W' s mu, then the most violated constraint outside W
+        for j in range(w.size):
+            w[j] = 0.0
+        for a in range(nW):
+            i = W[a]
+            c = -side[a] * mu[a]
+            for q in range(Mp[i], Mp[i + 1]):
+                w[Mi[q]] += c * Mx[q]
+        k, sk, worst = -1, 1, primal_tol
+        for i in range(N):
+            if inW[i] or skip[i]:
+                continue
+            v = _row_dot(Mp, Mi, Mx, i, w)
+            if v - du[i] > worst:
+                k, sk, worst = i, 1, v - du[i]
+            elif dl[i] - v > worst:
+                k, sk, worst = i, -1, dl[i] - v
+        if k < 0:
+            return 1, nW, it
+        while True:
+            piv = _add(Mp, Mi, Mx, k, sk, W, side, nW, L, D, scratch, sing_tol)
+            if piv > 0:
+                eqW[nW] = dl[k] == du[k]
+                mu[nW] = 0.0
+                inW[k] = True
+                nW += 1
+                break
+            # dependent: s_k m_k = sum_a c_a s_a m_a with c = G^-1 g; moving t along
+            # (mu_W - t c, mu_k = t) keeps w and raises the dual objective
+            for a in range(nW):
+                mustar[a] = L[nW, a]  # l = D^-1 L^-1 g; back-substitute for c
+            for a in range(nW - 1, 0, -1):
+                z = mustar[a]
+                for c in range(a):
+                    mustar[c] -= L[a, c] * z
+            for a in range(nW):
+                L[nW, a] = 0.0
+            block, best = -1, np.inf
+            for a in range(nW):
+                if not eqW[a] and mustar[a] > dual_tol:
+                    ratio = mu[a] / mustar[a]
+                    if ratio < best:
+                        block, best = a, ratio
+            if block < 0:  # no side can give way: W + k is infeasible, unless k's violation
+                # (the dual slope sum_a c_a b_a - b_k) is rounding: then k is left out
+                bk = sk * (du[k] if sk > 0 else dl[k])
+                slope, scale = -bk, abs(bk)
+                for a in range(nW):
+                    i = W[a]
+                    t = mustar[a] * side[a] * (du[i] if side[a] > 0 else dl[i])
+                    slope += t
+                    scale += abs(t)
+                if slope <= primal_tol * (1.0 + scale):
+                    skip[k] = True
+                    break
+                for i in range(N):
+                    ray[i] = 0.0
+                for a in range(nW):
+                    ray[W[a]] = -side[a] * mustar[a]
+                ray[k] = sk
+                return -1, nW, it
+            for a in range(nW):
+                mu[a] -= best * mustar[a]
+                if not eqW[a] and mu[a] < 0.0:
+                    mu[a] = 0.0
+            inW[W[block]] = False
+            nW = _remove(block, W, side, eqW, mu, nW, L, D, work)
+            valid = min(valid, block)
+            # mu_k = best is carried by re-adding k below with the remaining working set
+            it += 1
+    return -4, nW, it
+
+
+class SparseDualEngine:
+    """The node solver's engine interface (as DaqpEngine): ``solve(f, bl, bu, sense)``,
+    ``set_rows``, ``limit_iterations``. ``sense=None`` continues from the working set of the
+    previous solve; a sense array (DAQP's bits) rebuilds the working set from it."""
+
+    def __init__(self, H, f, A, bl, bu, sense, settings: dict | None = None):
+        s = {"primal_tol": 1e-6, "dual_tol": 1e-12, "sing_tol": 1e-12, "iter_limit": 10_000,
+             **(settings or {})}
+        self.primal_tol, self.dual_tol, self.sing_tol = s["primal_tol"], s["dual_tol"], s["sing_tol"]
+        self.default_iterations = self.iterations = int(s["iter_limit"])
+        self.n = H.shape[0]
+        try:
+            R = sla.cholesky(H, lower=False)
+        except np.linalg.LinAlgError as err:
+            raise BackendUnavailable("bnb: the node QP's Hessian is not positive definite") from err
+        Rinv = sla.solve_triangular(R, np.eye(self.n), lower=False)  # block diagonal like H
+        self.Rinv = sp.csr_array(Rinv)
+        self.RinvT = sp.csr_array(Rinv.T)
+        self._set_M(A)
+        N = self.N
+        self.W = np.zeros(self.n + 1, dtype=np.int64)
+        self.side = np.zeros(self.n + 1, dtype=np.int64)
+        self.eqW = np.zeros(self.n + 1, dtype=np.bool_)
+        self.mu = np.zeros(self.n + 1)
+        self.L = np.zeros((self.n + 1, self.n + 1))
+        self.D = np.ones(self.n + 1)
+        self.inW = np.zeros(N, dtype=np.bool_)
+        self.nW = 0
+        self.w = np.zeros(self.n)
+        self.scratch = np.zeros(self.n)
+        self.work = np.zeros(self.n + 1)
+        self.b = np.zeros(self.n + 1)
+        self.mustar = np.zeros(self.n + 1)
+        self.zf = np.zeros(self.n + 1)
+        self.ray = np.zeros(N)
+        self.skip = np.zeros(N, dtype=np.bool_)
+        self._pending = sense
+
+    def _set_M(self, A) -> None:
+        C = sp.vstack([sp.identity(self.n, format="csr"), sp.csr_array(A)], format="csr")
+        M = sp.csr_array(C @ self.Rinv)
+        M.eliminate_zeros()
+        norms = np.sqrt(np.asarray(M.multiply(M).sum(axis=1))).ravel()
+        self.norm = np.where(norms > 0, norms, 1.0)
+        M = sp.csr_array(sp.diags_array(1.0 / self.norm) @ M)
+        self.M = M
+        self.Mp, self.Mi, self.Mx = M.indptr.astype(np.int64), M.indices.astype(np.int64), M.data
+        self.N = M.shape[0]
+
+    def set_rows(self, A) -> None:
+        self._set_M(A)
+        self._pending = self._sense_now()
+
+    def limit_iterations(self, k: int) -> None:
+        self.iterations = int(min(max(k, 1), self.default_iterations))
+
+    def _sense_now(self):
+        sense = np.zeros(self.N, dtype=np.int32)
+        for a in range(self.nW):
+            sense[self.W[a]] = ACTIVE | (LOWER if self.side[a] < 0 else 0)
+        return sense
+
+    def _rebuild(self, sense, dl, du) -> None:
+        self.nW = 0
+        self.inW[:] = False
+        self.L[:] = 0.0
+        order = np.concatenate([np.flatnonzero((sense & IMMUTABLE) != 0),
+                                np.flatnonzero(((sense & ACTIVE) != 0) & ((sense & IMMUTABLE) == 0))])
+        for k in order:
+            sk = -1 if sense[k] & LOWER else 1
+            if not np.isfinite(du[k] if sk > 0 else dl[k]):
+                continue
+            if _add(self.Mp, self.Mi, self.Mx, k, sk, self.W, self.side, self.nW, self.L, self.D,
+                    self.scratch, self.sing_tol) > 0:
+                self.eqW[self.nW] = dl[k] == du[k]
+                self.inW[k] = True
+                self.nW += 1
+            else:
+                self.L[self.nW, :] = 0.0
+
+    def solve(self, f, bl, bu, sense) -> QPAnswer:
+        if (bl > bu).any():  # crossed sides: infeasible, left to the node solver's checks
+            return QPAnswer(-1, None, None, 0)
+        v = self.RinvT @ f
+        Mv = self.M @ v  # rows of M are normalised, so the sides are divided by the norms
+        dl = bl / self.norm + Mv
+        du = bu / self.norm + Mv
+        if sense is None:
+            sense = self._pending
+        self._pending = None
+        if sense is not None:
+            self._rebuild(np.asarray(sense), dl, du)
+        else:
+            self.nW = _keep(dl, du, self.W, self.side, self.eqW, self.mu, self.nW, self.L,
+                            self.D, self.inW, self.work)
+        flag, self.nW, it = ldp_solve(self.Mp, self.Mi, self.Mx, dl, du, self.W, self.side,
+                                      self.eqW, self.mu, self.nW, self.L, self.D, self.inW, self.w,
+                                      self.iterations, self.primal_tol, self.dual_tol,
+                                      self.sing_tol, self.scratch, self.work, self.b, self.mustar,
+                                      self.zf, self.ray, self.skip)
+        if flag == -1:  # the ray in x-space row multipliers (the node solver checks it)
+            return QPAnswer(flag, None, None, it, ray=self.ray[self.n:] / self.norm[self.n:])
+        if flag != 1:
+            return QPAnswer(flag, None, None, it)
+        x = self.Rinv @ (self.w - v)
+        lam = np.zeros(self.N)
+        W = self.W[:self.nW]
+        lam[W] = self.side[:self.nW] * self.mu[:self.nW] / self.norm[W]
+        return QPAnswer(1, x, lam, it)
