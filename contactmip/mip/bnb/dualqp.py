@@ -143,10 +143,12 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
     N = dl.size
     it = 0
     valid = 0
+    last = -1  # the constraint added last
     for i in range(N):
         skip[i] = False
-    for a in range(nW):
-        mu[a] = 0.0
+    for a in range(nW):  # the previous solve's multipliers are the dual feasible start
+        if mu[a] < 0.0 and not eqW[a]:
+            mu[a] = 0.0
     while it < max_iter:
         it += 1
         for a in range(nW):
@@ -166,6 +168,10 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
                 mu[a] += best * (mustar[a] - mu[a])
                 if not eqW[a] and mu[a] < 0.0:
                     mu[a] = 0.0
+            if W[block] == last and best == 0.0:
+                # the constraint just added leaves at once: its violation was rounding, and
+                # re-adding it would cycle (add, remove, add ...); it is left out of this solve
+                skip[last] = True
             inW[W[block]] = False
             nW = _remove(block, W, side, eqW, mu, nW, L, D, work)
             valid = min(valid, block)
@@ -194,6 +200,7 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
         while True:
             piv = _add(Mp, Mi, Mx, k, sk, W, side, nW, L, D, scratch, sing_tol)
             if piv > 0:
+                last = k
                 eqW[nW] = dl[k] == du[k]
                 mu[nW] = 0.0
                 inW[k] = True
@@ -245,6 +252,37 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
     return -4, nW, it
 
 
+@_jit
+def _sides(Rtp, Rti, Rtx, f, Mp, Mi, Mx, bl, bu, norm, v, dl, du):
+    """v = R^-T f and the least-distance sides d = b / |m| + M v; False when some bl > bu."""
+    for j in range(v.size):
+        s = 0.0
+        for q in range(Rtp[j], Rtp[j + 1]):
+            s += Rtx[q] * f[Rti[q]]
+        v[j] = s
+    for i in range(dl.size):
+        if bl[i] > bu[i]:
+            return False
+        mv = _row_dot(Mp, Mi, Mx, i, v)
+        dl[i] = bl[i] / norm[i] + mv
+        du[i] = bu[i] / norm[i] + mv
+    return True
+
+
+@_jit
+def _primal_dual(Rp, Ri, Rx, w, v, W, side, mu, nW, norm, x, lam):
+    """x = R^-1 (w - v), and the multipliers of the working set in DAQP's convention."""
+    for j in range(x.size):
+        s = 0.0
+        for q in range(Rp[j], Rp[j + 1]):
+            s += Rx[q] * (w[Ri[q]] - v[Ri[q]])
+        x[j] = s
+    for i in range(lam.size):
+        lam[i] = 0.0
+    for a in range(nW):
+        lam[W[a]] = side[a] * mu[a] / norm[W[a]]
+
+
 class SparseDualEngine:
     """The node solver's engine interface (as DaqpEngine): ``solve(f, bl, bu, sense)``,
     ``set_rows``, ``limit_iterations``. ``sense=None`` continues from the working set of the
@@ -263,6 +301,10 @@ class SparseDualEngine:
         Rinv = sla.solve_triangular(R, np.eye(self.n), lower=False)  # block diagonal like H
         self.Rinv = sp.csr_array(Rinv)
         self.RinvT = sp.csr_array(Rinv.T)
+        self._R = (self.Rinv.indptr.astype(np.int64), self.Rinv.indices.astype(np.int64),
+                   self.Rinv.data)
+        self._Rt = (self.RinvT.indptr.astype(np.int64), self.RinvT.indices.astype(np.int64),
+                    self.RinvT.data)
         self._set_M(A)
         N = self.N
         self.W = np.zeros(self.n + 1, dtype=np.int64)
@@ -281,6 +323,7 @@ class SparseDualEngine:
         self.zf = np.zeros(self.n + 1)
         self.ray = np.zeros(N)
         self.skip = np.zeros(N, dtype=np.bool_)
+        self.v, self.dl, self.du = np.zeros(self.n), np.zeros(N), np.zeros(N)
         self._pending = sense
 
     def _set_M(self, A) -> None:
@@ -290,7 +333,6 @@ class SparseDualEngine:
         norms = np.sqrt(np.asarray(M.multiply(M).sum(axis=1))).ravel()
         self.norm = np.where(norms > 0, norms, 1.0)
         M = sp.csr_array(sp.diags_array(1.0 / self.norm) @ M)
-        self.M = M
         self.Mp, self.Mi, self.Mx = M.indptr.astype(np.int64), M.indices.astype(np.int64), M.data
         self.N = M.shape[0]
 
@@ -326,17 +368,15 @@ class SparseDualEngine:
                 self.L[self.nW, :] = 0.0
 
     def solve(self, f, bl, bu, sense) -> QPAnswer:
-        if (bl > bu).any():  # crossed sides: infeasible, left to the node solver's checks
-            return QPAnswer(-1, None, None, 0)
-        v = self.RinvT @ f
-        Mv = self.M @ v  # rows of M are normalised, so the sides are divided by the norms
-        dl = bl / self.norm + Mv
-        du = bu / self.norm + Mv
+        v, dl, du = self.v, self.dl, self.du
+        if not _sides(*self._Rt, f, self.Mp, self.Mi, self.Mx, bl, bu, self.norm, v, dl, du):
+            return QPAnswer(-1, None, None, 0)  # crossed sides, left to the node solver's checks
         if sense is None:
             sense = self._pending
         self._pending = None
         if sense is not None:
             self._rebuild(np.asarray(sense), dl, du)
+            self.mu[:] = 0.0
         else:
             self.nW = _keep(dl, du, self.W, self.side, self.eqW, self.mu, self.nW, self.L,
                             self.D, self.inW, self.work)
@@ -349,8 +389,6 @@ class SparseDualEngine:
             return QPAnswer(flag, None, None, it, ray=self.ray[self.n:] / self.norm[self.n:])
         if flag != 1:
             return QPAnswer(flag, None, None, it)
-        x = self.Rinv @ (self.w - v)
-        lam = np.zeros(self.N)
-        W = self.W[:self.nW]
-        lam[W] = self.side[:self.nW] * self.mu[:self.nW] / self.norm[W]
+        x, lam = np.empty(self.n), np.empty(self.N)
+        _primal_dual(*self._R, self.w, v, self.W, self.side, self.mu, self.nW, self.norm, x, lam)
         return QPAnswer(1, x, lam, it)

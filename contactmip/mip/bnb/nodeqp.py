@@ -179,7 +179,9 @@ class NodeSolver:
         self._warm = False  # the engine holds the working set of a successful solve
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
-        self._per_iteration = 0.0  # slowest engine iteration seen (s), to cap solves by the deadline
+        # slowest engine iteration seen (s), to cap solves by the deadline; the first solve is not
+        # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
+        self._per_iteration, self._solves = 0.0, 0
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
                       "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
@@ -315,7 +317,9 @@ class NodeSolver:
             st["qp"] += 1
             st["qp_time"] += dt
             st["qp_iterations"] += ans.iterations
-            self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
+            self._solves += 1
+            if self._solves > 1:
+                self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
                 and np.isfinite(ans.x).all()
             self._warm = ok or ans.flag == -1  # an infeasible answer leaves a usable working set
