@@ -26,8 +26,9 @@ def tol(v):
     return 1e-5 * max(1.0, abs(v))
 
 
+@pytest.mark.parametrize("engine", ["sparse", "daqp"])
 @pytest.mark.parametrize("seed", range(8))
-def test_random_miqps_match_enumeration(seed):
+def test_random_miqps_match_enumeration(seed, engine):
     rng = np.random.default_rng(1000 + seed)
     infeasible, neighbourhood = 0, 0
     for i in range(25):
@@ -35,7 +36,8 @@ def test_random_miqps_match_enumeration(seed):
         std = m.compile()
         opt = enumerate_optimum(std)
         # every third instance also runs the warm-start neighbourhood search (off by default)
-        r = solve(std, "bnb", gap=1e-7, settings={"neighbourhood_nodes": 300} if i % 3 == 0 else {})
+        settings = {"qp_engine": engine, **({"neighbourhood_nodes": 300} if i % 3 == 0 else {})}
+        r = solve(std, "bnb", gap=1e-7, settings=settings)
         neighbourhood += r.settings["stats"]["neighbourhood_nodes"]
         if not np.isfinite(opt):
             infeasible += 1

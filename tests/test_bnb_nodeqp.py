@@ -102,14 +102,15 @@ class LyingEngine:
         return ans
 
 
-def test_a_lying_node_solver_never_gives_a_wrong_bound():
+@pytest.mark.parametrize("qp_engine", ["sparse", "daqp"])
+def test_a_lying_node_solver_never_gives_a_wrong_bound(qp_engine):
     rng = np.random.default_rng(11)
     lies = 0
     for i in range(25):
         m, _, _ = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
         std = m.compile()
         opt = enumerate_optimum(std)
-        search = Search(std, Settings())
+        search = Search(std, Settings(qp_engine=qp_engine))
         search._setup(std.lb, std.ub)
         honest = search.solver.engine
         engine = LyingEngine(honest, np.random.default_rng(i))
@@ -158,7 +159,8 @@ def test_the_root_bound_is_never_below_the_zero_multiplier_floor():
         assert out.bound <= opt + tol(opt)
 
 
-def test_children_warm_started_from_the_engine_state_match_cold_solves():
+@pytest.mark.parametrize("qp_engine", ["sparse", "daqp"])
+def test_children_warm_started_from_the_engine_state_match_cold_solves(qp_engine):
     """Each child is solved from whatever working set the engine holds (a sibling's, or an
     infeasible child's); its bound and point must agree with a fresh solver's cold solve."""
     rng = np.random.default_rng(5)
@@ -166,7 +168,7 @@ def test_children_warm_started_from_the_engine_state_match_cold_solves():
     for _ in range(15):
         m, _, _ = random_miqp(rng, nx=4, nz=5)
         std = m.compile()
-        warm, ints = NodeSolver(std), np.flatnonzero(std.integer)
+        warm, ints = NodeSolver(std, qp_engine=qp_engine), np.flatnonzero(std.integer)
         root = warm.solve(std.lb, std.ub, None, tol=1e-9, refine=6)
         if root.status != "optimal":
             continue
@@ -175,7 +177,7 @@ def test_children_warm_started_from_the_engine_state_match_cold_solves():
                 lb, ub = std.lb.copy(), std.ub.copy()
                 lb[k] = ub[k] = v
                 w = warm.solve(lb, ub, root.sense, tol=1e-9, refine=6)
-                c = NodeSolver(std).solve(lb, ub, None, tol=1e-9, refine=6)
+                c = NodeSolver(std, qp_engine=qp_engine).solve(lb, ub, None, tol=1e-9, refine=6)
                 ref = solve_relaxation(replace(std, lb=lb, ub=ub))
                 if w.status == "infeasible":  # a certified claim must be true
                     assert ref.status != "optimal"
@@ -284,7 +286,7 @@ def test_sparse_engine_rays_certify_infeasible_nodes():
     for _ in range(40):
         m, _, _ = random_miqp(rng, nx=3, nz=6)
         std = m.compile()
-        ns = NodeSolver(std)
+        ns = NodeSolver(std, qp_engine="sparse")
         ints = np.flatnonzero(std.integer)
         lb, ub = std.lb.copy(), std.ub.copy()
         lb[ints] = ub[ints] = rng.integers(0, 2, ints.size)

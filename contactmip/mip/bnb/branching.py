@@ -2,7 +2,33 @@
 (reliability branching). Gains are per unit of fractionality, measured on certified bounds."""
 from __future__ import annotations
 
+import numba
 import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def _estimates(total, cnt, infeasible):
+    """PseudoCosts.estimates as one loop (it runs at every branching; numpy's dozen small
+    calls cost ~40 us there)."""
+    mean = np.empty_like(total)
+    for d in range(2):
+        seen, acc, top = 0, 0.0, -np.inf
+        for k in range(total.shape[1]):
+            if cnt[d, k] > 0:
+                g = total[d, k] / cnt[d, k]
+                seen += 1
+                acc += g
+                top = max(top, g)
+        fill = acc / seen if seen else 1.0
+        top = top if seen else 1.0
+        for k in range(total.shape[1]):
+            if infeasible[d, k] > 0:
+                mean[d, k] = (total[d, k] + infeasible[d, k] * top) / (cnt[d, k] + infeasible[d, k])
+            elif cnt[d, k] > 0:
+                mean[d, k] = total[d, k] / cnt[d, k]
+            else:
+                mean[d, k] = fill
+    return mean
 
 
 class PseudoCosts:
@@ -26,17 +52,7 @@ class PseudoCosts:
     def estimates(self) -> np.ndarray:
         """Mean gain per unit, an infeasible side counted as the largest mean gain of its
         direction; columns never measured take the mean of the measured ones."""
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean = self.sum / self.cnt
-        for d in range(2):
-            seen = self.cnt[d] > 0
-            fill = mean[d, seen].mean() if seen.any() else 1.0
-            top = mean[d, seen].max() if seen.any() else 1.0
-            mean[d, ~seen] = fill
-            hit = self.infeasible[d] > 0
-            mean[d, hit] = (np.where(seen, self.sum[d], 0.0)[hit] + self.infeasible[d, hit] * top) / \
-                (self.cnt[d, hit] + self.infeasible[d, hit])
-        return mean
+        return _estimates(self.sum, self.cnt, self.infeasible)
 
     def scores(self, cand: np.ndarray, frac: np.ndarray) -> np.ndarray:
         """Product score of the candidates at fractional parts ``frac`` (x - floor x)."""

@@ -131,7 +131,7 @@ class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
-                 qp_engine: str = "sparse", int_tol: float = 1e-5):
+                 qp_engine: str = "auto", int_tol: float = 1e-5):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -171,6 +171,8 @@ class NodeSolver:
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
                                 self.row_sense])
         if engine is None:
+            if qp_engine == "auto":  # see Settings.qp_engine
+                qp_engine = "sparse" if self.n >= 40 else "daqp"
             engines = {"sparse": SparseDualEngine, "daqp": DaqpEngine}
             if qp_engine not in engines:
                 raise ModelError(f"bnb: qp_engine must be one of {sorted(engines)}, not {qp_engine!r}")

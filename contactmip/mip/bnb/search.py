@@ -31,10 +31,12 @@ class Settings:
     # frictionless cart-pole instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within 3 s), 3e-3 36 s,
     # 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal bound loosens)
     eps: float = 1e-2
-    # node QP engine: "sparse" (ours, contactmip.mip.bnb.dualqp) or "daqp"; on the 20
-    # frictionless h20 cart-pole instances (interleaved) the median went 0.876 -> 0.492 s and
-    # QP time 14.6 -> 5.4 s with sparse (1.5x the iterations, ~4x cheaper each)
-    qp_engine: str = "sparse"
+    # node QP engine: "sparse" (ours, contactmip.mip.bnb.dualqp), "daqp", or "auto": DAQP below
+    # 40 columns, where its set-up is the cheaper (one-step cart-pole, 13 columns: fresh solve
+    # p50 0.64 against 2.2 ms), ours from 40 (20 frictionless h20 cart-pole instances, 184
+    # columns, interleaved: median 0.954 -> 0.336 s; 9 degree-1 UAV worlds, 48 columns: median
+    # plan 0.27 -> 0.16 s)
+    qp_engine: str = "auto"
     presolve: bool = True
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
     # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole

@@ -16,9 +16,11 @@ from .search import Search, Settings
 
 # a tick is re-solved from the previous answer: no strong branching, node propagation or
 # neighbourhood search, and a short presolve (3 rounds fix the binaries the current state rules
-# out at the first steps: on the one-step cart-pole, both of them, so the tick is one QP)
+# out at the first steps: on the one-step cart-pole, both of them, so the tick is one QP).
+# DAQP as the node QP engine: a tick's new rows cost the sparse engine a rebuild of M and of
+# its working set (one-step cart-pole tick p50 1.47 ms against 0.27 ms with DAQP)
 SESSION_DEFAULTS = {"presolve": True, "presolve_rounds": 3, "propagate": 0,
-                    "neighbourhood_nodes": 0, "strong_candidates": 0}
+                    "neighbourhood_nodes": 0, "strong_candidates": 0, "qp_engine": "daqp"}
 
 
 def _equal(a: np.ndarray, b: np.ndarray) -> bool:
