@@ -1,6 +1,6 @@
 """Compiled inner loops (numba) of the per-node work on sparse rows: bound propagation rounds
 and the root presolve built on them, interval row ranges, redundant rows, the Lagrangian dual
-bound of a node, a point's violations and the sum-of-squares cost.
+bound of a node, the check of a Farkas ray, a point's violations and the sum-of-squares cost.
 
 Each replaces a few dozen whole-array numpy operations; on the controller's one-step MIQP (25
 columns) those cost more in call overhead than in arithmetic (a tick went from 0.8 to 0.3 ms).
@@ -194,6 +194,43 @@ def dual_bound(y, p, const, indptr, indices, data, Q, Z, lb, ub, lo, hi, PQQ, PQ
     if not np.isfinite(value):
         return -np.inf
     return value - 1e-10 * (1.0 + abs(const) + absum)
+
+
+@_jit
+def farkas_margin(indptr, indices, data, y, lo, hi, lb, ub):
+    """For row multipliers ``y`` (sign-corrected: a side without a finite bound takes none),
+    r = A' y; returns min over the box of r.x minus the rows' support sum_i y_i side_i, and the
+    scale of both sums. A positive margin proves the rows and the box have no common point;
+    -inf when the box minimum is unbounded."""
+    n = lb.size
+    r = np.zeros(n)
+    support = 0.0
+    scale = 0.0
+    for i in range(lo.size):
+        v = y[i]
+        if v > 0 and np.isfinite(hi[i]):
+            t = v * hi[i]
+        elif v < 0 and np.isfinite(lo[i]):
+            t = v * lo[i]
+        else:
+            continue
+        support += t
+        scale += abs(t)
+        for q in range(indptr[i], indptr[i + 1]):
+            r[indices[q]] += data[q] * v
+    box = 0.0
+    for j in range(n):
+        if r[j] > 0:
+            t = r[j] * lb[j]
+        elif r[j] < 0:
+            t = r[j] * ub[j]
+        else:
+            continue
+        if not np.isfinite(t):
+            return -np.inf, scale
+        box += t
+        scale += abs(t)
+    return box - support, scale
 
 
 @_jit

@@ -25,7 +25,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable, ModelError
-from ..kernels import csr_parts, dual_bound
+from ..kernels import csr_parts, dual_bound, farkas_margin
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, OVERDETERMINED, DaqpEngine, QPAnswer, widened
 from ..quiet import new_highs
@@ -253,20 +253,12 @@ class NodeSolver:
         return lam
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
-        """Certify a HiGHS dual ray (either sign): inf when the node is proven infeasible."""
-        if ray.size != self.m:
+        """Certify a dual ray (the engine's or HiGHS's, either sign): inf when the node is proven
+        infeasible."""
+        if ray.size != self.m or not np.isfinite(ray).all():
             return -np.inf
-        for y in (ray, -ray):
-            y = np.where(np.isfinite(self.hi), np.maximum(y, 0.0), 0.0) + \
-                np.where(np.isfinite(self.lo), np.minimum(y, 0.0), 0.0)
-            r = self.A.T @ y  # min over the box of r.x must exceed the rows' support
-            with np.errstate(invalid="ignore"):
-                boxmin = np.where(r > 0, r * lb, np.where(r < 0, r * ub, 0.0))
-                support = np.where(y > 0, y * self.hi, np.where(y < 0, y * self.lo, 0.0))
-            if not np.isfinite(boxmin).all():
-                continue
-            slack = boxmin.sum() - support.sum()
-            scale = np.abs(boxmin).sum() + np.abs(support).sum()
+        for y in (ray, -ray):  # min over the box of (A' y).x must exceed the rows' support
+            slack, scale = farkas_margin(*self._csr, y, self.lo, self.hi, lb, ub)
             if slack > 1e-9 * (1.0 + scale):
                 return np.inf
         return -np.inf
