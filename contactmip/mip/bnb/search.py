@@ -39,21 +39,22 @@ class Settings:
     qp_engine: str = "auto"
     presolve: bool = True
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
-    # strong-branch a candidate until it has this many pseudo-cost samples; on 14 cart-pole
-    # instances (1, 2) took 22 s in all against 29 s for (2, 4) and 32 s without strong branching.
-    # Since infeasible sides count as samples, strong branching ends within ~100 nodes; on the
-    # 20 frictionless h20 instances (same run, DAQP) 2 / 3 / 4 candidates took median iterations
-    # 16.0k / 12.3k / 11.5k but the hardest 27k / 41k / 39k: with 4, bench.bnb's median fell
-    # from 3.45x to 2.70x Gurobi but only 18 of 20 finished within 3 s (20 with 2), so 2 stays
+    # strong-branch up to strong_candidates candidates until each has `reliability` pseudo-cost
+    # samples (infeasible sides count). None: 2 candidates with 100 binaries or more, none
+    # below. With the sparse engine's cheap nodes, on 20 frictionless h20 cart-pole instances
+    # (40 binaries) of each of three seeds none against 2 gave medians 0.176 / 0.205 / 0.201 s
+    # against 0.255 / 0.255 / 0.285 s (together with plunge 0.25 and heuristic_every 100), but
+    # on 8 friction instances (160 binaries) 0.359 s (mean 0.467) against 0.326 s (mean 0.390)
     reliability: int = 1
-    strong_candidates: int = 2
-    heuristic_every: int = 20  # rounding + QP repair every k nodes (and at the root)
+    strong_candidates: int | None = None
+    # rounding + QP repair every k nodes (and at the root); 100 rather than 20 (same runs)
+    heuristic_every: int = 100
     # node budget of the warm-start neighbourhood search; off by default: on the 20 frictionless
     # cart-pole instances (interleaved) 300 nodes took 31 s in all, 17/20 within 3 s, against
     # 27 s and 20/20 without (16 % fewer nodes; it rarely improved the start), and on 6 friction
     # instances the median fell from 5.3 to 4.6 s
     neighbourhood_nodes: int = 0
-    plunge: float = 0.5  # dive while the child's bound is within this share of the gap
+    plunge: float = 0.25  # dive while the child's bound is within this share of the gap
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
     int_tol: float = 1e-5
@@ -278,9 +279,12 @@ class Search:
         score = self.pc.scores(cand, f)
         unrel = self.pc.unreliable(cand)
         best_sb = {}
-        if unrel.any() and self.cfg.strong_candidates > 0:
+        strong = self.cfg.strong_candidates
+        if strong is None:  # see Settings.strong_candidates
+            strong = 2 if self.ints.size >= 100 else 0
+        if unrel.any() and strong > 0:
             order = np.argsort(-score)
-            picks = [i for i in order if unrel[i]][: self.cfg.strong_candidates]
+            picks = [i for i in order if unrel[i]][:strong]
             for i in picks:
                 if time.perf_counter() >= self.solver.deadline:
                     break
