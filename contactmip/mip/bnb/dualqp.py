@@ -197,12 +197,13 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
                 k, sk, worst = i, -1, dl[i] - v
         if k < 0:
             return 1, nW, it
+        carry = 0.0  # mu_k gained along dependent steps, kept when k joins
         while True:
             piv = _add(Mp, Mi, Mx, k, sk, W, side, nW, L, D, scratch, sing_tol)
             if piv > 0:
                 last = k
                 eqW[nW] = dl[k] == du[k]
-                mu[nW] = 0.0
+                mu[nW] = carry
                 inW[k] = True
                 nW += 1
                 break
@@ -244,10 +245,10 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
                 mu[a] -= best * mustar[a]
                 if not eqW[a] and mu[a] < 0.0:
                     mu[a] = 0.0
+            carry += best
             inW[W[block]] = False
             nW = _remove(block, W, side, eqW, mu, nW, L, D, work)
             valid = min(valid, block)
-            # mu_k = best is carried by re-adding k below with the remaining working set
             it += 1
     return -4, nW, it
 
