@@ -14,15 +14,20 @@ from contactmip.mip.convex import solve_relaxation
 from tests.test_bnb_bruteforce import enumerate_optimum, tol
 
 
-def test_dual_bound_is_valid_for_any_multipliers_and_tight_for_good_ones():
-    rng = np.random.default_rng(3)
-    for _ in range(20):
+def feasible_relaxations(rng, count=20):
+    """(model, Clarabel's optimum of its relaxation, node solver) for random tiny MIQPs whose
+    relaxation is feasible."""
+    for _ in range(count):
         m, _, _ = random_miqp(rng, nx=4, nz=5)
         std = m.compile()
         ref = solve_relaxation(std)
-        if ref.status != "optimal":
-            continue
-        ns = NodeSolver(std)
+        if ref.status == "optimal":
+            yield std, ref, NodeSolver(std)
+
+
+def test_dual_bound_is_valid_for_any_multipliers_and_tight_for_good_ones():
+    rng = np.random.default_rng(3)
+    for std, ref, ns in feasible_relaxations(rng):
         for _ in range(20):  # arbitrary multipliers of any sign and size
             lam = rng.normal(scale=10 ** rng.uniform(-3, 2), size=std.n + std.m)
             assert ns.bound(lam, std.lb, std.ub) <= ref.objective + 1e-7
@@ -195,13 +200,7 @@ def test_stationary_multipliers_close_the_bound_that_noisy_ones_leave_open():
     valid (Clarabel's optimum as the reference)."""
     rng = np.random.default_rng(11)
     checked, opened = 0, 0
-    for _ in range(20):
-        m, _, _ = random_miqp(rng, nx=4, nz=5)
-        std = m.compile()
-        ref = solve_relaxation(std)
-        if ref.status != "optimal":
-            continue
-        ns = NodeSolver(std)
+    for std, ref, ns in feasible_relaxations(rng):
         sol = ns.solve(std.lb, std.ub, None, tol=1e-10, refine=6)
         exact = ns.bound(ns.stationary_multipliers(sol.x, std.lb, std.ub), std.lb, std.ub)
         assert exact <= ref.objective + 1e-7
