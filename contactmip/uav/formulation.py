@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections import deque
 import itertools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp

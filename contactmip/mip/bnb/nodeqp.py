@@ -124,7 +124,7 @@ class NodeSolution:
     bound: float  # certified lower bound on the node (inf when certified infeasible)
     x: np.ndarray | None
     sense: Basis | None  # active set to warm-start the children
-    method: str  # engine | highs-qp | farkas | none
+    method: str  # engine | engine-ray | highs-qp | farkas | none
 
 
 class NodeSolver:
