@@ -28,8 +28,10 @@ class Settings:
     """Tuning knobs of the search (all measured in bench/bnb)."""
 
     # regularisation of zero-cost columns in the node QP; measured with DAQP on the 20
-    # frictionless cart-pole instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within 3 s), 3e-3 36 s,
-    # 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal bound loosens)
+    # frictionless cart-pole instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within
+    # 3 s), 3e-3 36 s, 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal
+    # bound loosens); with the sparse engine 3e-3 against 1e-2 gave a median of 0.252 against
+    # 0.265 s but a mean of 0.328 against 0.243 s (20 instances, seed 7)
     eps: float = 1e-2
     # node QP engine: "sparse" (ours, contactmip.mip.bnb.dualqp), "daqp", or "auto": DAQP below
     # 40 columns, where its set-up is the cheaper (one-step cart-pole, 13 columns: fresh solve
