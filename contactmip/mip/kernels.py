@@ -288,6 +288,34 @@ def squares_cost(indptr, indices, data, g, w, q, c0, x):
 
 
 @_jit
+def node_values(lam, g_index, p, const, indptr, indices, data, Q, Z, lb, ub, lo, hi, PQQ,
+                PQQ_inv, Fp, Fi, Fx, g, w, q, c0, x, x_out):
+    """A node answer's numbers in one call: whether ``x`` is finite, its clip to the box into
+    ``x_out``, the dual bound at ``lam`` (taken at ``g_index``) and the cost at the clipped
+    point. Returns (finite, bound, cost)."""
+    for j in range(x.size):
+        if not np.isfinite(x[j]):
+            return False, -np.inf, np.inf
+        x_out[j] = min(max(x[j], lb[j]), ub[j])
+    y = np.empty(g_index.size)
+    for k in range(g_index.size):
+        y[k] = lam[g_index[k]]
+    bound = dual_bound(y, p, const, indptr, indices, data, Q, Z, lb, ub, lo, hi, PQQ, PQQ_inv)
+    return True, bound, squares_cost(Fp, Fi, Fx, g, w, q, c0, x_out)
+
+
+@_jit
+def centred_cost(p, Z, eps, center, lb, ub, f):
+    """The node QP's linear cost with the proximal term eps ||x_Z - c||^2 / 2 centred at the
+    box's nearest point c to ``center``: f = p, then f_Z -= eps c_Z."""
+    for j in range(p.size):
+        f[j] = p[j]
+    for k in range(Z.size):
+        j = Z[k]
+        f[j] -= eps * min(max(center[j], lb[j]), ub[j])
+
+
+@_jit
 def presolve_box(indptr, indices, data, lo, hi, lb, ub, integer, cost_free, rounds, tol):
     """The branch and bound's root presolve in one call: propagation rounds, then integer
     columns that are free of cost (``cost_free``) and whose every row is redundant over the box

@@ -25,7 +25,7 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable, ModelError
-from ..kernels import csr_parts, dual_bound, farkas_margin
+from ..kernels import centred_cost, csr_parts, dual_bound, farkas_margin, node_values
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, OVERDETERMINED, DaqpEngine, QPAnswer, widened
 from ..quiet import new_highs
@@ -159,6 +159,7 @@ class NodeSolver:
         self.eps = eps
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.std = std
+        self._cost = (*csr_parts(std.F), std.g, std.w, std.q, float(std.c0))  # for node_values
         bad = self.Z[~(np.isfinite(std.lb[self.Z]) & np.isfinite(std.ub[self.Z]))]
         if bad.size:
             raise BackendUnavailable(
@@ -218,10 +219,6 @@ class NodeSolver:
         if self._check is None:
             self._check = HighsCheck(self.std.qp()[0], self.p, self._A_sparse, self.lo, self.hi)
         return self._check
-
-    def primal(self, x: np.ndarray) -> float:
-        """The cost at ``x`` (the model's sum of squares: cheaper than the dense P)."""
-        return self.std.objective(x)
 
     def bound(self, lam: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """The Lagrangian dual function at ``lam`` (any values): a valid lower bound. The
@@ -298,7 +295,7 @@ class NodeSolver:
         last = None
         for it in range(refine + 1):
             if center is not None:
-                f[self.Z] = self.p[self.Z] - self.eps * np.clip(center[self.Z], lb[self.Z], ub[self.Z])
+                centred_cost(self.p, self.Z, self.eps, center, lb, ub, f)
             t0 = time.perf_counter()
             if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
                 self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
@@ -314,18 +311,19 @@ class NodeSolver:
             self._solves += 1
             if self._solves > 1:
                 self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
-            ok = ans.flag == 1 and ans.x is not None and ans.lam is not None \
-                and np.isfinite(ans.x).all()
+            ok = ans.flag == 1 and ans.x is not None and ans.lam is not None
+            if ok:  # the point clipped to the box, the dual bound and the cost, in one call
+                x = np.empty(self.n)
+                ok, b, value = node_values(ans.lam, self.g_index, self.p, self.const, *self._csr,
+                                           self.Q, self.Z, lb, ub, self.lo, self.hi, self.PQQ,
+                                           self.PQQ_inv, *self._cost, ans.x, x)
             self._warm = ok or ans.flag == -1  # an infeasible answer leaves a usable working set
             if not ok:
                 break
             sense = None  # re-centred solves continue from this working set
-            b = self.bound(ans.lam, lb, ub)
-            x = np.clip(ans.x, lb, ub)
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
             last = NodeSolution("optimal", b, x, Basis(ans.lam), "engine")
-            value = self.primal(x)
             if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
                     or time.perf_counter() >= self.deadline:
                 return last
