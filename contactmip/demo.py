@@ -6,6 +6,7 @@ this checkout are skipped with a note.
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from pathlib import Path
 
@@ -78,13 +79,19 @@ def lvis_section(out: Path, rng: np.random.Generator) -> dict:
     """A short LVIS training (DAgger, interval samples, hinge-loss net) and its evaluation grid;
     the thesis-scale run is `contactmip lvis train --minutes 120`."""
     from contactmip.cli import main
+    from contactmip.lvis.errors import RunDirError
     run, figs = out / "lvis" / "run", out / "lvis"
     steps = [["lvis", "train", "--model", "cartpole", "--minutes", "2", "--steps", "25",
               "--epochs", "100", "--batch-size", "16", "--out", str(run)],
              ["lvis", "eval", "--run", str(run), "--grid", "5", "--slice-samples", "3",
               "--out", str(figs)]]
     for argv in steps:
-        if main(argv) != 0:
+        try:
+            code = main(argv)
+        except RunDirError:  # a run left by an earlier demo with other options: start afresh
+            shutil.rmtree(run)
+            code = main(argv)
+        if code != 0:
             raise RuntimeError(f"demo step `contactmip {' '.join(argv)}` exited non-zero")
     return {"lvis": {"run": str(run), "figures": str(figs)}}
 
