@@ -70,7 +70,7 @@ def test_ray_cluster_gives_the_same_samples_as_the_local_pool():
     states = [tuple(np.r_[0.0, 0.05 * rng.standard_normal(), 0.5 * rng.standard_normal(2)])
               for _ in range(4)]
     # a node limit, not a time limit, so each sample is a function of its state only
-    cfg = SampleConfig(time_limit=None, gap=1e-3, backend="scip", params=(("limits/nodes", 30),))
+    cfg = SampleConfig(time_limit=None, gap=1e-3, params=(("limits/nodes", 30),))
     tasks = [SampleTask(f"t{i}", tuple(states[2 * i:2 * i + 2]), cfg) for i in range(2)]
     local = LocalPool(2)
     try:

@@ -69,8 +69,7 @@ def register(sub) -> None:
 def _sample_options(p) -> None:
     p.add_argument("--time-limit", type=float, default=3.0, help="seconds per MIQP (default 3)")
     p.add_argument("--gap", type=float, default=0.01, help="relative gap to stop at (0.01)")
-    p.add_argument("--backend", default="default",
-                   help="contactmip.mip back-end (default: bnb for these MIQPs; scip, bnb, gurobi)")
+    p.add_argument("--backend", default="scip", help="contactmip.mip back-end (scip, bnb, gurobi)")
 
 
 def _sample_config(args):

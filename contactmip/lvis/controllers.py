@@ -249,7 +249,7 @@ class MIQPController:
 
     cm: ContactModel
     lqr: LQR
-    backend: str = "default"
+    backend: str = "scip"
     time_limit: float = 3.0
     gap: float = 0.01
     latency: list = field(default_factory=list)

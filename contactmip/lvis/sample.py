@@ -30,13 +30,11 @@ class SampleConfig:
 
     time_limit: float | None = 3.0  # s, the original's offline limit
     gap: float = 0.01  # relative MIP gap at which the solve stops (1 %)
-    backend: str = "default"  # any contactmip.mip back-end; default: bnb for these MIQPs
+    backend: str = "scip"  # any contactmip.mip back-end
     N: int | None = None  # horizon; None: the model's (cart-pole 20)
     threads: int = 1  # one thread per sample: samples run in parallel instead
     tighten: str = "none"  # bound tightening before big-M ("none", "propagate", "lp")
-    # extra back-end parameters as (name, value) pairs, e.g. SCIP's ("limits/nodes", 30) with
-    # backend="scip"
-    params: tuple = ()
+    params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
 
