@@ -174,25 +174,3 @@ def test_soc_stack_holds_each_cone_in_second_order_form():
             outside += not direct
             start += k
     assert inside > 100 and outside > 100 and set(kinds) == {0, 1}
-
-
-def test_default_backend_follows_the_problem_class():
-    """'contact' models go to our branch and bound, others to SCIP; a contact model bnb cannot
-    take (a cone) falls back to SCIP, with the same optimum as SCIP asked directly."""
-    def model(cls, cone):
-        m = Model("m", problem_class=cls)
-        x = m.add_vars(2, lb=-2.0, ub=2.0, name="x")
-        z = m.add_vars(2, kind="binary", name="z")
-        m.exactly_one(z)
-        m.implies(z[0], x[0] >= 1.0, name="a")
-        m.implies(z[1], x[1] >= 1.0, name="b")
-        if cone:
-            m.add_soc(1.5, x)
-        m.add_cost_squares(x - np.array([0.3, 0.8]))
-        return m
-
-    assert solve(model("contact", False)).backend == "bnb"
-    assert solve(model("generic", False)).backend == "scip"
-    fallback = solve(model("contact", True))
-    assert fallback.backend == "scip" and fallback.status == "optimal"
-    assert fallback.objective == pytest.approx(solve(model("contact", True), "scip").objective, rel=1e-6)

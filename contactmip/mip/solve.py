@@ -16,14 +16,12 @@ BACKENDS = {
     "gurobi": "contactmip.mip.backends.gurobi",
     "bnb": "contactmip.mip.backends.bnb",
 }
-# The back-end of backend="default": our branch and bound for the "contact" class, where it
-# wins on all of it (bench.bnb --friction --humanoid, one run: median time to 1 % 0.224 s
-# against SCIP's 2.07 s on 20 frictionless cart-pole instances, 0.357 s against 1.146 s on 20
-# with friction; on the humanoid both stop at 3 s with the same incumbents and bounds ~0), SCIP
-# for every other class (cones: footsteps, UAV degree 3), and SCIP whenever bnb cannot take a
-# model (BackendUnavailable: cones, a cost not strictly convex on its columns).
+# SCIP for every class. On the frictionless cart-pole bnb wins (bench.bnb, 20 instances, one
+# run: 0.56 s median to 1 % against SCIP's 1.75 s), but the "contact" class also holds the
+# original cart-pole with friction, where SCIP's contact preset still wins: 1.75 s median
+# against bnb's 3.27 s on 10 instances (bench.bnb.__main__.suite, 30 s cap, one run).
+# Switch a class here once bnb wins on all of it.
 DEFAULT_BACKEND = "scip"
-CLASS_BACKENDS = {"contact": "bnb"}
 
 
 def backend_available(name: str) -> bool:
@@ -42,8 +40,7 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
     incumbent (``objective``) and proven ``bound`` with status "time_limit". ``warm_start`` is a
     full vector, a previous Result, or ``{Var: values}``; ``tighten`` ("none", "propagate",
     "lp") tightens bounds before big-M is computed. ``settings`` override the back-end's preset
-    for the model's problem class. ``backend="default"`` is the class's entry in
-    ``CLASS_BACKENDS``, else ``DEFAULT_BACKEND`` (also when that entry cannot take the model).
+    for the model's problem class. ``backend="default"`` is ``DEFAULT_BACKEND``.
     """
     t0 = time.perf_counter()
     if backend != "default" and backend not in BACKENDS:
@@ -51,7 +48,7 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
     if gap < 0 or (time_limit is not None and not time_limit > 0):
         raise ModelError("gap must be >= 0 and time_limit > 0")
     std = model.compile(tighten) if isinstance(model, Model) else model
-    name = CLASS_BACKENDS.get(std.problem_class, DEFAULT_BACKEND) if backend == "default" else backend
+    name = DEFAULT_BACKEND if backend == "default" else backend
     if std.bigm is not None and std.bigm.infeasible:
         return Result("infeasible", None, np.inf, np.inf, time.perf_counter() - t0, 0, name, std,
                       message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
@@ -60,15 +57,8 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
     except ImportError as err:
         raise BackendUnavailable(f"back-end {name!r} is not installed: {err}") from err
     ws = prepare(std, warm_start)
-    try:
-        result = module.solve(std, time_limit=time_limit, gap=gap, warm_start=ws, threads=threads,
-                              settings=settings or {}, verbose=verbose)
-    except BackendUnavailable:
-        if backend != "default" or name == DEFAULT_BACKEND:
-            raise
-        module = importlib.import_module(BACKENDS[DEFAULT_BACKEND])
-        result = module.solve(std, time_limit=time_limit, gap=gap, warm_start=ws, threads=threads,
-                              settings=settings or {}, verbose=verbose)
+    result = module.solve(std, time_limit=time_limit, gap=gap, warm_start=ws, threads=threads,
+                          settings=settings or {}, verbose=verbose)
     result.std = std
     if result.x is not None:  # report the true cost of the returned point
         result.objective = std.objective(result.x)
