@@ -16,11 +16,13 @@ BACKENDS = {
     "gurobi": "contactmip.mip.backends.gurobi",
     "bnb": "contactmip.mip.backends.bnb",
 }
-# SCIP for every class. On the frictionless cart-pole bnb wins (bench.bnb, 20 instances, one
-# run: 0.56 s median to 1 % against SCIP's 1.75 s), but the "contact" class also holds the
-# original cart-pole with friction, where SCIP's contact preset still wins: 1.75 s median
-# against bnb's 3.27 s on 10 instances (bench.bnb.__main__.suite, 30 s cap, one run).
-# Switch a class here once bnb wins on all of it.
+# SCIP for every class. bnb wins on bench.bnb's cart-pole states (large velocities; one run:
+# 0.171 s median to 1 % against SCIP's 1.94 s frictionless, 0.357 s against 1.146 s with
+# friction, 20 instances each), but not on the states LVIS samples, near equilibrium: on 6 of
+# them (cart-pole with friction, 3 s) SCIP proved 1 % on 3 in 0.56-1.22 s and bnb on none
+# (gaps 0.13-0.97), because SCIP's cuts lift the bound far above the QP relaxation (90.4 ->
+# 106.2 in 6 nodes on one of them, where bnb reached 93.0 in 468 nodes). Switch a class here
+# once bnb wins on all of it.
 DEFAULT_BACKEND = "scip"
 
 
