@@ -301,11 +301,10 @@ class SparseDualEngine:
             raise BackendUnavailable("bnb: the node QP's Hessian is not positive definite") from err
         Rinv = sla.solve_triangular(R, np.eye(self.n), lower=False)  # block diagonal like H
         self.Rinv = sp.csr_array(Rinv)
-        self.RinvT = sp.csr_array(Rinv.T)
+        RinvT = sp.csr_array(Rinv.T)
         self._R = (self.Rinv.indptr.astype(np.int64), self.Rinv.indices.astype(np.int64),
                    self.Rinv.data)
-        self._Rt = (self.RinvT.indptr.astype(np.int64), self.RinvT.indices.astype(np.int64),
-                    self.RinvT.data)
+        self._Rt = (RinvT.indptr.astype(np.int64), RinvT.indices.astype(np.int64), RinvT.data)
         self._set_M(A)
         N = self.N
         self.W = np.zeros(self.n + 1, dtype=np.int64)

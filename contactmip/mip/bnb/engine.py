@@ -46,12 +46,12 @@ class DaqpEngine:
         import daqp
 
         self.model = daqp.Model()
+        self.n = H.shape[0]
+        self._row_sense = sense[self.n:].copy()  # equalities of the rows, for _opened
         flag, _ = self.model.setup(H, f, A, bu, bl, sense)
         if flag == OVERDETERMINED:
-            bl, bu = widened(bl, bu, H.shape[0])
-            sense = sense.copy()
-            sense[:H.shape[0]] = 0
-            flag, _ = self.model.setup(H, f, A, bu, bl, sense)
+            bl, bu = widened(bl, bu, self.n)
+            flag, _ = self.model.setup(H, f, A, bu, bl, self._opened(sense))
         if flag < 0:
             raise BackendUnavailable(f"bnb: DAQP setup failed (flag {flag})")
         s = self.model.settings
@@ -64,6 +64,13 @@ class DaqpEngine:
         self.model.settings = s
         self.default_iterations = self.iterations = int(s["iter_limit"])
         self._new_rows = None  # rows set since the last solve
+
+    def _opened(self, sense: np.ndarray | None) -> np.ndarray:
+        """The constraint states to go with widened boxes: the columns' equality marks (or,
+        without a sense, all column states) dropped, the rows' equalities kept."""
+        cols = np.zeros(self.n, dtype=np.int32) if sense is None else \
+            np.where((sense[:self.n] & IMMUTABLE) != 0, 0, sense[:self.n]).astype(np.int32)
+        return np.concatenate([cols, self._row_sense])
 
     def set_rows(self, A: np.ndarray) -> None:
         """A new row matrix of the same shape, handed to DAQP with the next solve's data (one
@@ -90,8 +97,9 @@ class DaqpEngine:
         if self._new_rows is not None:
             data["A"], self._new_rows = self._new_rows, None
         flag = self.model.update(**data)
-        if flag == OVERDETERMINED:
-            return QPAnswer(flag, None, None, 0)
+        if flag == OVERDETERMINED:  # dependent equalities: the fixed columns opened to WIDTH
+            bl, bu = widened(bl, bu, self.n)
+            flag = self.model.update(bupper=bu, blower=bl, sense=self._opened(sense))
         if flag is not None and flag < 0:
             raise BackendUnavailable(f"bnb: DAQP update failed (flag {flag})")
         x, _, flag, info = self.model.solve()

@@ -27,7 +27,7 @@ import scipy.sparse as sp
 from ..errors import BackendUnavailable, ModelError
 from ..kernels import centred_cost, csr_parts, dual_bound, farkas_margin, node_values
 from .dualqp import SparseDualEngine
-from .engine import ACTIVE, EQUALITY, LOWER, OVERDETERMINED, DaqpEngine, QPAnswer, widened
+from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
 from ..quiet import new_highs
 from ..model import StandardForm
 
@@ -241,7 +241,8 @@ class NodeSolver:
         atQ = self.Q[(x[self.Q] <= lb[self.Q] + tol) | (x[self.Q] >= ub[self.Q] - tol)]
         freeZ = self.Z[(x[self.Z] > lb[self.Z] + tol) & (x[self.Z] < ub[self.Z] - tol)]
         cols = np.concatenate([self.Q, freeZ])
-        M = np.concatenate([np.eye(self.n)[np.ix_(cols, atQ)], self.A[np.ix_(rows, cols)].T], axis=1)
+        bounds = (cols[:, None] == atQ[None, :]).astype(float)  # mu_j enters column j only
+        M = np.concatenate([bounds, self.A[np.ix_(rows, cols)].T], axis=1)
         g = -(P @ x + self.p)[cols]
         y = np.linalg.lstsq(M, g, rcond=None)[0] if M.size else np.zeros(0)
         lam = np.zeros(self.n + self.m)
@@ -300,10 +301,6 @@ class NodeSolver:
             if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
                 self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
             ans = self.engine.solve(f, bl, bu, sense)
-            if ans.flag == OVERDETERMINED:  # dependent equalities: the fixed columns opened
-                bl, bu = widened(bl, bu, self.n)
-                sense = self._sense(basis, np.zeros(self.n, dtype=bool))
-                ans = self.engine.solve(f, bl, bu, sense)
             dt = time.perf_counter() - t0
             st["qp"] += 1
             st["qp_time"] += dt
