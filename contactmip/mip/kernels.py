@@ -336,3 +336,53 @@ def presolve_box(indptr, indices, data, lo, hi, lb, ub, integer, cost_free, roun
             ub2[j] = lb2[j]  # each of its rows holds at any value
             dead += 1
     return lb2, ub2, fixed, dead, -1
+
+
+@_jit
+def fixed_column_shift(indptr, indices, data, indptr0, indices0, data0, lb, ub, shift):
+    """Rows A (CSR) against rows A0 of the same pattern that differ only in columns fixed by
+    lb == ub: ``shift`` = (A - A0) x_fixed per row, so that lo <= A x <= hi is
+    lo - shift <= A0 x <= hi - shift on the box. Returns the number of differing entries, or
+    -1 when the patterns differ or an entry differs in a column that is not fixed."""
+    m = indptr.size - 1
+    if indptr0.size != indptr.size or indices0.size != indices.size:
+        return -1
+    moved = 0
+    for i in range(m):
+        if indptr[i + 1] != indptr0[i + 1]:
+            return -1
+        s = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            j = indices[p]
+            if indices0[p] != j:
+                return -1
+            d = data[p] - data0[p]
+            if d != 0.0:
+                if lb[j] != ub[j]:
+                    return -1
+                s += d * lb[j]
+                moved += 1
+        shift[i] = s
+    return moved
+
+
+@_jit
+def verified_cost(indptr, indices, data, lo, hi, lb, ub, integer, Fp, Fi, Fx, g, w, q, c0, x, tol):
+    """The cost of ``x`` when its worst violation of rows, box and integrality (:func:`violations`)
+    is at most tol (1 + max |x_j|), else NaN."""
+    rows, bounds, ints = violations(indptr, indices, data, lo, hi, lb, ub, integer, x)
+    scale = 1.0
+    for j in range(x.size):
+        scale = max(scale, 1.0 + abs(x[j]))
+    if not max(rows, bounds, ints) <= tol * scale:  # NaN in x fails too
+        return np.nan
+    return squares_cost(Fp, Fi, Fx, g, w, q, c0, x)
+
+
+@_jit
+def integral(x, ints, tol):
+    """Whether every column ``ints`` of ``x`` is within ``tol`` of an integer."""
+    for j in ints:
+        if abs(x[j] - np.round(x[j])) > tol:
+            return False
+    return True

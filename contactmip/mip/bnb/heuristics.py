@@ -5,17 +5,21 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..kernels import csr_parts, verified_cost
 from ..model import StandardForm
 from .nodeqp import NodeSolver
 
 
 def verified(std: StandardForm, x: np.ndarray, tol: float = 1e-6) -> float | None:
     """Cost of ``x`` if it satisfies the model (independent residual check), else None."""
-    res = std.residuals(x)
-    scale = 1.0 + float(np.abs(x).max(initial=0.0))
-    if max(res.values()) <= tol * scale:
-        return std.objective(x)
-    return None
+    if std.cones:
+        res = std.residuals(x)
+        scale = 1.0 + float(np.abs(x).max(initial=0.0))
+        return std.objective(x) if max(res.values()) <= tol * scale else None
+    cost = verified_cost(*csr_parts(std.A), std.lo, std.hi, std.lb, std.ub, std.integer,
+                         *csr_parts(std.F), std.g, std.w, std.q, float(std.c0),
+                         np.asarray(x, dtype=float), tol)
+    return None if np.isnan(cost) else float(cost)
 
 
 def round_and_repair(std: StandardForm, solver: NodeSolver, x: np.ndarray, lb: np.ndarray,

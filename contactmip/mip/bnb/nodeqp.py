@@ -25,7 +25,8 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable, ModelError
-from ..kernels import centred_cost, csr_parts, dual_bound, farkas_margin, node_values
+from ..kernels import (centred_cost, csr_parts, dual_bound, farkas_margin, fixed_column_shift,
+                       integral, node_values)
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
 from ..quiet import new_highs
@@ -167,6 +168,8 @@ class NodeSolver:
                 "bound needs finite boxes on columns outside the cost); give it bounds or use scip")
         H = Pd.copy()
         H[self.Z, self.Z] += eps
+        # the engine's rows: A_engine x in [lo - shift, hi - shift] (set_rows)
+        self._A_engine, self._lo_engine, self._hi_engine = self._csr, self.lo, self.hi
         bl = np.concatenate([std.lb, self.lo])
         bu = np.concatenate([std.ub, self.hi])
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
@@ -193,7 +196,7 @@ class NodeSolver:
         """Take rows ``lo <= A x <= hi`` (``eq``: their equality mask, when known)."""
         self._A_sparse = A
         self._csr = csr_parts(A)
-        self.A = A.toarray()
+        self._A_dense = None
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         if eq is None:
             eq = np.isfinite(self.lo) & (self.lo == self.hi)
@@ -201,16 +204,39 @@ class NodeSolver:
             self.row_eq = eq
         self._check = None
 
-    def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray) -> bool:
-        """New row values of the same shape and equality pattern (a controller tick): the
-        engine is updated in place and keeps its working set as the warm start. Returns
-        False (nothing changed) when the equality rows differ; the caller rebuilds then."""
+    @property
+    def A(self) -> np.ndarray:
+        """The rows as a dense array (DAQP's and the least-squares multipliers' input), made on
+        first use after each change of rows."""
+        if self._A_dense is None:
+            self._A_dense = self._A_sparse.toarray()
+        return self._A_dense
+
+    def set_rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, lb: np.ndarray,
+                 ub: np.ndarray) -> bool:
+        """New row values of the same shape and equality pattern (a controller tick), for
+        column boxes inside [lb, ub]: the engine is updated in place and keeps its working set
+        as the warm start. Returns False (nothing changed) when the equality rows differ; the
+        caller rebuilds then. When the new rows differ from the engine's only in columns fixed
+        by lb == ub (a tick's state re-linearised: the one-step cart-pole's pendulum
+        coefficient), the engine keeps its rows and takes row sides shifted by
+        (A - A_engine)[:, fixed] x_fixed instead: the same feasible set, without DAQP's
+        refactoring of new rows (a DAQP update with rows took 20 us, without 5 us)."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         eq = np.isfinite(lo) & (lo == hi)
         if A.shape != self._A_sparse.shape or not np.array_equal(eq, self.row_eq):
             return False
         self._rows(A, lo, hi, eq)  # the same equality rows, so the same row senses
-        self.engine.set_rows(self.A)
+        shift = np.empty(self.m)
+        moved = fixed_column_shift(*self._csr, *self._A_engine, np.asarray(lb, float),
+                                   np.asarray(ub, float), shift)
+        if moved > 0:
+            self._lo_engine, self._hi_engine = self.lo - shift, self.hi - shift
+            return True
+        if moved < 0:
+            self.engine.set_rows(self.A)
+            self._A_engine = self._csr
+        self._lo_engine, self._hi_engine = self.lo, self.hi
         return True
 
     @property
@@ -262,8 +288,7 @@ class NodeSolver:
         return -np.inf
 
     def _integral(self, x: np.ndarray) -> bool:
-        xi = x[self.ints]
-        return bool((np.abs(xi - np.round(xi)) <= self.int_tol).all())
+        return integral(x, self.ints, self.int_tol)
 
     def _sense(self, basis: Basis | None, fixed: np.ndarray) -> np.ndarray:
         """Constraint states (DAQP's bits): the basis' active sides, equalities, fixed columns."""
@@ -286,8 +311,8 @@ class NodeSolver:
         integral (the node may close) or its value reaches ``cutoff`` (it may be pruned). A
         fractional node below the cutoff is branched whatever its bound, so it is not refined."""
         st = self.stats
-        bl = np.concatenate([lb, self.lo])
-        bu = np.concatenate([ub, self.hi])
+        bl = np.concatenate([lb, self._lo_engine])
+        bu = np.concatenate([ub, self._hi_engine])
         # warm start from the engine's own state -- the previous solve's working set, usually a
         # sibling's or the parent's, a few bounds away -- without refactorising it: measured
         # ~3x faster per node than re-loading the parent's sense (bench/bnb, cart-pole)

@@ -108,7 +108,7 @@ class Search:
             Z = self.solver.Z
             if not np.isfinite(std.lb[Z] + std.ub[Z]).all():  # both sides of every Z box
                 return False
-            if not self.solver.set_rows(std.A, std.lo, std.hi):
+            if not self.solver.set_rows(std.A, std.lo, std.hi, std.lb, std.ub):
                 return False
         if hasattr(self, "prop"):
             self.prop.set_rows(std.A, std.lo, std.hi)
