@@ -224,7 +224,7 @@ class NodeSolver:
         refactoring of new rows (a DAQP update with rows took 20 us, without 5 us)."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         eq = np.isfinite(lo) & (lo == hi)
-        if A.shape != self._A_sparse.shape or not np.array_equal(eq, self.row_eq):
+        if A.shape != self._A_sparse.shape or eq.tobytes() != self.row_eq.tobytes():
             return False
         self._rows(A, lo, hi, eq)  # the same equality rows, so the same row senses
         shift = np.empty(self.m)

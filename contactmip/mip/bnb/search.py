@@ -428,12 +428,9 @@ class Search:
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
         self._root_sense = sol.sense
-        # the dual function at zero multipliers (the cost's minimum over the box): a floor
-        # under the root's bound, which inexact multipliers can leave far below it
-        floor = self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub)
-        self._root_bound = max(sol.bound, floor) if sol.status == "optimal" else floor
-        root.bound = self._root_bound
+        bound = -np.inf
         if sol.status == "optimal":
+            bound = sol.bound
             root.sense, root.center = sol.sense, sol.x  # its first visit continues from here
             if self.solver._integral(sol.x):  # an integral root is the first incumbent
                 y = sol.x.copy()
@@ -441,6 +438,11 @@ class Search:
                 cost = verified(self.std, y)
                 if cost is not None:
                     tree.offer(y, cost)
+        if bound < tree.threshold(gap, self.cfg.abs_gap):  # the root does not close the gap
+            # the dual function at zero multipliers (the cost's minimum over the box): a floor
+            # under the root's bound, which inexact multipliers can leave far below it
+            bound = max(bound, self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub))
+        self._root_bound = root.bound = bound
         if start is not None and tree.incumbent is None:
             self._repair(tree, start, self.lb, self.ub, None)
         self._pending_neighbourhood = True

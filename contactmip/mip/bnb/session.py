@@ -24,10 +24,15 @@ SESSION_DEFAULTS = {"presolve": True, "presolve_rounds": 3, "propagate": 0,
 
 
 def _equal(a: np.ndarray, b: np.ndarray) -> bool:
-    """``np.array_equal`` with a byte comparison first (a tick compares a few small arrays, and
-    the byte test is ~20x cheaper; it differs only on -0.0 against 0.0)."""
-    return a is b or (a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()) \
-        or np.array_equal(a, b)
+    return a.shape == b.shape and np.array_equal(a, b)
+
+
+def _cost_and_integers(std: StandardForm) -> tuple:
+    """What a tick's model must share with the compiled one, as arrays, and as one byte string
+    (a tick compares the strings first: one comparison instead of seven array tests)."""
+    arrays = (std.integer, std.F.data, std.F.indices, std.F.indptr, std.g, std.w, std.q)
+    key = (std.n, std.m, std.F.shape, std.F.nnz, std.c0, b"".join(a.tobytes() for a in arrays))
+    return arrays, key
 
 
 class Session:
@@ -45,16 +50,16 @@ class Session:
         self.settings = Settings.from_dict({**SESSION_DEFAULTS, **(settings or {})})
         self.search = Search(std, self.settings)
         self.previous: np.ndarray | None = None
+        self._arrays, self._key = _cost_and_integers(std)
 
     def _rebind(self, std: StandardForm) -> None:
-        old = self.std
-        same = std.n == old.n and std.m == old.m and std.F.shape == old.F.shape \
-            and std.c0 == old.c0 and all(_equal(a, b) for a, b in (
-                (std.integer, old.integer), (std.F.data, old.F.data), (std.F.indices, old.F.indices),
-                (std.F.indptr, old.F.indptr), (std.g, old.g), (std.w, old.w), (std.q, old.q)))
-        if not same:
-            raise ModelError("Session.solve(std=...): the new model must have the compiled "
-                             "model's columns, integers, cost and row count")
+        arrays, key = _cost_and_integers(std)
+        if key != self._key:  # bytes differ; the values may still be equal (-0.0 and 0.0)
+            old, old_key = self._arrays, self._key
+            same = key[:5] == old_key[:5] and all(_equal(a, b) for a, b in zip(arrays, old))
+            if not same:
+                raise ModelError("Session.solve(std=...): the new model must have the compiled "
+                                 "model's columns, integers, cost and row count")
         if not self.search.rebind(std):  # the node solver could not be updated in place
             pc = self.search.pc
             self.search = Search(std, self.settings)
@@ -69,8 +74,9 @@ class Session:
             self._rebind(std)
         lb = self.std.lb if lb is None else np.asarray(lb, dtype=float)
         ub = self.std.ub if ub is None else np.asarray(ub, dtype=float)
-        if lb.shape != self.std.lb.shape or ub.shape != self.std.ub.shape or \
-                (lb < self.std.lb).any() or (ub > self.std.ub).any():
+        if (lb is not self.std.lb or ub is not self.std.ub) and (
+                lb.shape != self.std.lb.shape or ub.shape != self.std.ub.shape or
+                (lb < self.std.lb).any() or (ub > self.std.ub).any()):
             raise ModelError("Session.solve: bounds must have the model's size and lie inside the "
                              "compiled bounds (big-M was computed from them)")
         start = self.previous if warm_start is None else np.asarray(warm_start, dtype=float)
