@@ -299,3 +299,70 @@ def test_sparse_engine_rays_certify_infeasible_nodes():
                      b_ub=np.concatenate([std.hi[up], -std.lo[down]]), bounds=list(zip(lb, ub)))
         assert lp.status == 2  # infeasible
     assert certified >= 5
+
+
+@pytest.mark.parametrize("qp_engine", ["sparse", "daqp"])
+def test_new_rows_in_fixed_columns_shift_the_sides_others_reload_the_engine(qp_engine):
+    """A tick's set_rows: new coefficients only in columns fixed by lb == ub keep the engine's
+    rows with shifted sides; a new coefficient in a free column reloads them. Either way the
+    node's answer must match a fresh solver built on the new rows (Clarabel as the reference)."""
+    from contactmip.mip.kernels import fixed_column_shift
+
+    rng = np.random.default_rng(21)
+    checked = {"shifted": 0, "reloaded": 0}
+    for _ in range(12):
+        m, _, _ = random_miqp(rng, nx=4, nz=5)
+        std = m.compile()
+        ns = NodeSolver(std, qp_engine=qp_engine)
+        if ns.solve(std.lb, std.ub, None, tol=1e-9, refine=6).status != "optimal":
+            continue
+        lb, ub = std.lb.copy(), std.ub.copy()
+        lb[0] = ub[0] = rng.uniform(-1, 1)  # x0 fixed, as a tick's state columns are
+        for free_change in (False, True):
+            A = std.A.copy()
+            in_col = A.indices == (1 if free_change else 0)
+            if not in_col.any():
+                continue
+            A.data[in_col] *= rng.uniform(0.5, 1.5, in_col.sum())
+            new = replace(std, A=A, lb=lb, ub=ub)
+            assert ns.set_rows(A, std.lo, std.hi, lb, ub)
+            shift = np.empty(std.m)
+            moved = fixed_column_shift(A.indptr, A.indices, A.data, *ns._A_engine, lb, ub, shift)
+            # shifted: the engine kept the old rows; reloaded: it holds the new ones
+            assert (moved == 0) if free_change else (moved > 0)
+            checked["reloaded" if free_change else "shifted"] += 1
+            got = ns.solve(lb, ub, None, tol=1e-9, refine=6)
+            ref = solve_relaxation(new)
+            if ref.status != "optimal":
+                assert got.status != "optimal" or got.bound <= ref.objective
+                continue
+            fresh = NodeSolver(new, qp_engine=qp_engine).solve(lb, ub, None, tol=1e-9, refine=6)
+            assert got.status == fresh.status == "optimal"
+            assert got.bound <= ref.objective + 1e-7
+            assert abs(got.bound - fresh.bound) <= 1e-4 * max(1.0, abs(ref.objective))
+            Ax = A @ got.x  # feasible for the new rows, not the engine's old ones
+            assert (np.abs(Ax - np.clip(Ax, std.lo, std.hi)) <= 1e-5 * (1 + np.abs(Ax))).all()
+    assert checked["shifted"] >= 5 and checked["reloaded"] >= 5
+
+
+def test_fixed_column_shift_refuses_free_columns_and_new_patterns():
+    import scipy.sparse as sp
+
+    from contactmip.mip.kernels import fixed_column_shift
+
+    A0 = sp.csr_array(np.array([[1.0, 2.0, 0.0], [0.0, 3.0, 4.0]]))
+    lb, ub = np.array([0.5, -1.0, 2.0]), np.array([0.5, 1.0, 2.0])  # columns 0 and 2 fixed
+    shift = np.empty(2)
+    A = A0.copy()
+    A.data[[0, 3]] += [1.0, -2.0]  # (0,0) and (1,2): both in fixed columns
+    assert fixed_column_shift(A.indptr, A.indices, A.data, A0.indptr, A0.indices, A0.data,
+                              lb, ub, shift) == 2
+    assert np.allclose(shift, [1.0 * 0.5, -2.0 * 2.0])
+    x = np.array([0.5, 0.3, 2.0])  # any point of the box
+    assert np.allclose(A @ x - shift, A0 @ x)
+    A.data[1] += 1.0  # (0,1): column 1 is free
+    assert fixed_column_shift(A.indptr, A.indices, A.data, A0.indptr, A0.indices, A0.data,
+                              lb, ub, shift) == -1
+    B = sp.csr_array(np.array([[1.0, 0.0, 5.0], [0.0, 3.0, 4.0]]))  # another pattern
+    assert fixed_column_shift(B.indptr, B.indices, B.data, A0.indptr, A0.indices, A0.data,
+                              lb, ub, shift) == -1

@@ -63,6 +63,12 @@ def run_one(std, backend, cap, warm_start):
 
 def suite(make, count, cap, seed, solvers):
     rng = np.random.default_rng(seed)
+    # one untimed solve per back-end first, on an instance of another seed: what a process does
+    # once (loading compiled kernels, Gurobi's licence, SCIP's plug-ins) stays out of the table
+    warm = make(np.random.default_rng(seed + 1000))
+    for b in solvers:
+        if backend_available(b):
+            solve(warm.model.compile(), b, gap=GAP, time_limit=5.0, warm_start=warm.warm_start)
     rows = []
     for i in range(count):
         inst = make(rng)
