@@ -327,7 +327,8 @@ def test_new_rows_in_fixed_columns_shift_the_sides_others_reload_the_engine(qp_e
             new = replace(std, A=A, lb=lb, ub=ub)
             assert ns.set_rows(A, std.lo, std.hi, lb, ub)
             shift = np.empty(std.m)
-            moved = fixed_column_shift(A.indptr, A.indices, A.data, *ns._A_engine, lb, ub, shift)
+            moved = fixed_column_shift(A.indptr, A.indices, A.data, *ns._A_engine, lb, ub, shift,
+                                       np.empty((3, A.nnz)))
             # shifted: the engine kept the old rows; reloaded: it holds the new ones
             assert (moved == 0) if free_change else (moved > 0)
             checked["reloaded" if free_change else "shifted"] += 1
@@ -352,17 +353,18 @@ def test_fixed_column_shift_refuses_free_columns_and_new_patterns():
 
     A0 = sp.csr_array(np.array([[1.0, 2.0, 0.0], [0.0, 3.0, 4.0]]))
     lb, ub = np.array([0.5, -1.0, 2.0]), np.array([0.5, 1.0, 2.0])  # columns 0 and 2 fixed
-    shift = np.empty(2)
+    shift, moved = np.empty(2), np.empty((3, A0.nnz))
     A = A0.copy()
     A.data[[0, 3]] += [1.0, -2.0]  # (0,0) and (1,2): both in fixed columns
     assert fixed_column_shift(A.indptr, A.indices, A.data, A0.indptr, A0.indices, A0.data,
-                              lb, ub, shift) == 2
+                              lb, ub, shift, moved) == 2
     assert np.allclose(shift, [1.0 * 0.5, -2.0 * 2.0])
+    assert np.allclose(moved[:, :2], [[0, 1], [0, 2], [-1.0, 2.0]])  # (row, column, A0 - A)
     x = np.array([0.5, 0.3, 2.0])  # any point of the box
     assert np.allclose(A @ x - shift, A0 @ x)
     A.data[1] += 1.0  # (0,1): column 1 is free
     assert fixed_column_shift(A.indptr, A.indices, A.data, A0.indptr, A0.indices, A0.data,
-                              lb, ub, shift) == -1
+                              lb, ub, shift, moved) == -1
     B = sp.csr_array(np.array([[1.0, 0.0, 5.0], [0.0, 3.0, 4.0]]))  # another pattern
     assert fixed_column_shift(B.indptr, B.indices, B.data, A0.indptr, A0.indices, A0.data,
-                              lb, ub, shift) == -1
+                              lb, ub, shift, moved) == -1

@@ -339,15 +339,16 @@ def presolve_box(indptr, indices, data, lo, hi, lb, ub, integer, cost_free, roun
 
 
 @_jit
-def fixed_column_shift(indptr, indices, data, indptr0, indices0, data0, lb, ub, shift):
+def fixed_column_shift(indptr, indices, data, indptr0, indices0, data0, lb, ub, shift, moved):
     """Rows A (CSR) against rows A0 of the same pattern that differ only in columns fixed by
     lb == ub: ``shift`` = (A - A0) x_fixed per row, so that lo <= A x <= hi is
-    lo - shift <= A0 x <= hi - shift on the box. Returns the number of differing entries, or
-    -1 when the patterns differ or an entry differs in a column that is not fixed."""
+    lo - shift <= A0 x <= hi - shift on the box, and ``moved`` (3 x nnz) the differing entries
+    as (row, column, A0 - A). Returns their number, or -1 when the patterns differ or an entry
+    differs in a column that is not fixed."""
     m = indptr.size - 1
     if indptr0.size != indptr.size or indices0.size != indices.size:
         return -1
-    moved = 0
+    count = 0
     for i in range(m):
         if indptr[i + 1] != indptr0[i + 1]:
             return -1
@@ -361,9 +362,23 @@ def fixed_column_shift(indptr, indices, data, indptr0, indices0, data0, lb, ub, 
                 if lb[j] != ub[j]:
                     return -1
                 s += d * lb[j]
-                moved += 1
+                moved[0, count] = i
+                moved[1, count] = j
+                moved[2, count] = -d
+                count += 1
         shift[i] = s
-    return moved
+    return count
+
+
+@_jit
+def move_multipliers(lam, n, moved, count):
+    """Multipliers of the engine's rows A0 made stationary for the rows A on the fixed columns
+    (:func:`fixed_column_shift`): lam_j += sum_i (A0 - A)_ij lam_(n + i) -- column j's bound
+    multiplier takes up the coefficients the engine did not see."""
+    out = lam.copy()
+    for c in range(count):
+        out[int(moved[1, c])] += moved[2, c] * lam[n + int(moved[0, c])]
+    return out
 
 
 @_jit

@@ -26,7 +26,7 @@ import scipy.sparse as sp
 
 from ..errors import BackendUnavailable, ModelError
 from ..kernels import (centred_cost, csr_parts, dual_bound, farkas_margin, fixed_column_shift,
-                       integral, node_values)
+                       integral, move_multipliers, node_values)
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
 from ..quiet import new_highs
@@ -168,8 +168,10 @@ class NodeSolver:
                 "bound needs finite boxes on columns outside the cost); give it bounds or use scip")
         H = Pd.copy()
         H[self.Z, self.Z] += eps
-        # the engine's rows: A_engine x in [lo - shift, hi - shift] (set_rows)
+        # the engine's rows: A_engine x in [lo - shift, hi - shift] (set_rows); the entries
+        # where A_engine differs from the rows, to correct the engine's multipliers
         self._A_engine, self._lo_engine, self._hi_engine = self._csr, self.lo, self.hi
+        self._moved, self._moved_count = np.empty((3, self._csr[1].size)), 0
         bl = np.concatenate([std.lb, self.lo])
         bu = np.concatenate([std.ub, self.hi])
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
@@ -228,15 +230,18 @@ class NodeSolver:
             return False
         self._rows(A, lo, hi, eq)  # the same equality rows, so the same row senses
         shift = np.empty(self.m)
-        moved = fixed_column_shift(*self._csr, *self._A_engine, np.asarray(lb, float),
-                                   np.asarray(ub, float), shift)
-        if moved > 0:
+        count = fixed_column_shift(*self._csr, *self._A_engine, np.asarray(lb, float),
+                                   np.asarray(ub, float), shift, self._moved)
+        if count > 0:
             self._lo_engine, self._hi_engine = self.lo - shift, self.hi - shift
+            self._moved_count = count
             return True
-        if moved < 0:
+        if count < 0:
             self.engine.set_rows(self.A)
             self._A_engine = self._csr
+            self._moved = np.empty((3, self._csr[1].size))
         self._lo_engine, self._hi_engine = self.lo, self.hi
+        self._moved_count = 0
         return True
 
     @property
@@ -336,7 +341,9 @@ class NodeSolver:
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None
             if ok:  # the point clipped to the box, the dual bound and the cost, in one call
                 x = np.empty(self.n)
-                ok, b, value = node_values(ans.lam, self.g_index, self.p, self.const, *self._csr,
+                lam = ans.lam if not self._moved_count else \
+                    move_multipliers(ans.lam, self.n, self._moved, self._moved_count)
+                ok, b, value = node_values(lam, self.g_index, self.p, self.const, *self._csr,
                                            self.Q, self.Z, lb, ub, self.lo, self.hi, self.PQQ,
                                            self.PQQ_inv, *self._cost, ans.x, x)
             self._warm = ok or ans.flag == -1  # an infeasible answer leaves a usable working set
