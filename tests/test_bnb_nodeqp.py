@@ -164,6 +164,22 @@ def test_the_root_bound_is_never_below_the_zero_multiplier_floor():
         assert out.bound <= opt + tol(opt)
 
 
+def test_the_root_bound_keeps_the_cost_floor_without_rounding_margin():
+    """A relaxation whose optimum is the cost's floor (0 here, the humanoid MIQPs' case): the
+    dual bound alone comes out a rounding margin below it, which read as a gap just above 1;
+    the root takes the floor itself. Stopped after the root, the bound is exactly 0."""
+    m = Model()
+    x = m.add_vars(3, lb=-2.0, ub=2.0, name="x")
+    z = m.add_vars(1, kind="binary", name="z")
+    m.implies(z, x[0:1] >= 1.0)  # z = 1: x0 >= 1; z = 0: x0 <= -1
+    m.implies(z, x[0:1] <= -1.0, when=0)
+    m.add_cost_squares(x)
+    std = m.compile()
+    out = Search(std, Settings(node_limit=0)).run(None, 1e-7, None)
+    assert out.bound == 0.0 and out.objective > 0.5  # the root's rounding found x0 = +-1
+    assert out.bound <= enumerate_optimum(std)
+
+
 @pytest.mark.parametrize("qp_engine", ["sparse", "daqp"])
 def test_children_warm_started_from_the_engine_state_match_cold_solves(qp_engine):
     """Each child is solved from whatever working set the engine holds (a sibling's, or an

@@ -143,6 +143,17 @@ class Search:
         ref = tree.objective if np.isfinite(tree.objective) else (bound if np.isfinite(bound) else 1.0)
         return max(self.cfg.abs_gap, self.cfg.refine_share * gap * max(1.0, abs(ref)))
 
+    def _cost_floor(self) -> float:
+        """The cost's own floor, without the dual bound's rounding margin: weighted squares are
+        >= 0, so the cost is >= c0 + min over the box of q.x (exactly c0 when q = 0; on the
+        humanoid MIQPs the dual bound had come out at -1e-10 against this 0, a gap just above 1)."""
+        std = self.std
+        if (std.w < 0).any():
+            return -np.inf
+        q = std.q[std.q != 0]
+        lo, hi = self.lb[std.q != 0], self.ub[std.q != 0]
+        return float(std.c0 + np.minimum(q * lo, q * hi).sum())
+
     def _box(self, node: Node):
         lb, ub = self.lb.copy(), self.ub.copy()
         lb[self.ints], ub[self.ints] = node.lbI, node.ubI
@@ -441,7 +452,8 @@ class Search:
         if bound < tree.threshold(gap, self.cfg.abs_gap):  # the root does not close the gap
             # the dual function at zero multipliers (the cost's minimum over the box): a floor
             # under the root's bound, which inexact multipliers can leave far below it
-            bound = max(bound, self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub))
+            bound = max(bound, self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub),
+                        self._cost_floor())
         self._root_bound = root.bound = bound
         if start is not None and tree.incumbent is None:
             self._repair(tree, start, self.lb, self.ub, None)
