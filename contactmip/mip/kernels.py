@@ -63,16 +63,27 @@ def propagate_rounds(indptr, indices, data, lo, hi, lb, ub, integer, rounds, tol
     box at its start). The box is ``B = [ub; -lb]`` so every bound is an upper bound: an entry's
     minimum contribution is ``-|a| B[k_min]``, its maximum ``|a| B[k_max]``; the row's upper side
     bounds ``B[k_max]``, its lower side ``B[k_min]``. Returns (lb, ub, -1) or, when a lower bound
-    crosses an upper one, (lb, ub, that column)."""
+    crosses an upper one, (lb, ub, that column). After the first round only rows over columns
+    the round before moved are visited (the others would give the same candidates again, so
+    the result is the same), and a side at infinity gives no candidate."""
     n = lb.size
     m = indptr.size - 1
     B = np.empty(2 * n)
     B[:n] = ub
     B[n:] = -lb
     Bn = B.copy()
+    changed = np.ones(n, dtype=np.bool_)  # columns whose bounds moved in the last round
     for _ in range(rounds if indices.size else 0):
         Bn[:] = B
         for i in range(m):
+            # a row none of whose columns moved gives last round's candidates again: skipped
+            live = False
+            for p in range(indptr[i], indptr[i + 1]):
+                if changed[indices[p]]:
+                    live = True
+                    break
+            if not live:
+                continue
             # the row's min activity (sum of finite min terms, count of infinite ones), and max
             s_min = 0.0
             s_max = 0.0
@@ -104,7 +115,7 @@ def propagate_rounds(indptr, indices, data, lo, hi, lb, ub, integer, rounds, tol
                 # upper side: |a| B[k_hi] <= hi - (other terms' minimum)
                 x = B[k_lo]
                 own = np.isfinite(x)
-                if k_min_inf - (0 if own else 1) == 0:
+                if hi[i] < np.inf and k_min_inf - (0 if own else 1) == 0:
                     C = -abs(a) * x if own else 0.0
                     cand = hi[i] * inv - inv * (s_min - C)
                     cand += tol * (1.0 + abs(cand))
@@ -113,7 +124,7 @@ def propagate_rounds(indptr, indices, data, lo, hi, lb, ub, integer, rounds, tol
                 # lower side: |a| B[k_lo] <= (other terms' maximum) - lo
                 x = B[k_hi]
                 own = np.isfinite(x)
-                if k_max_inf - (0 if own else 1) == 0:
+                if lo[i] > -np.inf and k_max_inf - (0 if own else 1) == 0:
                     C = abs(a) * x if own else 0.0
                     cand = -lo[i] * inv + inv * (s_max - C)
                     cand += tol * (1.0 + abs(cand))
@@ -132,6 +143,8 @@ def propagate_rounds(indptr, indices, data, lo, hi, lb, ub, integer, rounds, tol
                 worst = j
         if crossed:
             return -Bn[n:], Bn[:n].copy(), worst
+        for j in range(n):
+            changed[j] = Bn[j] != B[j] or Bn[n + j] != B[n + j]
         for k in range(2 * n):
             old = min(B[k], 1e300)
             new = min(Bn[k], 1e300)

@@ -31,6 +31,16 @@ def _estimates(total, cnt, infeasible):
     return mean
 
 
+@numba.njit(cache=True, nogil=True)
+def _scores(est, cand, frac):
+    """max(down gain, 1e-6) * max(up gain, 1e-6) per candidate (PseudoCosts.scores)."""
+    out = np.empty(cand.size)
+    for i in range(cand.size):
+        k = cand[i]
+        out[i] = max(est[0, k] * frac[i], 1e-6) * max(est[1, k] * (1.0 - frac[i]), 1e-6)
+    return out
+
+
 class PseudoCosts:
     """Per integer column: summed bound gains and counts, down and up, and how often that side
     was found infeasible (strong branching; no gain to average, but a measurement)."""
@@ -56,10 +66,7 @@ class PseudoCosts:
 
     def scores(self, cand: np.ndarray, frac: np.ndarray) -> np.ndarray:
         """Product score of the candidates at fractional parts ``frac`` (x - floor x)."""
-        est = self.estimates()
-        down = est[0, cand] * frac
-        up = est[1, cand] * (1.0 - frac)
-        return np.maximum(down, 1e-6) * np.maximum(up, 1e-6)
+        return _scores(self.estimates(), cand, frac)
 
     def unreliable(self, cand: np.ndarray) -> np.ndarray:
         return (self.cnt[:, cand] + self.infeasible[:, cand]).min(axis=0) < self.reliability

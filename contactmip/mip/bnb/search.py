@@ -290,12 +290,12 @@ class Search:
         candidates. Returns (integer column, (down bound, up bound) or Nones)."""
         f = xi[cand] - np.floor(xi[cand])
         score = self.pc.scores(cand, f)
-        unrel = self.pc.unreliable(cand)
         best_sb = {}
         strong = self.cfg.strong_candidates
         if strong is None:  # see Settings.strong_candidates
             strong = 2 if self.ints.size >= 100 else 0
-        if unrel.any() and strong > 0:
+        unrel = self.pc.unreliable(cand) if strong > 0 else None
+        if strong > 0 and unrel.any():
             order = np.argsort(-score)
             picks = [i for i in order if unrel[i]][:strong]
             for i in picks:
