@@ -42,13 +42,19 @@ class Settings:
     presolve: bool = True
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
     # strong-branch up to strong_candidates candidates until each has `reliability` pseudo-cost
-    # samples (infeasible sides count). None: 2 candidates with 100 binaries or more, none
-    # below. With the sparse engine's cheap nodes, on 20 frictionless h20 cart-pole instances
-    # (40 binaries) of each of three seeds none against 2 gave medians 0.176 / 0.205 / 0.201 s
-    # against 0.255 / 0.255 / 0.285 s (together with plunge 0.25 and heuristic_every 100), but
-    # on 8 friction instances (160 binaries) 0.359 s (mean 0.467) against 0.326 s (mean 0.390)
+    # samples (infeasible sides count), at nodes no deeper than strong_depth: the top of the
+    # tree decides most, and deeper down the pseudo-costs it measured are used. Measured by the
+    # work each solve does (engine iterations, nodes and strong solves, weighted by their
+    # measured costs: a time free of the machine's drift), median over 20 instances per seed:
+    # frictionless h20 cart-pole (40 binaries), seeds 1 / 2 / 3: none 0.140 / 0.158 / 0.136 s,
+    # 8 to depth 5 0.122 / 0.109 / 0.125, to depth 8 0.124 / 0.120 / 0.145, to depth 20
+    # 0.126 / 0.123 / 0.146, 12 to depth 5 0.127 / 0.124 / 0.162; with friction (160 binaries),
+    # seeds 2 / 3 / 4: the earlier 2 at every depth 0.160 / 0.160 / 0.182, 8 to depth 5
+    # 0.155 / 0.149 / 0.139. (Earlier, 2 candidates at every depth had cost the frictionless
+    # class ~30 %: below the top, strong solves buy little.)
     reliability: int = 1
-    strong_candidates: int | None = None
+    strong_candidates: int = 8
+    strong_depth: int = 5
     # rounding + QP repair every k nodes (and at the root); 100 rather than 20 (same runs)
     heuristic_every: int = 100
     # node budget of the warm-start neighbourhood search; off by default: on the 20 frictionless
@@ -259,7 +265,8 @@ class Search:
                 if bound >= tree.threshold(gap, cfg.abs_gap):
                     tree.close(bound)
                     return [], None
-        k, child_bounds = self._select(tree, gap, bound, xi, cand, lb, ub, sol.sense, sol.x)
+        k, child_bounds = self._select(tree, gap, bound, xi, cand, lb, ub, sol.sense, sol.x,
+                                       node.depth)
         children = self._split(node, bound, k, xi[k], sol.sense, child_bounds, sol.x)
         pref = children[1 if xi[k] - np.floor(xi[k]) >= 0.5 else 0]
         kept = [c for c in children if c is not None]
@@ -285,15 +292,13 @@ class Search:
             out.append(Node(b, node.depth + 1, lbI, ubI, sense, (k, up, bound, frac), center))
         return out
 
-    def _select(self, tree, gap, bound, xi, cand, lb, ub, sense, center):
+    def _select(self, tree, gap, bound, xi, cand, lb, ub, sense, center, depth):
         """Pseudo-cost product score; strong branching (certified child bounds) on unreliable
         candidates. Returns (integer column, (down bound, up bound) or Nones)."""
         f = xi[cand] - np.floor(xi[cand])
         score = self.pc.scores(cand, f)
         best_sb = {}
-        strong = self.cfg.strong_candidates
-        if strong is None:  # see Settings.strong_candidates
-            strong = 2 if self.ints.size >= 100 else 0
+        strong = self.cfg.strong_candidates if depth <= self.cfg.strong_depth else 0
         unrel = self.pc.unreliable(cand) if strong > 0 else None
         if strong > 0 and unrel.any():
             order = np.argsort(-score)
