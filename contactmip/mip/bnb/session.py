@@ -17,14 +17,11 @@ from .search import Search, Settings
 # a tick is re-solved from the previous answer: no strong branching, node propagation or
 # neighbourhood search, and a short presolve (3 rounds fix the binaries the current state rules
 # out at the first steps: on the one-step cart-pole, both of them, so the tick is one QP).
-# DAQP as the node QP engine: a tick's new rows cost the sparse engine a rebuild of M and of
-# its working set (one-step cart-pole tick p50 1.47 ms against 0.27 ms with DAQP)
+# DAQP as the node QP engine: new rows outside fixed columns cost the sparse engine a rebuild
+# of M and of its working set (one-step cart-pole tick p50 1.47 ms against 0.27 ms with DAQP);
+# with the cart-pole's rows shifted instead (NodeSolver.set_rows) the two measured the same
 SESSION_DEFAULTS = {"presolve": True, "presolve_rounds": 3, "propagate": 0,
                     "neighbourhood_nodes": 0, "strong_candidates": 0, "qp_engine": "daqp"}
-
-
-def _equal(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.shape == b.shape and np.array_equal(a, b)
 
 
 def _cost_and_integers(std: StandardForm) -> tuple:
@@ -56,7 +53,7 @@ class Session:
         arrays, key = _cost_and_integers(std)
         if key != self._key:  # bytes differ; the values may still be equal (-0.0 and 0.0)
             old, old_key = self._arrays, self._key
-            same = key[:5] == old_key[:5] and all(_equal(a, b) for a, b in zip(arrays, old))
+            same = key[:5] == old_key[:5] and all(np.array_equal(a, b) for a, b in zip(arrays, old))
             if not same:
                 raise ModelError("Session.solve(std=...): the new model must have the compiled "
                                  "model's columns, integers, cost and row count")
