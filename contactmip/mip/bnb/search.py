@@ -51,7 +51,11 @@ class Settings:
     # 0.126 / 0.123 / 0.146, 12 to depth 5 0.127 / 0.124 / 0.162; with friction (160 binaries),
     # seeds 2 / 3 / 4: the earlier 2 at every depth 0.160 / 0.160 / 0.182, 8 to depth 5
     # 0.155 / 0.149 / 0.139. (Earlier, 2 candidates at every depth had cost the frictionless
-    # class ~30 %: below the top, strong solves buy little.)
+    # class ~30 %: below the top, strong solves buy little.) Cart-pole states near equilibrium
+    # with friction (LVIS's samples; QP relaxation 0.25 against an optimum of 31.2 on one) want
+    # the opposite: within 3 s, 8 candidates to depth 5 proved 1 % on 0 of 8, without a depth
+    # limit on 3, 40 candidates on 4 (SCIP most), at 0.127 / 0.123 (8, no limit) on seeds 1 / 2
+    # above; strong_depth=10**6 is the setting for them.
     reliability: int = 1
     strong_candidates: int = 8
     strong_depth: int = 5
