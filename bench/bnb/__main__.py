@@ -128,8 +128,12 @@ def one_step_ticks(count, frictionless, seed=5):
 
     rng = np.random.default_rng(seed)
     states = [draw_state(rng) for _ in range(count)]
-    passes = [b for b in SOLVERS if backend_available(b)] + ["bnb_session"]
-    times, build, reference, status = {}, [], [], []
+    # the Session, the controller's path, runs three passes spread over the run (after each
+    # solver's), so a slow spell of the machine (it drifts by up to 2x for minutes) decides one
+    # pass, not the figure: its p50 / p99 are the medians over the passes, each pass listed
+    solvers = [b for b in SOLVERS if backend_available(b)]
+    passes = [p for b in solvers for p in (b, "bnb_session")]
+    times, build, reference, status, session_times = {}, [], [], [], []
     for b in passes:
         session, t = None, []
         for i, x0 in enumerate(states):
@@ -155,11 +159,19 @@ def one_step_ticks(count, frictionless, seed=5):
                 if r.status != ref.status or abs(r.objective - ref.objective) > 1e-3 * (1 + abs(ref.objective)):
                     status.append(f"{b} disagrees ({r.status} {r.objective:.6g})")
         if len(t) == count:
-            times[b] = t
+            if b == "bnb_session":
+                session_times.append(t)
+            else:
+                times[b] = t
     out = {"build_p50_ms": 1e3 * float(np.median(build)),
            "bnb_statuses": {s: status.count(s) for s in set(status)}}
     for b, t in times.items():
         out[b] = {"p50_ms": 1e3 * float(np.percentile(t, 50)), "p99_ms": 1e3 * float(np.percentile(t, 99))}
+    if session_times:
+        each = [{"p50_ms": 1e3 * float(np.percentile(t, 50)), "p99_ms": 1e3 * float(np.percentile(t, 99))}
+                for t in session_times]
+        out["bnb_session"] = {k: float(np.median([e[k] for e in each])) for k in ("p50_ms", "p99_ms")}
+        out["bnb_session_passes"] = each
     return out
 
 
