@@ -156,6 +156,12 @@ class StandardForm:
         return {"rows": rows, "bounds": bounds, "integrality": ints,
                 "cones": float(max((c.residual(x) for c in self.cones), default=0.0))}
 
+    def satisfied(self, x: np.ndarray, tol: float = 1e-6) -> bool:
+        """Whether the worst residual of ``x`` (:meth:`residuals`) is within tol (1 + max |x_j|)
+        -- the feasibility test of incumbents and warm starts."""
+        x = np.asarray(x, dtype=float)
+        return max(self.residuals(x).values()) <= tol * (1.0 + float(np.abs(x).max(initial=0.0)))
+
     def row_block(self, i: int) -> str:
         starts = [s for s, _ in self.row_names]
         k = bisect.bisect_right(starts, i) - 1

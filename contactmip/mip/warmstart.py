@@ -82,8 +82,5 @@ def prepare(std: StandardForm, warm_start, tol: float = 1e-6) -> WarmStart | Non
                 break
     if x is None:
         return WarmStart(cols, vals, None, False, np.inf)
-    res = std.residuals(x)
-    # scaled as the incumbent check of our branch and bound (bnb.heuristics.verified), so a
-    # point it returns is accepted back as a warm start
-    feasible = max(res.values()) <= tol * (1.0 + float(np.abs(x).max(initial=0.0)))
-    return WarmStart(cols, vals, x, feasible, std.objective(x))
+    # the incumbents' test (scaled by |x|), so a point a back-end returns is accepted back
+    return WarmStart(cols, vals, x, std.satisfied(x, tol), std.objective(x))

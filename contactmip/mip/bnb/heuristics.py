@@ -13,9 +13,8 @@ from .nodeqp import NodeSolver
 def verified(std: StandardForm, x: np.ndarray, tol: float = 1e-6) -> float | None:
     """Cost of ``x`` if it satisfies the model (independent residual check), else None."""
     if std.cones:
-        res = std.residuals(x)
-        scale = 1.0 + float(np.abs(x).max(initial=0.0))
-        return std.objective(x) if max(res.values()) <= tol * scale else None
+        return std.objective(x) if std.satisfied(x, tol) else None
+    # the same test, compiled (no cones: every node's case)
     cost = verified_cost(*csr_parts(std.A), std.lo, std.hi, std.lb, std.ub, std.integer,
                          *csr_parts(std.F), std.g, std.w, std.q, float(std.c0),
                          np.asarray(x, dtype=float), tol)

@@ -160,8 +160,8 @@ class Search:
         std = self.std
         if (std.w < 0).any():
             return -np.inf
-        q = std.q[std.q != 0]
-        lo, hi = self.lb[std.q != 0], self.ub[std.q != 0]
+        used = std.q != 0
+        q, lo, hi = std.q[used], self.lb[used], self.ub[used]
         return float(std.c0 + np.minimum(q * lo, q * hi).sum())
 
     def _box(self, node: Node):
