@@ -17,12 +17,13 @@ BACKENDS = {
     "bnb": "contactmip.mip.backends.bnb",
 }
 # SCIP for every class. bnb wins on bench.bnb's cart-pole states (large velocities; one run:
-# 0.171 s median to 1 % against SCIP's 1.94 s frictionless, 0.357 s against 1.146 s with
-# friction, 20 instances each), but not on the states LVIS samples, near equilibrium: on 6 of
-# them (cart-pole with friction, 3 s) SCIP proved 1 % on 3 in 0.56-1.22 s and bnb on none
-# (gaps 0.13-0.97), because SCIP's cuts lift the bound far above the QP relaxation (90.4 ->
-# 106.2 in 6 nodes on one of them, where bnb reached 93.0 in 468 nodes). Switch a class here
-# once bnb wins on all of it.
+# 0.123 s median to 1 % against SCIP's 1.49 s frictionless, 0.171 s against 0.964 s with
+# friction, 20 instances each), but not on the states LVIS samples, near equilibrium (cart-pole
+# with friction, 3 s): on 8 of them bnb proved 1 % on none (3 with Settings(strong_depth=10**6))
+# where SCIP proved most, mostly at its root. There the QP relaxation is weak (0.25 against an
+# optimum of 31.2 on one) and SCIP's root bound reaches 30.97 with the contact preset's
+# separators off, and 31.11 with presolving off too. Switch a class here once bnb wins on all
+# of it.
 DEFAULT_BACKEND = "scip"
 
 
