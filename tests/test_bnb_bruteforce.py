@@ -30,7 +30,7 @@ def tol(v):
 @pytest.mark.parametrize("seed", range(8))
 def test_random_miqps_match_enumeration(seed, engine):
     rng = np.random.default_rng(1000 + seed)
-    infeasible, neighbourhood = 0, 0
+    infeasible, neighbourhood, reductions = 0, 0, 0
     for i in range(25):
         m, _, _ = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
         std = m.compile()
@@ -39,6 +39,7 @@ def test_random_miqps_match_enumeration(seed, engine):
         settings = {"qp_engine": engine, **({"neighbourhood_nodes": 300} if i % 3 == 0 else {})}
         r = solve(std, "bnb", gap=1e-7, settings=settings)
         neighbourhood += r.settings["stats"]["neighbourhood_nodes"]
+        reductions += r.settings["stats"]["strong_reductions"]
         if not np.isfinite(opt):
             infeasible += 1
             assert r.status == "infeasible", r.message
@@ -50,6 +51,7 @@ def test_random_miqps_match_enumeration(seed, engine):
         assert all(b <= opt + tol(opt) for _, b, _ in r.trace)
     assert infeasible < 25
     assert neighbourhood > 0  # the neighbourhood's answers were checked above too
+    assert reductions > 0  # so were answers after strong branching cut one side off
 
 
 def test_node_limit_keeps_a_valid_bound():

@@ -59,6 +59,15 @@ class Settings:
     reliability: int = 1
     strong_candidates: int = 8
     strong_depth: int = 5
+    # a candidate whose strong-branching child reaches the cutoff keeps only its other side at
+    # the node, which is solved again and branched on pseudo-costs (SCIP's domain reductions);
+    # measured as deterministic work (QP iterations, nodes, strong solves), median of 20: lower
+    # on 6 of 7 frictionless seeds (e.g. 0.182 -> 0.118, 200 -> 143 nodes) and 3 of 3 friction
+    strong_reductions: bool = True
+    # strong-branch this many candidates at the root (None: strong_candidates); 10**6 proved
+    # 5/8 near-equilibrium friction LVIS states in 3 s against 0/8, and costs the bench's
+    # frictionless suite about 30 % more work, so it is a per-class setting, not the default
+    root_strong_candidates: int | None = None
     # rounding + QP repair every k nodes (and at the root); 100 rather than 20 (same runs)
     heuristic_every: int = 100
     # node budget of the warm-start neighbourhood search; off by default: on the 20 frictionless
@@ -106,7 +115,8 @@ class Search:
         self.nodes = 0
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
-                      "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0}
+                      "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
+                      "strong_reductions": 0}
 
     # -- set-up ---------------------------------------------------------------------------
     def rebind(self, std: StandardForm) -> bool:
@@ -195,88 +205,114 @@ class Search:
 
     # -- one node -------------------------------------------------------------------------
     def _process(self, tree: Tree, node: Node, gap: float):
-        """Solve a node; returns (children, index of the child to dive into)."""
+        """Solve a node; returns (children, index of the child to dive into). When strong
+        branching finds one side of a candidate cut off, the node keeps the other side and is
+        solved once more before it branches."""
         cfg = self.cfg
-        lb, ub = self._propagated(*self._box(node))
-        if lb is None:  # activity bounds prove the node infeasible
-            self.nodes += 1
-            return [], None
-        node.lbI, node.ubI = lb[self.ints], ub[self.ints]
-        sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound),
-                                cutoff=tree.threshold(gap, cfg.abs_gap))
-        self.nodes += 1
-        if sol.status == "infeasible":
-            return [], None
-        if sol.status == "unresolved":  # no trusted answer: never prune, split on a free column
-            free = np.flatnonzero(node.lbI < node.ubI)
-            if not free.size:
-                tree.close(node.bound)
-                self.stats["unresolved_leaves"] += 1
+        box, branch = self._box(node), node.branch
+        for rnd in range(2):
+            lb, ub = self._propagated(*box)
+            if lb is None:  # activity bounds prove the node infeasible
+                self.nodes += rnd == 0
                 return [], None
-            return self._split(node, node.bound, int(free[0]), node.lbI[free[0]] + 0.5, None,
-                               center=node.center), 0
-        bound = max(sol.bound, node.bound)
-        if node.branch is not None:
-            k, up, parent_bound, frac = node.branch
-            self.pc.update(k, up, bound - parent_bound, frac)
-        if bound >= tree.threshold(gap, cfg.abs_gap):
-            tree.close(bound)
-            return [], None
-        xi = sol.x[self.ints]
-        dist = np.abs(xi - np.round(xi))
-        free = node.lbI < node.ubI
-        cand = np.flatnonzero((dist > cfg.int_tol) & free)
-        if not cand.size:
-            y = sol.x.copy()
-            y[self.ints] = np.round(xi)
-            cost = verified(self.std, y)
-            left = np.flatnonzero(free)
-            if not left.size and cost is not None and cost - bound > self._tol(tree, gap, bound):
-                # a loose bound at a leaf is often the multipliers' error on free zero-cost
-                # columns times their box width: least-squares multipliers remove it
-                lam = self.solver.stationary_multipliers(sol.x, lb, ub)
-                bound = max(bound, self.solver.bound(lam, lb, ub))
-            if not left.size and (cost is None or cost - bound > self._tol(tree, gap, bound)):
-                # a leaf left unverified or with a loose bound: ask the second method
-                alt = self.solver.second_opinion(lb, ub)
-                if alt.status == "infeasible" and cost is None:
+            node.lbI, node.ubI = lb[self.ints], ub[self.ints]
+            sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound),
+                                    cutoff=tree.threshold(gap, cfg.abs_gap))
+            self.nodes += rnd == 0
+            if sol.status == "infeasible":
+                return [], None
+            if sol.status == "unresolved":  # no trusted answer: never prune, split on a free column
+                free = np.flatnonzero(node.lbI < node.ubI)
+                if not free.size:
+                    tree.close(node.bound)
+                    self.stats["unresolved_leaves"] += 1
                     return [], None
-                if alt.status == "optimal":
-                    bound = max(bound, alt.bound)
-                    z = alt.x.copy()
-                    z[self.ints] = np.round(z[self.ints])
-                    alt_cost = verified(self.std, z)
-                    if alt_cost is not None and (cost is None or alt_cost < cost):
-                        y, cost = z, alt_cost
-            if cost is not None and tree.offer(y, cost):
-                tree.prune(tree.threshold(gap, cfg.abs_gap))
+                return self._split(node, node.bound, int(free[0]), node.lbI[free[0]] + 0.5, None,
+                                   center=node.center), 0
+            bound = max(sol.bound, node.bound)
+            if branch is not None and rnd == 0:
+                k, up, parent_bound, frac = branch
+                self.pc.update(k, up, bound - parent_bound, frac)
             if bound >= tree.threshold(gap, cfg.abs_gap):
                 tree.close(bound)
                 return [], None
-            if not left.size:
+            xi = sol.x[self.ints]
+            dist = np.abs(xi - np.round(xi))
+            free = node.lbI < node.ubI
+            cand = np.flatnonzero((dist > cfg.int_tol) & free)
+            if not cand.size:
+                return self._leaf(tree, node, sol, lb, ub, bound, xi, free, gap)
+            if (self.nodes == 1 or self.nodes % cfg.heuristic_every == 0) and rnd == 0 and \
+                    time.perf_counter() < self.solver.deadline:
+                if self._repair(tree, sol.x, lb, ub, sol.sense):
+                    tree.prune(tree.threshold(gap, cfg.abs_gap))
+                    if bound >= tree.threshold(gap, cfg.abs_gap):
+                        tree.close(bound)
+                        return [], None
+            k, child_bounds, reductions, raised = self._select(
+                tree, gap, bound, xi, cand, lb, ub, sol.sense, sol.x, node.depth,
+                strong_ok=rnd == 0)
+            bound = max(bound, raised)
+            if bound >= tree.threshold(gap, cfg.abs_gap):
                 tree.close(bound)
-                if cost is None:
-                    self.stats["unresolved_leaves"] += 1
                 return [], None
-            # integral but unverified, or verified with a bound too loose to close the node
-            # (an inexact answer): split on a free column
-            return self._split(node, bound, int(left[0]), node.lbI[left[0]] + 0.5, sol.sense,
-                               center=sol.x), 0
-        if (self.nodes == 1 or self.nodes % cfg.heuristic_every == 0) and \
-                time.perf_counter() < self.solver.deadline:
-            if self._repair(tree, sol.x, lb, ub, sol.sense):
-                tree.prune(tree.threshold(gap, cfg.abs_gap))
-                if bound >= tree.threshold(gap, cfg.abs_gap):
-                    tree.close(bound)
-                    return [], None
-        k, child_bounds = self._select(tree, gap, bound, xi, cand, lb, ub, sol.sense, sol.x,
-                                       node.depth)
+            if not reductions:
+                break
+            self.stats["strong_reductions"] += len(reductions)
+            for i, keep_up in reductions:
+                j, v = self.ints[cand[i]], np.floor(xi[cand[i]])
+                if keep_up:
+                    lb[j] = v + 1
+                else:
+                    ub[j] = v
+            box = (lb, ub)
+            node.bound, node.sense, node.center = bound, sol.sense, sol.x
         children = self._split(node, bound, k, xi[k], sol.sense, child_bounds, sol.x)
         pref = children[1 if xi[k] - np.floor(xi[k]) >= 0.5 else 0]
         kept = [c for c in children if c is not None]
         if not kept:
             return [], None
         return kept, next((i for i, c in enumerate(kept) if c is pref), 0)
+
+    def _leaf(self, tree: Tree, node: Node, sol, lb, ub, bound, xi, free, gap):
+        """A node whose relaxation is integral: offer its rounded point, close it, or split on
+        a free column when its answer is unverified or its bound too loose."""
+        cfg = self.cfg
+        y = sol.x.copy()
+        y[self.ints] = np.round(xi)
+        cost = verified(self.std, y)
+        left = np.flatnonzero(free)
+        if not left.size and cost is not None and cost - bound > self._tol(tree, gap, bound):
+            # a loose bound at a leaf is often the multipliers' error on free zero-cost
+            # columns times their box width: least-squares multipliers remove it
+            lam = self.solver.stationary_multipliers(sol.x, lb, ub)
+            bound = max(bound, self.solver.bound(lam, lb, ub))
+        if not left.size and (cost is None or cost - bound > self._tol(tree, gap, bound)):
+            # a leaf left unverified or with a loose bound: ask the second method
+            alt = self.solver.second_opinion(lb, ub)
+            if alt.status == "infeasible" and cost is None:
+                return [], None
+            if alt.status == "optimal":
+                bound = max(bound, alt.bound)
+                z = alt.x.copy()
+                z[self.ints] = np.round(z[self.ints])
+                alt_cost = verified(self.std, z)
+                if alt_cost is not None and (cost is None or alt_cost < cost):
+                    y, cost = z, alt_cost
+        if cost is not None and tree.offer(y, cost):
+            tree.prune(tree.threshold(gap, cfg.abs_gap))
+        if bound >= tree.threshold(gap, cfg.abs_gap):
+            tree.close(bound)
+            return [], None
+        if not left.size:
+            tree.close(bound)
+            if cost is None:
+                self.stats["unresolved_leaves"] += 1
+            return [], None
+        # integral but unverified, or verified with a bound too loose to close the node
+        # (an inexact answer): split on a free column
+        return self._split(node, bound, int(left[0]), node.lbI[left[0]] + 0.5, sol.sense,
+                           center=sol.x), 0
 
     def _split(self, node, bound, k, value, sense, child_bounds=(None, None), center=None):
         """Down child (x_k <= floor value) and up child (x_k >= ceil value); None if pruned."""
@@ -296,15 +332,21 @@ class Search:
             out.append(Node(b, node.depth + 1, lbI, ubI, sense, (k, up, bound, frac), center))
         return out
 
-    def _select(self, tree, gap, bound, xi, cand, lb, ub, sense, center, depth):
+    def _select(self, tree, gap, bound, xi, cand, lb, ub, sense, center, depth, strong_ok=True):
         """Pseudo-cost product score; strong branching (certified child bounds) on unreliable
-        candidates. Returns (integer column, (down bound, up bound) or Nones)."""
+        candidates when ``strong_ok`` (the node's first solve). Returns (integer column, (down
+        bound, up bound) or Nones, reductions, raised): ``reductions`` lists (position in
+        ``cand``, up) for candidates whose other side reached the cutoff, so the node keeps only
+        that side; ``raised`` is the best min(down, up) over them (a valid node bound)."""
         f = xi[cand] - np.floor(xi[cand])
         score = self.pc.scores(cand, f)
-        best_sb = {}
-        strong = self.cfg.strong_candidates if depth <= self.cfg.strong_depth else 0
+        best_sb, reductions = {}, []
+        strong = self.cfg.strong_candidates if depth <= self.cfg.strong_depth and strong_ok else 0
+        if depth == 0 and strong_ok and self.cfg.root_strong_candidates is not None:
+            strong = self.cfg.root_strong_candidates
         unrel = self.pc.unreliable(cand) if strong > 0 else None
         if strong > 0 and unrel.any():
+            cutoff = tree.threshold(gap, self.cfg.abs_gap)
             order = np.argsort(-score)
             picks = [i for i in order if unrel[i]][:strong]
             for i in picks:
@@ -323,7 +365,7 @@ class Search:
                     else:
                         u2[j] = np.floor(xi[k])
                     s = self.solver.solve(l2, u2, sense, center, self._tol(tree, gap, bound),
-                                          cutoff=tree.threshold(gap, self.cfg.abs_gap))
+                                          cutoff=cutoff)
                     self.stats["strong_solves"] += 1
                     cb = np.inf if s.status == "infeasible" else (
                         max(s.bound, bound) if s.status == "optimal" else bound)
@@ -334,13 +376,17 @@ class Search:
                     elif s.status == "infeasible":  # measured: no need to strong-branch it again
                         self.pc.update_infeasible(k, up)
                 best_sb[i] = tuple(res)
+                d, u = res
+                if self.cfg.strong_reductions and (d >= cutoff) != (u >= cutoff):
+                    reductions.append((i, d >= cutoff))
             score = self.pc.scores(cand, f)
             for i, (d, u) in best_sb.items():
                 gd = min(d - bound, 1e12)
                 gu = min(u - bound, 1e12)
                 score[i] = max(gd, 1e-6) * max(gu, 1e-6)
         i = int(np.argmax(score))
-        return int(cand[i]), best_sb.get(i, (None, None))
+        raised = max((min(d, u) for d, u in best_sb.values()), default=-np.inf)
+        return int(cand[i]), best_sb.get(i, (None, None)), reductions, raised
 
     # -- the loop -------------------------------------------------------------------------
     def _explore(self, tree: Tree, root: Node, gap, deadline, node_limit, main=True):
