@@ -16,6 +16,7 @@ from ..geometry import EmptyPolytopeError, Polytope
 from ..mip import Model, Var, solve
 from .basis import Basis
 from .convex import solve_fixed
+from .cuts import solve_by_cuts
 from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .sos import add_nonnegative
 from .space import TrajectorySpace, default_continuity, default_cost_order
@@ -41,7 +42,8 @@ class PlannerOptions:
         of position, velocity, acceleration as far as the degree allows.
     gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
         settings None = the back-end's preset for problem class "uav". backend None = our own
-        branch and bound ("bnb") for degree 1 (an MIQP) and SCIP otherwise (cones): at degree
+        branch and bound ("bnb") for MIQPs (degree 1, or method "cuts") and SCIP otherwise
+        (cones): at degree
         1, both with 20 warm-start tries, bnb planned in 0.11 s against SCIP's 0.18 s on the
         Fig. 3-4 world, 0.22 against 0.27 s (median of 10 random worlds), 0.64 / 0.39 / 0.29 s
         against 1.06 / 0.54 / 0.26 s on the forest, office and clusters scenes.
@@ -59,6 +61,11 @@ class PlannerOptions:
         0.30 / 0.19 / 0.20 s with 0 / 6 / 20; Fig. 3-4 world 0.07 against 0.12 s with 20).
     polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
+    method: "sos" puts the SOS conditions into the mixed-integer model (the thesis: an MIQP at
+        degree 1, an MISOCP at degree 3); "cuts" solves the same plan by sampled-time cuts
+        (module ``cuts``, our addition): an MIQP at every degree, any degree allowed.
+    samples: method "cuts": evenly spaced times per piece and region to start from (None =
+        degree + 1; 2 = the endpoints, exact for degree 1).
     """
     degree: int = 3
     pieces: int = 6
@@ -78,6 +85,8 @@ class PlannerOptions:
     implied: bool = True
     warm_start_tries: int | None = None
     polish: bool = True
+    method: str = "sos"
+    samples: int | None = None
 
     def space(self, dim: int) -> TrajectorySpace:
         return TrajectorySpace(Basis(self.basis, self.degree), self.pieces, dim, self.duration)
@@ -87,7 +96,7 @@ class PlannerOptions:
         """The back-end used: ``backend``, or by degree when it is None (see above)."""
         if self.backend is not None:
             return self.backend
-        return "bnb" if self.degree == 1 else "scip"
+        return "bnb" if self.degree == 1 or self.method == "cuts" else "scip"
 
     @property
     def tries(self) -> int:
@@ -229,13 +238,14 @@ def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
     return [np.repeat(chain, np.diff((0,) + c + (n_pieces,))) for c in cuts]
 
 
-def initial_assignment(space, bc, regions, chain, options) -> np.ndarray | None:
-    """Cheapest feasible split of the shortest region chain (convex solves): a warm start."""
-    best, best_cost = None, np.inf
+def initial_assignment(space, bc, regions, chain, options):
+    """Cheapest feasible split of the shortest region chain (convex solves): a warm start, as
+    (assignment, ConvexSolution), or None."""
+    best = None
     for a in splits(chain, options.pieces, options.tries):
         sol = polish(space, bc, regions, a, options)
-        if sol.status == "optimal" and sol.objective < best_cost:
-            best, best_cost = a, sol.objective
+        if sol.status == "optimal" and (best is None or sol.objective < best[1].objective):
+            best = (a, sol)
     return best
 
 
@@ -248,22 +258,9 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
     r: the convex-hull (perspective) form of the same disjunction, no big-M (our addition; on
     these scenes its relaxation is barely tighter and SCIP is slower with it).
     """
-    space = options.space(bc.dim)
+    m, C, H, space = assignment_model(regions, bc, options)
     R, N, d = len(regions), options.pieces, options.degree
-    m = Model("uav-regions", problem_class="uav")
     B = options.coefficient_bound
-    lo, hi = coefficient_bounds(space, regions, B) if options.implied else (-B, B)
-    C = m.add_vars(space.nvar, lb=lo, ub=hi, name="C")
-    allowed = reachable(regions, bc, N) if options.implied else np.ones((R, N))
-    H = m.add_vars((R, N), ub=allowed.astype(float), kind="binary", name="H")
-    if options.implied:
-        r, s = np.nonzero(~overlap_graph(regions))
-        if r.size and N > 1:     # consecutive pieces share a point, so their regions overlap
-            m.add(Var(H.idx[r][:, :-1].reshape(-1)) + Var(H.idx[s][:, 1:].reshape(-1)) <= 1.0,
-                  "overlap")
-    E, rhs = space.equality_rows(bc, options.smoothness)
-    m.add(E @ C == rhs, "boundary")
-    m.exactly_one(H, axis=0, name="one_region")
     if options.disjunction == "bigm":
         rows, consts, z = [], [], []
         for r, P in enumerate(regions):
@@ -287,6 +284,29 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
                             f"in_region{r}")
     else:
         raise UAVError(f"disjunction must be 'bigm' or 'hull', not {options.disjunction!r}")
+    return m, C, H, space
+
+
+def assignment_model(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions):
+    """What every formulation shares (eqs. 3.20-3.22, 3.24): coefficients C, binaries H with one
+    region per piece, boundary and continuity rows, the cost, and (``options.implied``) the
+    implied bounds and rows; containment (eq. 3.23) is added by the caller."""
+    space = options.space(bc.dim)
+    R, N = len(regions), options.pieces
+    m = Model("uav-regions", problem_class="uav")
+    B = options.coefficient_bound
+    lo, hi = coefficient_bounds(space, regions, B) if options.implied else (-B, B)
+    C = m.add_vars(space.nvar, lb=lo, ub=hi, name="C")
+    allowed = reachable(regions, bc, N) if options.implied else np.ones((R, N))
+    H = m.add_vars((R, N), ub=allowed.astype(float), kind="binary", name="H")
+    if options.implied:
+        r, s = np.nonzero(~overlap_graph(regions))
+        if r.size and N > 1:     # consecutive pieces share a point, so their regions overlap
+            m.add(Var(H.idx[r][:, :-1].reshape(-1)) + Var(H.idx[s][:, 1:].reshape(-1)) <= 1.0,
+                  "overlap")
+    E, rhs = space.equality_rows(bc, options.smoothness)
+    m.add(E @ C == rhs, "boundary")
+    m.exactly_one(H, axis=0, name="one_region")
     m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
     return m, C, H, space
 
@@ -301,12 +321,14 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     t0 = time.perf_counter()
     used = shrink(regions, options.radius)
     chain = region_chain(used, boundary, options.pieces)
+    if options.method == "cuts":
+        return plan_by_cuts(used, boundary, chain, options, t0)
     m, C, H, space = build(used, boundary, options)
     ws = None
-    a0 = initial_assignment(space, boundary, used, chain, options) if options.tries else None
-    if a0 is not None:
+    start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
+    if start is not None:
         H0 = np.zeros((len(used), options.pieces))
-        H0[a0, np.arange(options.pieces)] = 1.0
+        H0[start[0], np.arange(options.pieces)] = 1.0
         ws = {H: H0}
     res = solve(m, options.solver, time_limit=options.time_limit, gap=options.gap,
                 warm_start=ws, settings=options.solver_settings)
@@ -332,6 +354,28 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     return UAVResult(traj, assignment, used, boundary, options.smoothness, res.status,
                      objective, min(res.bound, objective), time.perf_counter() - t0, res.nodes,
                      res.message, solver=info)
+
+
+def plan_by_cuts(used, boundary, chain, options, t0) -> UAVResult:
+    """``plan`` with ``method="cuts"``: see ``cuts``; every plan returned is an assignment's
+    SOS program solved by Clarabel (or the master's own plan, checked exactly)."""
+    m, C, H, space = assignment_model(used, boundary, options)
+    allowed = m.ub[H.idx] > 0.5
+    start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
+    deadline = None if options.time_limit is None else t0 + options.time_limit
+    a, sol, bound, status, nodes, log = solve_by_cuts(
+        m, C, H, space, used, allowed, options,
+        lambda a: polish(space, boundary, used, a, options), start, deadline)
+    info = {"backend": options.solver, "method": "cuts", "rounds": log,
+            "warm_start": start is not None}
+    message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
+    if sol is None:
+        return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
+                         status, np.inf, bound, time.perf_counter() - t0, nodes, message,
+                         solver=info)
+    return UAVResult(sol.trajectory, np.asarray(a), used, boundary, options.smoothness, status,
+                     sol.objective, min(bound, sol.objective), time.perf_counter() - t0, nodes,
+                     message, solver=info)
 
 
 def polish(space, boundary, regions, assignment, options):

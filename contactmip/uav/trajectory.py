@@ -121,12 +121,18 @@ class PiecewisePolynomial:
 
 def face_maxima(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
     """max over t in [0, 1] of a_l' P(t) - b_l for one piece (power coefficients p (d+1, n)),
-    exactly: at the endpoints and the roots of the derivative in (0, 1). Real parts of all
-    roots are tried: extra points in [0, 1] can only confirm the maximum, and a real root
-    that rounding made slightly complex is not lost."""
+    exactly: see ``face_extrema``."""
+    return face_extrema(p, A, b)[0]
+
+
+def face_extrema(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(max over t in [0, 1] of a_l' P(t) - b_l, the t where it is reached) per face l, exactly:
+    at the endpoints and the roots of the derivative in (0, 1). Real parts of all roots are
+    tried: extra points in [0, 1] can only confirm the maximum, and a real root that rounding
+    made slightly complex is not lost."""
     f = p @ A.T                      # (d+1, m): power coefficients of a_l' P(t)
     f[0] -= b
-    out = np.empty(A.shape[0])
+    out, where = np.empty(A.shape[0]), np.empty(A.shape[0])
     for l in range(A.shape[0]):
         dc = npoly.polyder(f[:, l])
         dc[np.abs(dc) <= 1e-14 * max(np.abs(dc).max(initial=0.0), 1e-300)] = 0.0
@@ -134,8 +140,10 @@ def face_maxima(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
         roots = npoly.polyroots(dc) if dc.size > 1 else np.zeros(0)
         real = roots.real
         t = np.concatenate([[0.0, 1.0], real[(real > 0.0) & (real < 1.0)]])
-        out[l] = npoly.polyval(t, f[:, l]).max()
-    return out
+        v = npoly.polyval(t, f[:, l])
+        k = int(np.argmax(v))
+        out[l], where[l] = v[k], t[k]
+    return out, where
 
 
 @dataclass

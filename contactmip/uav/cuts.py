@@ -1,0 +1,117 @@
+"""The region-assignment problem solved by sampled-time cuts (our addition to thesis 3.2.3).
+
+"Piece j lies in region r for all t in [0, 1]" (eq. 3.5) is relaxed to "at the times T[r, j]":
+linear rows a_l' P_j(t) <= b_l for t in T[r, j], implied by H[r, j]. That master problem is an
+MIQP over (C, H) alone, no Gram matrices, solved by our branch and bound; its proven bound is a
+lower bound on the exact problem and on the SOS MISOCP of eqs. 3.20-3.24 (both are
+restrictions of it). The master's incumbent is then checked exactly (``face_maxima``: the
+maximum of every face polynomial over [0, 1]) and the time of each violated face's maximum is
+added to T; the incumbent's assignment is solved as the convex SOS program (``polish``), which
+gives a certified plan and an upper bound. The loop stops when the bounds meet within the gap.
+For degree 1, T = {0, 1} is exact (eq. 3.12), so one master solve is the whole plan.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..mip import Var, solve
+from .errors import InfeasiblePlanError
+from .convex import ConvexSolution
+from .trajectory import face_extrema
+
+# a face is cut when its polynomial exceeds b by more than this (faces are unit rows: metres);
+# the exact check of the result (UAVResult.verify) uses 1e-6
+CUT_TOLERANCE = 1e-7
+
+
+def sample_rows(space, j: int, A: np.ndarray, times) -> sp.csr_array:
+    """Rows R with R @ C = a_l' P_j(t) for every t in ``times`` and face l (time-major)."""
+    W = np.vander(np.asarray(times, dtype=float), space.basis.size, increasing=True) @ space.basis.T.T
+    block = np.einsum("tk,li->tlki", W, A).reshape(len(W) * A.shape[0], space.block)
+    R = sp.lil_array((block.shape[0], space.nvar))
+    R[:, j * space.block:(j + 1) * space.block] = block
+    return R.tocsr()
+
+
+def add_samples(m, space, C, H, regions, pairs, times) -> int:
+    """H[r, j] => a_l' P_j(t) <= b_l for (r, j) in ``pairs`` and t in ``times``; rows added."""
+    added = 0
+    for r, j in pairs:
+        A, b = regions[r].A, regions[r].b
+        R = sample_rows(space, j, A, times)
+        m.implies(Var(np.full(R.shape[0], H.idx[r, j])), R @ C <= np.tile(b, len(times)),
+                  name="sample")
+        added += R.shape[0]
+    return added
+
+
+def violated_times(traj, assignment, regions) -> dict[tuple[int, int], float]:
+    """(region, piece) -> the time of the worst face's maximum, for each piece that leaves its
+    region somewhere in [0, 1] (found exactly, ``face_extrema``)."""
+    out = {}
+    p = traj.power
+    for j, r in enumerate(assignment):
+        P = regions[int(r)]
+        worst, where = face_extrema(p[j], P.A, P.b)
+        if worst.max() > CUT_TOLERANCE:
+            out[(int(r), j)] = float(where[int(worst.argmax())])
+    return out
+
+
+def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadline):
+    """The cut loop. ``m`` holds everything but containment; ``polish(assignment)`` solves one
+    assignment's SOS program; ``warm`` is (assignment, ConvexSolution) or None. Returns
+    (best assignment, best ConvexSolution or None, lower bound, status, nodes, log)."""
+    pairs = [tuple(map(int, p)) for p in np.argwhere(allowed)]
+    initial = np.linspace(0.0, 1.0, options.degree + 1 if options.samples is None
+                          else max(int(options.samples), 2))
+    add_samples(m, space, C, H, regions, pairs, initial)
+    best_a, best = warm if warm is not None else (None, None)
+    solved: dict[tuple, object] = {} if best_a is None else {tuple(best_a): best}
+    lower, nodes, log = -np.inf, 0, []
+    t_start = time.perf_counter()
+    while True:
+        remaining = None if deadline is None else deadline - time.perf_counter()
+        if remaining is not None and remaining <= 0:
+            return best_a, best, lower, "time_limit", nodes, log
+        ws = None
+        if best is not None:
+            Hw = np.zeros(H.shape)
+            Hw[best_a, np.arange(space.N)] = 1.0
+            ws = {C: best.trajectory.coefficients.reshape(-1), H: Hw}
+        res = solve(m, options.solver, gap=options.gap, time_limit=remaining, warm_start=ws,
+                    settings=options.solver_settings)
+        nodes += res.nodes
+        if res.status == "infeasible":
+            if best is None:
+                raise InfeasiblePlanError(
+                    f"no trajectory of {options.pieces} degree-{options.degree} pieces through "
+                    f"these {len(regions)} regions: even the sampled relaxation (after "
+                    f"{len(log)} rounds of cuts) is infeasible: {res.message}")
+            lower = max(lower, best.objective)   # the relaxation holds every feasible plan
+            return best_a, best, lower, "optimal", nodes, log
+        lower = max(lower, res.bound)
+        if not res.has_solution:
+            return best_a, best, lower, res.status, nodes, log
+        a = np.argmax(np.round(res.value(H)), axis=0)
+        if tuple(a) not in solved:
+            solved[tuple(a)] = sol = polish(a)
+            if sol.status == "optimal" and (best is None or sol.objective < best.objective):
+                best_a, best = a, sol
+        cuts = violated_times(space.trajectory(res.value(C)), a, regions)
+        upper = np.inf if best is None else best.objective
+        log.append({"time": time.perf_counter() - t_start, "bound": lower, "objective": upper,
+                    "master": res.objective, "master_bound": res.bound, "cuts": len(cuts),
+                    "nodes": res.nodes})
+        if upper - lower <= options.gap * max(abs(upper), 1e-10):
+            return best_a, best, lower, "optimal", nodes, log
+        if not cuts:   # the master's plan is exact (checked above) and within the gap
+            if res.objective < upper:
+                best_a, best = a, ConvexSolution("optimal", space.trajectory(res.value(C)),
+                                                 res.objective, 0.0, "the master's plan")
+            return best_a, best, lower, res.status, nodes, log
+        for (r, j), t in cuts.items():
+            add_samples(m, space, C, H, regions, [(r, j)], [t])
