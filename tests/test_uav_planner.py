@@ -33,7 +33,7 @@ def enumerate_assignments(regions, bc, opts):
 
 @pytest.mark.parametrize("degree, pieces", [(1, 3), (3, 4)])
 def test_tiny_world_matches_enumeration(degree, pieces):
-    opts = PlannerOptions(degree=degree, pieces=pieces, gap=1e-6)
+    opts = PlannerOptions(method="sos", degree=degree, pieces=pieces, gap=1e-6)
     res = plan(L_WORLD, L_BC, opts)
     assert res.solver["backend"] == ("bnb" if degree == 1 else "scip")  # the default by degree
     assert res.verify().ok
@@ -54,7 +54,7 @@ def test_degree1_pieces_are_checked_by_their_endpoints():
 
 
 def test_unpolished_solver_output_verifies_and_checks():
-    res = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, polish=False))
+    res = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, polish=False))
     rep = res.verify(tol=1e-5)
     assert rep.ok, rep
     assert res.solver["check"]
@@ -75,7 +75,7 @@ def test_degree3_curve_inside_while_control_polygon_leaves_region_is_accepted():
     start = [np.array([ev(d[k], 0), ev(d[3 + k], 0)]) / 0.5 ** k for k in range(3)]
     goal = [np.array([ev(d[k], 1), ev(d[3 + k], 1)]) / 0.5 ** k for k in range(3)]
     bc = BoundaryConditions(start[0], goal[0], start[1], start[2], goal[1], goal[2])
-    res = plan([box], bc, PlannerOptions(degree=3, pieces=1, gap=1e-6))
+    res = plan([box], bc, PlannerOptions(method="sos", degree=3, pieces=1, gap=1e-6))
     assert res.verify().ok
     assert np.allclose(res.trajectory.power[0], p, atol=1e-6)
 
@@ -124,7 +124,7 @@ def test_dynamically_infeasible_world_raises():
     within the coefficient bounds can turn; the one assignment's convex problem agrees."""
     bc = BoundaryConditions([1, 1], [9, 1], start_velocity=[0, 40])
     corridor = [Polytope.from_box([0, 0], [10, 2])]
-    opts = PlannerOptions(degree=3, pieces=4)
+    opts = PlannerOptions(method="sos", degree=3, pieces=4)
     assert enumerate_assignments(corridor, bc, opts) == np.inf
     with pytest.raises(InfeasiblePlanError, match="no trajectory"):
         plan(corridor, bc, opts)
@@ -133,14 +133,14 @@ def test_dynamically_infeasible_world_raises():
 def test_three_cubic_pieces_are_one_spline():
     """3 C2 cubic pieces with fixed end states are fully determined (12 rows, 12 unknowns per
     axis): the L world then has no plan, found by the solver and by enumeration alike."""
-    opts = PlannerOptions(degree=3, pieces=3)
+    opts = PlannerOptions(method="sos", degree=3, pieces=3)
     assert enumerate_assignments(L_WORLD, L_BC, opts) == np.inf
     with pytest.raises(InfeasiblePlanError):
         plan(L_WORLD, L_BC, opts)
 
 
 def test_verify_catches_a_violation():
-    res = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, gap=1e-4))
+    res = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, gap=1e-4))
     traj = res.trajectory
     traj.coefficients[1, 2, 1] += 0.5                      # bend the middle piece
     rep = res.verify()
@@ -159,15 +159,15 @@ def test_splits_cover_the_chain_in_order():
 
 
 def test_warm_start_gives_the_same_optimum():
-    cold = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, gap=1e-6, warm_start_tries=0))
-    warm = plan(L_WORLD, L_BC, PlannerOptions(degree=3, pieces=4, gap=1e-6))
+    cold = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, gap=1e-6, warm_start_tries=0))
+    warm = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, gap=1e-6))
     assert warm.solver["warm_start"] in ("accepted", "rejected")
     assert warm.objective == pytest.approx(cold.objective, rel=1e-5)
 
 
 @pytest.mark.parametrize("degree", [1, 3])
 def test_hull_disjunction_and_no_implied_rows_reach_the_same_optimum(degree):
-    base = dict(degree=degree, pieces=4, gap=1e-6, warm_start_tries=0)
+    base = dict(method="sos", degree=degree, pieces=4, gap=1e-6, warm_start_tries=0)
     ref = plan(L_WORLD, L_BC, PlannerOptions(**base))
     for variant in (dict(disjunction="hull"), dict(implied=False)):
         res = plan(L_WORLD, L_BC, PlannerOptions(**base, **variant))

@@ -79,7 +79,7 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
     domain = Polytope(domain.A, domain.b - options.radius)
     check_endpoints(grown, domain, boundary)
     m, C, Hs, space = build_faces(grown, domain, boundary, options)
-    res = solve(m, options.solver, time_limit=options.time_limit, gap=options.gap,
+    res = solve(m, options.solver_for("sos"), time_limit=options.time_limit, gap=options.gap,
                 settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "

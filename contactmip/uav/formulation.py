@@ -61,9 +61,12 @@ class PlannerOptions:
         0.30 / 0.19 / 0.20 s with 0 / 6 / 20; Fig. 3-4 world 0.07 against 0.12 s with 20).
     polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
-    method: "sos" puts the SOS conditions into the mixed-integer model (the thesis: an MIQP at
-        degree 1, an MISOCP at degree 3); "cuts" solves the same plan by sampled-time cuts
-        (module ``cuts``, our addition): an MIQP at every degree, any degree allowed.
+    method: "cuts" (default) solves the plan by sampled-time cuts (module ``cuts``, our
+        addition): an MIQP master at every degree, any degree allowed, the same optima as
+        "sos" on every bench.uav scene at 10-60x less time (degree 3: Fig. 3-4 world 0.13 vs
+        2.1 s, clusters 0.41 vs 11.4 s, office 0.27 vs 18.5 s). "sos" puts the SOS conditions
+        into the mixed-integer model, as the thesis does: an MIQP at degree 1, an MISOCP at
+        degree 3. At degree 1 both are the same MIQP.
     samples: method "cuts": evenly spaced times per piece and region to start from (None =
         degree + 1; 2 = the endpoints, exact for degree 1).
     """
@@ -85,7 +88,7 @@ class PlannerOptions:
     implied: bool = True
     warm_start_tries: int | None = None
     polish: bool = True
-    method: str = "sos"
+    method: str = "cuts"
     samples: int | None = None
 
     def space(self, dim: int) -> TrajectorySpace:
@@ -93,10 +96,14 @@ class PlannerOptions:
 
     @property
     def solver(self) -> str:
-        """The back-end used: ``backend``, or by degree when it is None (see above)."""
+        """The back-end used: ``backend``, or by method and degree when it is None (above)."""
+        return self.solver_for(self.method)
+
+    def solver_for(self, method: str) -> str:
+        """The back-end for a model of ``method``'s kind ("sos": with cones above degree 1)."""
         if self.backend is not None:
             return self.backend
-        return "bnb" if self.degree == 1 or self.method == "cuts" else "scip"
+        return "bnb" if self.degree == 1 or method == "cuts" else "scip"
 
     @property
     def tries(self) -> int:
@@ -323,6 +330,8 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     chain = region_chain(used, boundary, options.pieces)
     if options.method == "cuts":
         return plan_by_cuts(used, boundary, chain, options, t0)
+    if options.method != "sos":
+        raise UAVError(f"method must be 'cuts' or 'sos', not {options.method!r}")
     m, C, H, space = build(used, boundary, options)
     ws = None
     start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
