@@ -8,7 +8,10 @@
 Every mixed-integer solve is to a proven 1 % gap (the original's), capped by --time-limit; a
 world counts as solved when the gap is proven (a world whose regions do not join start and
 goal counts as unsolved, as in the thesis). Times are whole planner calls (build, solve,
-polish); IRIS is timed separately. The face formulation (3.2.7) runs on the same worlds.
+polish); IRIS is timed separately. Region rows use the planner's default, sampled-time cuts
+(``contactmip.uav.cuts``); the thesis' SOS MISOCP (``method="sos"``) plans the same scenes and
+the 7-region worlds in the same run (``sos_over_cuts``: its time over the default's), and the
+face formulation (3.2.7) runs on the same worlds.
 """
 from __future__ import annotations
 
@@ -29,10 +32,10 @@ PUBLISHED = {"simple-1": 0.1, "simple-3": 1.3, "simple-5": 4.0, "random-5-7": 14
              "smooth": 1.5}
 
 
-def run_regions(scene, degree, time_limit):
+def run_regions(scene, degree, time_limit, method="cuts"):
     regions = scene.regions or scene.grow_regions()
     opts = PlannerOptions(degree=degree, pieces=scene.pieces, radius=scene.radius,
-                          time_limit=time_limit)
+                          time_limit=time_limit, method=method)
     try:
         res = plan(regions, scene.boundary, opts)
     except (UAVError, InfeasiblePlanError) as err:
@@ -89,6 +92,13 @@ def fig36(runs: Runs, counts, region_counts, worlds, time_limit, seed):
             rows.append({"setting": f"{R} regions", "obstacles": k, "world": w,
                          **runs.get(f"fig36-{k}-{R}-{w}-{seed}", job)})
 
+        def job_sos():
+            scene = scenes.random_world(np.random.default_rng(world_seed), k, 7)
+            scene.grow_regions()
+            return run_regions(scene, 3, time_limit, "sos")[1]
+        rows.append({"setting": "7 regions, SOS MISOCP", "obstacles": k, "world": w,
+                     **runs.get(f"fig36-{k}-7sos-{w}-{seed}", job_sos)})
+
         def job_faces():
             return run_faces(scenes.random_world(np.random.default_rng(world_seed), k, 5),
                              time_limit)
@@ -116,12 +126,19 @@ def summarise_fig36(rows):
 def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
     rows = []
 
-    def add(name, key_pub, fn):
+    def add(name, key_pub, fn, sos=None):
+        """One scene's row; ``sos``: the same plan by the thesis' SOS MISOCP, in the same run."""
         row = runs.get(f"scene-{name}-{seed}", fn)
         pub = PUBLISHED[key_pub]
-        rows.append({"scene": name, "published_s": pub, **{k: row.get(k) for k in
-                     ("solved", "time", "objective", "gap", "nodes", "verified", "iris_time")},
-                     "speedup": pub / row["time"] if row.get("time") else None})
+        out = {"scene": name, "published_s": pub, **{k: row.get(k) for k in
+               ("solved", "time", "objective", "gap", "nodes", "verified", "iris_time")},
+               "speedup": pub / row["time"] if row.get("time") else None}
+        if sos is not None:
+            ref = runs.get(f"scene-{name}-sos-{seed}", sos)
+            out.update(sos_s=ref.get("time"), sos_objective=ref.get("objective"),
+                       sos_over_cuts=ref["time"] / row["time"] if ref.get("time") and
+                       row.get("time") else None)
+        rows.append(out)
 
     simple = scenes.simple()
     simple.grow_regions()
@@ -133,7 +150,7 @@ def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
         res, row = run_regions(simple, 3, time_limit)
         cache["res"] = res
         return row
-    add("simple deg 3", "simple-3", deg3)
+    add("simple deg 3", "simple-3", deg3, lambda: run_regions(simple, 3, time_limit, "sos")[1])
 
     def deg5():
         res = cache.get("res") or run_regions(simple, 3, time_limit)[0]
@@ -144,18 +161,18 @@ def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
     add("simple deg 5 (re-solve)", "smooth", deg5)
     r57 = scenes.random_world(np.random.default_rng(seed * 1000 + 55), 5, 7)
     r57.grow_regions()
-    add("random 5 obst, 7 regions", "random-5-7", lambda: run_regions(r57, 3, time_limit)[1])
+    add("random 5 obst, 7 regions", "random-5-7", lambda: run_regions(r57, 3, time_limit)[1],
+        lambda: run_regions(r57, 3, time_limit, "sos")[1])
     add("random 5 obst, faces", "random-5-faces", lambda: run_faces(r57, time_limit))
     if quick:
         return rows
     rng = np.random.default_rng(seed)
     for name, make in (("clusters", lambda: scenes.clusters(rng)),
                        ("forest", lambda: scenes.forest()), ("office", lambda: scenes.office())):
-        def job(make=make):
-            sc = make()
-            sc.grow_regions()
-            return run_regions(sc, 3, time_limit)[1]
-        add(name, name, job)
+        sc = make()
+        sc.grow_regions()
+        add(name, name, lambda sc=sc: run_regions(sc, 3, time_limit)[1],
+            lambda sc=sc: run_regions(sc, 3, time_limit, "sos")[1])
     return rows
 
 
@@ -171,8 +188,9 @@ def main(argv=None) -> int:
     runs = Runs(args.resume)
     t0 = time.perf_counter()
     scene_rows = single_scenes(runs, quick, time_limit, args.seed)
-    print_table(scene_rows, ["scene", "solved", "time", "published_s", "speedup", "objective",
-                             "gap", "nodes", "verified"],
+    print_table(scene_rows, ["scene", "solved", "time", "published_s", "speedup", "sos_s",
+                             "sos_over_cuts", "objective", "sos_objective", "gap", "nodes",
+                             "verified"],
                 "Single scenes: time to a proven 1 % gap (s) vs the published Mosek times")
     rows = fig36(runs, (2, 4) if quick else (2, 4, 6), (5, 7, 9), 2 if quick else 20,
                  time_limit, args.seed)

@@ -48,6 +48,18 @@ class Basis:
             T[k, :c.size] = c
         return T
 
+    @cached_property
+    def abs_integrals(self) -> np.ndarray:
+        """int_0^1 |Phi_k(t)| dt per basis function, exactly: the antiderivative's increments
+        between consecutive roots of Phi_k in [0, 1]."""
+        out = np.empty(self.size)
+        for k, c in enumerate(self.T):
+            r = np.polynomial.polynomial.polyroots(c) if np.any(c[1:]) else np.zeros(0)
+            r = np.sort(r.real[(np.abs(r.imag) < 1e-12) & (r.real > 0) & (r.real < 1)])
+            F = np.polynomial.polynomial.polyint(c)
+            out[k] = np.abs(np.diff(np.polynomial.polynomial.polyval(np.r_[0.0, r, 1.0], F))).sum()
+        return out
+
     def to_power(self, C: np.ndarray) -> np.ndarray:
         """Power coefficients (..., d+1, n) of basis coefficients C (..., d+1, n)."""
         return np.einsum("ki,...kn->...in", self.T, C)

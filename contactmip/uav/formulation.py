@@ -149,7 +149,8 @@ def overlap_graph(regions: list[Polytope]) -> np.ndarray:
     return adj
 
 
-def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int) -> list[int]:
+def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int,
+                 adj: np.ndarray | None = None) -> list[int]:
     """Shortest chain of overlapping regions from one holding the start to one holding the goal.
 
     ``time`` of the result is the whole call: warm start, model build, solve and polish.
@@ -170,7 +171,7 @@ def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int)
     if not goals:
         raise StartOutsideRegionsError(f"goal {bc.goal.tolist()} lies in none of the "
                                        f"{len(regions)} regions (after the robot radius)")
-    adj = overlap_graph(regions)
+    adj = overlap_graph(regions) if adj is None else adj
     prev = {r: -1 for r in starts}
     queue = deque(starts)
     while queue:
@@ -193,10 +194,11 @@ def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int)
                                    f"regions {starts}) to the goal (in {sorted(goals)})")
 
 
-def reachable(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int) -> np.ndarray:
+def reachable(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int,
+              adj: np.ndarray | None = None) -> np.ndarray:
     """(R, N) bool: region r can hold piece j, i.e. it is within j overlap steps of a region
     holding the start and within N-1-j of one holding the goal."""
-    adj = overlap_graph(regions).astype(int)
+    adj = (overlap_graph(regions) if adj is None else adj).astype(int)
     R = len(regions)
 
     def hops(mask):
@@ -224,11 +226,8 @@ def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: f
         return lo.reshape(-1), hi.reshape(-1)
     V = np.vstack([P.vertices for P in regions])
     c, h = (V.max(0) + V.min(0)) / 2, (V.max(0) - V.min(0)) / 2
-    t, w = np.polynomial.legendre.leggauss(64)
-    t, w = (t + 1) / 2, w / 2
-    absint = w @ np.abs(np.vander(t, d1, increasing=True) @ space.basis.T.T)   # int |Phi_k|
     k = np.arange(d1)
-    half = np.outer((2 * k + 1) * absint, h)
+    half = np.outer((2 * k + 1) * space.basis.abs_integrals, h)
     centre = np.zeros((d1, n))
     centre[0] = c
     lo = np.maximum(lo, centre - half)
@@ -256,7 +255,8 @@ def initial_assignment(space, bc, regions, chain, options):
     return best
 
 
-def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions):
+def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions,
+          adj: np.ndarray | None = None):
     """The model of eqs. 3.20-3.24; returns (model, coefficients C, assignment H, space).
 
     ``options.disjunction == "bigm"``: H[r, j] => SOS identity of piece j in region r, as big-M
@@ -265,7 +265,7 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
     r: the convex-hull (perspective) form of the same disjunction, no big-M (our addition; on
     these scenes its relaxation is barely tighter and SCIP is slower with it).
     """
-    m, C, H, space = assignment_model(regions, bc, options)
+    m, C, H, space = assignment_model(regions, bc, options, adj)
     R, N, d = len(regions), options.pieces, options.degree
     B = options.coefficient_bound
     if options.disjunction == "bigm":
@@ -294,20 +294,23 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
     return m, C, H, space
 
 
-def assignment_model(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions):
+def assignment_model(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions,
+                     adj: np.ndarray | None = None):
     """What every formulation shares (eqs. 3.20-3.22, 3.24): coefficients C, binaries H with one
     region per piece, boundary and continuity rows, the cost, and (``options.implied``) the
-    implied bounds and rows; containment (eq. 3.23) is added by the caller."""
+    implied bounds and rows; containment (eq. 3.23) is added by the caller. ``adj``: the
+    regions' overlap_graph, if the caller has it."""
     space = options.space(bc.dim)
     R, N = len(regions), options.pieces
     m = Model("uav-regions", problem_class="uav")
     B = options.coefficient_bound
     lo, hi = coefficient_bounds(space, regions, B) if options.implied else (-B, B)
     C = m.add_vars(space.nvar, lb=lo, ub=hi, name="C")
-    allowed = reachable(regions, bc, N) if options.implied else np.ones((R, N))
+    adj = overlap_graph(regions) if adj is None and options.implied else adj
+    allowed = reachable(regions, bc, N, adj) if options.implied else np.ones((R, N))
     H = m.add_vars((R, N), ub=allowed.astype(float), kind="binary", name="H")
     if options.implied:
-        r, s = np.nonzero(~overlap_graph(regions))
+        r, s = np.nonzero(~adj)
         if r.size and N > 1:     # consecutive pieces share a point, so their regions overlap
             m.add(Var(H.idx[r][:, :-1].reshape(-1)) + Var(H.idx[s][:, 1:].reshape(-1)) <= 1.0,
                   "overlap")
@@ -327,12 +330,13 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     """
     t0 = time.perf_counter()
     used = shrink(regions, options.radius)
-    chain = region_chain(used, boundary, options.pieces)
+    adj = overlap_graph(used)
+    chain = region_chain(used, boundary, options.pieces, adj)
     if options.method == "cuts":
-        return plan_by_cuts(used, boundary, chain, options, t0)
+        return plan_by_cuts(used, boundary, chain, adj, options, t0)
     if options.method != "sos":
         raise UAVError(f"method must be 'cuts' or 'sos', not {options.method!r}")
-    m, C, H, space = build(used, boundary, options)
+    m, C, H, space = build(used, boundary, options, adj)
     ws = None
     start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
     if start is not None:
@@ -365,10 +369,10 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
                      res.message, solver=info)
 
 
-def plan_by_cuts(used, boundary, chain, options, t0) -> UAVResult:
+def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
     """``plan`` with ``method="cuts"``: see ``cuts``; every plan returned is an assignment's
     SOS program solved by Clarabel (or the master's own plan, checked exactly)."""
-    m, C, H, space = assignment_model(used, boundary, options)
+    m, C, H, space = assignment_model(used, boundary, options, adj)
     allowed = m.ub[H.idx] > 0.5
     start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
     deadline = None if options.time_limit is None else t0 + options.time_limit

@@ -110,6 +110,7 @@ def plot_benchmark(path, rows: list[dict]) -> Path:
                     color=f"C{k}")
         axes[2].bar(x, [np.mean(c) if c else 0 for c in costs], width,
                     yerr=[np.std(c) if c else 0 for c in costs], color=f"C{k}")
+    axes[0].set_yscale("log")            # the formulations differ by orders of magnitude
     axes[0].set_ylabel("solver time (s)")
     axes[1].set_ylabel("fraction solved")
     axes[2].set_ylabel("optimal cost")
