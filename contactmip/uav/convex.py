@@ -44,30 +44,42 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
     n = space.nvar + n_s
 
     E, e_rhs = space.equality_rows(bc, continuity)
-    # q = M x + c = L s for every face polynomial, s its Gram entries (face-major, as the cones)
-    faces = [space.face_rows([j], A, b) for j, A, b in groups]
-    M = sp.vstack([f for f, _ in faces], format="csr")
-    L = sp.kron(sp.identity(K), sp.csr_array(st.L), format="csr")
+    # q = M x + c = L s for every face polynomial, s its Gram entries (face-major, as the
+    # cones); assembled densely per piece and as index triplets (small; scipy's per-call
+    # overhead was most of a solve)
+    d1, nvar = space.basis.size, space.nvar
+    M = np.zeros((K * d1, nvar))
+    c = np.zeros(K * d1)
+    row = 0
+    for j, A, b in groups:
+        m = A.shape[0]
+        M[row:row + m * d1, j * space.block:(j + 1) * space.block] = \
+            -np.einsum("ln,ki->likn", A, space.basis.T).reshape(m * d1, space.block)
+        c[row:row + m * d1:d1] = b
+        row += m * d1
+    Lr, Lc = np.nonzero(st.L)
+    L_rows = (np.arange(K)[:, None] * d1 + Lr).ravel()
+    L_cols = (np.arange(K)[:, None] * st.n_entries + Lc).ravel()
+    L = sp.csr_array((-np.tile(st.L[Lr, Lc], K), (L_rows, L_cols)), shape=(K * d1, n_s))
     zero_A = sp.vstack([sp.hstack([sp.csr_array(E), sp.csr_array((E.shape[0], n_s))]),
-                        sp.hstack([M, -L])])
-    zero_b = np.concatenate([e_rhs] + [-c for _, c in faces])
+                        sp.hstack([sp.csr_array(M), L])])
+    zero_b = np.concatenate([e_rhs, -c])
 
-    eye = sp.identity(n, format="csr")
+    # bounds and cones, each row +-1 on one column: x <= ub, -C <= bound, -s_offdiag <= bound,
+    # then every Gram matrix in its cone (the multiplier columns in order, one block)
     diag = np.tile(st.diagonal, K)
     s_ub = np.where(diag, multiplier_bound, SQRT2 * multiplier_bound)
-    ub = np.concatenate([np.full(space.nvar, coefficient_bound), s_ub])
-    nn_A = sp.vstack([eye, -eye[:space.nvar], -eye[space.nvar:][~diag]])
-    nn_b = np.concatenate([ub, np.full(space.nvar, coefficient_bound), s_ub[~diag]])
-
-    blocks_A, blocks_b = [zero_A, nn_A], [zero_b, nn_b]
-    cones = [clarabel.ZeroConeT(zero_A.shape[0]), clarabel.NonnegativeConeT(nn_A.shape[0])]
-    # every Gram matrix in its cone: the multiplier columns in order, one block
-    blocks_A.append(-eye[space.nvar:])
-    blocks_b.append(np.zeros(n_s))
+    s_cols = nvar + np.arange(n_s)
+    cols = np.concatenate([np.arange(n), np.arange(nvar), s_cols[~diag], s_cols])
+    vals = np.concatenate([np.ones(n), -np.ones(nvar + (~diag).sum() + n_s)])
+    nn_count = n + nvar + int((~diag).sum())
+    bound_A = sp.csr_array((vals, (np.arange(cols.size), cols)), shape=(cols.size, n))
+    b = np.concatenate([zero_b, np.full(nvar, coefficient_bound), s_ub,
+                        np.full(nvar, coefficient_bound), s_ub[~diag], np.zeros(n_s)])
+    cones = [clarabel.ZeroConeT(zero_A.shape[0]), clarabel.NonnegativeConeT(nn_count)]
     cones += [clarabel.NonnegativeConeT(1) if size == 1 else clarabel.PSDTriangleConeT(size)
               for _ in range(K) for size in st.sizes]
-    A = sp.csc_matrix(sp.vstack(blocks_A))
-    b = np.concatenate(blocks_b)
+    A = sp.csc_matrix(sp.vstack([zero_A, bound_A]))
     Q = space.cost_matrix(cost_order, cost_weight)
     P = sp.block_diag([sp.csr_array(2.0 * Q), sp.csr_array((n_s, n_s))])
     settings = clarabel.DefaultSettings()

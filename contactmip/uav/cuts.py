@@ -31,21 +31,25 @@ def sample_rows(space, j: int, A: np.ndarray, times) -> sp.csr_array:
     """Rows R with R @ C = a_l' P_j(t) for every t in ``times`` and face l (time-major)."""
     W = np.vander(np.asarray(times, dtype=float), space.basis.size, increasing=True) @ space.basis.T.T
     block = np.einsum("tk,li->tlki", W, A).reshape(len(W) * A.shape[0], space.block)
-    R = sp.lil_array((block.shape[0], space.nvar))
-    R[:, j * space.block:(j + 1) * space.block] = block
-    return R.tocsr()
+    rows, cols = np.indices(block.shape)
+    return sp.csr_array((block.ravel(), (rows.ravel(), cols.ravel() + j * space.block)),
+                        shape=(block.shape[0], space.nvar))
 
 
 def add_samples(m, space, C, H, regions, pairs, times) -> int:
-    """H[r, j] => a_l' P_j(t) <= b_l for (r, j) in ``pairs`` and t in ``times``; rows added."""
-    added = 0
+    """H[r, j] => a_l' P_j(t) <= b_l for (r, j) in ``pairs`` and t in ``times`` (one block of
+    implications); returns the number of rows added."""
+    mats, rhs, z = [], [], []
     for r, j in pairs:
-        A, b = regions[r].A, regions[r].b
-        R = sample_rows(space, j, A, times)
-        m.implies(Var(np.full(R.shape[0], H.idx[r, j])), R @ C <= np.tile(b, len(times)),
-                  name="sample")
-        added += R.shape[0]
-    return added
+        R = sample_rows(space, j, regions[r].A, times)
+        mats.append(R)
+        rhs.append(np.tile(regions[r].b, len(times)))
+        z.append(np.full(R.shape[0], H.idx[r, j]))
+    if not mats:
+        return 0
+    R = sp.vstack(mats, format="csr")
+    m.implies(Var(np.concatenate(z)), R @ C <= np.concatenate(rhs), name="sample")
+    return R.shape[0]
 
 
 def violated_times(traj, assignment, regions) -> dict[tuple[int, int], float]:
