@@ -14,7 +14,10 @@ SCENES = ("simple", "random", "clusters", "forest", "office")
 def register(sub) -> None:
     p = sub.add_parser("uav", help="mixed-integer UAV trajectories through convex regions (ch. 3)")
     p.add_argument("--scene", choices=SCENES, default="simple")
-    p.add_argument("--degree", type=int, choices=[1, 3], default=3)
+    p.add_argument("--degree", type=int, choices=[1, 2, 3, 5], default=3,
+                   help="piece degree (5 with --method cuts only)")
+    p.add_argument("--method", choices=["cuts", "sos"], default="cuts",
+                   help="sampled-time cuts (default) or the thesis' SOS mixed-integer model")
     p.add_argument("--smooth", action="store_true",
                    help="re-solve with degree-5 min-snap pieces, assignment fixed (thesis 3.2.5)")
     p.add_argument("--faces", action="store_true",
@@ -47,7 +50,8 @@ def run(args) -> int:
         scene.n_regions = args.regions
     regions = scene.grow_regions()
     opts = PlannerOptions(degree=args.degree, pieces=args.pieces or scene.pieces,
-                          radius=scene.radius, gap=args.gap, time_limit=args.time_limit)
+                          radius=scene.radius, gap=args.gap, time_limit=args.time_limit,
+                          method=args.method)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = f"{scene.name}-deg{args.degree}-seed{args.seed}"
