@@ -97,3 +97,16 @@ def test_a_time_limit_returns_the_warm_start_with_a_valid_bound():
     assert res.trajectory is not None and res.verify().ok   # the warm start's plan
     best = enumerate_assignments(L_WORLD, L_BC, cuts(degree=3, pieces=4))
     assert res.bound <= best and res.objective >= best * (1 - 1e-6)
+
+
+def test_a_cut_at_a_time_already_sampled_stops_the_loop(monkeypatch):
+    """If the master's plan leaves its region only where it is already sampled (its solver's
+    tolerance), no cut can help: the loop must stop with what it has, not spin."""
+    import contactmip.uav.cuts as cuts_module
+    monkeypatch.setattr(cuts_module, "violated_times",
+                        lambda traj, assignment, regions: {(int(r), j): 0.0
+                                                           for j, r in enumerate(assignment)})
+    res = plan(L_WORLD, L_BC, cuts(degree=3, pieces=4, gap=0.0))
+    assert res.status == "stalled" and "stalled" in res.message
+    assert len(res.solver["rounds"]) == 1
+    assert res.trajectory is not None and res.verify().ok and res.bound <= res.objective

@@ -68,11 +68,14 @@ def violated_times(traj, assignment, regions) -> dict[tuple[int, int], float]:
 def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadline):
     """The cut loop. ``m`` holds everything but containment; ``polish(assignment)`` solves one
     assignment's SOS program; ``warm`` is (assignment, ConvexSolution) or None. Returns
-    (best assignment, best ConvexSolution or None, lower bound, status, nodes, log)."""
+    (best assignment, best ConvexSolution or None, lower bound, status, nodes, log); status
+    "stalled" when the master's plan leaves a region only at times already sampled (by its
+    solver's tolerance), so no cut could make progress."""
     pairs = [tuple(map(int, p)) for p in np.argwhere(allowed)]
     initial = np.linspace(0.0, 1.0, options.degree + 1 if options.samples is None
                           else max(int(options.samples), 2))
     add_samples(m, space, C, H, regions, pairs, initial)
+    sampled = {p: list(initial) for p in pairs}
     best_a, best = warm if warm is not None else (None, None)
     solved: dict[tuple, object] = {} if best_a is None else {tuple(best_a): best}
     lower, nodes, log = -np.inf, 0, []
@@ -117,5 +120,9 @@ def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadl
                 best_a, best = a, ConvexSolution("optimal", space.trajectory(res.value(C)),
                                                  res.objective, 0.0, "the master's plan")
             return best_a, best, lower, res.status, nodes, log
-        for (r, j), t in cuts.items():
-            add_samples(m, space, C, H, regions, [(r, j)], [t])
+        new = {p: t for p, t in cuts.items() if min(abs(np.subtract(sampled[p], t))) > 1e-9}
+        if not new:    # violated only at times already sampled: by the master's tolerance
+            return best_a, best, lower, "stalled", nodes, log
+        for p, t in new.items():
+            add_samples(m, space, C, H, regions, [p], [t])
+            sampled[p].append(t)

@@ -382,6 +382,9 @@ def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
     info = {"backend": options.solver, "method": "cuts", "rounds": log,
             "warm_start": start is not None}
     message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
+    if status == "stalled":
+        message += ("; stalled: the master's plan left a region only at times already sampled "
+                    "(its solver's tolerance), so the gap could not be closed by cuts")
     if sol is None:
         return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
                          status, np.inf, bound, time.perf_counter() - t0, nodes, message,
