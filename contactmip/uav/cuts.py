@@ -4,7 +4,7 @@
 linear rows a_l' P_j(t) <= b_l for t in T[r, j], implied by H[r, j]. That master problem is an
 MIQP over (C, H) alone, no Gram matrices, solved by our branch and bound; its proven bound is a
 lower bound on the exact problem and on the SOS MISOCP of eqs. 3.20-3.24 (both are
-restrictions of it). The master's incumbent is then checked exactly (``face_maxima``: the
+restrictions of it). The master's incumbent is then checked exactly (``face_extrema``: the
 maximum of every face polynomial over [0, 1]) and the time of each violated face's maximum is
 added to T; the incumbent's assignment is solved as the convex SOS program (``polish``), which
 gives a certified plan and an upper bound. The loop stops when the bounds meet within the gap.
@@ -18,8 +18,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..mip import Var, solve
-from .errors import InfeasiblePlanError
 from .convex import ConvexSolution
+from .errors import InfeasiblePlanError
 from .trajectory import face_extrema
 
 # a face is cut when its polynomial exceeds b by more than this (faces are unit rows: metres);
@@ -77,7 +77,7 @@ def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadl
     add_samples(m, space, C, H, regions, pairs, initial)
     sampled = {p: list(initial) for p in pairs}
     best_a, best = warm if warm is not None else (None, None)
-    solved: dict[tuple, object] = {} if best_a is None else {tuple(best_a): best}
+    solved = set() if best_a is None else {tuple(best_a)}     # assignments polished
     lower, nodes, log = -np.inf, 0, []
     t_start = time.perf_counter()
     while True:
@@ -105,7 +105,8 @@ def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadl
             return best_a, best, lower, res.status, nodes, log
         a = np.argmax(np.round(res.value(H)), axis=0)
         if tuple(a) not in solved:
-            solved[tuple(a)] = sol = polish(a)
+            solved.add(tuple(a))
+            sol = polish(a)
             if sol.status == "optimal" and (best is None or sol.objective < best.objective):
                 best_a, best = a, sol
         cuts = violated_times(space.trajectory(res.value(C)), a, regions)
@@ -115,7 +116,7 @@ def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadl
                     "nodes": res.nodes})
         if upper - lower <= options.gap * max(abs(upper), 1e-10):
             return best_a, best, lower, "optimal", nodes, log
-        if not cuts:   # the master's plan is exact (checked above) and within the gap
+        if not cuts:   # the master's plan is exact (checked above), within the master's gap
             if res.objective < upper:
                 best_a, best = a, ConvexSolution("optimal", space.trajectory(res.value(C)),
                                                  res.objective, 0.0, "the master's plan")

@@ -43,10 +43,10 @@ class PlannerOptions:
     gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
         settings None = the back-end's preset for problem class "uav". backend None = our own
         branch and bound ("bnb") for MIQPs (degree 1, or method "cuts") and SCIP otherwise
-        (cones): at degree
-        1, both with 20 warm-start tries, bnb planned in 0.11 s against SCIP's 0.18 s on the
-        Fig. 3-4 world, 0.22 against 0.27 s (median of 10 random worlds), 0.64 / 0.39 / 0.29 s
-        against 1.06 / 0.54 / 0.26 s on the forest, office and clusters scenes.
+        (cones): at degree 1, both with 20 warm-start tries, bnb planned in 0.11 s against
+        SCIP's 0.18 s on the Fig. 3-4 world, 0.22 against 0.27 s (median of 10 random
+        worlds), 0.64 / 0.39 / 0.29 s against 1.06 / 0.54 / 0.26 s on the forest, office and
+        clusters scenes.
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
         see ``build``.
     implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
