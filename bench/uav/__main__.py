@@ -32,10 +32,10 @@ PUBLISHED = {"simple-1": 0.1, "simple-3": 1.3, "simple-5": 4.0, "random-5-7": 14
              "smooth": 1.5}
 
 
-def run_regions(scene, degree, time_limit, method="cuts"):
+def run_regions(scene, degree, time_limit, method="cuts", continuity=None):
     regions = scene.regions or scene.grow_regions()
     opts = PlannerOptions(degree=degree, pieces=scene.pieces, radius=scene.radius,
-                          time_limit=time_limit, method=method)
+                          time_limit=time_limit, method=method, continuity=continuity)
     try:
         res = plan(regions, scene.boundary, opts)
     except (UAVError, InfeasiblePlanError) as err:
@@ -159,6 +159,10 @@ def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
         return {"solved": True, "time": time.perf_counter() - t0, "objective": s.objective,
                 "verified": bool(s.verify().ok)}
     add("simple deg 5 (re-solve)", "smooth", deg5)
+    # degree 5 planned as one mixed-integer problem (the thesis' Fig. 3-4 deg 5), which only the
+    # cuts can take (the SOS model needs 3x3 Grams); C3 as the re-solve (C2 admits zero snap)
+    add("simple deg 5 (mixed-integer)", "simple-5",
+        lambda: run_regions(simple, 5, time_limit, continuity=3)[1])
     r57 = scenes.random_world(np.random.default_rng(seed * 1000 + 55), 5, 7)
     r57.grow_regions()
     add("random 5 obst, 7 regions", "random-5-7", lambda: run_regions(r57, 3, time_limit)[1],

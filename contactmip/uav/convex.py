@@ -45,8 +45,8 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
 
     E, e_rhs = space.equality_rows(bc, continuity)
     # q = M x + c = L s for every face polynomial, s its Gram entries (face-major, as the
-    # cones); assembled densely per piece and as index triplets (small; scipy's per-call
-    # overhead was most of a solve)
+    # cones); assembled densely per piece, then every row as one set of index triplets
+    # (small; scipy's per-call overhead was most of a solve)
     d1, nvar = space.basis.size, space.nvar
     M = np.zeros((K * d1, nvar))
     c = np.zeros(K * d1)
@@ -60,33 +60,38 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
     Lr, Lc = np.nonzero(st.L)
     L_rows = (np.arange(K)[:, None] * d1 + Lr).ravel()
     L_cols = (np.arange(K)[:, None] * st.n_entries + Lc).ravel()
-    L = sp.csr_array((-np.tile(st.L[Lr, Lc], K), (L_rows, L_cols)), shape=(K * d1, n_s))
-    zero_A = sp.vstack([sp.hstack([sp.csr_array(E), sp.csr_array((E.shape[0], n_s))]),
-                        sp.hstack([sp.csr_array(M), L])])
-    zero_b = np.concatenate([e_rhs, -c])
 
     # bounds and cones, each row +-1 on one column: x <= ub, -C <= bound, -s_offdiag <= bound,
     # then every Gram matrix in its cone (the multiplier columns in order, one block)
     diag = np.tile(st.diagonal, K)
     s_ub = np.where(diag, multiplier_bound, SQRT2 * multiplier_bound)
     s_cols = nvar + np.arange(n_s)
-    cols = np.concatenate([np.arange(n), np.arange(nvar), s_cols[~diag], s_cols])
-    vals = np.concatenate([np.ones(n), -np.ones(nvar + (~diag).sum() + n_s)])
+    bound_cols = np.concatenate([np.arange(n), np.arange(nvar), s_cols[~diag], s_cols])
+    bound_vals = np.concatenate([np.ones(n), -np.ones(nvar + (~diag).sum() + n_s)])
     nn_count = n + nvar + int((~diag).sum())
-    bound_A = sp.csr_array((vals, (np.arange(cols.size), cols)), shape=(cols.size, n))
-    b = np.concatenate([zero_b, np.full(nvar, coefficient_bound), s_ub,
+
+    # all rows as one set of triplets: [E 0; M -L] (zero cone), then the bound rows
+    e_r, e_c = np.nonzero(E)
+    m_r, m_c = np.nonzero(M)
+    n_zero = E.shape[0] + K * d1
+    rows = np.concatenate([e_r, E.shape[0] + m_r, E.shape[0] + L_rows,
+                           n_zero + np.arange(bound_cols.size)])
+    cols = np.concatenate([e_c, m_c, nvar + L_cols, bound_cols])
+    vals = np.concatenate([E[e_r, e_c], M[m_r, m_c], -np.tile(st.L[Lr, Lc], K), bound_vals])
+    A = sp.csc_matrix((vals, (rows, cols)), shape=(n_zero + bound_cols.size, n))
+    b = np.concatenate([e_rhs, -c, np.full(nvar, coefficient_bound), s_ub,
                         np.full(nvar, coefficient_bound), s_ub[~diag], np.zeros(n_s)])
-    cones = [clarabel.ZeroConeT(zero_A.shape[0]), clarabel.NonnegativeConeT(nn_count)]
+    cones = [clarabel.ZeroConeT(n_zero), clarabel.NonnegativeConeT(nn_count)]
     cones += [clarabel.NonnegativeConeT(1) if size == 1 else clarabel.PSDTriangleConeT(size)
               for _ in range(K) for size in st.sizes]
-    A = sp.csc_matrix(sp.vstack([zero_A, bound_A]))
     Q = space.cost_matrix(cost_order, cost_weight)
-    P = sp.block_diag([sp.csr_array(2.0 * Q), sp.csr_array((n_s, n_s))])
+    P = sp.csc_matrix(np.triu(2.0 * Q))
+    P.resize((n, n))
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
     settings.tol_feas = 1e-10
-    solver = clarabel.DefaultSolver(sp.csc_matrix(sp.triu(P)), np.zeros(n), A, b, cones, settings)
+    solver = clarabel.DefaultSolver(P, np.zeros(n), A, b, cones, settings)
     sol = solver.solve()
     status = str(sol.status)
     elapsed = time.perf_counter() - t0
