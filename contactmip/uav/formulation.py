@@ -63,8 +63,9 @@ class PlannerOptions:
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
     method: "cuts" (default) solves the plan by sampled-time cuts (module ``cuts``, our
         addition): an MIQP master at every degree, any degree allowed, the same optima as
-        "sos" on every bench.uav scene at 10-60x less time (degree 3: Fig. 3-4 world 0.13 vs
-        2.1 s, clusters 0.41 vs 11.4 s, office 0.27 vs 18.5 s). "sos" puts the SOS conditions
+        "sos" on every bench.uav scene at 15-500x less time in one run (degree 3: Fig. 3-4
+        world 0.047 vs 1.11 s, clusters 0.16 vs 2.41 s, office 0.19 vs 61 s; Fig. 3-6 7-region
+        worlds median 0.07-0.08 vs 1.4-2.9 s). "sos" puts the SOS conditions
         into the mixed-integer model, as the thesis does: an MIQP at degree 1, an MISOCP at
         degree 3. At degree 1 both are the same MIQP.
     samples: method "cuts": evenly spaced times per piece and region to start from (None =
