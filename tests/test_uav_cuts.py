@@ -6,7 +6,7 @@ import pytest
 
 from contactmip.geometry import Polytope
 from contactmip.uav import BoundaryConditions, InfeasiblePlanError, PlannerOptions, plan
-from contactmip.uav.cuts import sample_rows, violated_times
+from contactmip.uav.cuts import violated_times
 from contactmip.uav.trajectory import face_extrema
 
 from test_uav_planner import L_BC, L_WORLD, enumerate_assignments
@@ -62,7 +62,7 @@ def test_violated_times_are_the_maxima_of_the_faces():
         else:
             assert (0, j) not in out
     # the sample rows give a' P_j(t) at the times asked for
-    R = sample_rows(space, 1, box.A, [0.25, 0.8])
+    R = space.sample_rows(1, box.A, [0.25, 0.8])
     pos = traj(np.array([0.25, 0.8]) * 0.5 + 0.5)          # piece 1 runs over [0.5, 1] s
     assert np.allclose(R @ x, (pos @ box.A.T).reshape(-1))
 

@@ -53,8 +53,7 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
     row = 0
     for j, A, b in groups:
         m = A.shape[0]
-        M[row:row + m * d1, j * space.block:(j + 1) * space.block] = \
-            -np.einsum("ln,ki->likn", A, space.basis.T).reshape(m * d1, space.block)
+        M[row:row + m * d1, j * space.block:(j + 1) * space.block] = space.face_block(A)
         c[row:row + m * d1:d1] = b
         row += m * d1
     Lr, Lc = np.nonzero(st.L)

@@ -27,29 +27,18 @@ from .trajectory import face_extrema
 CUT_TOLERANCE = 1e-7
 
 
-def sample_rows(space, j: int, A: np.ndarray, times) -> sp.csr_array:
-    """Rows R with R @ C = a_l' P_j(t) for every t in ``times`` and face l (time-major)."""
-    W = np.vander(np.asarray(times, dtype=float), space.basis.size, increasing=True) @ space.basis.T.T
-    block = np.einsum("tk,li->tlki", W, A).reshape(len(W) * A.shape[0], space.block)
-    rows, cols = np.indices(block.shape)
-    return sp.csr_array((block.ravel(), (rows.ravel(), cols.ravel() + j * space.block)),
-                        shape=(block.shape[0], space.nvar))
-
-
-def add_samples(m, space, C, H, regions, pairs, times) -> int:
+def add_samples(m, space, C, H, regions, pairs, times) -> None:
     """H[r, j] => a_l' P_j(t) <= b_l for (r, j) in ``pairs`` and t in ``times`` (one block of
-    implications); returns the number of rows added."""
+    implications; rows from ``TrajectorySpace.sample_rows``)."""
     mats, rhs, z = [], [], []
     for r, j in pairs:
-        R = sample_rows(space, j, regions[r].A, times)
+        R = space.sample_rows(j, regions[r].A, times)
         mats.append(R)
         rhs.append(np.tile(regions[r].b, len(times)))
         z.append(np.full(R.shape[0], H.idx[r, j]))
-    if not mats:
-        return 0
-    R = sp.vstack(mats, format="csr")
-    m.implies(Var(np.concatenate(z)), R @ C <= np.concatenate(rhs), name="sample")
-    return R.shape[0]
+    if mats:
+        R = sp.vstack(mats, format="csr")
+        m.implies(Var(np.concatenate(z)), R @ C <= np.concatenate(rhs), name="sample")
 
 
 def violated_times(traj, assignment, regions) -> dict[tuple[int, int], float]:

@@ -59,7 +59,7 @@ class TrajectorySpace:
         face l (eq. 3.9), ordered (piece, face, power): returns (M, c) with q = M x + c."""
         pieces = np.atleast_1d(np.asarray(pieces, dtype=int))
         d1, m = self.basis.size, A.shape[0]
-        blk = sp.csr_array(-np.einsum("ln,ki->likn", A, self.basis.T).reshape(m * d1, self.block))
+        blk = sp.csr_array(self.face_block(A))
         k = pieces.size  # the block repeated down the rows, shifted to each piece's columns
         indices = (blk.indices[None, :] + (pieces * self.block)[:, None]).reshape(-1)
         indptr = np.concatenate([[0], (blk.indptr[1:][None, :] + blk.nnz * np.arange(k)[:, None]).reshape(-1)])
@@ -67,6 +67,20 @@ class TrajectorySpace:
         c = np.zeros((pieces.size, m, d1))
         c[:, :, 0] = b
         return M, c.reshape(-1)
+
+    def face_block(self, A: np.ndarray) -> np.ndarray:
+        """(m (d+1), block): power coefficients of -a_l' P(t) from one piece's coefficients,
+        ordered (face, power) -- the dense block of ``face_rows``."""
+        return -np.einsum("ln,ki->likn", A, self.basis.T).reshape(A.shape[0] * self.basis.size,
+                                                                 self.block)
+
+    def sample_rows(self, j: int, A: np.ndarray, times) -> sp.csr_array:
+        """Rows R with R @ x = a_l' P_j(t) for every t in ``times`` and face l (time-major)."""
+        W = np.vander(np.asarray(times, dtype=float), self.basis.size, increasing=True) @ self.basis.T.T
+        block = np.einsum("tk,li->tlki", W, A).reshape(len(W) * A.shape[0], self.block)
+        rows, cols = np.indices(block.shape)
+        return sp.csr_array((block.ravel(), (rows.ravel(), cols.ravel() + j * self.block)),
+                            shape=(block.shape[0], self.nvar))
 
     def cost_matrix(self, order: int, weight: float) -> np.ndarray:
         """Q with x' Q x = weight * sum_j int_0^1 ||P_j^(order)(t)||^2 dt (normalised time, as
