@@ -26,16 +26,25 @@ def settings(tol: float = 1e-8) -> clarabel.DefaultSettings:
 
 def solve_lp(c: np.ndarray, A_ub: np.ndarray, b_ub: np.ndarray, nonneg: np.ndarray | None = None
              ) -> tuple[str, np.ndarray | None]:
-    """min c^T x s.t. A_ub x <= b_ub and x_j >= 0 for j in `nonneg` (dense A_ub, Clarabel).
+    """min c^T x s.t. A_ub x <= b_ub and x_j >= 0 for j in `nonneg` (Clarabel). A_ub is dense, or
+    a list of dense blocks of a block-diagonal matrix (many small LPs solved as one).
 
     Returns ("optimal", x), ("infeasible", None) or ("unbounded", None); other statuses raise.
     """
-    m, n = A_ub.shape
+    blocks = A_ub if isinstance(A_ub, list) else [A_ub]
+    m, n = sum(B.shape[0] for B in blocks), sum(B.shape[1] for B in blocks)
     nonneg = np.asarray([] if nonneg is None else nonneg, dtype=np.int64)
-    r, k = np.nonzero(A_ub)
+    r, k, v, i0, j0 = [], [], [], 0, 0
+    for B in blocks:
+        bi, bj = np.nonzero(B)
+        r.append(bi + i0)
+        k.append(bj + j0)
+        v.append(B[bi, bj])
+        i0, j0 = i0 + B.shape[0], j0 + B.shape[1]
+    r, k, v = np.concatenate(r), np.concatenate(k), np.concatenate(v)
     rows = np.concatenate([r, m + np.arange(nonneg.size)])
     cols = np.concatenate([k, nonneg])
-    vals = np.concatenate([A_ub[r, k], -np.ones(nonneg.size)])
+    vals = np.concatenate([v, -np.ones(nonneg.size)])
     M = csc(rows, cols, vals, (m + nonneg.size, n))
     h = np.concatenate([b_ub, np.zeros(nonneg.size)])
     solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), np.asarray(c, float), M, h,
