@@ -127,11 +127,18 @@ def face_maxima(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def face_extrema(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(max over t in [0, 1] of a_l' P(t) - b_l, the t where it is reached) per face l, exactly:
-    at the endpoints and the roots of the derivative in (0, 1). Real parts of all roots are
-    tried: extra points in [0, 1] can only confirm the maximum, and a real root that rounding
-    made slightly complex is not lost."""
+    at the endpoints and the roots of the derivative in (0, 1). Every candidate is clipped into
+    [0, 1] and real parts of complex roots are tried: extra points in [0, 1] can only confirm the
+    maximum, and a real root that rounding made slightly complex is not lost. Degree <= 3 (a
+    derivative of degree <= 2) takes the roots in closed form for all faces at once."""
     f = p @ A.T                      # (d+1, m): power coefficients of a_l' P(t)
     f[0] -= b
+    if f.shape[0] <= 4:
+        t = derivative_root_candidates(f)
+        v = sum(f[k] * t ** k for k in range(f.shape[0]))        # (candidates, m)
+        k = np.argmax(v, axis=0)
+        cols = np.arange(f.shape[1])
+        return v[k, cols], t[k, cols]
     out, where = np.empty(A.shape[0]), np.empty(A.shape[0])
     for l in range(A.shape[0]):
         dc = npoly.polyder(f[:, l])
@@ -144,6 +151,23 @@ def face_extrema(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarra
         k = int(np.argmax(v))
         out[l], where[l] = v[k], t[k]
     return out, where
+
+
+def derivative_root_candidates(f: np.ndarray) -> np.ndarray:
+    """(5, m) times in [0, 1] for polynomials of degree <= 3 (power coefficients f, (d+1, m)):
+    0, 1, the derivative's two roots (stable quadratic formula; real part when complex) and its
+    linear root (for a vanishing leading coefficient). Undefined candidates become 0."""
+    g = np.zeros((3, f.shape[1]))
+    for k in range(1, f.shape[0]):
+        g[k - 1] = k * f[k]            # derivative alpha + beta t + gamma t^2
+    alpha, beta, gamma = g
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disc = beta ** 2 - 4 * alpha * gamma
+        q = -0.5 * (beta + np.where(beta >= 0, 1.0, -1.0) * np.sqrt(np.maximum(disc, 0.0)))
+        q = np.where(disc < 0, -0.5 * beta, q)        # complex pair: real part -beta / 2 gamma
+        t = np.vstack([np.zeros_like(alpha), np.ones_like(alpha), q / gamma,
+                       np.where(disc < 0, q / gamma, alpha / q), -alpha / beta])
+    return np.clip(np.nan_to_num(t, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0)
 
 
 @dataclass
