@@ -68,8 +68,14 @@ def test_face_maxima_are_exact_against_dense_sampling():
     A = rng.normal(size=(5, 2))
     A /= np.linalg.norm(A, axis=1)[:, None]
     b = rng.normal(size=5)
-    for _ in range(20):
-        p = rng.normal(size=(4, 2)) * 3
+    for k in range(60):
+        # degrees 1-5 (closed-form roots up to 3, numpy's root finder above), with vanishing
+        # and tiny leading coefficients
+        p = rng.normal(size=(1 + k % 5 + 1, 2)) * 3
+        if k % 3 == 1:
+            p[-1] = 0.0
+        elif k % 3 == 2:
+            p[-1] *= 1e-12
         exact = face_maxima(p, A, b)
         t = np.linspace(0, 1, 20001)
         sampled = (power_eval(p, t) @ A.T - b).max(axis=0)

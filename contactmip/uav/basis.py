@@ -8,7 +8,7 @@ P are ``T.T @ C``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import lru_cache
 from math import factorial
 
 import numpy as np
@@ -36,29 +36,15 @@ class Basis:
     def size(self) -> int:
         return self.degree + 1
 
-    @cached_property
+    @property
     def T(self) -> np.ndarray:
         """(d+1, d+1): row k = power coefficients of Phi_k."""
-        d = self.degree
-        if self.kind == "monomial":
-            return np.eye(d + 1)
-        T = np.zeros((d + 1, d + 1))
-        for k in range(d + 1):
-            c = Legendre.basis(k, domain=[0.0, 1.0]).convert(kind=Polynomial).coef
-            T[k, :c.size] = c
-        return T
+        return power_table(self.kind, self.degree)
 
-    @cached_property
+    @property
     def abs_integrals(self) -> np.ndarray:
-        """int_0^1 |Phi_k(t)| dt per basis function, exactly: the antiderivative's increments
-        between consecutive roots of Phi_k in [0, 1]."""
-        out = np.empty(self.size)
-        for k, c in enumerate(self.T):
-            r = np.polynomial.polynomial.polyroots(c) if np.any(c[1:]) else np.zeros(0)
-            r = np.sort(r.real[(np.abs(r.imag) < 1e-12) & (r.real > 0) & (r.real < 1)])
-            F = np.polynomial.polynomial.polyint(c)
-            out[k] = np.abs(np.diff(np.polynomial.polynomial.polyval(np.r_[0.0, r, 1.0], F))).sum()
-        return out
+        """int_0^1 |Phi_k(t)| dt per basis function (see ``abs_integrals``)."""
+        return abs_integrals(self.kind, self.degree)
 
     def to_power(self, C: np.ndarray) -> np.ndarray:
         """Power coefficients (..., d+1, n) of basis coefficients C (..., d+1, n)."""
@@ -67,6 +53,36 @@ class Basis:
     def from_power(self, p: np.ndarray) -> np.ndarray:
         """Basis coefficients of power coefficients p (..., d+1, n)."""
         return np.einsum("ik,...in->...kn", np.linalg.inv(self.T), p)
+
+
+@lru_cache(maxsize=None)
+def power_table(kind: str, degree: int) -> np.ndarray:
+    """(d+1, d+1), read-only: row k = power coefficients of basis function k (computed once per
+    kind and degree; every plan builds Bases anew)."""
+    if kind == "monomial":
+        T = np.eye(degree + 1)
+    else:
+        T = np.zeros((degree + 1, degree + 1))
+        for k in range(degree + 1):
+            c = Legendre.basis(k, domain=[0.0, 1.0]).convert(kind=Polynomial).coef
+            T[k, :c.size] = c
+    T.setflags(write=False)
+    return T
+
+
+@lru_cache(maxsize=None)
+def abs_integrals(kind: str, degree: int) -> np.ndarray:
+    """int_0^1 |Phi_k(t)| dt per basis function, exactly: the antiderivative's increments between
+    consecutive roots of Phi_k in [0, 1] (read-only, computed once per kind and degree)."""
+    T = power_table(kind, degree)
+    out = np.empty(degree + 1)
+    for k, c in enumerate(T):
+        r = np.polynomial.polynomial.polyroots(c) if np.any(c[1:]) else np.zeros(0)
+        r = np.sort(r.real[(np.abs(r.imag) < 1e-12) & (r.real > 0) & (r.real < 1)])
+        F = np.polynomial.polynomial.polyint(c)
+        out[k] = np.abs(np.diff(np.polynomial.polynomial.polyval(np.r_[0.0, r, 1.0], F))).sum()
+    out.setflags(write=False)
+    return out
 
 
 def derivative_row(degree: int, t: float, order: int) -> np.ndarray:

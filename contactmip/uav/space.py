@@ -22,6 +22,7 @@ class TrajectorySpace:
             raise UAVError(f"need at least one piece, got {n_pieces}")
         self.basis, self.N, self.n = basis, int(n_pieces), int(dim)
         self.durations = np.broadcast_to(np.asarray(durations, dtype=float), (self.N,)).copy()
+        self.durations.setflags(write=False)
         if (self.durations <= 0).any() or not np.isfinite(self.durations).all():
             raise UAVError("piece durations must be finite and positive")
         self.block = basis.size * self.n
@@ -74,13 +75,18 @@ class TrajectorySpace:
         return -np.einsum("ln,ki->likn", A, self.basis.T).reshape(A.shape[0] * self.basis.size,
                                                                  self.block)
 
-    def sample_rows(self, j: int, A: np.ndarray, times) -> sp.csr_array:
-        """Rows R with R @ x = a_l' P_j(t) for every t in ``times`` and face l (time-major)."""
+    def sample_rows(self, pieces, A: np.ndarray, times) -> sp.csr_array:
+        """Rows R with R @ x = a_l' P_j(t) for j in ``pieces``, t in ``times`` and face l,
+        ordered (piece, time, face): one dense block, shifted to each piece's columns."""
+        pieces = np.atleast_1d(np.asarray(pieces, dtype=int))
         W = np.vander(np.asarray(times, dtype=float), self.basis.size, increasing=True) @ self.basis.T.T
         block = np.einsum("tk,li->tlki", W, A).reshape(len(W) * A.shape[0], self.block)
-        rows, cols = np.indices(block.shape)
-        return sp.csr_array((block.ravel(), (rows.ravel(), cols.ravel() + j * self.block)),
-                            shape=(block.shape[0], self.nvar))
+        h, k = block.shape[0], pieces.size
+        cols = (np.arange(self.block)[None, :] + (pieces * self.block)[:, None])   # (k, block)
+        indices = np.repeat(cols[:, None, :], h, axis=1).reshape(-1)
+        indptr = np.arange(k * h + 1) * self.block
+        return sp.csr_array((np.tile(block.ravel(), k), indices, indptr),
+                            shape=(k * h, self.nvar))
 
     def cost_matrix(self, order: int, weight: float) -> np.ndarray:
         """Q with x' Q x = weight * sum_j int_0^1 ||P_j^(order)(t)||^2 dt (normalised time, as
