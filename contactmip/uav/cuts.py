@@ -5,10 +5,11 @@ linear rows a_l' P_j(t) <= b_l for t in T[r, j], implied by H[r, j]. That master
 MIQP over (C, H) alone, no Gram matrices, solved by our branch and bound; its proven bound is a
 lower bound on the exact problem and on the SOS MISOCP of eqs. 3.20-3.24 (both are
 restrictions of it). The master's incumbent is then checked exactly (``face_extrema``: the
-maximum of every face polynomial over [0, 1]) and the time of each violated face's maximum is
-added to T; the incumbent's assignment is solved as the convex SOS program (``polish``), which
-gives a certified plan and an upper bound. The loop stops when the bounds meet within the gap.
-For degree 1, T = {0, 1} is exact (eq. 3.12), so one master solve is the whole plan.
+maximum of every face polynomial over [0, 1]). If it is inside, it is a plan and an upper
+bound. If not, the time of each violated face's maximum is added to T, and the incumbent's
+assignment is solved as the convex SOS program (``polish``), which gives a certified plan and
+an upper bound. The loop stops when the bounds meet within the gap. For degree 1, T = {0, 1}
+is exact (eq. 3.12), so one master solve is the whole plan.
 """
 from __future__ import annotations
 
@@ -29,13 +30,14 @@ CUT_TOLERANCE = 1e-7
 
 def add_samples(m, space, C, H, regions, pairs, times) -> None:
     """H[r, j] => a_l' P_j(t) <= b_l for (r, j) in ``pairs`` and t in ``times`` (one block of
-    implications; rows from ``TrajectorySpace.sample_rows``)."""
+    implications; rows from ``TrajectorySpace.sample_rows``, a matrix per region)."""
     mats, rhs, z = [], [], []
-    for r, j in pairs:
-        R = space.sample_rows(j, regions[r].A, times)
+    for r in sorted({r for r, _ in pairs}):
+        js = [j for s, j in pairs if s == r]
+        R = space.sample_rows(js, regions[r].A, times)
         mats.append(R)
-        rhs.append(np.tile(regions[r].b, len(times)))
-        z.append(np.full(R.shape[0], H.idx[r, j]))
+        rhs.append(np.tile(regions[r].b, len(times) * len(js)))
+        z.append(np.repeat(H.idx[r, js], len(times) * regions[r].n_faces))
     if mats:
         R = sp.vstack(mats, format="csr")
         m.implies(Var(np.concatenate(z)), R @ C <= np.concatenate(rhs), name="sample")
@@ -93,22 +95,24 @@ def solve_by_cuts(m, C, H, space, regions, allowed, options, polish, warm, deadl
         if not res.has_solution:
             return best_a, best, lower, res.status, nodes, log
         a = np.argmax(np.round(res.value(H)), axis=0)
-        if tuple(a) not in solved:
+        traj = space.trajectory(res.value(C))
+        cuts = violated_times(traj, a, regions)
+        if not cuts:   # the master's plan is exact (checked above): no polish needed
+            if best is None or res.objective < best.objective:
+                best_a, best = a, ConvexSolution("optimal", traj, res.objective, 0.0,
+                                                 "the master's plan")
+        elif tuple(a) not in solved:
             solved.add(tuple(a))
             sol = polish(a)
             if sol.status == "optimal" and (best is None or sol.objective < best.objective):
                 best_a, best = a, sol
-        cuts = violated_times(space.trajectory(res.value(C)), a, regions)
         upper = np.inf if best is None else best.objective
         log.append({"time": time.perf_counter() - t_start, "bound": lower, "objective": upper,
                     "master": res.objective, "master_bound": res.bound, "cuts": len(cuts),
                     "nodes": res.nodes})
         if upper - lower <= options.gap * max(abs(upper), 1e-10):
             return best_a, best, lower, "optimal", nodes, log
-        if not cuts:   # the master's plan is exact (checked above), within the master's gap
-            if res.objective < upper:
-                best_a, best = a, ConvexSolution("optimal", space.trajectory(res.value(C)),
-                                                 res.objective, 0.0, "the master's plan")
+        if not cuts:   # within the master's gap, or the master stopped early
             return best_a, best, lower, res.status, nodes, log
         new = {p: t for p, t in cuts.items() if min(abs(np.subtract(sampled[p], t))) > 1e-9}
         if not new:    # violated only at times already sampled: by the master's tolerance

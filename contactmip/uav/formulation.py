@@ -8,11 +8,13 @@ from collections import deque
 import itertools
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..geometry import EmptyPolytopeError, Polytope
+from ..geometry import Polytope, UnboundedPolytopeError
+from ..geometry.batch import bounding_box, overlap_graph
 from ..mip import Model, Var, solve
 from .basis import Basis
 from .convex import solve_fixed
@@ -56,9 +58,10 @@ class PlannerOptions:
     warm_start_tries: start the solver from the cheapest of this many splits of the pieces
         over the shortest chain of overlapping regions (one convex solve each; our addition).
         It rarely shortens the proof, but with heuristics off it is what gives an incumbent
-        early (the office scene found none in 200 s without it). None = 20 with SCIP, 3 with
-        bnb (degree 1: 12 worlds and the 3-D scenes, median plan 0.17 s with 3 tries against
-        0.30 / 0.19 / 0.20 s with 0 / 6 / 20; Fig. 3-4 world 0.07 against 0.12 s with 20).
+        early (the office scene found none in 200 s without it). None = 20 with SCIP, 1 with
+        bnb (method "cuts", 11 scenes: the Fig. 3-4 world, the 3-D ones, clusters and 7 random
+        worlds; median plan at degree 1 0.053 s with 1 try against 0.117 / 0.055 s with 0 / 3,
+        at degree 3 0.079 against 0.088 / 0.112 s; with 0 tries some worlds took 5-12x longer).
     polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
     method: "cuts" (default) solves the plan by sampled-time cuts (module ``cuts``, our
@@ -93,7 +96,9 @@ class PlannerOptions:
     samples: int | None = None
 
     def space(self, dim: int) -> TrajectorySpace:
-        return TrajectorySpace(Basis(self.basis, self.degree), self.pieces, dim, self.duration)
+        d = self.duration
+        key = float(d) if np.isscalar(d) else tuple(np.asarray(d, dtype=float).ravel().tolist())
+        return trajectory_space(self.basis, self.degree, self.pieces, dim, key)
 
     @property
     def solver(self) -> str:
@@ -111,7 +116,7 @@ class PlannerOptions:
         """``warm_start_tries``, or by back-end when it is None (see above)."""
         if self.warm_start_tries is not None:
             return self.warm_start_tries
-        return 3 if self.solver == "bnb" else 20
+        return 1 if self.solver == "bnb" else 20
 
     @property
     def solver_settings(self) -> dict:
@@ -126,6 +131,13 @@ class PlannerOptions:
         return default_continuity(self.degree) if self.continuity is None else self.continuity
 
 
+@lru_cache(maxsize=64)
+def trajectory_space(basis: str, degree: int, pieces: int, dim: int, duration) -> TrajectorySpace:
+    """One TrajectorySpace per shape (its maps depend on nothing else; they are read-only, and
+    its equality rows are cached on it)."""
+    return TrajectorySpace(Basis(basis, degree), pieces, dim, duration)
+
+
 def shrink(regions, radius: float) -> list[Polytope]:
     """Regions with the robot radius subtracted from b (rows are unit: an inward offset)."""
     out = []
@@ -134,20 +146,6 @@ def shrink(regions, radius: float) -> list[Polytope]:
             raise UAVError(f"region {i} must be a geometry.Polytope, got {type(P).__name__}")
         out.append(Polytope(P.A, P.b - radius))
     return out
-
-
-def overlap_graph(regions: list[Polytope]) -> np.ndarray:
-    """(R, R) bool: regions r and s share a point (their intersection is non-empty)."""
-    R = len(regions)
-    adj = np.eye(R, dtype=bool)
-    for r in range(R):
-        for s in range(r + 1, R):
-            try:
-                regions[r].intersection(regions[s]).chebyshev_ball
-                adj[r, s] = adj[s, r] = True
-            except EmptyPolytopeError:
-                pass
-    return adj
 
 
 def region_chain(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int,
@@ -220,13 +218,16 @@ def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: f
     """Bounds on the basis coefficients implied by every piece staying in the bounding box
     [c - h, c + h] of the regions, intersected with +-bound. Shifted Legendre: C_0 is the mean
     of the piece, |C_k| = (2k+1) |int (P - c) Phi_k| <= (2k+1) h int |Phi_k| (k >= 1). The
-    monomial basis gets +-bound only."""
+    monomial basis, and regions unbounded along an axis, get +-bound only."""
     d1, n = space.basis.size, space.n
     lo, hi = np.full((space.N, d1, n), -bound), np.full((space.N, d1, n), bound)
     if space.basis.kind != "legendre":
         return lo.reshape(-1), hi.reshape(-1)
-    V = np.vstack([P.vertices for P in regions])
-    c, h = (V.max(0) + V.min(0)) / 2, (V.max(0) - V.min(0)) / 2
+    try:
+        lower, upper = bounding_box(regions)
+    except UnboundedPolytopeError:
+        return lo.reshape(-1), hi.reshape(-1)
+    c, h = (upper + lower) / 2, (upper - lower) / 2
     k = np.arange(d1)
     half = np.outer((2 * k + 1) * space.basis.abs_integrals, h)
     centre = np.zeros((d1, n))
