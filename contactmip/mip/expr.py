@@ -269,7 +269,15 @@ class Var:
         return self.expr / self._operand(o)
 
     def __rmatmul__(self, M):
-        return self.expr.__rmatmul__(M)
+        """M @ x: M's entries with their columns renamed to the Var's (no product needed)."""
+        M = M if sp.issparse(M) else np.atleast_2d(np.asarray(M, dtype=float))
+        if not np.isfinite(M.data if sp.issparse(M) else M).all():
+            raise ModelError("matrix times expression: NaN or infinite coefficient")
+        if M.shape[1] != self.size:
+            raise ModelError(f"matrix with {M.shape[1]} columns times expression of size {self.size}")
+        P = sp.coo_array(M)
+        return Affine._of(P.row.astype(np.int64), self.idx.reshape(-1)[P.col].astype(np.int64),
+                          np.asarray(P.data, dtype=float), P.shape[0], np.zeros(P.shape[0]))
 
     def dot(self, w):
         return self.expr.dot(w)
