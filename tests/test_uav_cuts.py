@@ -6,7 +6,7 @@ import pytest
 
 from contactmip.geometry import Polytope
 from contactmip.uav import BoundaryConditions, InfeasiblePlanError, PlannerOptions, plan
-from contactmip.uav.cuts import violated_times
+from contactmip.uav.cuts import Containment, violated_times
 from contactmip.uav.trajectory import face_extrema
 
 from test_uav_planner import L_BC, L_WORLD, enumerate_assignments
@@ -49,18 +49,18 @@ def test_violated_times_are_the_maxima_of_the_faces():
     space = opts.space(2)
     x = rng.normal(scale=1.5, size=space.nvar)
     traj = space.trajectory(x)
-    out = violated_times(traj, [0, 0], [box])
+    out = violated_times(traj, [Containment((0, j), j, box.A, box.b) for j in range(2)])
     t = np.linspace(0, 1, 20001)
     for j in range(2):
         vals = (traj.power[j].T @ np.vander(t, 4, increasing=True).T).T @ box.A.T - box.b
         if vals.max() > 1e-7:
-            tj = out[(0, j)]
+            tj = out[j]
             k = np.unravel_index(np.argmax(vals), vals.shape)
             assert abs(tj - t[k[0]]) < 1e-3
             worst, where = face_extrema(traj.power[j], box.A, box.b)
             assert worst.max() == pytest.approx(vals.max(), abs=1e-6)
         else:
-            assert (0, j) not in out
+            assert j not in out
     # the sample rows give a' P_j(t) at the times asked for
     R = space.sample_rows(1, box.A, [0.25, 0.8])
     pos = traj(np.array([0.25, 0.8]) * 0.5 + 0.5)          # piece 1 runs over [0.5, 1] s
@@ -104,8 +104,7 @@ def test_a_cut_at_a_time_already_sampled_stops_the_loop(monkeypatch):
     tolerance), no cut can help: the loop must stop with what it has, not spin."""
     import contactmip.uav.cuts as cuts_module
     monkeypatch.setattr(cuts_module, "violated_times",
-                        lambda traj, assignment, regions: {(int(r), j): 0.0
-                                                           for j, r in enumerate(assignment)})
+                        lambda traj, items: {k: 0.0 for k in range(len(items))})
     res = plan(L_WORLD, L_BC, cuts(degree=3, pieces=4, gap=0.0))
     assert res.status == "stalled" and "stalled" in res.message
     assert len(res.solver["rounds"]) == 1

@@ -1,5 +1,6 @@
 """Obstacle-face baseline (3.2.7) against enumeration and the region formulation, the degree-5
 re-solve (3.2.5), differential flatness by finite differences, scenes and the CLI."""
+import functools
 import itertools
 import json
 
@@ -21,32 +22,51 @@ REGIONS = [Polytope.from_box([0, 0], [4, 10]), Polytope.from_box([0, 6], [10, 10
            Polytope.from_box([6, 0], [10, 10])]
 
 
-@pytest.fixture(scope="module")
-def faces_deg1():
-    return plan_faces(WALL, LOWER, UPPER, BC, PlannerOptions(degree=1, pieces=3, gap=1e-6))
+# (method, degree, pieces): cubics need 5 pieces to get round the wall from rest to rest
+FACE_CASES = [(method, degree, pieces) for method in ("cuts", "sos")
+              for degree, pieces in ((1, 3), (3, 5))]
 
 
-def test_faces_match_enumeration_of_face_choices(faces_deg1):
-    assert faces_deg1.verify().ok
-    opts = PlannerOptions(degree=1, pieces=3)
+@pytest.fixture(scope="module", params=FACE_CASES, ids=[f"{m}-deg{d}" for m, d, _ in FACE_CASES])
+def faces_plan(request):
+    method, degree, pieces = request.param
+    opts = PlannerOptions(degree=degree, pieces=pieces, gap=1e-4, method=method)
+    return opts, plan_faces(WALL, LOWER, UPPER, BC, opts)
+
+
+@functools.lru_cache(maxsize=None)
+def best_face_choice(degree: int, pieces: int) -> float:
+    """The cheapest of every choice of one wall face per piece, each its own SOS program."""
+    opts = PlannerOptions(degree=degree, pieces=pieces)
     space = opts.space(2)
     wall = Polytope.from_vertices(WALL[0])
     box = Polytope.from_box(LOWER, UPPER)
     best = np.inf
-    for choice in itertools.product(range(wall.n_faces), repeat=3):
+    for choice in itertools.product(range(wall.n_faces), repeat=pieces):
         cons = [(j, np.vstack([box.A, -wall.A[[f]]]), np.concatenate([box.b, -wall.b[[f]]]))
                 for j, f in enumerate(choice)]
         sol = solve_fixed(space, BC, cons, opts.smoothness, opts.order)
         if sol.status == "optimal":
             best = min(best, sol.objective)
-    assert faces_deg1.objective == pytest.approx(best, rel=1e-5)
+    return best
 
 
-def test_faces_are_no_costlier_than_regions_inside_the_free_space(faces_deg1):
+def test_faces_match_enumeration_of_face_choices(faces_plan):
+    """Both methods (sampled-time cuts, the thesis' SOS MISOCP) against the enumeration."""
+    opts, res = faces_plan
+    assert res.status == "optimal" and res.verify().ok
+    best = best_face_choice(opts.degree, opts.pieces)
+    assert best * (1 - 1e-6) <= res.objective <= best * (1 + 1e-4)
+    assert res.bound <= best * (1 + 1e-6)
+    assert res.solver["method"] == opts.method
+
+
+def test_faces_are_no_costlier_than_regions_inside_the_free_space(faces_plan):
     """Each region lies in the free space, so every region plan is a face plan too."""
-    reg = plan(REGIONS, BC, PlannerOptions(degree=1, pieces=3, gap=1e-6))
+    opts, res = faces_plan
+    reg = plan(REGIONS, BC, PlannerOptions(degree=opts.degree, pieces=opts.pieces, gap=1e-4))
     assert reg.verify().ok
-    assert faces_deg1.objective <= reg.objective * (1 + 1e-6)
+    assert res.objective <= reg.objective * (1 + 1e-4)
 
 
 def test_faces_reject_a_start_inside_an_obstacle():

@@ -21,7 +21,7 @@ def register(sub) -> None:
     p.add_argument("--smooth", action="store_true",
                    help="re-solve with degree-5 min-snap pieces, assignment fixed (thesis 3.2.5)")
     p.add_argument("--faces", action="store_true",
-                   help="also solve the obstacle-face formulation (thesis 3.2.7)")
+                   help="also solve the obstacle-face formulation (thesis 3.2.7), by --method")
     p.add_argument("--obstacles", type=int, default=5, help="random scene: obstacle count")
     p.add_argument("--regions", type=int, default=None, help="override the scene's region count")
     p.add_argument("--pieces", type=int, default=None, help="override the scene's piece count")

@@ -13,7 +13,8 @@ from ..geometry import Polytope
 from ..mip import Model, Var, solve
 from .convex import solve_fixed
 from .errors import InfeasiblePlanError, StartOutsideRegionsError, UAVError
-from .formulation import PlannerOptions
+from .cuts import Containment, solve_by_cuts
+from .formulation import PlannerOptions, coefficient_bounds
 from .sos import add_nonnegative
 from .trajectory import BoundaryConditions, UAVResult
 
@@ -38,39 +39,53 @@ def check_endpoints(grown: list[Polytope], domain: Polytope, bc: BoundaryConditi
                                            f"(grown by the robot radius)")
 
 
-def build_faces(grown: list[Polytope], domain: Polytope, bc: BoundaryConditions,
-                options: PlannerOptions):
-    """Model of thesis 3.2.7 with big-M implications; returns (model, C, [H_o], space)."""
+def face_model(grown: list[Polytope], domain: Polytope, bc: BoundaryConditions,
+               options: PlannerOptions, implied: bool):
+    """What both methods share: coefficients C (within the domain's implied coefficient bounds
+    when ``implied``, else +-coefficient_bound), binaries H_o with one face per obstacle and
+    piece (eq. 3.25), boundary and continuity rows, the cost; returns (model, C, [H_o], space)."""
     space = options.space(bc.dim)
-    N, d = options.pieces, options.degree
+    N, B = options.pieces, options.coefficient_bound
     m = Model("uav-faces", problem_class="uav")
-    C = m.add_vars(space.nvar, lb=-options.coefficient_bound, ub=options.coefficient_bound,
-                   name="C")
+    lo, hi = coefficient_bounds(space, [domain], B) if implied else (-B, B)
+    C = m.add_vars(space.nvar, lb=lo, ub=hi, name="C")
     E, rhs = space.equality_rows(bc, options.smoothness)
     m.add(E @ C == rhs, "boundary")
-    M, c = space.face_rows(np.arange(N), domain.A, domain.b)
-    add_nonnegative(m, M @ C + c, d, None, options.multiplier_bound, "domain")
-    Hs, rows, consts, z = [], [], [], []
+    Hs = []
     for o, P in enumerate(grown):
         Ho = m.add_vars((P.n_faces, N), kind="binary", name=f"H{o}")
         m.exactly_one(Ho, axis=0, name=f"one_face{o}")                   # eq. 3.25
+        Hs.append(Ho)
+    m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
+    return m, C, Hs, space
+
+
+def build_faces(grown: list[Polytope], domain: Polytope, bc: BoundaryConditions,
+                options: PlannerOptions):
+    """Model of thesis 3.2.7 with big-M implications; returns (model, C, [H_o], space)."""
+    m, C, Hs, space = face_model(grown, domain, bc, options, implied=False)
+    N, d = options.pieces, options.degree
+    M, c = space.face_rows(np.arange(N), domain.A, domain.b)
+    add_nonnegative(m, M @ C + c, d, None, options.multiplier_bound, "domain")
+    rows, consts, z = [], [], []
+    for P, Ho in zip(grown, Hs):
         Mo, co = space.face_rows(np.arange(N), -P.A, -P.b)                # a'P - b >= 0
         rows.append(Mo)
         consts.append(co)
         z.append(Ho.idx.T.reshape(-1))              # order (piece, face)
-        Hs.append(Ho)
     if grown:
         Q = sp.vstack(rows, format="csr") @ C + np.concatenate(consts)
         add_nonnegative(m, Q, d, Var(np.concatenate(z)), options.multiplier_bound,
                         "beyond_face")
-    m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
     return m, C, Hs, space
 
 
 def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
                options: PlannerOptions = PlannerOptions()) -> UAVResult:
     """Plan without convex segmentation (thesis 3.2.7, Fig. 3-5 b): obstacles are vertex arrays
-    or Polytopes, the domain the box [lower, upper]."""
+    or Polytopes, the domain the box [lower, upper]. ``options.method``: "cuts" (default)
+    solves this formulation by sampled-time cuts (module ``cuts``), "sos" as the thesis'
+    MISOCP (SCIP)."""
     if options.disjunction != "bigm" and options.disjunction != "hull":
         raise UAVError(f"unknown disjunction {options.disjunction!r}")
     t0 = time.perf_counter()
@@ -78,13 +93,17 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
     domain = Polytope.from_box(lower, upper)
     domain = Polytope(domain.A, domain.b - options.radius)
     check_endpoints(grown, domain, boundary)
+    if options.method == "cuts":
+        return plan_faces_by_cuts(grown, domain, boundary, options, t0)
+    if options.method != "sos":
+        raise UAVError(f"method must be 'cuts' or 'sos', not {options.method!r}")
     m, C, Hs, space = build_faces(grown, domain, boundary, options)
-    res = solve(m, options.solver_for("sos"), time_limit=options.time_limit, gap=options.gap,
+    res = solve(m, options.solver_for("sos", "faces"), time_limit=options.time_limit, gap=options.gap,
                 settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
                                   f"pieces avoids these {len(grown)} obstacles: {res.message}")
-    info = {"backend": res.backend, "check": None, "solve_time": res.time}
+    info = {"backend": res.backend, "method": "sos", "check": None, "solve_time": res.time}
     none = np.full(options.pieces, -1)
     if not res.has_solution:
         return UAVResult(None, none, [], boundary, options.smoothness, res.status, np.inf,
@@ -108,3 +127,41 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
     return UAVResult(traj, none, [], boundary, options.smoothness, res.status, objective,
                      min(res.bound, objective), time.perf_counter() - t0, res.nodes, res.message, "faces",
                      grown, domain, info)
+
+
+def plan_faces_by_cuts(grown, domain, boundary, options, t0) -> UAVResult:
+    """``plan_faces`` with ``method="cuts"``: the domain and every face's "beyond" condition
+    (a'P_j(t) >= b for all t, implied by H_o[f, j]) as Containments of the cut loop; the
+    coefficients take the domain box's implied bounds (every piece stays in it)."""
+    m, C, Hs, space = face_model(grown, domain, boundary, options, implied=options.implied)
+    N = options.pieces
+    items = [Containment(("domain", j), j, domain.A, domain.b) for j in range(N)]
+    for o, (P, Ho) in enumerate(zip(grown, Hs)):
+        for f in range(P.n_faces):
+            A, b = -P.A[[f]], -P.b[[f]]            # one array per face, shared by the pieces
+            items += [Containment(("face", o, f, j), j, A, b, int(Ho.idx[f, j]))
+                      for j in range(N)]
+    Z = Var(np.concatenate([H.idx.reshape(-1) for H in Hs]) if Hs else np.zeros(0, dtype=int))
+    deadline = None if options.time_limit is None else t0 + options.time_limit
+    backend = options.solver_for("cuts", "faces")
+    act, sol, bound, status, nodes, log = solve_by_cuts(
+        m, C, Z, space, boundary, items, options, backend, None, deadline,
+        f"avoids these {len(grown)} obstacles")
+    info = {"backend": backend, "method": "cuts", "rounds": log}
+    message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
+    if status == "stalled":
+        message += ("; stalled: the master's plan crossed a face only at times already sampled "
+                    "(its solver's tolerance), so the gap could not be closed by cuts")
+    none = np.full(N, -1)
+    if sol is None:
+        return UAVResult(None, none, [], boundary, options.smoothness, status, np.inf, bound,
+                         time.perf_counter() - t0, nodes, message, "faces", grown, domain, info)
+    chosen = np.full((len(grown), N), -1)
+    for k in act:
+        if items[k].key[0] == "face":
+            _, o, f, j = items[k].key
+            chosen[o, j] = f
+    info["faces"] = chosen.tolist()
+    return UAVResult(sol.trajectory, none, [], boundary, options.smoothness, status,
+                     sol.objective, min(bound, sol.objective), time.perf_counter() - t0, nodes,
+                     message, "faces", grown, domain, info)

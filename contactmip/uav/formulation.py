@@ -18,7 +18,7 @@ from ..geometry.batch import bounding_box, overlap_graph
 from ..mip import Model, Var, solve
 from .basis import Basis
 from .convex import solve_fixed
-from .cuts import solve_by_cuts
+from .cuts import Containment, solve_by_cuts
 from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .sos import add_nonnegative
 from .space import TrajectorySpace, default_continuity, default_cost_order
@@ -48,7 +48,9 @@ class PlannerOptions:
         (cones): at degree 1, both with 20 warm-start tries, bnb planned in 0.11 s against
         SCIP's 0.18 s on the Fig. 3-4 world, 0.22 against 0.27 s (median of 10 random
         worlds), 0.64 / 0.39 / 0.29 s against 1.06 / 0.54 / 0.26 s on the forest, office and
-        clusters scenes.
+        clusters scenes. The face formulation (``plan_faces``) uses SCIP with either method:
+        its masters have a binary per obstacle face and piece, and on the Fig. 3-5 world
+        (5 obstacles) the cut method's master took bnb 53 s and 111k nodes, SCIP 0.87 s.
     disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
         see ``build``.
     implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
@@ -105,10 +107,13 @@ class PlannerOptions:
         """The back-end used: ``backend``, or by method and degree when it is None (above)."""
         return self.solver_for(self.method)
 
-    def solver_for(self, method: str) -> str:
-        """The back-end for a model of ``method``'s kind ("sos": with cones above degree 1)."""
+    def solver_for(self, method: str, formulation: str = "regions") -> str:
+        """The back-end for a model of ``method``'s kind ("sos": with cones above degree 1) and
+        ``formulation`` ("regions", or "faces": always SCIP, see ``backend``)."""
         if self.backend is not None:
             return self.backend
+        if formulation == "faces":
+            return "scip"
         return "bnb" if self.degree == 1 or method == "cuts" else "scip"
 
     @property
@@ -373,14 +378,19 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
 
 def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
     """``plan`` with ``method="cuts"``: see ``cuts``; every plan returned is an assignment's
-    SOS program solved by Clarabel (or the master's own plan, checked exactly)."""
+    SOS program solved by Clarabel, or the master's own plan, checked exactly."""
     m, C, H, space = assignment_model(used, boundary, options, adj)
     allowed = m.ub[H.idx] > 0.5
+    items = [Containment((int(r), int(j)), int(j), used[r].A, used[r].b, int(H.idx[r, j]))
+             for r, j in np.argwhere(allowed)]
+    where = {it.key: k for k, it in enumerate(items)}
     start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
+    warm = None if start is None else \
+        (np.array(sorted(where[(int(r), j)] for j, r in enumerate(start[0]))), start[1])
     deadline = None if options.time_limit is None else t0 + options.time_limit
-    a, sol, bound, status, nodes, log = solve_by_cuts(
-        m, C, H, space, used, allowed, options,
-        lambda a: polish(space, boundary, used, a, options), start, deadline)
+    act, sol, bound, status, nodes, log = solve_by_cuts(
+        m, C, H, space, boundary, items, options, options.solver, warm, deadline,
+        f"through these {len(used)} regions")
     info = {"backend": options.solver, "method": "cuts", "rounds": log,
             "warm_start": start is not None}
     message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
@@ -391,7 +401,11 @@ def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
         return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
                          status, np.inf, bound, time.perf_counter() - t0, nodes, message,
                          solver=info)
-    return UAVResult(sol.trajectory, np.asarray(a), used, boundary, options.smoothness, status,
+    assignment = np.full(options.pieces, -1)
+    for k in act:
+        r, j = items[k].key
+        assignment[j] = r
+    return UAVResult(sol.trajectory, assignment, used, boundary, options.smoothness, status,
                      sol.objective, min(bound, sol.objective), time.perf_counter() - t0, nodes,
                      message, solver=info)
 
