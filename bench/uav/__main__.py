@@ -8,10 +8,11 @@
 Every mixed-integer solve is to a proven 1 % gap (the original's), capped by --time-limit; a
 world counts as solved when the gap is proven (a world whose regions do not join start and
 goal counts as unsolved, as in the thesis). Times are whole planner calls (build, solve,
-polish); IRIS is timed separately. Region rows use the planner's default, sampled-time cuts
+polish); IRIS is timed separately; a single-scene time under 1 s is the median of 5 calls. Region rows use the planner's default, sampled-time cuts
 (``contactmip.uav.cuts``); the thesis' SOS MISOCP (``method="sos"``) plans the same scenes and
-the 7-region worlds in the same run (``sos_over_cuts``: its time over the default's), and the
-face formulation (3.2.7) runs on the same worlds.
+the 7-region worlds in the same run (``sos_over_cuts``: its time over the default's). The face
+formulation (3.2.7) runs on the same worlds both ways: by cuts (the default) and as the thesis'
+SOS MISOCP.
 """
 from __future__ import annotations
 
@@ -45,8 +46,9 @@ def run_regions(scene, degree, time_limit, method="cuts", continuity=None):
                  "iris_time": scene.iris_time}
 
 
-def run_faces(scene, time_limit):
-    opts = PlannerOptions(degree=3, pieces=scene.pieces, radius=scene.radius, time_limit=time_limit)
+def run_faces(scene, time_limit, method="cuts"):
+    opts = PlannerOptions(degree=3, pieces=scene.pieces, radius=scene.radius, time_limit=time_limit,
+                          method=method)
     try:
         res = plan_faces(scene.obstacles, scene.lower, scene.upper, scene.boundary, opts)
     except (UAVError, InfeasiblePlanError) as err:
@@ -99,17 +101,18 @@ def fig36(runs: Runs, counts, region_counts, worlds, time_limit, seed):
         rows.append({"setting": "7 regions, SOS MISOCP", "obstacles": k, "world": w,
                      **runs.get(f"fig36-{k}-7sos-{w}-{seed}", job_sos)})
 
-        def job_faces():
-            return run_faces(scenes.random_world(np.random.default_rng(world_seed), k, 5),
-                             time_limit)
-        rows.append({"setting": "faces", "obstacles": k, "world": w,
-                     **runs.get(f"fig36-{k}-faces-{w}-{seed}", job_faces)})
+        for method, setting in (("cuts", "faces"), ("sos", "faces, SOS MISOCP")):
+            def job_faces(method=method):
+                return run_faces(scenes.random_world(np.random.default_rng(world_seed), k, 5),
+                                 time_limit, method)
+            rows.append({"setting": setting, "obstacles": k, "world": w,
+                         **runs.get(f"fig36-{k}-faces-{method}-{w}-{seed}", job_faces)})
     return rows
 
 
 def summarise_fig36(rows):
     table = []
-    for s in sorted({r["setting"] for r in rows}, key=lambda s: (s == "faces", s)):
+    for s in sorted({r["setting"] for r in rows}, key=lambda s: (s.startswith("faces"), s)):
         for k in sorted({r["obstacles"] for r in rows}):
             g = [r for r in rows if r["setting"] == s and r["obstacles"] == k]
             solved = [r for r in g if r["solved"]]
@@ -123,18 +126,28 @@ def summarise_fig36(rows):
     return table
 
 
+def median_of(fn, k: int = 5, below: float = 1.0) -> dict:
+    """``fn``'s row, with the median time of ``k`` calls when the first takes under ``below``
+    seconds (a single call of a few milliseconds measures mostly the machine's noise)."""
+    row = fn()
+    if row.get("time") is not None and row["time"] < below:
+        times = [row["time"]] + [fn()["time"] for _ in range(k - 1)]
+        row = {**row, "time": median(times), "times": times}
+    return row
+
+
 def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
     rows = []
 
     def add(name, key_pub, fn, sos=None):
         """One scene's row; ``sos``: the same plan by the thesis' SOS MISOCP, in the same run."""
-        row = runs.get(f"scene-{name}-{seed}", fn)
+        row = runs.get(f"scene-{name}-{seed}", lambda: median_of(fn))
         pub = PUBLISHED[key_pub]
         out = {"scene": name, "published_s": pub, **{k: row.get(k) for k in
                ("solved", "time", "objective", "gap", "nodes", "verified", "iris_time")},
                "speedup": pub / row["time"] if row.get("time") else None}
         if sos is not None:
-            ref = runs.get(f"scene-{name}-sos-{seed}", sos)
+            ref = runs.get(f"scene-{name}-sos-{seed}", lambda: median_of(sos))
             out.update(sos_s=ref.get("time"), sos_objective=ref.get("objective"),
                        sos_over_cuts=ref["time"] / row["time"] if ref.get("time") and
                        row.get("time") else None)
@@ -167,7 +180,8 @@ def single_scenes(runs: Runs, quick: bool, time_limit: float, seed: int):
     r57.grow_regions()
     add("random 5 obst, 7 regions", "random-5-7", lambda: run_regions(r57, 3, time_limit)[1],
         lambda: run_regions(r57, 3, time_limit, "sos")[1])
-    add("random 5 obst, faces", "random-5-faces", lambda: run_faces(r57, time_limit))
+    add("random 5 obst, faces", "random-5-faces", lambda: run_faces(r57, time_limit),
+        lambda: run_faces(r57, time_limit, "sos"))
     if quick:
         return rows
     rng = np.random.default_rng(seed)

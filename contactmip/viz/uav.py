@@ -95,7 +95,7 @@ def plot_flatness(path, states) -> Path:
 
 def plot_benchmark(path, rows: list[dict]) -> Path:
     """Fig. 3-6: per setting and obstacle count, mean/std solve time, fraction solved, cost."""
-    settings = sorted({r["setting"] for r in rows}, key=lambda s: (s == "faces", s))
+    settings = sorted({r["setting"] for r in rows}, key=lambda s: (s.startswith("faces"), s))
     counts = sorted({r["obstacles"] for r in rows})
     fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     width = 0.8 / max(1, len(settings))
