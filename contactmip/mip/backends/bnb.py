@@ -2,7 +2,8 @@
 
 Binary/integer MIQPs with a cost strictly convex on the columns it touches and finite bounds on
 the others; anything else raises :class:`BackendUnavailable` naming the reason (use SCIP).
-``settings`` override :class:`contactmip.mip.bnb.Settings` fields (defaults there).
+``settings`` override :class:`contactmip.mip.bnb.Settings` fields (defaults there, then the
+problem class's ``PRESETS``).
 """
 from __future__ import annotations
 
@@ -12,6 +13,14 @@ import numpy as np
 
 from ..model import StandardForm
 from ..result import Result
+
+# per problem class, over the Settings defaults (which bench.bnb measured on cart-pole MIQPs).
+# "uav": no bound propagation at the nodes; the sampled-time masters of contactmip.uav.cuts,
+# 11 scenes (Fig. 3-4, forest, office, clusters, 7 random worlds), best of 2 whole plans each:
+# degree 1 median 0.049 s against 0.062 s, total 0.48 against 0.65 s; degree 3 median 0.071
+# against 0.078 s, total 0.77 against 1.01 s; the same node counts on 17 of the 22 plans
+PRESETS: dict[str, dict] = {"uav": {"propagate": 0}}
+
 
 def available() -> bool:
     try:
@@ -25,7 +34,7 @@ def available() -> bool:
 def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
     from ..bnb import Search, Settings
 
-    cfg = dict(settings)
+    cfg = {**PRESETS.get(std.problem_class, {}), **settings}
     s = Settings.from_dict(cfg)
     t0 = time.perf_counter()
     out = Search(std, s).run(time_limit, gap, warm_start)
