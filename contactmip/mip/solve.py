@@ -59,7 +59,7 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
         module = importlib.import_module(BACKENDS[name])
     except ImportError as err:
         raise BackendUnavailable(f"back-end {name!r} is not installed: {err}") from err
-    ws = prepare(std, warm_start)
+    ws = prepare(std, warm_start, complete=name != "bnb")   # bnb completes it by a node QP
     result = module.solve(std, time_limit=time_limit, gap=gap, warm_start=ws, threads=threads,
                           settings=settings or {}, verbose=verbose)
     result.std = std
@@ -73,12 +73,14 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
 
 
 def _warm_start_outcome(ws, result: Result) -> str:
-    if not ws.complete:
-        return "partial"
-    if not ws.feasible:
+    cost = ws.objective if ws.feasible else np.inf
+    if not ws.complete:   # bnb completes one that gives every integer and reports its cost
+        cost = result.settings.get("stats", {}).get("warm_start_cost", np.nan)
+        if np.isnan(cost):
+            return "partial"
+    if not np.isfinite(cost):
         return "infeasible"
     if result.x is None:
         return "rejected"
     # accepted: the solver kept it or found better (its incumbent is at most the start's cost)
-    return "accepted" if result.objective <= ws.objective + 1e-6 * max(1.0, abs(ws.objective)) \
-        else "rejected"
+    return "accepted" if result.objective <= cost + 1e-6 * max(1.0, abs(cost)) else "rejected"

@@ -2,7 +2,8 @@
 
 An assignment is a full vector, a previous :class:`Result`, or ``{Var: values}`` (e.g. only the
 binaries, or a simulated trajectory). When it fixes every integer column, the continuous rest is
-found by one convex solve, so every back-end receives a complete point it can check.
+found by one convex solve, so every back-end receives a complete point it can check; our branch
+and bound instead completes it with its own node QP (no separate convex solve).
 """
 from __future__ import annotations
 
@@ -59,8 +60,10 @@ def assignment(std: StandardForm, warm_start) -> tuple[np.ndarray, np.ndarray]:
     return cols, vals
 
 
-def prepare(std: StandardForm, warm_start, tol: float = 1e-6) -> WarmStart | None:
-    """Turn a user warm start into a :class:`WarmStart`, completing it if it fixes all integers."""
+def prepare(std: StandardForm, warm_start, tol: float = 1e-6, complete: bool = True
+            ) -> WarmStart | None:
+    """Turn a user warm start into a :class:`WarmStart`, completing it if it fixes all integers
+    (``complete=False``: left partial, for a back-end that completes it itself)."""
     if warm_start is None:
         return None
     cols, vals = assignment(std, warm_start)
@@ -73,14 +76,22 @@ def prepare(std: StandardForm, warm_start, tol: float = 1e-6) -> WarmStart | Non
     if given.all():
         x = np.empty(std.n)
         x[cols] = vals
-    elif given[std.integer].all():
-        for keep in (np.ones(cols.size, dtype=bool), ints):  # all given, then the integers only
-            sol = solve_relaxation(std, fix=dict(zip(cols[keep].tolist(), vals[keep].tolist())))
-            if sol.status == "optimal":
-                x = sol.x
-                x[std.integer] = np.round(x[std.integer])
-                break
+    elif complete and given[std.integer].all():
+        return completed(std, WarmStart(cols, vals, None, False, np.inf), tol)
     if x is None:
         return WarmStart(cols, vals, None, False, np.inf)
     # the incumbents' test (scaled by |x|), so a point a back-end returns is accepted back
     return WarmStart(cols, vals, x, std.satisfied(x, tol), std.objective(x))
+
+
+def completed(std: StandardForm, ws: WarmStart, tol: float = 1e-6) -> WarmStart:
+    """A partial warm start that gives every integer, completed by one convex solve (with all
+    it gives fixed, then with only the integers fixed)."""
+    ints = std.integer[ws.cols]
+    for keep in (np.ones(ws.cols.size, dtype=bool), ints):
+        sol = solve_relaxation(std, fix=dict(zip(ws.cols[keep].tolist(), ws.vals[keep].tolist())))
+        if sol.status == "optimal":
+            x = sol.x
+            x[std.integer] = np.round(x[std.integer])
+            return WarmStart(ws.cols, ws.vals, x, std.satisfied(x, tol), std.objective(x))
+    return WarmStart(ws.cols, ws.vals, None, False, np.inf)

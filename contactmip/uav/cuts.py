@@ -94,10 +94,11 @@ def polish(space, bc, items, options) -> ConvexSolution:
                        options.multiplier_bound)
 
 
-def solve_by_cuts(m, C, Z, space, bc, items, options, backend, warm, deadline, what):
+def solve_by_cuts(m, C, Z, space, bc, items, options, backend, hint, deadline, what):
     """The cut loop. ``m`` holds everything but containment; ``Z`` every binary of the model;
-    ``items`` the Containments; ``backend`` solves the master; ``warm`` is (active item
-    indices, ConvexSolution) or None; ``what`` names the problem in errors. Returns (best active indices, best ConvexSolution or
+    ``items`` the Containments; ``backend`` solves the master; ``hint``: item indices whose
+    binaries warm-start the first master (the back-end completes them), or None; ``what``
+    names the problem in errors. Returns (best active indices, best ConvexSolution or
     None, lower bound, status, nodes, log); status "stalled" when the master's plan breaks a
     containment only at times already sampled (by its solver's tolerance), so no cut could
     make progress."""
@@ -106,19 +107,21 @@ def solve_by_cuts(m, C, Z, space, bc, items, options, backend, warm, deadline, w
     add_samples(m, space, C, items, initial)
     sampled = [list(initial) for _ in items]
     z = np.array([-1 if it.z is None else it.z for it in items])
-    best_act, best = warm if warm is not None else (None, None)
-    solved = set() if best_act is None else {tuple(best_act)}     # active sets polished
+
+    def binaries(act):
+        on = z[act]
+        return np.isin(Z.idx, on[on >= 0]).astype(float)
+    best_act, best = None, None
+    solved = set()                                   # active sets polished
     lower, nodes, log = -np.inf, 0, []
     t_start = time.perf_counter()
     while True:
         remaining = None if deadline is None else deadline - time.perf_counter()
         if remaining is not None and remaining <= 0:
             return best_act, best, lower, "time_limit", nodes, log
-        ws = None
+        ws = None if hint is None else {Z: binaries(hint)}
         if best is not None:
-            on = z[best_act]
-            ws = {C: best.trajectory.coefficients.reshape(-1),
-                  Z: np.isin(Z.idx, on[on >= 0]).astype(float)}
+            ws = {C: best.trajectory.coefficients.reshape(-1), Z: binaries(best_act)}
         res = solve(m, backend, gap=options.gap, time_limit=remaining, warm_start=ws,
                     settings=options.solver_settings)
         nodes += res.nodes

@@ -19,6 +19,7 @@ from ..mip import Model, Var, solve
 from .basis import Basis
 from .convex import solve_fixed
 from .cuts import Containment, solve_by_cuts
+from .cuts import polish as cut_polish
 from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .sos import add_nonnegative
 from .space import TrajectorySpace, default_continuity, default_cost_order
@@ -59,6 +60,9 @@ class PlannerOptions:
         that do not overlap (consecutive pieces share a point).
     warm_start_tries: start the solver from the cheapest of this many splits of the pieces
         over the shortest chain of overlapping regions (one convex solve each; our addition).
+        Method "cuts" takes the most even split's binaries alone (any value > 0), completed by
+        the master's back-end (bnb: one node QP), and its SOS program is solved only if the
+        loop stops with no plan.
         It rarely shortens the proof, but with heuristics off it is what gives an incumbent
         early (the office scene found none in 200 s without it). None = 20 with SCIP, 1 with
         bnb (method "cuts", 11 scenes: the Fig. 3-4 world, the 3-D ones, clusters and 7 random
@@ -384,15 +388,20 @@ def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
     items = [Containment((int(r), int(j)), int(j), used[r].A, used[r].b, int(H.idx[r, j]))
              for r, j in np.argwhere(allowed)]
     where = {it.key: k for k, it in enumerate(items)}
-    start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
-    warm = None if start is None else \
-        (np.array(sorted(where[(int(r), j)] for j, r in enumerate(start[0]))), start[1])
+    hint = None
+    if options.tries:      # the most even split of the shortest chain, as binaries
+        first = splits(chain, options.pieces, 1)[0]
+        hint = np.array(sorted(where[(int(r), j)] for j, r in enumerate(first)))
     deadline = None if options.time_limit is None else t0 + options.time_limit
     act, sol, bound, status, nodes, log = solve_by_cuts(
-        m, C, H, space, boundary, items, options, options.solver, warm, deadline,
+        m, C, H, space, boundary, items, options, options.solver, hint, deadline,
         f"through these {len(used)} regions")
     info = {"backend": options.solver, "method": "cuts", "rounds": log,
-            "warm_start": start is not None}
+            "warm_start": hint is not None}
+    if sol is None and hint is not None:    # stopped before a plan: the hint's, if it has one
+        fallback = cut_polish(space, boundary, [items[k] for k in hint], options)
+        if fallback.status == "optimal":
+            act, sol = hint, fallback
     message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
     if status == "stalled":
         message += ("; stalled: the master's plan left a region only at times already sampled "

@@ -15,7 +15,7 @@ from ..errors import ModelError
 from ..model import StandardForm
 from ..presolve import InfeasibleBounds, Propagator
 from ..result import relative_gap
-from ..warmstart import WarmStart
+from ..warmstart import WarmStart, completed
 from .branching import PseudoCosts
 from .heuristics import neighbourhood, round_and_repair, verified
 from .nodeqp import NodeSolver
@@ -89,6 +89,14 @@ class Settings:
         if unknown:
             raise ModelError(f"unknown bnb settings {sorted(unknown)}; known: {sorted(known)}")
         return cls(**values)
+
+
+def integers_given(std: StandardForm, ws: WarmStart) -> np.ndarray | None:
+    """A partial warm start as a full vector (0 where not given), if it gives every integer."""
+    x = np.zeros(std.n)
+    given = np.zeros(std.n, dtype=bool)
+    x[ws.cols], given[ws.cols] = ws.vals, True
+    return x if given[std.integer].all() else None
 
 
 @dataclass
@@ -188,6 +196,32 @@ class Search:
             self.stats["heuristic_found"] += 1
             return True
         return False
+
+    def _complete(self, tree: Tree, ws: WarmStart) -> None:
+        """A partial warm start that gives every integer: those fixed, the continuous rest
+        solved by the node QP re-centred to convergence (its proximal term would otherwise pull
+        the point towards the zeros it was given), offered as an incumbent if verified; if the
+        node QP's point fails the check (not when it certifies infeasibility), by the convex
+        solve other back-ends use (``warmstart.completed``). Its cost is reported in the stats (inf: infeasible)."""
+        x = integers_given(self.std, ws)
+        if x is None:
+            return
+        ints = self.std.integer
+        lb, ub = self.lb.copy(), self.ub.copy()
+        lb[ints] = ub[ints] = np.clip(np.round(x[ints]), self.lb[ints], self.ub[ints])
+        sol = self.solver.solve(lb, ub, None, center=x, tol=self.cfg.abs_gap, refine=50)
+        cost = None
+        if sol.status == "optimal":
+            y = sol.x.copy()
+            y[ints] = lb[ints]
+            cost = verified(self.std, y)
+        if cost is None and sol.status != "infeasible":      # (node infeasibility is certified)
+            full = completed(self.std, ws)
+            if full.complete and full.feasible:
+                y, cost = full.x, verified(self.std, full.x)
+        if cost is not None:
+            tree.offer(y, cost)
+        self.stats["warm_start_cost"] = np.inf if cost is None else cost
 
     def _propagated(self, lb, ub):
         """The box after ``propagate`` rounds of bound propagation; (None, None) when they
@@ -468,6 +502,7 @@ class Search:
             self.std = replace(self.std, lb=lb, ub=ub)
         self.nodes = 0
         self.stats = dict.fromkeys(self.stats, 0)
+        self.stats["warm_start_cost"] = np.nan        # a partial warm start's, once completed
         if hasattr(self, "solver"):
             self.solver.stats = dict.fromkeys(self.solver.stats, 0)
         msg = self._setup(self.std.lb, self.std.ub)
@@ -482,6 +517,8 @@ class Search:
                 tree.offer(x, cost)
             else:
                 self._repair(tree, x, self.lb, self.ub, None)
+        elif warm_start is not None:
+            self._complete(tree, warm_start)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         # a re-run (a Session's next tick) starts from the engine's working set of the last one:
