@@ -58,16 +58,18 @@ class PlannerOptions:
         from the regions' bounding box (smaller big-M), H[r, j] = 0 where region r is too
         many overlaps from the start or goal, and H[r, j] + H[s, j+1] <= 1 for regions r, s
         that do not overlap (consecutive pieces share a point).
-    warm_start_tries: start the solver from the cheapest of this many splits of the pieces
-        over the shortest chain of overlapping regions (one convex solve each; our addition).
-        Method "cuts" takes the most even split's binaries alone (any value > 0), completed by
-        the master's back-end (bnb: one node QP), and its SOS program is solved only if the
-        loop stops with no plan.
-        It rarely shortens the proof, but with heuristics off it is what gives an incumbent
-        early (the office scene found none in 200 s without it). None = 20 with SCIP, 1 with
-        bnb (method "cuts", 11 scenes: the Fig. 3-4 world, the 3-D ones, clusters and 7 random
-        worlds; median plan at degree 1 0.053 s with 1 try against 0.117 / 0.055 s with 0 / 3,
-        at degree 3 0.079 against 0.088 / 0.112 s; with 0 tries some worlds took 5-12x longer).
+    warm_start_tries: method "sos": start the solver from the cheapest of this many splits of
+        the pieces over the shortest chain of overlapping regions (one convex solve each; our
+        addition). It rarely shortens the proof, but with heuristics off it is what gives an
+        incumbent early (the office scene found none in 200 s without it). None = 20 with
+        SCIP, 3 with bnb (degree 1: 12 worlds and the 3-D scenes, median plan 0.17 s with 3
+        tries against 0.30 / 0.19 / 0.20 s with 0 / 6 / 20). Method "cuts" (None = 1): any
+        value > 0 warm-starts the first master with the
+        most even split's binaries alone, completed by the master's back-end (bnb: a node QP);
+        its SOS program is solved only if the loop stops with no plan. 11 scenes (the Fig. 3-4
+        world, the 3-D ones, clusters, 7 random worlds): degree 1 median plan 0.027 s with it
+        against 0.074 s without (total 0.39 against 0.96 s), degree 3 0.055 against 0.063 s
+        (total 0.63 against 2.06 s, one world 1.08 s without).
     polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
         the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
     method: "cuts" (default) solves the plan by sampled-time cuts (module ``cuts``, our
@@ -125,7 +127,9 @@ class PlannerOptions:
         """``warm_start_tries``, or by back-end when it is None (see above)."""
         if self.warm_start_tries is not None:
             return self.warm_start_tries
-        return 1 if self.solver == "bnb" else 20
+        if self.method == "cuts":
+            return 1
+        return 3 if self.solver == "bnb" else 20
 
     @property
     def solver_settings(self) -> dict:
