@@ -83,6 +83,21 @@ def test_face_maxima_are_exact_against_dense_sampling():
         assert np.allclose(exact, sampled, atol=1e-6)
 
 
+@pytest.mark.parametrize("degree", [1, 3, 5])
+def test_face_extrema_of_stacked_pieces_equal_one_piece_at_a_time(degree):
+    from contactmip.uav.trajectory import face_extrema
+    rng = np.random.default_rng(degree)
+    A = rng.normal(size=(4, 3))
+    A /= np.linalg.norm(A, axis=1)[:, None]
+    b = rng.normal(size=4)
+    P = rng.normal(size=(5, degree + 1, 3))
+    worst, where = face_extrema(P, A, b)
+    assert worst.shape == where.shape == (5, 4)
+    for k in range(5):
+        w, t = face_extrema(P[k], A, b)
+        assert np.array_equal(w, worst[k]) and np.array_equal(t, where[k])
+
+
 def test_bad_basis_and_degree_are_named():
     with pytest.raises(UAVError, match="basis"):
         Basis("chebyshev", 3)

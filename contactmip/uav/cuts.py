@@ -80,11 +80,16 @@ def violated_times(traj, items) -> dict[int, float]:
     trajectory breaks somewhere in [0, 1] (found exactly, ``face_extrema``)."""
     out = {}
     p = traj.power
+    groups: dict[tuple, list] = {}       # containments of one polytope: one call for all pieces
     for k, it in enumerate(items):
-        worst, where = face_extrema(p[it.piece], it.A, it.b)
-        if worst.max() > CUT_TOLERANCE:
-            out[k] = float(where[int(worst.argmax())])
-    return out
+        groups.setdefault((id(it.A), id(it.b)), []).append(k)
+    for ks in groups.values():
+        A, b = items[ks[0]].A, items[ks[0]].b
+        worst, where = face_extrema(p[[items[k].piece for k in ks]], A, b)
+        for k, w, t in zip(ks, worst, where):
+            if w.max() > CUT_TOLERANCE:
+                out[k] = float(t[int(w.argmax())])
+    return dict(sorted(out.items()))
 
 
 def polish(space, bc, items, options) -> ConvexSolution:
