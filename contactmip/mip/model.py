@@ -406,18 +406,20 @@ class Model:
         lb, ub, integer = self.lb, self.ub, self.kind > 0
         A_rows, lo, hi, row_names = self._linear_rows(n)
         t0 = time.perf_counter()
-        M0 = np.concatenate([_interval_M(i, lb, ub, self.var_name) for i in self._implications]) \
-            if self._implications else np.zeros(0)
+        M0 = None                             # big-M before tightening (the report's); = M if none
         tightened, infeasible = 0, ""
         if tighten != "none":
+            M0 = np.concatenate([_interval_M(i, lb, ub, self.var_name)
+                                 for i in self._implications]) \
+                if self._implications else np.zeros(0)
             try:
                 lb, ub, tightened = tighten_bounds(A_rows, lo, hi, lb, ub, integer,
                                                    self._implications, use_lp=(tighten == "lp"))
             except InfeasibleBounds as err:  # keep the given bounds; solve() reports it
                 infeasible = str(err)
         bm_A, bm_hi, M, bm_names = bigm_rows(self._implications, n, lb, ub, self.var_name)
-        report = BigMReport(bm_names, M0, M, tighten, tightened, time.perf_counter() - t0,
-                            infeasible)
+        report = BigMReport(bm_names, M if M0 is None else M0, M, tighten, tightened,
+                            time.perf_counter() - t0, infeasible)
         if bm_A.shape[0]:
             row_names.append((A_rows.shape[0], "bigm"))
         A = sp.vstack([A_rows, bm_A], format="csr")
