@@ -101,3 +101,10 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
     if "PrimalInfeasible" in status:
         return ConvexSolution("infeasible", None, np.inf, elapsed, status)
     return ConvexSolution("error", None, np.nan, elapsed, status)
+
+
+def solve_fixed_with(options, space: TrajectorySpace, bc: BoundaryConditions,
+                     constraints) -> ConvexSolution:
+    """``solve_fixed`` with a PlannerOptions' continuity, cost order and weight, and bounds."""
+    return solve_fixed(space, bc, constraints, options.smoothness, options.order,
+                       options.cost_weight, options.coefficient_bound, options.multiplier_bound)

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..mip import Var, solve
-from .convex import ConvexSolution, solve_fixed
+from .convex import ConvexSolution, solve_fixed_with
 from .errors import InfeasiblePlanError
 from .trajectory import face_extrema
 
@@ -94,9 +94,7 @@ def violated_times(traj, items) -> dict[int, float]:
 
 def polish(space, bc, items, options) -> ConvexSolution:
     """The convex SOS program of a set of containments (Clarabel; convex.solve_fixed)."""
-    return solve_fixed(space, bc, [(it.piece, it.A, it.b) for it in items], options.smoothness,
-                       options.order, options.cost_weight, options.coefficient_bound,
-                       options.multiplier_bound)
+    return solve_fixed_with(options, space, bc, [(it.piece, it.A, it.b) for it in items])
 
 
 def solve_by_cuts(m, C, Z, space, bc, items, options, backend, hint, deadline, what):

@@ -11,7 +11,7 @@ import scipy.sparse as sp
 
 from ..geometry import Polytope
 from ..mip import Model, Var, solve
-from .convex import solve_fixed
+from .convex import solve_fixed_with
 from .errors import InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .cuts import Containment, solve_by_cuts
 from .formulation import PlannerOptions, coefficient_bounds
@@ -119,8 +119,7 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
             A = np.vstack([domain.A] + [-P.A[[chosen[o, j]]] for o, P in enumerate(grown)])
             b = np.concatenate([domain.b] + [-P.b[[chosen[o, j]]] for o, P in enumerate(grown)])
             cons.append((j, A, b))
-        sol = solve_fixed(space, boundary, cons, options.smoothness, options.order,
-                          options.cost_weight, options.coefficient_bound, options.multiplier_bound)
+        sol = solve_fixed_with(options, space, boundary, cons)
         if sol.status == "optimal" and sol.objective <= objective * (1 + 1e-6) + 1e-9:
             traj, objective = sol.trajectory, sol.objective
             info["polished"] = True

@@ -17,7 +17,7 @@ from ..geometry import Polytope, UnboundedPolytopeError
 from ..geometry.batch import bounding_box, overlap_graph
 from ..mip import Model, Var, solve
 from .basis import Basis
-from .convex import solve_fixed
+from .convex import solve_fixed_with
 from .cuts import Containment, solve_by_cuts
 from .cuts import polish as cut_polish
 from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
@@ -426,7 +426,6 @@ def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
 def polish(space, boundary, regions, assignment, options):
     """The convex program of one assignment (Clarabel); see convex.solve_fixed."""
     cons = [(j, regions[r].A, regions[r].b) for j, r in enumerate(assignment)]
-    return solve_fixed(space, boundary, cons, options.smoothness, options.order,
-                       options.cost_weight, options.coefficient_bound, options.multiplier_bound)
+    return solve_fixed_with(options, space, boundary, cons)
 
 
