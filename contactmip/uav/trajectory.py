@@ -12,7 +12,7 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 
 from ..geometry import Polytope
-from .basis import Basis, power_derivative, power_eval
+from .basis import Basis, power_derivative
 from .errors import UAVError
 
 
