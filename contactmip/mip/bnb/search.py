@@ -202,7 +202,8 @@ class Search:
         solved by the node QP re-centred to convergence (its proximal term would otherwise pull
         the point towards the zeros it was given), offered as an incumbent if verified; if the
         node QP's point fails the check (not when it certifies infeasibility), by the convex
-        solve other back-ends use (``warmstart.completed``). Its cost is reported in the stats (inf: infeasible)."""
+        solve other back-ends use (``warmstart.completed``). Its cost goes into the stats
+        (inf: infeasible)."""
         x = integers_given(self.std, ws)
         if x is None:
             return
