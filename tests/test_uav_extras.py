@@ -69,6 +69,15 @@ def test_faces_are_no_costlier_than_regions_inside_the_free_space(faces_plan):
     assert res.objective <= reg.objective * (1 + 1e-4)
 
 
+@pytest.mark.parametrize("method", ["cuts", "sos"])
+def test_faces_without_obstacles_plan_as_the_domain_box_region(method):
+    opts = PlannerOptions(degree=3, pieces=3, gap=1e-4, method=method)
+    res = plan_faces([], LOWER, UPPER, BC, opts)
+    box = plan([Polytope.from_box(LOWER, UPPER)], BC, PlannerOptions(degree=3, pieces=3, gap=1e-4))
+    assert res.status == "optimal" and res.verify().ok
+    assert res.objective == pytest.approx(box.objective, rel=1e-4)
+
+
 def test_faces_reject_a_start_inside_an_obstacle():
     with pytest.raises(StartOutsideRegionsError, match="obstacle"):
         plan_faces(WALL, LOWER, UPPER, BoundaryConditions([5, 1], [9, 1]), PlannerOptions(degree=1))

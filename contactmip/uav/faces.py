@@ -110,7 +110,8 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
                          res.bound, time.perf_counter() - t0, res.nodes, res.message, "faces", grown, domain, info)
     info["check"] = res.check(1e-5)["ok"]
     info["incumbent_objective"] = res.objective
-    chosen = np.array([np.argmax(np.round(res.value(H)), axis=0) for H in Hs]).reshape(len(Hs), -1)
+    chosen = np.array([np.argmax(np.round(res.value(H)), axis=0) for H in Hs],
+                      dtype=int).reshape(len(Hs), options.pieces)
     info["faces"] = chosen.tolist()
     traj, objective = space.trajectory(res.value(C)), res.objective
     if options.polish:
