@@ -377,8 +377,9 @@ class Model:
         if lam.min(initial=0.0) < -1e-9 * scale:
             raise ModelError(f"quadratic form is not convex (eigenvalue {lam.min():.3g})")
         keep = lam > 1e-14 * scale
-        if keep.any():
-            self.add_cost_squares(V[:, keep].T @ e, lam[keep])
+        if keep.any():     # a Var's product is a renaming of columns (Var.__rmatmul__)
+            self.add_cost_squares(V[:, keep].T @ (expr if isinstance(expr, Var) else e),
+                                  lam[keep])
 
     def add_cost_linear(self, expr) -> None:
         """Add the sum of the entries of ``expr`` (its constant included)."""
