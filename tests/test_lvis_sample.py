@@ -32,6 +32,20 @@ def test_real_samples_pass_their_checks(cp, x0):
     assert s.N == 20 and s.dt == 0.025 and s.walls == [-1.5, -1.5]
 
 
+def test_a_warm_start_controller_without_a_feasible_mode_is_skipped(cp):
+    """A candidate (e.g. the learned one-step controller) that finds no contact mode somewhere
+    on its rollout is no warm start; the others are still compared."""
+    from contactmip.lvis.errors import NoContactModeError
+    cm, L = cp
+    to = build_trajopt(cm, [0.0, 0.0, 0.0, 1.0], lqr_ctrl=L)
+
+    def stuck(x):
+        raise NoContactModeError("no contact mode of the one-step problem is feasible")
+    name, ws, cost, costs = to.best_warm_start({"stuck": stuck, "lqr": L})
+    assert name == "lqr" and ws is not None and np.isfinite(cost)
+    assert costs["stuck"] == np.inf
+
+
 def test_checks_reject_a_wrong_upper_bound_and_a_crossed_interval(cp):
     cm, L = cp
     to = build_trajopt(cm, [0.0, 0.0, 0.0, 1.0], lqr_ctrl=L)

@@ -19,6 +19,8 @@ from contactmip.contact import ContactError, ContactModel, Horizon, Simulator, a
 from contactmip.contact.lqr import LQR, lqr
 from contactmip.mip import Model
 
+from .errors import NoContactModeError
+
 
 @dataclass
 class TrajOpt:
@@ -40,11 +42,12 @@ class TrajOpt:
 
     def simulate(self, controller: Callable[[np.ndarray], np.ndarray]):
         """N steps of a controller on the optimiser's own linear model, or None if the rollout
-        leaves the horizon's bounds (then it is no feasible warm start)."""
+        leaves the horizon's bounds or the controller finds no feasible contact mode on the
+        way (then it is no feasible warm start)."""
         try:
             traj = self.simulator.rollout(self.x0, controller, self.horizon.N)
             values = self.horizon.assignment(traj)
-        except ContactError:
+        except (ContactError, NoContactModeError):
             return None
         return traj, values, self.cost(traj.x, traj.u)
 
