@@ -97,6 +97,16 @@ def polish(space, bc, items, options) -> ConvexSolution:
     return solve_fixed_with(options, space, bc, [(it.piece, it.A, it.b) for it in items])
 
 
+def loop_message(log, status: str, broke: str) -> str:
+    """The result's message for a cut loop's ``log``; ``broke`` says what a stalled master's
+    plan did (e.g. "left a region")."""
+    message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
+    if status == "stalled":
+        message += (f"; stalled: the master's plan {broke} only at times already sampled (its "
+                    f"solver's tolerance), so the gap could not be closed by cuts")
+    return message
+
+
 def solve_by_cuts(m, C, Z, space, bc, items, options, backend, hint, deadline, what):
     """The cut loop. ``m`` holds everything but containment; ``Z`` every binary of the model;
     ``items`` the Containments; ``backend`` solves the master; ``hint``: item indices whose

@@ -13,7 +13,7 @@ from ..geometry import Polytope
 from ..mip import Model, Var, solve
 from .convex import solve_fixed_with
 from .errors import InfeasiblePlanError, StartOutsideRegionsError, UAVError
-from .cuts import Containment, solve_by_cuts
+from .cuts import Containment, loop_message, solve_by_cuts
 from .formulation import PlannerOptions, coefficient_bounds
 from .sos import add_nonnegative
 from .trajectory import BoundaryConditions, UAVResult
@@ -148,10 +148,7 @@ def plan_faces_by_cuts(grown, domain, boundary, options, t0) -> UAVResult:
         m, C, Z, space, boundary, items, options, backend, None, deadline,
         f"avoids these {len(grown)} obstacles")
     info = {"backend": backend, "method": "cuts", "rounds": log}
-    message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
-    if status == "stalled":
-        message += ("; stalled: the master's plan crossed a face only at times already sampled "
-                    "(its solver's tolerance), so the gap could not be closed by cuts")
+    message = loop_message(log, status, "crossed a face")
     none = np.full(N, -1)
     if sol is None:
         return UAVResult(None, none, [], boundary, options.smoothness, status, np.inf, bound,

@@ -18,8 +18,7 @@ from ..geometry.batch import bounding_box, overlap_graph
 from ..mip import Model, Var, solve
 from .basis import Basis
 from .convex import solve_fixed_with
-from .cuts import Containment, solve_by_cuts
-from .cuts import polish as cut_polish
+from .cuts import Containment, loop_message, polish as cut_polish, solve_by_cuts
 from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .sos import add_nonnegative
 from .space import TrajectorySpace, default_continuity, default_cost_order
@@ -406,10 +405,7 @@ def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
         fallback = cut_polish(space, boundary, [items[k] for k in hint], options)
         if fallback.status == "optimal":
             act, sol = hint, fallback
-    message = f"{len(log)} rounds of cuts, {sum(e['cuts'] for e in log)} sample times added"
-    if status == "stalled":
-        message += ("; stalled: the master's plan left a region only at times already sampled "
-                    "(its solver's tolerance), so the gap could not be closed by cuts")
+    message = loop_message(log, status, "left a region")
     if sol is None:
         return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
                          status, np.inf, bound, time.perf_counter() - t0, nodes, message,
