@@ -118,8 +118,10 @@ class StandardForm:
         """The cost as 0.5 x'P x + p.x + const (computed once; the cost data are not changed
         after compile)."""
         if self._qp is None:
-            WF = sp.diags_array(self.w) @ self.F
-            P = sp.csc_array(2.0 * (self.F.T @ WF))
+            F = sp.csr_array(self.F)
+            WF = sp.csr_array((F.data * np.repeat(self.w, np.diff(F.indptr)), F.indices,
+                               F.indptr), shape=F.shape)          # diag(w) F, row by row
+            P = sp.csc_array(2.0 * (F.T @ WF))
             p = 2.0 * (WF.T @ self.g) + self.q
             self._qp = (P, p, float(self.w @ (self.g * self.g) + self.c0))
         return self._qp
@@ -426,7 +428,7 @@ class Model:
         A = sp.vstack([A_rows, bm_A], format="csr")
         cones = [Cone(k, G.widened(n), G.c.copy(), nm) for k, G, nm in self._cones]
         if self._squares:
-            F = sp.vstack([e.widened(n) for e, _ in self._squares], format="csr")
+            F = vstack([e for e, _ in self._squares]).widened(n)
             g = np.concatenate([e.c for e, _ in self._squares])
             w = np.concatenate([w for _, w in self._squares])
         else:
@@ -447,7 +449,7 @@ class Model:
         for e, _, _, nm in self._rows:
             names.append((start, nm))
             start += e.size
-        A = sp.vstack([e.widened(n) for e, _, _, _ in self._rows], format="csr")
+        A = vstack([e for e, _, _, _ in self._rows]).widened(n)   # one sparse conversion
         return (A, np.concatenate([r[1] for r in self._rows]),
                 np.concatenate([r[2] for r in self._rows]), names)
 
@@ -471,9 +473,10 @@ def interval_range(E: sp.csr_array, c, lb: np.ndarray, ub: np.ndarray):
     return interval_rows(indptr, indices, data, c, np.asarray(lb, float), np.asarray(ub, float))
 
 
-def _interval_sides(imp: Implication, lb, ub, var_name):
-    """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication."""
-    E = imp.expr.widened(lb.size)
+def _interval_sides(imp: Implication, lb, ub, var_name, E: sp.csr_array | None = None):
+    """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication;
+    ``E``: its expression's matrix, if the caller has it."""
+    E = imp.expr.widened(lb.size) if E is None else E
     lo_e, hi_e = interval_range(E, imp.expr.c, lb, ub)
     with np.errstate(invalid="ignore"):  # inf - inf on rows without that side
         M_hi = np.where(np.isfinite(imp.hi), hi_e - imp.hi, 0.0)
@@ -503,26 +506,32 @@ def _interval_M(imp: Implication, lb, ub, var_name) -> np.ndarray:
 
 def bigm_rows(implications, n, lb, ub, var_name=str):
     """Big-M rows of all implications: ``expr - hi <= M (1 - z)`` (when=1) or ``<= M z``
-    (when=0), and the same for the lower side; returns (A, hi, M, row names)."""
-    blocks, M_all, names = [], [], []
+    (when=0), and the same for the lower side; returns (A, hi, M, row names). The rows are
+    assembled as one set of triplets (the expressions' own, plus the z column of each row)."""
+    r_all, c_all, v_all, rhs_all, M_all, names, start = [], [], [], [], [], [], 0
     for imp in implications:
-        M_hi, M_lo = _interval_sides(imp, lb, ub, var_name)
-        E = imp.expr.widened(n)
+        M_hi, M_lo = _interval_sides(imp, lb, ub, var_name, imp.expr.widened(n))
+        e = imp.expr
         for side, M, sign, rhs in (("hi", M_hi, 1.0, imp.hi), ("lo", M_lo, -1.0, -imp.lo)):
-            rows = np.flatnonzero(np.isfinite(rhs))
+            finite = np.isfinite(rhs)
+            rows = np.flatnonzero(finite)
             if not rows.size:
                 continue
             Mr = np.maximum(M[rows], 0.0)
-            Z = sp.csr_array((np.ones(rows.size), (np.arange(rows.size), imp.z[rows])),
-                             shape=(rows.size, n))
+            new_row = np.cumsum(finite) - 1 + start        # the expression's row -> its big-M row
+            keep = finite[e.rows]
             # sign*expr - rhs <= M (1 - z)  <=>  sign*expr + M z <= rhs + M     (when = 1)
             # sign*expr - rhs <= M z        <=>  sign*expr - M z <= rhs         (when = 0)
-            zc = Mr if imp.when == 1 else -Mr
-            blocks.append((sign * E[rows] + sp.diags_array(zc) @ Z,
-                           rhs[rows] + (Mr if imp.when == 1 else 0.0)))
+            r_all += [new_row[e.rows[keep]], start + np.arange(rows.size)]
+            c_all += [e.cols[keep], imp.z[rows]]
+            v_all += [sign * e.vals[keep], Mr if imp.when == 1 else -Mr]
+            rhs_all.append(rhs[rows] + (Mr if imp.when == 1 else 0.0))
             M_all.append(Mr)
             names += [f"{imp.name}.{side}"] * rows.size
-    if not blocks:
+            start += rows.size
+    if not rhs_all:
         return sp.csr_array((0, n)), np.zeros(0), np.zeros(0), []
-    return (sp.vstack([b[0] for b in blocks], format="csr"),
-            np.concatenate([b[1] for b in blocks]), np.concatenate(M_all), names)
+    A = sp.csr_array((np.concatenate(v_all), (np.concatenate(r_all), np.concatenate(c_all))),
+                     shape=(start, n))
+    A.eliminate_zeros()     # e.g. a z entry whose M is 0: the row never binds
+    return A, np.concatenate(rhs_all), np.concatenate(M_all), names
