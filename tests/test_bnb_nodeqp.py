@@ -4,11 +4,13 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
+import scipy.sparse as sp
 
 from bench.bnb.instances import random_miqp
 from contactmip.mip import BackendUnavailable, Model, solve
 from contactmip.mip.bnb import NodeSolver, QPAnswer, Search, Settings
-from contactmip.mip.bnb.dualqp import SparseDualEngine
+from contactmip.mip.bnb.dualqp import SparseDualEngine, _unit_rows
 from contactmip.mip.bnb.engine import DaqpEngine
 from contactmip.mip.convex import solve_relaxation
 from tests.test_bnb_bruteforce import enumerate_optimum, tol
@@ -289,6 +291,31 @@ def test_sparse_engine_agrees_with_daqp_on_random_qps(seed):
             elif a.flag == -1:  # our claim comes with a ray that proves it
                 assert ns.farkas_bound(a.ray, lo[:std.n], hi[:std.n]) == np.inf
     assert compared >= 40
+
+
+def test_unit_rows_equal_the_scaled_sparse_product():
+    """The engine's M = [I; A] R^-1 with unit rows, by its own kernel, equals scipy's product
+    scaled row by row (zero rows of A keep norm 1 and no entries)."""
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        n, m = int(rng.integers(1, 40)), int(rng.integers(0, 60))
+        B = rng.normal(size=(n, n)) * (rng.random((n, n)) < 0.2)
+        R = sla.cholesky(B @ B.T + np.eye(n), lower=False)
+        Rinv = sp.csr_array(sla.solve_triangular(R, np.eye(n), lower=False))
+        A = sp.csr_array(rng.normal(size=(m, n)) * (rng.random((m, n)) < 0.2))
+        ref = sp.csr_array(sp.vstack([sp.identity(n), A]) @ Rinv)
+        norms = np.sqrt((ref.multiply(ref)).sum(axis=1)).ravel()
+        norms = np.where(norms > 0, norms, 1.0)
+        ref = sp.csr_array(sp.diags_array(1 / norms) @ ref)
+        Mp, Mi, Mx, norm = _unit_rows(A.indptr.astype(np.int64), A.indices.astype(np.int64),
+                                      A.data, Rinv.indptr.astype(np.int64),
+                                      Rinv.indices.astype(np.int64), Rinv.data, n)
+        M = sp.csr_array((Mx, Mi, Mp), shape=ref.shape)
+        assert abs(M - ref).max() <= 1e-12 if ref.nnz else M.nnz == 0
+        assert np.allclose(norm, norms)
+        for r in range(M.shape[0]):          # each row's columns sorted, no stored zeros
+            cols = Mi[Mp[r]:Mp[r + 1]]
+            assert (np.diff(cols) > 0).all() and (Mx[Mp[r]:Mp[r + 1]] != 0).all()
 
 
 def test_sparse_engine_rays_certify_infeasible_nodes():

@@ -284,6 +284,60 @@ def _primal_dual(Rp, Ri, Rx, w, v, W, side, mu, nW, norm, x, lam):
         lam[W[a]] = side[a] * mu[a] / norm[W[a]]
 
 
+@_jit
+def _unit_rows(Ap, Ai, Ax, Rp, Ri, Rx, n):
+    """M = [I; A] R^-1 with each row scaled to unit norm, as CSR (sorted columns, no zeros),
+    and the norms (1 for a zero row): row i < n is row i of R^-1, row n + i is the sum over
+    A[i, j] of row j of R^-1 (Gustavson's row-by-row product)."""
+    m = Ap.size - 1
+    cap = Rp[n]
+    for i in range(m):
+        k = 0
+        for q in range(Ap[i], Ap[i + 1]):
+            k += Rp[Ai[q] + 1] - Rp[Ai[q]]
+        cap += min(k, n)
+    Mp = np.zeros(n + m + 1, dtype=np.int64)
+    Mi = np.empty(cap, dtype=np.int64)
+    Mx = np.empty(cap)
+    norm = np.ones(n + m)
+    acc = np.zeros(n)
+    seen = np.zeros(n, dtype=np.bool_)
+    cols = np.empty(n, dtype=np.int64)
+    nnz = 0
+    for r in range(n + m):
+        k = 0
+        if r < n:
+            starts, ends, coefs = r, r + 1, Ax[:0]
+        else:
+            starts, ends, coefs = Ap[r - n], Ap[r - n + 1], Ax
+        for q in range(starts, ends):
+            j = r if r < n else Ai[q]
+            a = 1.0 if r < n else coefs[q]
+            for t in range(Rp[j], Rp[j + 1]):
+                c = Ri[t]
+                if not seen[c]:
+                    seen[c] = True
+                    cols[k] = c
+                    k += 1
+                acc[c] += a * Rx[t]
+        row = np.sort(cols[:k])
+        ss = 0.0
+        for c in row:
+            ss += acc[c] * acc[c]
+        scale = 1.0 / np.sqrt(ss) if ss > 0.0 else 1.0
+        if ss > 0.0:
+            norm[r] = np.sqrt(ss)
+        for c in row:
+            if acc[c] != 0.0:
+                Mi[nnz] = c
+                Mx[nnz] = acc[c] * scale
+                nnz += 1
+            acc[c] = 0.0
+            seen[c] = False
+        Mp[r + 1] = nnz
+    return Mp, Mi[:nnz].copy(), Mx[:nnz].copy(), norm
+
+
 class SparseDualEngine:
     """The node solver's engine interface (as DaqpEngine): ``solve(f, bl, bu, sense)``,
     ``set_rows``, ``limit_iterations``. ``sense=None`` continues from the working set of the
@@ -327,14 +381,11 @@ class SparseDualEngine:
         self._pending = sense
 
     def _set_M(self, A) -> None:
-        C = sp.vstack([sp.identity(self.n, format="csr"), sp.csr_array(A)], format="csr")
-        M = sp.csr_array(C @ self.Rinv)
-        M.eliminate_zeros()
-        norms = np.sqrt(np.asarray(M.multiply(M).sum(axis=1))).ravel()
-        self.norm = np.where(norms > 0, norms, 1.0)
-        M = sp.csr_array(sp.diags_array(1.0 / self.norm) @ M)
-        self.Mp, self.Mi, self.Mx = M.indptr.astype(np.int64), M.indices.astype(np.int64), M.data
-        self.N = M.shape[0]
+        A = sp.csr_array(A)
+        self.Mp, self.Mi, self.Mx, self.norm = _unit_rows(
+            A.indptr.astype(np.int64), A.indices.astype(np.int64), A.data.astype(float),
+            *self._R, self.n)
+        self.N = self.Mp.size - 1
 
     def set_rows(self, A) -> None:
         self._set_M(A)
