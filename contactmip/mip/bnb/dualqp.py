@@ -284,6 +284,14 @@ def _primal_dual(Rp, Ri, Rx, w, v, W, side, mu, nW, norm, x, lam):
         lam[W[a]] = side[a] * mu[a] / norm[W[a]]
 
 
+def _dense_csr(D: np.ndarray):
+    """(indptr, indices, data) of a dense matrix's nonzeros, row by row (no scipy object)."""
+    r, c = np.nonzero(D)
+    indptr = np.zeros(D.shape[0] + 1, dtype=np.int64)
+    np.cumsum(np.bincount(r, minlength=D.shape[0]), out=indptr[1:])
+    return indptr, c.astype(np.int64), D[r, c]
+
+
 @_jit
 def _unit_rows(Ap, Ai, Ax, Rp, Ri, Rx, n):
     """M = [I; A] R^-1 with each row scaled to unit norm, as CSR (sorted columns, no zeros),
@@ -354,11 +362,7 @@ class SparseDualEngine:
         except np.linalg.LinAlgError as err:
             raise BackendUnavailable("bnb: the node QP's Hessian is not positive definite") from err
         Rinv = sla.solve_triangular(R, np.eye(self.n), lower=False)  # block diagonal like H
-        self.Rinv = sp.csr_array(Rinv)
-        RinvT = sp.csr_array(Rinv.T)
-        self._R = (self.Rinv.indptr.astype(np.int64), self.Rinv.indices.astype(np.int64),
-                   self.Rinv.data)
-        self._Rt = (RinvT.indptr.astype(np.int64), RinvT.indices.astype(np.int64), RinvT.data)
+        self._R, self._Rt = _dense_csr(Rinv), _dense_csr(Rinv.T)
         self._set_M(A)
         N = self.N
         self.W = np.zeros(self.n + 1, dtype=np.int64)
@@ -381,10 +385,12 @@ class SparseDualEngine:
         self._pending = sense
 
     def _set_M(self, A) -> None:
-        A = sp.csr_array(A)
-        self.Mp, self.Mi, self.Mx, self.norm = _unit_rows(
-            A.indptr.astype(np.int64), A.indices.astype(np.int64), A.data.astype(float),
-            *self._R, self.n)
+        if sp.issparse(A):
+            A = sp.csr_array(A)
+            parts = (A.indptr.astype(np.int64), A.indices.astype(np.int64), A.data.astype(float))
+        else:
+            parts = _dense_csr(np.asarray(A, dtype=float))
+        self.Mp, self.Mi, self.Mx, self.norm = _unit_rows(*parts, *self._R, self.n)
         self.N = self.Mp.size - 1
 
     def set_rows(self, A) -> None:

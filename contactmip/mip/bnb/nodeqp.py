@@ -182,7 +182,8 @@ class NodeSolver:
             engines = {"sparse": SparseDualEngine, "daqp": DaqpEngine}
             if qp_engine not in engines:
                 raise ModelError(f"bnb: qp_engine must be one of {sorted(engines)}, not {qp_engine!r}")
-            engine = engines[qp_engine](H, p, self.A, bl, bu, sense)
+            A = self._A_sparse if qp_engine == "sparse" else self.A    # DAQP reads dense rows
+            engine = engines[qp_engine](H, p, A, bl, bu, sense)
         self.engine = engine
         self._warm = False  # the engine holds the working set of a successful solve
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
