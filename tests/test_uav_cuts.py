@@ -43,24 +43,34 @@ def test_endpoint_samples_need_rounds_of_cuts_and_reach_the_optimum():
 
 
 def test_violated_times_are_the_maxima_of_the_faces():
+    """Items of different polytopes (their faces checked in one call), against dense sampling."""
     rng = np.random.default_rng(3)
     box = Polytope.from_box([-1, -1], [1, 1])
+    tri = Polytope(np.array([[0.0, -1.0], [-1.0, 0.0], [1.0, 1.0]]) / [[1], [1], [np.sqrt(2)]],
+                   np.array([1.0, 1.0, 0.5]))
     opts = cuts(degree=3, pieces=2)
     space = opts.space(2)
+    t = np.linspace(0, 1, 20001)
+    found = 0
+    for trial in range(6):
+        x = rng.normal(scale=1.5, size=space.nvar)
+        traj = space.trajectory(x)
+        items = [Containment((0, 0), 0, box.A, box.b), Containment((1, 0), 0, tri.A, tri.b),
+                 Containment((0, 1), 1, box.A, box.b), Containment((1, 1), 1, tri.A, tri.b)]
+        out = violated_times(traj, items)
+        for k, it in enumerate(items):
+            vals = (traj.power[it.piece].T @ np.vander(t, 4, increasing=True).T).T @ it.A.T - it.b
+            if vals.max() > 1e-7:
+                i = np.unravel_index(np.argmax(vals), vals.shape)
+                assert abs(out[k] - t[i[0]]) < 1e-3
+                worst, where = face_extrema(traj.power[it.piece], it.A, it.b)
+                assert worst.max() == pytest.approx(vals.max(), abs=1e-6)
+                found += 1
+            else:
+                assert k not in out
+    assert found >= 4
     x = rng.normal(scale=1.5, size=space.nvar)
     traj = space.trajectory(x)
-    out = violated_times(traj, [Containment((0, j), j, box.A, box.b) for j in range(2)])
-    t = np.linspace(0, 1, 20001)
-    for j in range(2):
-        vals = (traj.power[j].T @ np.vander(t, 4, increasing=True).T).T @ box.A.T - box.b
-        if vals.max() > 1e-7:
-            tj = out[j]
-            k = np.unravel_index(np.argmax(vals), vals.shape)
-            assert abs(tj - t[k[0]]) < 1e-3
-            worst, where = face_extrema(traj.power[j], box.A, box.b)
-            assert worst.max() == pytest.approx(vals.max(), abs=1e-6)
-        else:
-            assert j not in out
     # the sample rows give a' P_j(t) at the times asked for
     R = space.sample_rows(1, box.A, [0.25, 0.8])
     pos = traj(np.array([0.25, 0.8]) * 0.5 + 0.5)          # piece 1 runs over [0.5, 1] s

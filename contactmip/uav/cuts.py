@@ -6,8 +6,8 @@ a_l' P_j(t) <= b_l for t in T, implied by its binary (H[r, j] of a region, H_o[f
 none for the domain). That master problem is an MIQP over the coefficients and binaries alone,
 no Gram matrices, solved by our branch and bound; its proven bound is a lower bound on the
 exact problem and on the SOS MISOCP of eqs. 3.20-3.25 (both are restrictions of it). The
-master's incumbent is then checked exactly (``face_extrema``: the maximum of every active face
-polynomial over [0, 1]). If it is inside, it is a plan and an upper bound. If not, the time of
+master's incumbent is then checked exactly (``polynomial_maxima``: the maximum of every active
+face polynomial over [0, 1]). If it is inside, it is a plan and an upper bound. If not, the time of
 each violated face's maximum is added to T, and the incumbent's active containments are solved
 as the convex SOS program (``polish``), which gives a certified plan and an upper bound. The
 loop stops when the bounds meet within the gap. For degree 1, T = {0, 1} is exact (eq. 3.12),
@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from ..mip import Var, solve
 from .convex import ConvexSolution, solve_fixed_with
 from .errors import InfeasiblePlanError
-from .trajectory import face_extrema
+from .trajectory import polynomial_maxima
 
 # a face is cut when its polynomial exceeds b by more than this (faces are unit rows: metres);
 # the exact check of the result (UAVResult.verify) uses 1e-6
@@ -77,19 +77,21 @@ def add_samples(m, space, C, items, times) -> None:
 
 def violated_times(traj, items) -> dict[int, float]:
     """Index in ``items`` -> the time of its worst face's maximum, for each containment that the
-    trajectory breaks somewhere in [0, 1] (found exactly, ``face_extrema``)."""
-    out = {}
+    trajectory breaks somewhere in [0, 1] (found exactly, ``polynomial_maxima``: one call for
+    the faces of every item)."""
+    if not items:
+        return {}
     p = traj.power
-    groups: dict[tuple, list] = {}       # containments of one polytope: one call for all pieces
+    f = np.concatenate([p[it.piece] @ it.A.T for it in items], axis=1)   # a_l' P_j(t)
+    f[0] -= np.concatenate([it.b for it in items])
+    worst, where = polynomial_maxima(f)
+    out, start = {}, 0
     for k, it in enumerate(items):
-        groups.setdefault((id(it.A), id(it.b)), []).append(k)
-    for ks in groups.values():
-        A, b = items[ks[0]].A, items[ks[0]].b
-        worst, where = face_extrema(p[[items[k].piece for k in ks]], A, b)
-        for k, w, t in zip(ks, worst, where):
-            if w.max() > CUT_TOLERANCE:
-                out[k] = float(t[int(w.argmax())])
-    return dict(sorted(out.items()))
+        w, t = worst[start:start + it.b.size], where[start:start + it.b.size]
+        start += it.b.size
+        if w.size and w.max() > CUT_TOLERANCE:
+            out[k] = float(t[int(w.argmax())])
+    return out
 
 
 def polish(space, bc, items, options) -> ConvexSolution:

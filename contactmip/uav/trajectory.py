@@ -126,36 +126,43 @@ def face_maxima(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def face_extrema(p: np.ndarray, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(max over t in [0, 1] of a_l' P(t) - b_l, the t where it is reached) per face l, exactly:
-    at the endpoints and the roots of the derivative in (0, 1). ``p``: power coefficients
-    (d+1, n) of one piece, or (k, d+1, n) of k pieces (results (k, m)). Every candidate is
-    clipped into [0, 1] and real parts of complex roots are tried: extra points in [0, 1] can
-    only confirm the maximum, and a real root that rounding made slightly complex is not lost.
-    Degree <= 3 (a derivative of degree <= 2) takes the roots in closed form, all at once."""
+    """(max over t in [0, 1] of a_l' P(t) - b_l, the t where it is reached) per face l, exactly
+    (``polynomial_maxima``). ``p``: power coefficients (d+1, n) of one piece, or (k, d+1, n)
+    of k pieces (results (k, m))."""
     p = np.asarray(p, dtype=float)
     P = p if p.ndim == 3 else p[None]
     f = np.einsum("kin,mn->ikm", P, A).reshape(P.shape[1], -1)   # a_l' P_k(t), (k, l) columns
     f[0] -= np.tile(b, P.shape[0])
+    out, where = polynomial_maxima(f)
+    if p.ndim == 3:
+        return out.reshape(P.shape[0], -1), where.reshape(P.shape[0], -1)
+    return out, where
+
+
+def polynomial_maxima(f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(max over t in [0, 1], the t where it is reached) of each column of power coefficients
+    f (d+1, m), exactly: at the endpoints and the roots of the derivative in (0, 1). Every
+    candidate is clipped into [0, 1] and real parts of complex roots are tried: extra points in
+    [0, 1] can only confirm the maximum, and a real root that rounding made slightly complex is
+    not lost. Degree <= 3 (a derivative of degree <= 2) takes the roots in closed form, all at
+    once."""
     if f.shape[0] <= 4:
         t = derivative_root_candidates(f)
         v = sum(f[k] * t ** k for k in range(f.shape[0]))        # (candidates, columns)
         k = np.argmax(v, axis=0)
         cols = np.arange(f.shape[1])
-        out, where = v[k, cols], t[k, cols]
-    else:
-        out, where = np.empty(f.shape[1]), np.empty(f.shape[1])
-        for l in range(f.shape[1]):
-            dc = npoly.polyder(f[:, l])
-            dc[np.abs(dc) <= 1e-14 * max(np.abs(dc).max(initial=0.0), 1e-300)] = 0.0
-            dc = np.trim_zeros(dc, "b")
-            roots = npoly.polyroots(dc) if dc.size > 1 else np.zeros(0)
-            real = roots.real
-            t = np.concatenate([[0.0, 1.0], real[(real > 0.0) & (real < 1.0)]])
-            v = npoly.polyval(t, f[:, l])
-            j = int(np.argmax(v))
-            out[l], where[l] = v[j], t[j]
-    if p.ndim == 3:
-        return out.reshape(P.shape[0], -1), where.reshape(P.shape[0], -1)
+        return v[k, cols], t[k, cols]
+    out, where = np.empty(f.shape[1]), np.empty(f.shape[1])
+    for l in range(f.shape[1]):
+        dc = npoly.polyder(f[:, l])
+        dc[np.abs(dc) <= 1e-14 * max(np.abs(dc).max(initial=0.0), 1e-300)] = 0.0
+        dc = np.trim_zeros(dc, "b")
+        roots = npoly.polyroots(dc) if dc.size > 1 else np.zeros(0)
+        real = roots.real
+        t = np.concatenate([[0.0, 1.0], real[(real > 0.0) & (real < 1.0)]])
+        v = npoly.polyval(t, f[:, l])
+        j = int(np.argmax(v))
+        out[l], where[l] = v[j], t[j]
     return out, where
 
 
