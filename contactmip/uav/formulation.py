@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..geometry import Polytope, UnboundedPolytopeError
-from ..geometry.batch import bounding_box, overlap_graph
+from ..geometry.batch import bounding_box, overlap_graph, overlaps_and_box
 from ..mip import Model, Var, solve
 from .basis import Basis
 from .convex import solve_fixed_with
@@ -226,9 +226,10 @@ def reachable(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int,
         if R else np.zeros((0, n_pieces), dtype=bool)
 
 
-def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: float):
+def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: float, box=None):
     """Bounds on the basis coefficients implied by every piece staying in the bounding box
-    [c - h, c + h] of the regions, intersected with +-bound. Shifted Legendre: C_0 is the mean
+    [c - h, c + h] of the regions (``box``: it as (lower, upper), if the caller has it),
+    intersected with +-bound. Shifted Legendre: C_0 is the mean
     of the piece, |C_k| = (2k+1) |int (P - c) Phi_k| <= (2k+1) h int |Phi_k| (k >= 1). The
     monomial basis, and regions unbounded along an axis, get +-bound only."""
     d1, n = space.basis.size, space.n
@@ -236,7 +237,7 @@ def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: f
     if space.basis.kind != "legendre":
         return lo.reshape(-1), hi.reshape(-1)
     try:
-        lower, upper = bounding_box(regions)
+        lower, upper = bounding_box(regions) if box is None else box
     except UnboundedPolytopeError:
         return lo.reshape(-1), hi.reshape(-1)
     c, h = (upper + lower) / 2, (upper - lower) / 2
@@ -270,7 +271,7 @@ def initial_assignment(space, bc, regions, chain, options):
 
 
 def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions,
-          adj: np.ndarray | None = None):
+          adj: np.ndarray | None = None, box=None):
     """The model of eqs. 3.20-3.24; returns (model, coefficients C, assignment H, space).
 
     ``options.disjunction == "bigm"``: H[r, j] => SOS identity of piece j in region r, as big-M
@@ -279,7 +280,7 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
     r: the convex-hull (perspective) form of the same disjunction, no big-M (our addition; on
     these scenes its relaxation is barely tighter and SCIP is slower with it).
     """
-    m, C, H, space = assignment_model(regions, bc, options, adj)
+    m, C, H, space = assignment_model(regions, bc, options, adj, box)
     R, N, d = len(regions), options.pieces, options.degree
     B = options.coefficient_bound
     if options.disjunction == "bigm":
@@ -309,16 +310,16 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
 
 
 def assignment_model(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions,
-                     adj: np.ndarray | None = None):
+                     adj: np.ndarray | None = None, box=None):
     """What every formulation shares (eqs. 3.20-3.22, 3.24): coefficients C, binaries H with one
     region per piece, boundary and continuity rows, the cost, and (``options.implied``) the
-    implied bounds and rows; containment (eq. 3.23) is added by the caller. ``adj``: the
-    regions' overlap_graph, if the caller has it."""
+    implied bounds and rows; containment (eq. 3.23) is added by the caller. ``adj``, ``box``: the
+    regions' overlap_graph and bounding_box, if the caller has them."""
     space = options.space(bc.dim)
     R, N = len(regions), options.pieces
     m = Model("uav-regions", problem_class="uav")
     B = options.coefficient_bound
-    lo, hi = coefficient_bounds(space, regions, B) if options.implied else (-B, B)
+    lo, hi = coefficient_bounds(space, regions, B, box) if options.implied else (-B, B)
     C = m.add_vars(space.nvar, lb=lo, ub=hi, name="C")
     adj = overlap_graph(regions) if adj is None and options.implied else adj
     allowed = reachable(regions, bc, N, adj) if options.implied else np.ones((R, N))
@@ -344,13 +345,13 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     """
     t0 = time.perf_counter()
     used = shrink(regions, options.radius)
-    adj = overlap_graph(used)
+    adj, box = overlaps_and_box(used)        # one LP for both
     chain = region_chain(used, boundary, options.pieces, adj)
     if options.method == "cuts":
-        return plan_by_cuts(used, boundary, chain, adj, options, t0)
+        return plan_by_cuts(used, boundary, chain, adj, box, options, t0)
     if options.method != "sos":
         raise UAVError(f"method must be 'cuts' or 'sos', not {options.method!r}")
-    m, C, H, space = build(used, boundary, options, adj)
+    m, C, H, space = build(used, boundary, options, adj, box)
     ws = None
     start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
     if start is not None:
@@ -383,10 +384,10 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
                      res.message, solver=info)
 
 
-def plan_by_cuts(used, boundary, chain, adj, options, t0) -> UAVResult:
+def plan_by_cuts(used, boundary, chain, adj, box, options, t0) -> UAVResult:
     """``plan`` with ``method="cuts"``: see ``cuts``; every plan returned is an assignment's
     SOS program solved by Clarabel, or the master's own plan, checked exactly."""
-    m, C, H, space = assignment_model(used, boundary, options, adj)
+    m, C, H, space = assignment_model(used, boundary, options, adj, box)
     allowed = m.ub[H.idx] > 0.5
     items = [Containment((int(r), int(j)), int(j), used[r].A, used[r].b, int(H.idx[r, j]))
              for r, j in np.argwhere(allowed)]
