@@ -46,33 +46,31 @@ class Containment:
 
 def add_samples(m, space, C, items, times) -> None:
     """The rows of ``items`` (Containments) at ``times``: implications of their binaries, plain
-    rows where z is None; one sparse block per shared A (``TrajectorySpace.sample_rows``)."""
+    rows where z is None; each kind as one sparse matrix (``TrajectorySpace.sample_entries``
+    of every polytope's items at once)."""
     groups: dict[int, list] = {}
     for it in items:
         groups.setdefault(id(it.A), []).append(it)
-    implied, always = ([], [], []), ([], [])
+    T = len(times)
+    parts = {True: ([], [], [], []), False: ([], [], [], [])}   # values, columns, rhs, binaries
     for group in groups.values():
-        A, T, h = group[0].A, len(times), group[0].A.shape[0]
-        R = space.sample_rows([it.piece for it in group], A, times)     # (piece, time, face)
-        rhs = np.concatenate([np.tile(it.b, T) for it in group])
-        z = np.array([-1 if it.z is None else it.z for it in group])
-        if (z >= 0).all():
-            implied[0].append(R)
-            implied[1].append(rhs)
-            implied[2].append(np.repeat(z, T * h))
-        else:                # the rows of a group are (piece, time, face): split by piece
-            keep = np.repeat(z >= 0, T * h)
-            implied[0].append(R[keep])
-            implied[1].append(rhs[keep])
-            implied[2].append(np.repeat(z[z >= 0], T * h))
-            always[0].append(R[~keep])
-            always[1].append(rhs[~keep])
-    if sum(M.shape[0] for M in implied[0]):
-        m.implies(Var(np.concatenate(implied[2])),
-                  sp.vstack(implied[0], format="csr") @ C <= np.concatenate(implied[1]),
-                  name="sample")
-    if always[0]:
-        m.add(sp.vstack(always[0], format="csr") @ C <= np.concatenate(always[1]), "sample")
+        h = group[0].A.shape[0]
+        vals, cols = space.sample_entries([it.piece for it in group], group[0].A, times)
+        rhs = np.concatenate([np.tile(it.b, T) for it in group])      # rows (piece, time, face)
+        z = np.repeat([-1 if it.z is None else it.z for it in group], T * h)
+        for implied, keep in ((True, z >= 0), (False, z < 0)):
+            if keep.any():
+                for store, part in zip(parts[implied], (vals[keep], cols[keep], rhs[keep],
+                                                        z[keep])):
+                    store.append(part)
+    for implied, (vals, cols, rhs, z) in parts.items():
+        if not vals:
+            continue
+        rows = space.rows_matrix(np.concatenate(vals), np.concatenate(cols)) @ C
+        if implied:
+            m.implies(Var(np.concatenate(z)), rows <= np.concatenate(rhs), name="sample")
+        else:
+            m.add(rows <= np.concatenate(rhs), "sample")
 
 
 def violated_times(traj, items) -> dict[int, float]:

@@ -78,15 +78,25 @@ class TrajectorySpace:
     def sample_rows(self, pieces, A: np.ndarray, times) -> sp.csr_array:
         """Rows R with R @ x = a_l' P_j(t) for j in ``pieces``, t in ``times`` and face l,
         ordered (piece, time, face): one dense block, shifted to each piece's columns."""
+        return self.rows_matrix(*self.sample_entries(pieces, A, times))
+
+    def sample_entries(self, pieces, A: np.ndarray, times) -> tuple[np.ndarray, np.ndarray]:
+        """``sample_rows`` as (values, columns), each (rows, block): every row has one entry
+        per coefficient of its piece."""
         pieces = np.atleast_1d(np.asarray(pieces, dtype=int))
         W = np.vander(np.asarray(times, dtype=float), self.basis.size, increasing=True) @ self.basis.T.T
         block = np.einsum("tk,li->tlki", W, A).reshape(len(W) * A.shape[0], self.block)
         h, k = block.shape[0], pieces.size
         cols = (np.arange(self.block)[None, :] + (pieces * self.block)[:, None])   # (k, block)
-        indices = np.repeat(cols[:, None, :], h, axis=1).reshape(-1)
-        indptr = np.arange(k * h + 1) * self.block
-        return sp.csr_array((np.tile(block.ravel(), k), indices, indptr),
-                            shape=(k * h, self.nvar))
+        return (np.broadcast_to(block, (k, h, self.block)).reshape(k * h, self.block),
+                np.repeat(cols[:, None, :], h, axis=1).reshape(k * h, self.block))
+
+    def rows_matrix(self, values: np.ndarray, columns: np.ndarray) -> sp.csr_array:
+        """The CSR matrix of rows given as ``sample_entries`` does (one entry per coefficient
+        of a piece per row)."""
+        return sp.csr_array((values.ravel(), columns.ravel(),
+                             np.arange(values.shape[0] + 1) * self.block),
+                            shape=(values.shape[0], self.nvar))
 
     def cost_matrix(self, order: int, weight: float) -> np.ndarray:
         """Q with x' Q x = weight * sum_j int_0^1 ||P_j^(order)(t)||^2 dt (normalised time, as
