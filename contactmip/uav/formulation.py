@@ -151,12 +151,13 @@ def trajectory_space(basis: str, degree: int, pieces: int, dim: int, duration) -
 
 
 def shrink(regions, radius: float) -> list[Polytope]:
-    """Regions with the robot radius subtracted from b (rows are unit: an inward offset)."""
+    """Regions with the robot radius subtracted from b (rows are unit: an inward offset); the
+    given (immutable) polytopes themselves when the radius is 0."""
     out = []
     for i, P in enumerate(regions):
         if not isinstance(P, Polytope):
             raise UAVError(f"region {i} must be a geometry.Polytope, got {type(P).__name__}")
-        out.append(Polytope(P.A, P.b - radius))
+        out.append(P if radius == 0 else Polytope(P.A, P.b - radius))
     return out
 
 
