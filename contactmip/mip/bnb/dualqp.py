@@ -284,6 +284,29 @@ def _primal_dual(Rp, Ri, Rx, w, v, W, side, mu, nW, norm, x, lam):
         lam[W[a]] = side[a] * mu[a] / norm[W[a]]
 
 
+@_jit
+def _load(Mp, Mi, Mx, sense, dl, du, W, side, eqW, inW, L, D, scratch, tol):
+    """A working set from constraint states (DAQP's bits): the immutable ones (equalities)
+    first, then the other active ones, each added unless its side is infinite or it depends
+    on those before it; returns its size."""
+    nW = 0
+    for phase in range(2):
+        for k in range(sense.size):
+            fixed = (sense[k] & IMMUTABLE) != 0
+            if (phase == 0 and not fixed) or (phase == 1 and (fixed or (sense[k] & ACTIVE) == 0)):
+                continue
+            sk = -1 if sense[k] & LOWER else 1
+            if not np.isfinite(du[k] if sk > 0 else dl[k]):
+                continue
+            if _add(Mp, Mi, Mx, k, sk, W, side, nW, L, D, scratch, tol) > 0:
+                eqW[nW] = dl[k] == du[k]
+                inW[k] = True
+                nW += 1
+            else:
+                L[nW, :] = 0.0
+    return nW
+
+
 def _dense_csr(D: np.ndarray):
     """(indptr, indices, data) of a dense matrix's nonzeros, row by row (no scipy object)."""
     r, c = np.nonzero(D)
@@ -407,22 +430,11 @@ class SparseDualEngine:
         return sense
 
     def _rebuild(self, sense, dl, du) -> None:
-        self.nW = 0
         self.inW[:] = False
         self.L[:] = 0.0
-        order = np.concatenate([np.flatnonzero((sense & IMMUTABLE) != 0),
-                                np.flatnonzero(((sense & ACTIVE) != 0) & ((sense & IMMUTABLE) == 0))])
-        for k in order:
-            sk = -1 if sense[k] & LOWER else 1
-            if not np.isfinite(du[k] if sk > 0 else dl[k]):
-                continue
-            if _add(self.Mp, self.Mi, self.Mx, k, sk, self.W, self.side, self.nW, self.L, self.D,
-                    self.scratch, self.sing_tol) > 0:
-                self.eqW[self.nW] = dl[k] == du[k]
-                self.inW[k] = True
-                self.nW += 1
-            else:
-                self.L[self.nW, :] = 0.0
+        self.nW = _load(self.Mp, self.Mi, self.Mx, sense.astype(np.int64), dl, du, self.W,
+                        self.side, self.eqW, self.inW, self.L, self.D, self.scratch,
+                        self.sing_tol)
 
     def solve(self, f, bl, bu, sense) -> QPAnswer:
         v, dl, du = self.v, self.dl, self.du
