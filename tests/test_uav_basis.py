@@ -35,6 +35,23 @@ def test_derivative_gram_matches_quadrature(order):
     assert p @ derivative_gram(5, order) @ p == pytest.approx(exact, rel=1e-10)
 
 
+@pytest.mark.parametrize("kind,degree", [("legendre", 1), ("legendre", 3), ("monomial", 5)])
+def test_cost_squares_equal_the_cost_by_quadrature(kind, degree):
+    """The cost as weighted squares (what the mixed-integer models take) equals
+    weight * sum_j int_0^1 ||P_j^(order)||^2 by quadrature of the pieces' power form."""
+    from contactmip.uav.space import TrajectorySpace
+    space = TrajectorySpace(Basis(kind, degree), 3, 2, 0.5)
+    x = np.random.default_rng(degree).normal(size=(4, space.nvar))
+    for order in range(1, min(degree, 4) + 1):
+        F, w = space.cost_squares(order, 0.01)
+        for xi in x:
+            p = space.trajectory(xi).power                        # (pieces, d+1, n)
+            dp = np.polynomial.polynomial.polyder(p, order, axis=1)
+            vals = np.einsum("kin,iq->kqn", dp, T_Q[None, :] ** np.arange(dp.shape[1])[:, None])
+            exact = 0.01 * np.einsum("q,kqn->", W_Q, vals ** 2)
+            assert w @ (F @ xi) ** 2 == pytest.approx(exact, rel=1e-9, abs=1e-12)
+
+
 def test_physical_derivatives_by_finite_differences():
     rng = np.random.default_rng(2)
     traj = PiecewisePolynomial(Basis("legendre", 5), rng.normal(size=(3, 6, 2)), [0.5, 0.8, 1.1])

@@ -56,7 +56,8 @@ def face_model(grown: list[Polytope], domain: Polytope, bc: BoundaryConditions,
         Ho = m.add_vars((P.n_faces, N), kind="binary", name=f"H{o}")
         m.exactly_one(Ho, axis=0, name=f"one_face{o}")                   # eq. 3.25
         Hs.append(Ho)
-    m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
+    F, w = space.cost_squares(options.order, options.cost_weight)
+    m.add_cost_squares(F @ C, w)
     return m, C, Hs, space
 
 

@@ -333,7 +333,8 @@ def assignment_model(regions: list[Polytope], bc: BoundaryConditions, options: P
     E, rhs = space.equality_rows(bc, options.smoothness)
     m.add(E @ C == rhs, "boundary")
     m.exactly_one(H, axis=0, name="one_region")
-    m.add_cost_quadform(C, space.cost_matrix(options.order, options.cost_weight))
+    F, w = space.cost_squares(options.order, options.cost_weight)
+    m.add_cost_squares(F @ C, w)
     return m, C, H, space
 
 

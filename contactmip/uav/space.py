@@ -28,6 +28,7 @@ class TrajectorySpace:
         self.block = basis.size * self.n
         self.nvar = self.N * self.block
         self._equalities: dict[int, np.ndarray] = {}  # equality_rows by continuity
+        self._squares: dict[tuple, tuple] = {}        # cost_squares by (order, weight)
 
     def value_rows(self, j: int, t: float, order: int) -> np.ndarray:
         """(n, nvar): rows giving the physical order-th derivative of piece j at its time t."""
@@ -104,6 +105,21 @@ class TrajectorySpace:
         T = self.basis.T
         G = T @ derivative_gram(self.basis.degree, order) @ T.T
         return weight * np.kron(np.eye(self.N), np.kron(G, np.eye(self.n)))
+
+    def cost_squares(self, order: int, weight: float) -> tuple[sp.coo_array, np.ndarray]:
+        """(F, w) with x' Q x = sum_i w_i (F x)_i^2 for Q = ``cost_matrix(order, weight)``: one
+        piece's Gram by its eigen-decomposition, repeated per piece and coordinate (built once
+        per (order, weight); the mixed-integer models take the cost in this form)."""
+        key = (int(order), float(weight))
+        if key not in self._squares:
+            T = self.basis.T
+            G = weight * (T @ derivative_gram(self.basis.degree, order) @ T.T)
+            lam, V = np.linalg.eigh(0.5 * (G + G.T))
+            keep = lam > 1e-14 * max(1.0, float(np.abs(lam).max(initial=0.0)))
+            one = np.kron(V[:, keep].T, np.eye(self.n))          # rows (eigenvector, coordinate)
+            self._squares[key] = (sp.coo_array(sp.block_diag([one] * self.N)),
+                                  np.tile(np.repeat(lam[keep], self.n), self.N))
+        return self._squares[key]
 
     def trajectory(self, x: np.ndarray) -> PiecewisePolynomial:
         C = np.asarray(x[:self.nvar], dtype=float).reshape(self.N, self.basis.size, self.n)
