@@ -8,7 +8,8 @@
 Every mixed-integer solve is to a proven 1 % gap (the original's), capped by --time-limit; a
 world counts as solved when the gap is proven (a world whose regions do not join start and
 goal counts as unsolved, as in the thesis). Times are whole planner calls (build, solve,
-polish); IRIS is timed separately; a single-scene time under 1 s is the median of 5 calls. Region rows use the planner's default, sampled-time cuts
+polish); IRIS is timed separately; a single-scene time under 1 s is the median of 11 calls.
+Region rows use the planner's default, sampled-time cuts
 (``contactmip.uav.cuts``); the thesis' SOS MISOCP (``method="sos"``) plans the same scenes and
 the 7-region worlds in the same run (``sos_over_cuts``: its time over the default's). The face
 formulation (3.2.7) runs on the same worlds both ways: by cuts (the default) and as the thesis'
@@ -126,9 +127,10 @@ def summarise_fig36(rows):
     return table
 
 
-def median_of(fn, k: int = 5, below: float = 1.0) -> dict:
+def median_of(fn, k: int = 11, below: float = 1.0) -> dict:
     """``fn``'s row, with the median time of ``k`` calls when the first takes under ``below``
-    seconds (a single call of a few milliseconds measures mostly the machine's noise)."""
+    seconds (a single call of a few milliseconds measures mostly the machine's noise; this
+    machine's speed moves by up to 1.5x within seconds, so 11 rather than 5)."""
     row = fn()
     if row.get("time") is not None and row["time"] < below:
         times = [row["time"]] + [fn()["time"] for _ in range(k - 1)]
