@@ -230,9 +230,9 @@ def reachable(regions: list[Polytope], bc: BoundaryConditions, n_pieces: int,
 def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: float, box=None):
     """Bounds on the basis coefficients implied by every piece staying in the bounding box
     [c - h, c + h] of the regions (``box``: it as (lower, upper), if the caller has it),
-    intersected with +-bound. Shifted Legendre: C_0 is the mean
-    of the piece, |C_k| = (2k+1) |int (P - c) Phi_k| <= (2k+1) h int |Phi_k| (k >= 1). The
-    monomial basis, and regions unbounded along an axis, get +-bound only."""
+    intersected with +-bound. Shifted Legendre: C_0 is the mean of the piece,
+    |C_k| = (2k+1) |int (P - c) Phi_k| <= (2k+1) h int |Phi_k| (k >= 1). The monomial basis,
+    and regions unbounded along an axis, get +-bound only."""
     d1, n = space.basis.size, space.n
     lo, hi = np.full((space.N, d1, n), -bound), np.full((space.N, d1, n), bound)
     if space.basis.kind != "legendre":

@@ -117,8 +117,9 @@ class TrajectorySpace:
             lam, V = np.linalg.eigh(0.5 * (G + G.T))
             keep = lam > 1e-14 * max(1.0, float(np.abs(lam).max(initial=0.0)))
             one = np.kron(V[:, keep].T, np.eye(self.n))          # rows (eigenvector, coordinate)
-            self._squares[key] = (sp.coo_array(sp.block_diag([one] * self.N)),
-                                  np.tile(np.repeat(lam[keep], self.n), self.N))
+            F = sp.csr_array(sp.block_diag([one] * self.N))
+            F.eliminate_zeros()       # block_diag keeps the dense blocks' zeros; SCIP takes rows
+            self._squares[key] = (sp.coo_array(F), np.tile(np.repeat(lam[keep], self.n), self.N))
         return self._squares[key]
 
     def trajectory(self, x: np.ndarray) -> PiecewisePolynomial:

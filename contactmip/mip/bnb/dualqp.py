@@ -337,13 +337,9 @@ def _unit_rows(Ap, Ai, Ax, Rp, Ri, Rx, n):
     nnz = 0
     for r in range(n + m):
         k = 0
-        if r < n:
-            starts, ends, coefs = r, r + 1, Ax[:0]
-        else:
-            starts, ends, coefs = Ap[r - n], Ap[r - n + 1], Ax
-        for q in range(starts, ends):
-            j = r if r < n else Ai[q]
-            a = 1.0 if r < n else coefs[q]
+        first, last = (0, 1) if r < n else (Ap[r - n], Ap[r - n + 1])
+        for q in range(first, last):
+            j, a = (r, 1.0) if r < n else (Ai[q], Ax[q])     # row r of I, or A's row entries
             for t in range(Rp[j], Rp[j + 1]):
                 c = Ri[t]
                 if not seen[c]:
