@@ -35,6 +35,17 @@ def print_table(rows: list[dict], columns: list[str], title: str = "") -> None:
         print("  ".join(v.ljust(w) for v, w in zip(row, widths)))
 
 
+def speed_probe(n: int = 2_000_000) -> float:
+    """Seconds of a fixed pure-Python loop: the machine's speed at that moment (this one's
+    moves by 1.5-2x within minutes), printed beside timings that are compared with published
+    ones from other hardware."""
+    t0 = time.perf_counter()
+    s = 0
+    for i in range(n):
+        s += i
+    return time.perf_counter() - t0
+
+
 def machine() -> dict:
     import os
     return {"python": platform.python_version(), "cpus": os.cpu_count(),

@@ -24,7 +24,7 @@ import time
 import numpy as np
 from tqdm import tqdm
 
-from bench.report import RESULTS, median, print_table, write_json
+from bench.report import RESULTS, median, print_table, speed_probe, write_json
 from contactmip.uav import PlannerOptions, plan, plan_faces, scenes, smooth
 from contactmip.uav.errors import InfeasiblePlanError, UAVError
 
@@ -207,11 +207,15 @@ def main(argv=None) -> int:
     time_limit = args.time_limit or (30.0 if quick else 300.0)
     runs = Runs(args.resume)
     t0 = time.perf_counter()
+    probe = [speed_probe()]
     scene_rows = single_scenes(runs, quick, time_limit, args.seed)
+    probe.append(speed_probe())
     print_table(scene_rows, ["scene", "solved", "time", "published_s", "speedup", "sos_s",
                              "sos_over_cuts", "objective", "sos_objective", "gap", "nodes",
                              "verified"],
                 "Single scenes: time to a proven 1 % gap (s) vs the published Mosek times")
+    print(f"speed probe (bench.report.speed_probe, to read the times against the machine's "
+          f"spell): {probe[0]:.3f} s before the scenes, {probe[1]:.3f} s after")
     rows = fig36(runs, (2, 4) if quick else (2, 4, 6), (5, 7, 9), 2 if quick else 20,
                  time_limit, args.seed)
     table = summarise_fig36(rows)
@@ -221,7 +225,8 @@ def main(argv=None) -> int:
     from contactmip.viz.uav import plot_benchmark
     png = plot_benchmark(RESULTS / "uav-fig3-6.png", rows)
     path = write_json("uav", {"quick": quick, "time_limit": time_limit, "seed": args.seed,
-                              "scenes": scene_rows, "fig36": table, "runs": rows,
+                              "scenes": scene_rows, "speed_probe_s": probe, "fig36": table,
+                              "runs": rows,
                               "total_time": time.perf_counter() - t0})
     print(f"\nwrote {path} and {png} ({time.perf_counter() - t0:.0f} s)")
     return 0
