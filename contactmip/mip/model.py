@@ -379,9 +379,8 @@ class Model:
         if lam.min(initial=0.0) < -1e-9 * scale:
             raise ModelError(f"quadratic form is not convex (eigenvalue {lam.min():.3g})")
         keep = lam > 1e-14 * scale
-        if keep.any():     # a Var's product is a renaming of columns (Var.__rmatmul__)
-            self.add_cost_squares(V[:, keep].T @ (expr if isinstance(expr, Var) else e),
-                                  lam[keep])
+        if keep.any():
+            self.add_cost_squares(V[:, keep].T @ e, lam[keep])
 
     def add_cost_linear(self, expr) -> None:
         """Add the sum of the entries of ``expr`` (its constant included)."""
@@ -473,10 +472,9 @@ def interval_range(E: sp.csr_array, c, lb: np.ndarray, ub: np.ndarray):
     return interval_rows(indptr, indices, data, c, np.asarray(lb, float), np.asarray(ub, float))
 
 
-def _interval_sides(imp: Implication, lb, ub, var_name, E: sp.csr_array | None = None):
-    """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication;
-    ``E``: its expression's matrix, if the caller has it."""
-    E = imp.expr.widened(lb.size) if E is None else E
+def _interval_sides(imp: Implication, lb, ub, var_name):
+    """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication."""
+    E = imp.expr.widened(lb.size)
     lo_e, hi_e = interval_range(E, imp.expr.c, lb, ub)
     with np.errstate(invalid="ignore"):  # inf - inf on rows without that side
         M_hi = np.where(np.isfinite(imp.hi), hi_e - imp.hi, 0.0)
@@ -510,7 +508,7 @@ def bigm_rows(implications, n, lb, ub, var_name=str):
     assembled as one set of triplets (the expressions' own, plus the z column of each row)."""
     r_all, c_all, v_all, rhs_all, M_all, names, start = [], [], [], [], [], [], 0
     for imp in implications:
-        M_hi, M_lo = _interval_sides(imp, lb, ub, var_name, imp.expr.widened(n))
+        M_hi, M_lo = _interval_sides(imp, lb, ub, var_name)
         e = imp.expr
         for side, M, sign, rhs in (("hi", M_hi, 1.0, imp.hi), ("lo", M_lo, -1.0, -imp.lo)):
             finite = np.isfinite(rhs)

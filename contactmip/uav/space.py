@@ -102,9 +102,14 @@ class TrajectorySpace:
     def cost_matrix(self, order: int, weight: float) -> np.ndarray:
         """Q with x' Q x = weight * sum_j int_0^1 ||P_j^(order)(t)||^2 dt (normalised time, as
         the original; eqs. 3.18, 3.19)."""
-        T = self.basis.T
-        G = T @ derivative_gram(self.basis.degree, order) @ T.T
+        G = self.piece_gram(order)
         return weight * np.kron(np.eye(self.N), np.kron(G, np.eye(self.n)))
+
+    def piece_gram(self, order: int) -> np.ndarray:
+        """G with c' G c = int_0^1 (d^order/dt^order sum_k c_k phi_k)^2 dt for one piece's
+        coefficients c of one coordinate (the block both cost forms repeat)."""
+        T = self.basis.T
+        return T @ derivative_gram(self.basis.degree, order) @ T.T
 
     def cost_squares(self, order: int, weight: float) -> tuple[sp.coo_array, np.ndarray]:
         """(F, w) with x' Q x = sum_i w_i (F x)_i^2 for Q = ``cost_matrix(order, weight)``: one
@@ -112,8 +117,7 @@ class TrajectorySpace:
         per (order, weight); the mixed-integer models take the cost in this form)."""
         key = (int(order), float(weight))
         if key not in self._squares:
-            T = self.basis.T
-            G = weight * (T @ derivative_gram(self.basis.degree, order) @ T.T)
+            G = weight * self.piece_gram(order)
             lam, V = np.linalg.eigh(0.5 * (G + G.T))
             keep = lam > 1e-14 * max(1.0, float(np.abs(lam).max(initial=0.0)))
             one = np.kron(V[:, keep].T, np.eye(self.n))          # rows (eigenvector, coordinate)
