@@ -77,12 +77,13 @@ def _overlap_lp(polytopes, tol=OVERLAP_TOL):
     width = n + 1
     c = np.tile(np.r_[np.zeros(n), 1.0], len(pairs))
 
+    first, second = np.array(pairs).T
+
     def read(z):
-        for k, (r, s) in enumerate(pairs):
-            x = z[k * width:k * width + n]
-            worst = max(np.max(polytopes[r].A @ x - polytopes[r].b),
-                        np.max(polytopes[s].A @ x - polytopes[s].b))
-            adj[r, s] = adj[s, r] = worst <= tol
+        X = z.reshape(len(pairs), width)[:, :n]
+        worst = np.array([np.max(P.A @ X.T - P.b[:, None], axis=0) for P in polytopes])
+        adj[first, second] = adj[second, first] = np.maximum(
+            worst[first, np.arange(len(pairs))], worst[second, np.arange(len(pairs))]) <= tol
         return adj
     return (c, blocks, b, np.arange(len(pairs)) * width + n), read
 

@@ -32,23 +32,11 @@ def solve_lp(c: np.ndarray, A_ub: np.ndarray, b_ub: np.ndarray, nonneg: np.ndarr
     Returns ("optimal", x), ("infeasible", None) or ("unbounded", None); other statuses raise.
     """
     blocks = A_ub if isinstance(A_ub, list) else [A_ub]
-    m, n = sum(B.shape[0] for B in blocks), sum(B.shape[1] for B in blocks)
-    nonneg = np.asarray([] if nonneg is None else nonneg, dtype=np.int64)
-    r, k, v, i0, j0 = [], [], [], 0, 0
-    for B in blocks:
-        bi, bj = np.nonzero(B)
-        r.append(bi + i0)
-        k.append(bj + j0)
-        v.append(B[bi, bj])
-        i0, j0 = i0 + B.shape[0], j0 + B.shape[1]
-    r, k, v = np.concatenate(r), np.concatenate(k), np.concatenate(v)
-    rows = np.concatenate([r, m + np.arange(nonneg.size)])
-    cols = np.concatenate([k, nonneg])
-    vals = np.concatenate([v, -np.ones(nonneg.size)])
-    M = csc(rows, cols, vals, (m + nonneg.size, n))
-    h = np.concatenate([b_ub, np.zeros(nonneg.size)])
-    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), np.asarray(c, float), M, h,
-                                    [clarabel.NonnegativeConeT(m + nonneg.size)], settings())
+    M, m, n = _block_diagonal(blocks, np.asarray([] if nonneg is None else nonneg, np.int64))
+    h = np.concatenate([b_ub, np.zeros(M.shape[0] - m)])
+    P = sp.csc_matrix((np.zeros(0), np.zeros(0, np.int64), np.zeros(n + 1, np.int64)), (n, n))
+    solver = clarabel.DefaultSolver(P, np.asarray(c, float), M, h,
+                                    [clarabel.NonnegativeConeT(M.shape[0])], settings())
     sol = solver.solve()
     status = str(sol.status)
     if status in ("Solved", "AlmostSolved"):
@@ -58,3 +46,20 @@ def solve_lp(c: np.ndarray, A_ub: np.ndarray, b_ub: np.ndarray, nonneg: np.ndarr
     if "DualInfeasible" in status:
         return "unbounded", None
     raise SolverError(f"Clarabel returned {status} on a {m}x{n} LP")
+
+
+def _block_diagonal(blocks: list[np.ndarray], nonneg: np.ndarray):
+    """(CSC of [blockdiag(blocks); -I rows of ``nonneg``], rows of the blocks, columns): the
+    blocks' entries indexed all at once (a per-block nonzero() cost more than the LP)."""
+    h = np.array([B.shape[0] for B in blocks])
+    w = np.array([B.shape[1] for B in blocks])
+    sizes = h * w
+    vals = np.concatenate([B.ravel() for B in blocks] + [-np.ones(nonneg.size)])
+    local = np.arange(sizes.sum()) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    width = np.repeat(w, sizes)
+    m, n = int(h.sum()), int(w.sum())
+    rows = np.concatenate([np.repeat(np.cumsum(h) - h, sizes) + local // width,
+                           m + np.arange(nonneg.size)])
+    cols = np.concatenate([np.repeat(np.cumsum(w) - w, sizes) + local % width, nonneg])
+    keep = vals != 0
+    return csc(rows[keep], cols[keep], vals[keep], (m + nonneg.size, n)), m, n

@@ -255,8 +255,11 @@ def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
     """Up to ``limit`` ways to assign N pieces to a chain of L <= N regions in order (each region
     at least one piece), the most even first."""
     L = len(chain)
-    cuts = sorted(itertools.combinations(range(1, n_pieces), L - 1),
-                  key=lambda c: np.ptp(np.diff((0,) + c + (n_pieces,))))[:limit]
+
+    def spread(c):                  # largest minus smallest share (plain Python: 10x numpy's)
+        sizes = [b - a for a, b in zip((0,) + c, c + (n_pieces,))]
+        return max(sizes) - min(sizes)
+    cuts = sorted(itertools.combinations(range(1, n_pieces), L - 1), key=spread)[:limit]
     return [np.repeat(chain, np.diff((0,) + c + (n_pieces,))) for c in cuts]
 
 
