@@ -34,8 +34,7 @@ def solve_lp(c: np.ndarray, A_ub: np.ndarray, b_ub: np.ndarray, nonneg: np.ndarr
     blocks = A_ub if isinstance(A_ub, list) else [A_ub]
     M, m, n = _block_diagonal(blocks, np.asarray([] if nonneg is None else nonneg, np.int64))
     h = np.concatenate([b_ub, np.zeros(M.shape[0] - m)])
-    P = sp.csc_matrix((np.zeros(0), np.zeros(0, np.int64), np.zeros(n + 1, np.int64)), (n, n))
-    solver = clarabel.DefaultSolver(P, np.asarray(c, float), M, h,
+    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), np.asarray(c, float), M, h,
                                     [clarabel.NonnegativeConeT(M.shape[0])], settings())
     sol = solver.solve()
     status = str(sol.status)

@@ -256,7 +256,7 @@ def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
     at least one piece), the most even first."""
     L = len(chain)
 
-    def spread(c):                  # largest minus smallest share (plain Python: 10x numpy's)
+    def spread(c):                  # largest minus smallest share (plain Python: 4x numpy's speed)
         sizes = [b - a for a, b in zip((0,) + c, c + (n_pieces,))]
         return max(sizes) - min(sizes)
     cuts = sorted(itertools.combinations(range(1, n_pieces), L - 1), key=spread)[:limit]

@@ -380,8 +380,8 @@ class SparseDualEngine:
             R = sla.cholesky(H, lower=False)
         except np.linalg.LinAlgError as err:
             raise BackendUnavailable("bnb: the node QP's Hessian is not positive definite") from err
-        # LAPACK's triangular inverse: solve_triangular against I goes through the threaded
-        # dtrsm, 3-30x slower here on 2 cores (48 -> 400 columns)
+        # LAPACK's triangular inverse: solve_triangular against I (the threaded dtrsm) took
+        # 2-7x as long here, 24 to 400 columns
         Rinv = np.triu(sla.lapack.dtrtri(R, lower=0)[0])                # block diagonal like H
         self._R, self._Rt = _dense_csr(Rinv), _dense_csr(Rinv.T)
         self._set_M(A)
