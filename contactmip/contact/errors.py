@@ -1,8 +1,9 @@
 """Typed errors of the contact layer: each names what is wrong and where."""
 from __future__ import annotations
+from contactmip.errors import ContactMipError
 
 
-class ContactError(ValueError):
+class ContactError(ContactMipError, ValueError):
     """Base class: a contact model, state or input is not usable."""
 
 
@@ -26,6 +27,6 @@ class StateBoundsError(ContactError):
     """A state (or a trajectory value) lies outside the bounds of the model or the horizon."""
 
 
-class LCPFailure(RuntimeError):
+class LCPFailure(ContactMipError, RuntimeError):
     """The LCP solver ended without a solution it could verify (ray termination, cycling limit,
     or a residual above tolerance); no values are returned in that case."""

@@ -1,7 +1,8 @@
 """Typed errors of the geometry layer: each names what is wrong with which input."""
+from contactmip.errors import ContactMipError
 
 
-class GeometryError(ValueError):
+class GeometryError(ContactMipError, ValueError):
     """Base class: malformed geometric input."""
 
 
@@ -45,9 +46,9 @@ class HeightmapError(GeometryError):
     """A heightmap is malformed (shape, resolution, all cells unknown...)."""
 
 
-class SolverError(RuntimeError):
+class SolverError(ContactMipError, RuntimeError):
     """A convex solver did not return a usable optimum (status named in the message)."""
 
 
-class CertificationError(RuntimeError):
+class CertificationError(ContactMipError, RuntimeError):
     """An algorithm produced a region that fails its own independent certificate."""

@@ -1,8 +1,9 @@
 """Typed errors of the LVIS pipeline: each names what is wrong and where."""
 from __future__ import annotations
+from contactmip.errors import ContactMipError
 
 
-class LVISError(RuntimeError):
+class LVISError(ContactMipError, RuntimeError):
     """Base class of the LVIS pipeline's errors."""
 
 

@@ -1,7 +1,8 @@
 """Typed errors of the mixed-integer layer: each names what is wrong."""
+from contactmip.errors import ContactMipError
 
 
-class ModelError(ValueError):
+class ModelError(ContactMipError, ValueError):
     """A model is malformed: wrong shapes, NaN or infinite data, unknown variables."""
 
 
@@ -15,5 +16,5 @@ class UnboundedBigMError(ModelError):
             f"give it bounds (no silent 1e6 is used)")
 
 
-class BackendUnavailable(RuntimeError):
+class BackendUnavailable(ContactMipError, RuntimeError):
     """A solver back-end is not installed or not licensed for this model."""

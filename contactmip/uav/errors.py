@@ -1,7 +1,8 @@
 """Typed errors of the UAV planner: each names what is wrong."""
+from contactmip.errors import ContactMipError
 
 
-class UAVError(ValueError):
+class UAVError(ContactMipError, ValueError):
     """Malformed planner input (shapes, degrees, bases, options)."""
 
 
@@ -13,5 +14,5 @@ class DisconnectedRegionsError(UAVError):
     """No chain of overlapping regions joins the start to the goal within the number of pieces."""
 
 
-class InfeasiblePlanError(RuntimeError):
+class InfeasiblePlanError(ContactMipError, RuntimeError):
     """The solver proved that no trajectory satisfies the constraints, or found none in time."""
