@@ -5,6 +5,8 @@ import argparse
 import importlib
 import sys
 
+from contactmip.errors import ContactMipError
+
 # subcommand -> module with `register(subparsers)`; a module adds its parser and a `func`
 SUBCOMMANDS = {
     "mip": "contactmip.mip.cli",
@@ -41,6 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except ContactMipError as err:  # every typed error: one line naming what is wrong, no traceback
+        print(f"contactmip {args.command}: error: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -54,3 +54,41 @@ def test_mip_solve_reports_a_bad_file(tmp_path, capsys):
     assert main(["mip", "solve", str(bad), "--json"]) == 2
     out = json.loads(capsys.readouterr().out.strip())
     assert out["status"] == "error" and "bad.mps" in out["message"]
+
+
+def test_a_typed_error_is_one_line_and_exit_2(monkeypatch, capsys):
+    """Any ContactMipError raised by a command ends as one stderr line and exit code 2."""
+    import contactmip.mip.cli
+    from contactmip.errors import InputError
+
+    def boom(args):
+        raise InputError("--thing must be positive")
+
+    monkeypatch.setattr(contactmip.mip.cli, "run_solve", boom)
+    assert main(["mip", "solve", "x.lp"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["contactmip mip: error: --thing must be positive"]
+
+
+def test_shared_argument_types_refuse_bad_values(tmp_path):
+    import argparse
+
+    import pytest
+
+    from contactmip import cliargs
+    from contactmip.errors import InputError
+    table = [(cliargs.positive_int, "0"), (cliargs.positive_int, "-3"), (cliargs.positive_int, "2.5"),
+             (cliargs.nonnegative_int, "-1"), (cliargs.finite_float, "nan"),
+             (cliargs.finite_float, "inf"), (cliargs.positive_float, "0"),
+             (cliargs.positive_float, "-1e-3"), (cliargs.nonnegative_float, "-1"),
+             (cliargs.gap, "-1"), (cliargs.gap, "1"), (cliargs.gap, "nan"),
+             (cliargs.bounded(float, 0.5, 2.0), "3"), (cliargs.positive_int, "abc")]
+    for parse, text in table:
+        with pytest.raises(argparse.ArgumentTypeError):
+            parse(text)
+    assert cliargs.positive_int("3") == 3 and cliargs.gap("0.01") == 0.01
+    assert cliargs.writable_dir(tmp_path / "a" / "b").is_dir()
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(InputError, match="not writable"):
+        cliargs.writable_dir(blocker / "sub")
