@@ -191,9 +191,11 @@ def _workers(starts) -> int | None:
 
 def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float = 4.0,
                  slice_samples: int = 9, figures: bool = True, mirrored: bool = False) -> dict:
-    """Grid evaluation of a run's nets, its dataset statistics, figures and ``eval.json``."""
+    """Grid evaluation of a run's nets (a run directory or a shipped run's name), its dataset
+    statistics, figures and ``eval.json``."""
     from .run import RunDir
-    run = RunDir(run_path)
+    from .shipped import resolve
+    run = RunDir(resolve(run_path))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     nets = run.nets()
