@@ -14,7 +14,7 @@ input ordering. MuJoCo is imported only when an engine is built.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -23,7 +23,7 @@ from contactmip.errors import ContactMipError, InputError
 
 from .errors import InvalidStateError, URDFError
 
-INTEGRATORS = ("euler", "implicitfast", "implicit", "rk4")
+INTEGRATORS = ("euler", "implicitfast", "implicit")  # RK4 re-evaluates contacts per stage
 CONES = ("elliptic", "pyramidal")
 
 
@@ -44,16 +44,18 @@ def _mujoco():
 class MujocoOptions:
     """MuJoCo's integration and soft-contact parameters (MuJoCo documentation, "Computation").
 
-    ``solref``/``solimp`` apply to every contact pair and joint limit. Defaults: a contact that
-    settles critically damped in 5 ms, stiffer than MuJoCo's 20 ms default so the penetration
-    under the robot's weight stays below a millimetre.
+    ``solref``/``solimp`` apply to every contact pair and joint limit. The default constraint
+    is critically damped with a 5 ms time constant (MuJoCo's default is 20 ms, its floor two
+    timesteps): half the evaluation's 10 ms controller period, so an impact is over within about
+    one period, as the LCP simulator's one-step impulse is.
     """
 
     timestep: float = 1e-3  # s, MuJoCo step; the controller period is a whole number of them
     integrator: str = "implicitfast"  # one of INTEGRATORS (MuJoCo's recommended default)
     cone: str = "elliptic"  # friction cone, one of CONES; in the plane both are |f_t| <= mu f_n
     solref: tuple[float, float] = (0.005, 1.0)  # (time constant s, damping ratio) of constraints
-    solimp: tuple[float, ...] = (0.95, 0.99, 0.001, 0.5, 2.0)  # impedance: dmin, dmax, width m, midpoint, power
+    # impedance (dmin, dmax, width m, midpoint, power): 0.95 at contact, 0.99 from 1 mm deep
+    solimp: tuple[float, ...] = (0.95, 0.99, 0.001, 0.5, 2.0)
     point_radius: float = 0.005  # m, contact spheres; planes sit this far back so gaps are ours
     limit_tol: float = 0.1  # m or rad a given state may pass a joint limit (limits are soft)
 
@@ -67,7 +69,8 @@ class MujocoOptions:
             raise InputError(f"MuJoCo friction cone must be one of {CONES}, not {self.cone!r}")
         ref, imp = np.asarray(self.solref, float), np.asarray(self.solimp, float)
         if ref.shape != (2,) or not np.isfinite(ref).all() or ref[1] <= 0:
-            raise InputError(f"solref must be (time constant, damping ratio > 0), got {self.solref}")
+            raise InputError(f"solref must be (time constant, damping ratio > 0), "
+                             f"got {self.solref}")
         if ref[0] < 2 * self.timestep:  # MuJoCo would silently raise it to 2 timesteps
             raise InputError(f"solref time constant {ref[0]:g} s is below twice the timestep "
                              f"{self.timestep:g} s")
@@ -203,8 +206,9 @@ def _actuated_inputs(model) -> np.ndarray:
             raise URDFError(f"{model.name}: input {model.input_names[k]!r} drives {nz.size} "
                             f"joints; the MuJoCo writer maps each input to one joint")
         if k not in act and model.u_lo[k] != 0:
-            raise URDFError(f"{model.name}: input {model.input_names[k]!r} has the empty effort "
-                            f"range [{model.u_lo[k]:g}, {model.u_hi[k]:g}]; only [0, 0] is accepted")
+            raise URDFError(f"{model.name}: input {model.input_names[k]!r} has the empty "
+                            f"effort range [{model.u_lo[k]:g}, {model.u_hi[k]:g}]; only [0, 0] "
+                            f"is accepted")
     return act
 
 
@@ -227,7 +231,7 @@ class MujocoTrajectory:
     u: np.ndarray
     normal: np.ndarray
     tangent: np.ndarray
-    pair_names: list[str] = field(default_factory=list)
+    pair_names: list[str]
 
     def __len__(self) -> int:
         return self.u.shape[0]
@@ -236,7 +240,8 @@ class MujocoTrajectory:
 class MujocoSimulator:
     """``step(x, u)`` and ``rollout(x0, controller, steps)`` of a :class:`~.model.ContactModel`
     in MuJoCo, with the controller period ``dt`` (default ``model.dt``) split into
-    ``dt / options.timestep`` MuJoCo steps with the input held."""
+    ``substeps = dt / options.timestep`` MuJoCo steps with the input held. ``xml`` is the MJCF
+    text, ``mj_model`` / ``mj_data`` MuJoCo's own objects (for its viewer, say)."""
 
     def __init__(self, model, options: MujocoOptions = MujocoOptions(), dt: float | None = None):
         mj = self._mj = _mujoco()
@@ -257,11 +262,11 @@ class MujocoSimulator:
         self._vadr = np.array([m.jnt_dofadr[i] for i in ids])
         self._act = _actuated_inputs(model)
         self._sites = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_SITE, p) for p in robot.points]
-        self._pairs = {}  # (geom1, geom2) -> (pair index, sign of the force on the robot)
-        for k, c in enumerate(model.contacts):
-            s = mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, c.surface.name)
-            p = mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, c.point)
-            self._pairs[(s, p)], self._pairs[(p, s)] = (k, 1.0), (k, -1.0)
+        # (surface geom, point geom) -> pair index; MuJoCo puts the plane first (lowest geom
+        # type) and reports the force on the second geom along the normal from the first
+        self._pairs = {(mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, c.surface.name),
+                        mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, c.point)): k
+                       for k, c in enumerate(model.contacts)}
         self._normal = np.array([_in_space(robot, c.surface.normal) for c in model.contacts])
         self._tangent = np.array([_in_space(robot, c.surface.tangent) for c in model.contacts])
         self._check_mapping()
@@ -321,9 +326,8 @@ class MujocoSimulator:
             mj.mj_step(m, d)  # d.contact / efc_force: what acted during this step
             for i in range(d.ncon):
                 con = d.contact[i]
-                k, sign = self._pairs[(con.geom1, con.geom2)]
                 mj.mj_contactForce(m, d, i, f6)
-                force[k] += sign * (con.frame.reshape(3, 3).T @ f6[:3])
+                force[self._pairs[(con.geom1, con.geom2)]] += con.frame.reshape(3, 3).T @ f6[:3]
         force /= self.substeps
         x_next = np.concatenate([d.qpos[self._qadr], d.qvel[self._vadr]])
         return MujocoStep(x_next, np.einsum("ki,ki->k", force, self._normal),
