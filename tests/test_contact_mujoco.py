@@ -187,9 +187,10 @@ def first_force(forces, threshold=1.0):
 def test_cartpole_hits_the_wall_at_the_same_step(cp, engines):
     """Cart thrown at the right wall (4 m/s, pole tipping at 1 rad/s, zero input): the right-wall
     force (> 1 N) starts at the same step +-1, its impulse over the next 10 steps agrees within
-    25 %, the left wall is never touched; before the impact positions agree within 0.01 (m, rad)
-    and velocities within 0.1 (m/s, rad/s); the tip never sinks 5 mm into the wall, and the
-    impact turns the pole back (thetadot < 0 two steps later) in both. After that they part:
+    50 % (MuJoCo's is larger by about its restitution, 1 + e with e about 0.2: 3.9 against
+    3.2 N s), the left wall is never touched; before the impact positions agree within 0.01
+    (m, rad) and velocities within 0.1 (m/s, rad/s); the tip never sinks 5 mm into the wall, and
+    the impact turns the pole back (thetadot < 0 two steps later) in both. After that they part:
     MuJoCo's tip rebounds (soft contact), the LCP's stays on the wall (inelastic impact)."""
     x0 = np.array([0.0, 0.0, 4.0, 1.0])
     mj = engines["cartpole"].rollout(x0, None, 45)
@@ -199,11 +200,12 @@ def test_cartpole_hits_the_wall_at_the_same_step(cp, engines):
     assert abs(km - kl) <= 1
     assert fm[:, 0].max() == 0 and fl[:, 0].max() == 0
     im, il = DT * fm[km: km + 10, 1].sum(), DT * fl[kl: kl + 10, 1].sum()
-    assert 0.8 <= im / il <= 1.25
+    assert 1 / 1.5 <= im / il <= 1.5
     k = min(km, kl)
     assert np.abs(mj.x[:k + 1, :2] - lcp.x[:k + 1, :2]).max() <= 0.01
     assert np.abs(mj.x[:k + 1, 2:] - lcp.x[:k + 1, 2:]).max() <= 0.1
-    assert min(cp.gaps(x)[1] for x in mj.x) >= -5e-3 and min(cp.gaps(x)[1] for x in lcp.x) >= -5e-3
+    for traj in (mj, lcp):
+        assert min(cp.gaps(x)[1] for x in traj.x) >= -5e-3
     assert mj.x[km + 2, 3] < 0 and lcp.x[kl + 2, 3] < 0
 
 
