@@ -12,12 +12,14 @@ Public API (the LVIS pipeline and the benchmarks use these):
 - ``lemke(M, q)`` -> :class:`LCPResult` or :class:`LCPFailure`.
 - ``Simulator(model, dt, relinearize=False | True)``: ``step(x, u)``, ``rollout(x0, controller,
   steps)`` -> :class:`Trajectory` (states, inputs, forces, gaps, modes; ``verify()``).
+- ``MujocoSimulator(model, MujocoOptions())``: the same ``step(x, u)`` in MuJoCo, an independent
+  soft-contact engine for evaluation (MJCF written from the same URDF by ``mjcf(model)``).
 - ``ContactEnv``: ``reset()`` / ``step(u)`` in the Gymnasium style.
 - ``lqr(model, dt)`` -> :class:`LQR` (cart-pole: about upright, ZOH; humanoid: in the nullspace
   of the foot contacts, Mason et al. 2016); ``LQR.S`` is the terminal cost-to-go matrix.
 """
-from .errors import (ContactError, InputLimitError, InvalidStateError, LCPFailure,
-                     PenetrationError, StateBoundsError, URDFError)
+from .errors import (ContactError, EngineUnavailable, InputLimitError, InvalidStateError,
+                     LCPFailure, PenetrationError, StateBoundsError, URDFError)
 from .env import Box, ContactEnv
 from .horizon import Horizon, add_horizon, to_vector
 from .lcp import LCPResult, lemke
@@ -25,6 +27,7 @@ from .lcs import LCS, linearize
 from .lqr import LQR, dlqr, lqr, zoh
 from .model import ContactModel, ContactPair, ForceBounds
 from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
+from .mujoco_engine import MujocoOptions, MujocoSimulator, mjcf
 from .simulator import Simulator, Step, Trajectory
 
 __all__ = [
@@ -32,5 +35,6 @@ __all__ = [
     "StateBoundsError", "URDFError", "Horizon", "add_horizon", "to_vector", "LCPResult", "lemke",
     "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds", "CartPoleConfig",
     "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step", "Trajectory", "Box",
-    "ContactEnv", "LQR", "dlqr", "lqr", "zoh",
+    "ContactEnv", "LQR", "dlqr", "lqr", "zoh", "EngineUnavailable", "MujocoOptions",
+    "MujocoSimulator", "mjcf",
 ]

@@ -30,3 +30,7 @@ class StateBoundsError(ContactError):
 class LCPFailure(ContactMipError, RuntimeError):
     """The LCP solver ended without a solution it could verify (ray termination, cycling limit,
     or a residual above tolerance); no values are returned in that case."""
+
+
+class EngineUnavailable(ContactMipError, RuntimeError):
+    """An independent physics engine (MuJoCo) is not installed."""

@@ -19,16 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from contactmip.errors import ContactMipError, InputError
+from contactmip.errors import InputError
 
-from .errors import InvalidStateError, URDFError
+from .errors import EngineUnavailable, InvalidStateError, URDFError
 
 INTEGRATORS = ("euler", "implicitfast", "implicit")  # RK4 re-evaluates contacts per stage
 CONES = ("elliptic", "pyramidal")
-
-
-class EngineUnavailable(ContactMipError, RuntimeError):
-    """The MuJoCo Python package is not installed."""
 
 
 def _mujoco():
