@@ -70,11 +70,16 @@ def _sample_options(p) -> None:
     p.add_argument("--time-limit", type=float, default=3.0, help="seconds per MIQP (default 3)")
     p.add_argument("--gap", type=float, default=0.01, help="relative gap to stop at (0.01)")
     p.add_argument("--backend", default="scip", help="contactmip.mip back-end (scip, bnb, gurobi)")
+    p.add_argument("--clock", choices=["wall", "cpu"], default="wall",
+                   help="what --time-limit counts: wall-clock seconds (default, as the original) "
+                        "or the solver's CPU seconds, so samples do not depend on the machine's "
+                        "load (scip only)")
 
 
 def _sample_config(args):
     from .sample import SampleConfig
-    return SampleConfig(time_limit=args.time_limit, gap=args.gap, backend=args.backend)
+    return SampleConfig(time_limit=args.time_limit, gap=args.gap, backend=args.backend,
+                        clock=args.clock)
 
 
 def run_sample(args) -> int:

@@ -18,6 +18,7 @@ import numpy as np
 
 from contactmip.contact import ContactError, ContactModel, LCPFailure
 from contactmip.contact.lqr import LQR
+from contactmip.errors import InputError
 from contactmip.mip import solve
 
 from .errors import SampleCheckError
@@ -29,6 +30,7 @@ class SampleConfig:
     """How one sample is solved; defaults are the original's (reference-facts section 4)."""
 
     time_limit: float | None = 3.0  # s, the original's offline limit
+    clock: str = "wall"  # "cpu": time_limit counts the solver's CPU seconds (SCIP only)
     gap: float = 0.01  # relative MIP gap at which the solve stops (1 %)
     backend: str = "scip"  # any contactmip.mip back-end
     N: int | None = None  # horizon; None: the model's (cart-pole 20)
@@ -38,8 +40,18 @@ class SampleConfig:
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
 
+    def __post_init__(self):
+        if self.clock not in ("wall", "cpu"):
+            raise InputError(f"clock must be 'wall' or 'cpu', not {self.clock!r}")
+        if self.clock == "cpu" and self.backend != "scip":
+            raise InputError(f"clock 'cpu' needs the scip back-end (it sets SCIP's "
+                             f"timing/clocktype); {self.backend!r} limits wall-clock time only")
+
     def settings(self) -> dict:
-        return {"params": dict(self.params)} if self.params else {}
+        params = dict(self.params)
+        if self.clock == "cpu":  # SCIP's clock type 1: CPU seconds of this process
+            params.setdefault("timing/clocktype", 1)
+        return {"params": params} if params else {}
 
     def to_dict(self) -> dict:
         d = asdict(self)
