@@ -4,12 +4,38 @@ from __future__ import annotations
 import json
 import math
 import platform
+import secrets
 import time
 from pathlib import Path
 
 import numpy as np
 
 RESULTS = Path(__file__).resolve().parent / "results"
+
+
+TUNED, HELDOUT = "tuned", "held-out"
+
+
+def add_heldout_arg(parser) -> None:
+    """``--heldout-seed S``: reproduce a run's held-out instances (default: a fresh seed)."""
+    parser.add_argument("--heldout-seed", type=int, default=None, metavar="S",
+                        help="seed of the held-out instances (default: a fresh one from "
+                             "`secrets`, printed and written to the JSON)")
+
+
+def heldout_seed(given: int | None) -> int:
+    """The held-out part's seed: ``given``, or a fresh 32-bit one; printed either way."""
+    seed = secrets.randbits(32) if given is None else int(given)
+    print(f"held-out seed {seed} (instances never used for tuning; reproduce with "
+          f"--heldout-seed {seed})", flush=True)
+    return seed
+
+
+def heldout_rng(seed: int, *stream: int) -> np.random.Generator:
+    """The held-out generator of one stream (a benchmark's class, size, world...): seeded by
+    the entropy list [seed, 20, *stream] (20: a tag, so that no held-out stream is a tuned
+    instance's ``default_rng(k)``, whose entropy is the one word [k])."""
+    return np.random.default_rng([seed, 20, *stream])
 
 
 def fmt(v) -> str:

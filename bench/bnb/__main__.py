@@ -10,6 +10,10 @@ friction class (bnb and SCIP only). Prints a table and writes bench/results/bnb.
 ``--humanoid`` runs only the humanoid MIQPs of issue #3 (``instances.humanoid_instance``, 380
 binaries; 10 instances, 4 with ``--quick``): the gap of bnb and SCIP after 3 s, against the thesis'
 Fig. 5-5 (Gurobi), written to bench/results/bnb-humanoid.json.
+
+Every part runs on two sets side by side: "tuned" (the fixed seeds bnb's ``Settings`` were
+measured on) and "held-out" (as many instances, or ticks, drawn from a fresh seed printed at
+the start and written to the JSON; ``--heldout-seed S`` reproduces a run).
 """
 from __future__ import annotations
 
@@ -24,8 +28,10 @@ import numpy as np
 from contactmip.mip import BackendUnavailable, backend_available, solve
 from contactmip.mip.result import relative_gap
 
-from bench.report import print_table
+from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_rng, heldout_seed,
+                          print_table)
 
+from .inplace import INPLACE, changed as changed_entries
 from .instances import (cartpole_frictionless_instance, cartpole_instance, draw_state,
                         humanoid_instance, one_step)
 
@@ -61,25 +67,28 @@ def run_one(std, backend, cap, warm_start):
     return out
 
 
-def suite(make, count, cap, seed, solvers):
-    rng = np.random.default_rng(seed)
+def suite(make, count, cap, seed, heldout, stream, solvers):
+    """``count`` tuned instances (``default_rng(seed)``) and ``count`` held-out ones, interleaved
+    (a slow spell of the machine hits both); rows per set."""
+    rngs = {TUNED: np.random.default_rng(seed), HELDOUT: heldout_rng(heldout, stream)}
     # one untimed solve per back-end first, on an instance of another seed: what a process does
     # once (loading compiled kernels, Gurobi's licence, SCIP's plug-ins) stays out of the table
     warm = make(np.random.default_rng(seed + 1000))
     for b in solvers:
         if backend_available(b):
             solve(warm.model.compile(), b, gap=GAP, time_limit=5.0, warm_start=warm.warm_start)
-    rows = []
+    rows = {part: [] for part in rngs}
     for i in range(count):
-        inst = make(rng)
-        std = inst.model.compile()
-        row = {"instance": i, **inst.meta}
-        for b in solvers:
-            if backend_available(b):
-                row[b] = run_one(std, b, cap, inst.warm_start)
-        rows.append(row)
-        print(i, {b: (round(row[b].get("t_gap", np.nan), 3) if b in row else None) for b in solvers},
-              flush=True)
+        for part, rng in rngs.items():
+            inst = make(rng)
+            std = inst.model.compile()
+            row = {"instance": i, **inst.meta}
+            for b in solvers:
+                if backend_available(b):
+                    row[b] = run_one(std, b, cap, inst.warm_start)
+            rows[part].append(row)
+            print(part, i, {b: (round(row[b].get("t_gap", np.nan), 3) if b in row else None)
+                            for b in solvers}, flush=True)
     return rows
 
 
@@ -118,34 +127,44 @@ def summarise(rows, solvers):
     return summary
 
 
-def one_step_ticks(count, frictionless, seed=5):
-    """Solve times (s) of the horizon-1 controller MIQP per back-end, and of bnb's ``Session``
-    following the ticks (each tick's model re-linearised at its state; the Session keeps its
-    workspaces). Each back-end runs its own pass over the same states, as a controller would:
-    build the tick's model (timed apart), solve it (timed), next tick -- so no other solver's
-    work sits between two of its ticks. Every answer is compared with the fresh bnb solve."""
+def one_step_ticks(states, frictionless):
+    """Solve times (s) of the horizon-1 controller MIQP per back-end over ``states``. Each
+    back-end runs its own pass over the same states, as a controller would: build the tick's
+    model (timed apart), solve it (timed), next tick -- so no other solver's work sits between
+    two of its ticks. ``bnb``, ``scip``, ``gurobi``: a fresh solve per tick; ``bnb_session``:
+    one ``Session`` following the ticks; ``scip_inplace``, ``gurobi_inplace``: one SCIP /
+    Gurobi model updated in place (``bench.bnb.inplace``), each with the previous answer as
+    warm start, as the Session has. Every answer is compared with the fresh bnb solve."""
     from contactmip.mip.bnb import Session
 
-    rng = np.random.default_rng(seed)
-    states = [draw_state(rng) for _ in range(count)]
-    # the Session, the controller's path, runs three passes spread over the run (after each
-    # solver's), so a slow spell of the machine (it drifts by up to 2x for minutes) decides one
-    # pass, not the figure: its p50 / p99 are the medians over the passes, each pass listed
+    count = len(states)
+    # the Session, the controller's path, runs one pass after each other solver's, so a slow
+    # spell of the machine (it drifts by up to 2x for minutes) decides one pass, not the
+    # figure: its p50 / p99 are the medians over the passes, each pass listed
     solvers = [b for b in SOLVERS if backend_available(b)]
+    solvers += [f"{b}_inplace" for b in INPLACE if backend_available(b)]
     passes = [p for b in solvers for p in (b, "bnb_session")]
-    times, build, reference, status, session_times = {}, [], [], [], []
+    times, build, reference, status, session_times, rebuilds = {}, [], [], [], [], {}
+    changes, previous = [], None
     for b in passes:
-        session, t = None, []
+        session, inplace, t = None, None, []
         for i, x0 in enumerate(states):
             t0 = time.perf_counter()
             std = one_step(x0, frictionless).model.compile()
             if b == passes[0]:
                 build.append(time.perf_counter() - t0)
+                if previous is not None:
+                    cols, rows, entries = changed_entries(previous, std)
+                    changes.append((cols.size, rows.size, len(entries)))
+                previous = std
             t0 = time.perf_counter()
             try:
                 if b == "bnb_session":
                     session = session or Session(std)
                     r = session.solve(std=std, gap=1e-4)
+                elif b.endswith("_inplace"):
+                    inplace = inplace or INPLACE[b.removesuffix("_inplace")]()
+                    r = inplace.solve(std, gap=1e-4)
                 else:
                     r = solve(std, b, gap=1e-4)
             except BackendUnavailable:
@@ -158,13 +177,19 @@ def one_step_ticks(count, frictionless, seed=5):
                 ref = reference[i]
                 if r.status != ref.status or abs(r.objective - ref.objective) > 1e-3 * (1 + abs(ref.objective)):
                     status.append(f"{b} disagrees ({r.status} {r.objective:.6g})")
+        if inplace is not None:
+            rebuilds[b] = inplace.rebuilds
+            inplace.close()
         if len(t) == count:
             if b == "bnb_session":
                 session_times.append(t)
             else:
                 times[b] = t
-    out = {"build_p50_ms": 1e3 * float(np.median(build)),
-           "bnb_statuses": {s: status.count(s) for s in set(status)}}
+    out = {"ticks": count, "build_p50_ms": 1e3 * float(np.median(build)),
+           "bnb_statuses": {s: status.count(s) for s in set(status)},
+           "inplace_rebuilds": rebuilds,
+           "changes_per_tick_median": dict(zip(("bounds", "sides", "coefficients"),
+                                               np.median(changes, axis=0).tolist()))}
     for b, t in times.items():
         out[b] = {"p50_ms": 1e3 * float(np.percentile(t, 50)), "p99_ms": 1e3 * float(np.percentile(t, 99))}
     if session_times:
@@ -184,31 +209,40 @@ def gap_by(r, t):
     return relative_gap(o, b)
 
 
-def humanoid(count, seed=3, limit=3.0):
-    """bnb and SCIP on ``count`` humanoid MIQPs with a ``limit`` s time limit."""
-    rng = np.random.default_rng(seed)
-    rows, size = [], None
+def humanoid(count, heldout, seed=3, limit=3.0):
+    """bnb and SCIP on ``count`` tuned and ``count`` held-out humanoid MIQPs, interleaved,
+    with a ``limit`` s time limit."""
+    rngs = {TUNED: np.random.default_rng(seed), HELDOUT: heldout_rng(heldout, 3)}
+    rows, size = {part: [] for part in rngs}, None
     for i in range(count):
-        inst = humanoid_instance(rng)
-        std = inst.model.compile()
-        size = {"rows": std.m, "columns": std.n, "binaries": int(std.integer.sum()),
-                "fixed_columns": int((std.lb == std.ub).sum())}
-        row = {"instance": i, **inst.meta}
-        for b in ("bnb", "scip"):
-            try:
-                r = solve(std, b, gap=GAP, time_limit=limit, warm_start=inst.warm_start)
-            except BackendUnavailable as err:
-                row[b] = {"skipped": str(err)}
-                continue
-            row[b] = {"status": r.status, "gap": r.gap, "gap_trace_3s": gap_by(r, limit),
-                      "bound": r.bound, "objective": r.objective, "nodes": r.nodes,
-                      "time": r.time, "warm_start": r.warm_start,
-                      "check_ok": r.check(tol=1e-4)["ok"], "message": r.message}
-            if b == "bnb":
-                row[b]["stats"] = r.settings["stats"]
-        rows.append(row)
-        print(i, {b: (row[b].get("status"), round(row[b].get("gap", np.nan), 4),
-                      round(row[b].get("time", np.nan), 2)) for b in ("bnb", "scip")}, flush=True)
+        for part, rng in rngs.items():
+            inst = humanoid_instance(rng)
+            std = inst.model.compile()
+            size = {"rows": std.m, "columns": std.n, "binaries": int(std.integer.sum()),
+                    "fixed_columns": int((std.lb == std.ub).sum())}
+            row = {"instance": i, **inst.meta}
+            for b in ("bnb", "scip"):
+                try:
+                    r = solve(std, b, gap=GAP, time_limit=limit, warm_start=inst.warm_start)
+                except BackendUnavailable as err:
+                    row[b] = {"skipped": str(err)}
+                    continue
+                row[b] = {"status": r.status, "gap": r.gap, "gap_trace_3s": gap_by(r, limit),
+                          "bound": r.bound, "objective": r.objective, "nodes": r.nodes,
+                          "time": r.time, "warm_start": r.warm_start,
+                          "check_ok": r.check(tol=1e-4)["ok"], "message": r.message}
+                if b == "bnb":
+                    row[b]["stats"] = r.settings["stats"]
+            rows[part].append(row)
+            print(part, i, {b: (row[b].get("status"), round(row[b].get("gap", np.nan), 4),
+                                round(row[b].get("time", np.nan), 2)) for b in ("bnb", "scip")},
+                  flush=True)
+    return {"limit": limit, "seed": seed, "heldout_seed": heldout, "size": size,
+            "reference_size": HUMANOID_SIZE, "thesis_fig_5_5": THESIS_FIG_5_5,
+            "summary": {part: humanoid_summary(r) for part, r in rows.items()}, "rows": rows}
+
+
+def humanoid_summary(rows):
     summary = {}
     for b in ("bnb", "scip"):
         res = [r[b] for r in rows if "gap" in r[b]]
@@ -229,8 +263,7 @@ def humanoid(count, seed=3, limit=3.0):
     if ratios:
         summary["bnb_over_scip_gap_median_ratio"] = float(np.median(ratios))
         summary["ratio_pairs"] = len(ratios)
-    return {"limit": limit, "size": size, "reference_size": HUMANOID_SIZE,
-            "thesis_fig_5_5": THESIS_FIG_5_5, "summary": summary, "rows": rows}
+    return summary
 
 
 def print_humanoid(h):
@@ -239,28 +272,64 @@ def print_humanoid(h):
           f"({size['fixed_columns']} fixed), {size['binaries']} binaries; reference "
           f"{ref['rows']} rows, {ref['columns']} columns, {ref['binaries']} binaries: "
           + ", ".join(f"{k} {'ok' if size[k] == ref[k] else 'DIFFERS'}" for k in ref))
-    s = h["summary"]
-    table = [{"solver": b, **s[b]} for b in ("bnb", "scip") if b in s]
-    print_table(table, ["solver", "instances", "median_gap", "le_1pct", "le_10pct", "le_50pct",
-                        "le_100pct", "median_gap_trace_3s", "median_time", "max_time",
-                        "median_nodes", "check_failures"],
-                f"humanoid, gap {GAP:.0%}, time limit {h['limit']:g} s (gap = Result.gap at stop)")
-    for b in ("bnb", "scip"):
-        skipped = [r[b]["skipped"] for r in h["rows"] if "skipped" in r[b]]
-        if skipped:
-            print(f"{b} refused {len(skipped)} instance(s): {skipped[0]}")
-        over = [r[b]["time"] for r in h["rows"] if r[b].get("time", 0) > 1.5 * h["limit"]]
-        if over:
-            print(f"{b} overran the {h['limit']:g} s limit on {len(over)} instance(s) (up to "
-                  f"{max(over):.1f} s): gap is at its stop, median_gap_trace_3s at the limit")
-    if "bnb_over_scip_gap_median_ratio" in s:
-        print(f"median gap ratio bnb/scip: {s['bnb_over_scip_gap_median_ratio']:.3g} "
-              f"({s['ratio_pairs']} pairs)")
+    table = [{"solver": b, "set": part, **s[b]} for b in ("bnb", "scip")
+             for part, s in h["summary"].items() if b in s]
+    print_table(table, ["solver", "set", "instances", "median_gap", "le_1pct", "le_10pct",
+                        "le_50pct", "le_100pct", "median_gap_trace_3s", "median_time",
+                        "max_time", "median_nodes", "check_failures"],
+                f"humanoid, gap {GAP:.0%}, time limit {h['limit']:g} s (gap = Result.gap at "
+                f"stop; tuned: seed {h['seed']}, held-out: seed {h['heldout_seed']})")
+    for part, rows in h["rows"].items():
+        s = h["summary"][part]
+        for b in ("bnb", "scip"):
+            skipped = [r[b]["skipped"] for r in rows if "skipped" in r[b]]
+            if skipped:
+                print(f"{part}: {b} refused {len(skipped)} instance(s): {skipped[0]}")
+            over = [r[b]["time"] for r in rows if r[b].get("time", 0) > 1.5 * h["limit"]]
+            if over:
+                print(f"{part}: {b} overran the {h['limit']:g} s limit on {len(over)} "
+                      f"instance(s) (up to {max(over):.1f} s): gap is at its stop, "
+                      f"median_gap_trace_3s at the limit")
+        if "bnb_over_scip_gap_median_ratio" in s:
+            print(f"{part}: median gap ratio bnb/scip {s['bnb_over_scip_gap_median_ratio']:.3g} "
+                  f"({s['ratio_pairs']} pairs)")
     t = h["thesis_fig_5_5"]
     print(f"thesis Fig. 5-5 (Gurobi, 3 s): {t['gap_above_1']} of ~{t['samples']} samples "
           f"({t['share_gap_above_1']:.1%}) had a gap > 1, the rest a histogram over [0, 1] "
           f"(no median printed); here the share with gap > 1 is "
-          + ", ".join(f"{b} {1 - s[b]['le_100pct']:.0%}" for b in ("bnb", "scip") if b in s))
+          + "; ".join(f"{part} " + ", ".join(f"{b} {1 - s[b]['le_100pct']:.0%}"
+                                             for b in ("bnb", "scip") if b in s)
+                      for part, s in h["summary"].items()))
+
+
+def print_suite(cls, parts, heldout):
+    table = [{"solver": b, "set": part, **parts[part]["summary"][b]}
+             for b in SOLVERS for part in parts if b in parts[part]["summary"]]
+    print_table(table, ["solver", "set", "instances", "median_t_gap", "within_3s",
+                        "median_gap_3s", "median_nodes"],
+                f"cart-pole {cls}, horizon 20, gap {GAP:.0%} (held-out: seed {heldout})")
+    for part in parts:
+        summary = parts[part]["summary"]
+        print(f"{part}: " + json.dumps({k: v for k, v in summary.items() if k not in SOLVERS},
+                                       indent=1))
+
+
+def print_one_step(one_step, heldout):
+    table = []
+    for cls, parts in one_step.items():
+        for part, o in parts.items():
+            for b in SOLVERS + ("scip_inplace", "gurobi_inplace", "bnb_session"):
+                if b in o:
+                    table.append({"class": cls, "set": part, "solver": b, "ticks": o["ticks"],
+                                  **o[b], "rebuilds": o["inplace_rebuilds"].get(b)})
+    print_table(table, ["class", "set", "solver", "ticks", "p50_ms", "p99_ms", "rebuilds"],
+                f"one-step controller MIQP (horizon 1), solve time per tick (held-out: seed "
+                f"{heldout}); *_inplace: one SCIP / Gurobi model updated in place "
+                f"(bench.bnb.inplace), as bnb_session")
+    for cls, parts in one_step.items():
+        for part, o in parts.items():
+            print(f"{cls} {part}: build p50 {o['build_p50_ms']:.2f} ms, changes per tick "
+                  f"(median) {o['changes_per_tick_median']}, answers {o['bnb_statuses']}")
 
 
 def main(argv=None):
@@ -270,12 +339,14 @@ def main(argv=None):
     ap.add_argument("--friction", action="store_true", help="also the 160-binary friction class")
     ap.add_argument("--ticks", type=int, default=None, help="one-step controller solves")
     ap.add_argument("--humanoid", action="store_true", help="only the humanoid MIQPs (issue #3)")
+    add_heldout_arg(ap)
     args = ap.parse_args(argv)
+    held = heldout_seed(args.heldout_seed)
     out = Path(__file__).resolve().parents[1] / "results" / "bnb.json"
     if args.humanoid:
         env = {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg(),
                "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")}
-        h = humanoid(args.instances or (4 if args.quick else 10))
+        h = humanoid(args.instances or (4 if args.quick else 10), held)
         env["loadavg_end"] = os.getloadavg()
         h["env"] = env
         print_humanoid(h)
@@ -289,29 +360,25 @@ def main(argv=None):
     ticks = args.ticks or (60 if args.quick else 300)
     env = {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg(),
            "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS")}
-    results = {"quick": args.quick, "cap": cap, "env": env}
-    rows = suite(cartpole_frictionless_instance, count, cap, 1, SOLVERS)
-    results["frictionless"] = {"summary": summarise(rows, SOLVERS), "rows": rows}
+    results = {"quick": args.quick, "cap": cap, "env": env, "heldout_seed": held}
+    classes = {"frictionless": (cartpole_frictionless_instance, 1, SOLVERS)}
     if args.friction:
-        rows_f = suite(cartpole_instance, count, cap, 2, ("bnb", "scip"))
-        results["friction"] = {"summary": summarise(rows_f, ("bnb", "scip")), "rows": rows_f}
-    results["one_step"] = {"frictionless": one_step_ticks(ticks, True),
-                           "friction": one_step_ticks(ticks, False)}
+        classes["friction"] = (cartpole_instance, 2, ("bnb", "scip"))
+    for cls, (make, seed, solvers) in classes.items():
+        rows = suite(make, count, cap, seed, held, seed, solvers)
+        results[cls] = {part: {"summary": summarise(r, solvers), "rows": r}
+                        for part, r in rows.items()}
+    # tuned states: default_rng(5) as ever; held-out: one stream per class
+    results["one_step"] = {}
+    for k, (cls, frictionless) in enumerate((("frictionless", True), ("friction", False))):
+        rngs = {TUNED: np.random.default_rng(5), HELDOUT: heldout_rng(held, 5, k)}
+        results["one_step"][cls] = {
+            part: one_step_ticks([draw_state(rng) for _ in range(ticks)], frictionless)
+            for part, rng in rngs.items()}
     env["loadavg_end"] = os.getloadavg()
-    for cls in ("frictionless", "friction"):
-        if cls not in results:
-            continue
-        summary = results[cls]["summary"]
-        print(f"\ncart-pole {cls}, horizon 20, gap {GAP:.0%}")
-        print(f"{'solver':8s} {'n':>3s} {'median t(1%)':>13s} {'<=3s':>6s} {'gap@3s':>8s} {'nodes':>7s}")
-        for b in SOLVERS:
-            if b in summary:
-                s = summary[b]
-                print(f"{b:8s} {s['instances']:3d} {s['median_t_gap']:13.3f} {s['within_3s']:6.0%} "
-                      f"{s['median_gap_3s']:8.2%} {s['median_nodes']:7.0f}")
-        print(json.dumps({k: v for k, v in summary.items() if k not in SOLVERS}, indent=1))
-    print("\none-step controller MIQP (horizon 1):")
-    print(json.dumps(results["one_step"], indent=1))
+    for cls in classes:
+        print_suite(cls, results[cls], held)
+    print_one_step(results["one_step"], held)
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps(results, indent=1, default=float))
     print(f"wrote {out}")

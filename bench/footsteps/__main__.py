@@ -12,7 +12,13 @@ stepping-stone scenes and the receding-horizon cinder-block course, "before" (th
 warm start and the earlier SCIP footstep preset) against "after" (the library's defaults),
 interleaved per instance; median time to a proven 1 % and 0.1 % gap split into model build,
 warm start, SCIP model creation and SCIP optimize, and the time to the first incumbent;
-Gurobi where its licence admits the model (``footsteps-small.json``).
+Gurobi where its licence admits the model (``footsteps-small.json``). ``--small --quick``:
+2 seeds, 10 s limit, horizon 4 only.
+
+Every set runs twice: "tuned" (seeds 0..K-1, the scenes the SCIP footstep preset and the
+levers were measured on, and the Fig. 4-1 course) and "held-out" (as many scenes from a fresh
+seed printed at the start and written to the JSON, and cinder-block courses with a random start
+and goal; ``--heldout-seed S`` reproduces a run).
 """
 from __future__ import annotations
 
@@ -22,7 +28,8 @@ import time
 
 import numpy as np
 
-from bench.report import fmt, median, print_table, write_json
+from bench.report import (HELDOUT, TUNED, add_heldout_arg, fmt, heldout_rng, heldout_seed, median,
+                          print_table, write_json)
 from contactmip.footsteps import FormulationOptions, plan_footsteps, random_stepping_stones
 from contactmip.footsteps.errors import FootstepSolveError
 from contactmip.mip import BackendUnavailable
@@ -106,11 +113,10 @@ def summarise(rows, time_limit) -> dict:
     return out
 
 
-def measure_small(n_steps, seeds, limit, gurobi: bool) -> dict:
+def measure_small(problems, limit, gurobi: bool) -> dict:
     """Before/after (and Gurobi) on the same instances, interleaved so that load drifts hit both."""
     rows = []
-    for s in range(seeds):
-        pb = random_stepping_stones(np.random.default_rng(s), n_steps=n_steps).with_(name=f"s{s}-n{n_steps}")
+    for pb in problems:
         row = {"seed": pb.name}
         for tag, gap in (("1pct", 1e-2), ("0.1pct", 1e-3)):
             for name, cfg in SMALL_CONFIGS.items():
@@ -150,47 +156,84 @@ def measure_small(n_steps, seeds, limit, gurobi: bool) -> dict:
     return {"rows": rows, "summary": out, "consistent": worst <= 1e-6, "worst_excess": worst}
 
 
-def measure_receding(horizon, limit) -> dict:
-    """Per-replan solve times of the receding-horizon cinder-block walk, before and after."""
+def measure_receding(courses, horizon, limit) -> dict:
+    """Per-replan solve times of receding-horizon walks over ``courses``, before and after
+    (times pooled over the courses)."""
     from contactmip.footsteps.receding import receding_horizon
-    from contactmip.footsteps.terrain_scenes import cinderblocks
-    pb = cinderblocks()
     out = {}
     for name, cfg in SMALL_CONFIGS.items():
         kw = {"settings": cfg.get("settings"), "start": cfg.get("warm_start", "auto")}
         for tag, gap in (("1pct", 1e-2), ("0.1pct", 1e-3)):
-            r = receding_horizon(pb, horizon=horizon, execute=2, gap=gap, time_limit=limit, **kw)
-            t = r.times
+            walks = [receding_horizon(pb, horizon=horizon, execute=2, gap=gap, time_limit=limit,
+                                      **kw) for pb in courses]
+            t = np.concatenate([r.times for r in walks])
             out[f"{name}_{tag}"] = {"replans": int(t.size), "median": float(np.median(t)),
-                                    "max": float(t.max()), "verified": r.verify().ok,
-                                    "all_optimal": all(s["status"] == "optimal" for s in r.solves),
-                                    "starts": [s["warm_start"] for s in r.solves]}
+                                    "max": float(t.max()),
+                                    "verified": all(r.verify().ok for r in walks),
+                                    "all_optimal": all(s["status"] == "optimal"
+                                                       for r in walks for s in r.solves),
+                                    "starts": [s["warm_start"] for r in walks for s in r.solves]}
     return out
 
 
-def small(args, limit) -> dict:
+def heldout_courses(held: int, k: int):
+    """``k`` cinder-block courses of the Fig. 4-1 terrain with a random start (x ~ U[0.2, 0.5])
+    and goal (x ~ U[2.9, 3.2], y ~ U[-0.3, 0.3], yaw ~ U[-0.5, 0.5]), from the held-out seed."""
+    from contactmip.footsteps.scenes import START_LEFT, START_RIGHT
+    from contactmip.footsteps.terrain_scenes import cinderblocks
+    base, rng = cinderblocks(), heldout_rng(held, 4)
+    out = []
+    for i in range(k):
+        shift = np.array([rng.uniform(0.2, 0.5), 0.0, 0.0, 0.0])
+        goal = np.array([rng.uniform(2.9, 3.2), rng.uniform(-0.3, 0.3), 0.0, rng.uniform(-0.5, 0.5)])
+        out.append(base.with_(start_right=START_RIGHT + shift, start_left=START_LEFT + shift,
+                              goal=goal, name=f"cinderblocks-h{i}"))
+    return out
+
+
+def stones(n_steps: int, seeds: int, held: int | None = None) -> list:
+    """``seeds`` Fig. 2-2 scenes of ``n_steps`` free steps: tuned (``default_rng(s)``, s < seeds)
+    or, given the held-out seed, one held-out stream per size."""
+    def rng(s):
+        return np.random.default_rng(s) if held is None else heldout_rng(held, n_steps, s)
+    tag = "s" if held is None else "h"
+    return [random_stepping_stones(rng(s), n_steps=n_steps).with_(name=f"{tag}{s}-n{n_steps}")
+            for s in range(seeds)]
+
+
+def small(args, limit, held) -> dict:
+    from contactmip.footsteps.terrain_scenes import cinderblocks
     from contactmip.mip.solve import backend_available
-    seeds = args.seeds or 8
+    seeds = args.seeds or (2 if args.quick else 8)
     gurobi = backend_available("gurobi")
-    res = {"seeds": seeds, "time_limit": limit, "load_before": os.getloadavg(), "steps": {}, "receding": {}}
+    res = {"seeds": seeds, "time_limit": limit, "heldout_seed": held,
+           "load_before": os.getloadavg(), "steps": {}, "receding": {}}
     table = []
     for n in (2, 4, 6):
-        print(f"small: {n} steps, {seeds} seeds", flush=True)
-        res["steps"][n] = m = measure_small(n, seeds, limit, gurobi)
-        for key, d in m["summary"].items():
-            table.append({"set": f"steps-{n}", "config": key, **d})
-    for h in (4, 6):
-        print(f"small: receding horizon {h} on the cinder-block course", flush=True)
-        res["receding"][h] = rh = measure_receding(h, limit)
-        for key, d in rh.items():
-            table.append({"set": f"receding-{h}", "config": key, "admitted": d["replans"],
-                          **{k: d[k] for k in ("median", "max", "verified")}})
+        for part, h in ((TUNED, None), (HELDOUT, held)):
+            print(f"small: {n} steps, {seeds} {part} seeds", flush=True)
+            res["steps"].setdefault(n, {})[part] = m = measure_small(stones(n, seeds, h), limit,
+                                                                      gurobi)
+            for key, d in m["summary"].items():
+                table.append({"set": f"steps-{n}", "part": part, "config": key, **d})
+    courses = {TUNED: [cinderblocks()], HELDOUT: heldout_courses(held, 1 if args.quick else 3)}
+    for h in ((4,) if args.quick else (4, 6)):
+        for part, cs in courses.items():
+            print(f"small: receding horizon {h}, {len(cs)} {part} cinder-block course(s)",
+                  flush=True)
+            res["receding"].setdefault(h, {})[part] = rh = measure_receding(cs, h, limit)
+            for key, d in rh.items():
+                table.append({"set": f"receding-{h}", "part": part, "config": key,
+                              "admitted": d["replans"],
+                              **{k: d[k] for k in ("median", "max", "verified")}})
     res["load_after"] = os.getloadavg()
-    print_table(table, ["set", "config", "admitted", "median", "max", "build", "start", "scip_model",
-                        "optimize", "first_incumbent", "over_gurobi", "verified"],
-                f"small plans, median s to the proven gap ({seeds} seeds; load "
+    print_table(table, ["set", "part", "config", "admitted", "median", "max", "build", "start",
+                        "scip_model", "optimize", "first_incumbent", "over_gurobi", "verified"],
+                f"small plans, median s to the proven gap ({seeds} seeds per part; tuned: seeds "
+                f"0..{seeds - 1} and the Fig. 4-1 course; held-out: seed {held}; load "
                 f"{res['load_before'][0]:.2f} -> {res['load_after'][0]:.2f})")
-    bad = [n for n, m in res["steps"].items() if not m["consistent"]]
+    bad = [(n, part) for n, parts in res["steps"].items() for part, m in parts.items()
+           if not m["consistent"]]
     print("same optimum within the gap in every configuration:", "yes" if not bad else f"NO at {bad}")
     return res
 
@@ -209,19 +252,19 @@ def main(argv=None) -> int:
                     help="2-6-step plans and the receding-horizon course, before vs after (issue #6)")
     ap.add_argument("--seeds", type=int, default=None)
     ap.add_argument("--time-limit", type=float, default=None)
+    add_heldout_arg(ap)
     args = ap.parse_args(argv)
+    held = heldout_seed(args.heldout_seed)
     seeds = args.seeds or (3 if args.quick else 20)
     limit = args.time_limit or (10.0 if args.quick else 60.0)
     scaling = (4, 8) if args.quick else (4, 8, 12, 20)
-    results = {"time_limit": limit, "seeds": seeds}
+    results = {"time_limit": limit, "seeds": seeds, "heldout_seed": held}
     t0 = time.perf_counter()
-
-    def suite(n_steps, n):
-        return [random_stepping_stones(np.random.default_rng(s), n_steps=n_steps).with_(name=f"s{s}-n{n_steps}")
-                for s in range(n)]
+    parts = ((TUNED, None), (HELDOUT, held))
 
     if args.small:
-        results = {**small(args, args.time_limit or 30.0), "wall_time": time.perf_counter() - t0}
+        results = {**small(args, args.time_limit or (10.0 if args.quick else 30.0), held),
+                   "wall_time": time.perf_counter() - t0}
         path = write_json("footsteps-small", results)
         print(f"wrote {path} ({results['wall_time']:.0f} s)")
         return 0
@@ -229,22 +272,32 @@ def main(argv=None) -> int:
         results["levers"] = {}
         for name, cfg in LEVERS.items():
             print(f"lever {name}", flush=True)
-            results["levers"][name] = measure(suite(8, seeds), limit, cfg, gurobi=False)
-        rows = [{"lever": k, **v["summary"]} for k, v in results["levers"].items()]
-        print_table(rows, ["lever", "n", "median_1pct", "median_0.1pct", "solved_10s", "verified"],
-                    f"levers: {seeds} seeds x 8 steps, time limit {limit:g} s")
+            results["levers"][name] = {part: measure(stones(8, seeds, h), limit, cfg, gurobi=False)
+                                       for part, h in parts}
+        rows = [{"lever": k, "set": part, **v[part]["summary"]}
+                for k, v in results["levers"].items() for part, _ in parts]
+        print_table(rows, ["lever", "set", "n", "median_1pct", "median_0.1pct", "solved_10s",
+                           "verified"],
+                    f"levers: {seeds} seeds x 8 steps per set, time limit {limit:g} s "
+                    f"(held-out: seed {held})")
     else:
-        print(f"Fig. 2-2 suite: {seeds} seeds, 12 steps, 10 regions", flush=True)
-        results["suite"] = measure(suite(12, seeds), limit, {}, gurobi=True)
-        results["scaling"] = {}
+        results["suite"], results["scaling"] = {}, {}
+        for part, h in parts:
+            print(f"Fig. 2-2 suite: {seeds} {part} seeds, 12 steps, 10 regions", flush=True)
+            results["suite"][part] = measure(stones(12, seeds, h), limit, {}, gurobi=True)
         for n in scaling:
-            print(f"scaling: {n} steps", flush=True)
-            results["scaling"][n] = measure(suite(n, max(3, seeds // 4)), limit, {}, gurobi=True)
-        rows = [{"set": "suite-12", **results["suite"]["summary"]}] + \
-               [{"set": f"steps-{n}", **v["summary"]} for n, v in results["scaling"].items()]
-        print_table(rows, ["set", "n", "median_1pct", "median_0.1pct", "solved_10s", "solved_60s",
-                           "gurobi_admitted", "scip_over_gurobi_1pct", "verified"],
-                    f"SCIP default (time limit {limit:g} s)")
+            for part, h in parts:
+                print(f"scaling: {n} steps, {part}", flush=True)
+                results["scaling"].setdefault(n, {})[part] = measure(
+                    stones(n, max(3, seeds // 4), h), limit, {}, gurobi=True)
+        rows = [{"set": "suite-12", "part": part, **results["suite"][part]["summary"]}
+                for part, _ in parts] + \
+               [{"set": f"steps-{n}", "part": part, **v[part]["summary"]}
+                for n, v in results["scaling"].items() for part, _ in parts]
+        print_table(rows, ["set", "part", "n", "median_1pct", "median_0.1pct", "solved_10s",
+                           "solved_60s", "gurobi_admitted", "scip_over_gurobi_1pct", "verified"],
+                    f"SCIP default (time limit {limit:g} s; tuned: seeds 0..{seeds - 1}, "
+                    f"held-out: seed {held})")
     results["wall_time"] = time.perf_counter() - t0
     path = write_json("footsteps-levers" if args.levers else "footsteps", results)
     print(f"wrote {path} ({results['wall_time']:.0f} s)")

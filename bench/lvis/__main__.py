@@ -10,6 +10,11 @@ latency, and, given a run directory, the statistics of its training samples.
   bnb on the same states at N = 8 (192 columns, 192 rows), the longest horizon it admits.
 - Latency: LVIS and MPC + LQR ticks along closed-loop runs on the re-linearised plant, p50/p99.
 
+Both run on two sets side by side: "tuned" (the DAgger states of ``--seed`` and the thesis'
+evaluation grid, which the settings were measured on) and "held-out" (as many DAgger states,
+and states uniform in the grid's box, from a fresh seed printed at the start and written to the
+JSON; ``--heldout-seed S`` reproduces a run).
+
 Prints tables and writes bench/results/lvis.json.
 """
 from __future__ import annotations
@@ -19,7 +24,8 @@ import time
 
 import numpy as np
 
-from bench.report import median, print_table, write_json
+from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_rng, heldout_seed, median,
+                          print_table, write_json)
 from contactmip.contact import Simulator
 from contactmip.lvis.collect import model_by_name
 from contactmip.lvis.controllers import lvis_controller, mpc_lqr_controller
@@ -30,9 +36,17 @@ from contactmip.lvis.sample import SampleConfig, make_sample
 from contactmip.mip import BackendUnavailable, backend_available
 
 
-def states(count: int, seed: int, cm) -> list[np.ndarray]:
-    rng = np.random.default_rng(seed)
+def states(count: int, rng, cm) -> list[np.ndarray]:
     return [initial_state(cm, rng, 0.5, (5.0, 0.5, 0.05)[i % 3]) for i in range(count)]
+
+
+def box_states(count: int, rng, cm) -> np.ndarray:
+    """States at rest position with velocities uniform in the evaluation grid's box (cart
+    velocity in [-8, 8] m/s, pole velocity in [-pi, pi] rad/s)."""
+    X = np.zeros((count, cm.nx))
+    X[:, 2] = rng.uniform(-8, 8, count)
+    X[:, 3] = rng.uniform(-np.pi, np.pi, count)
+    return X
 
 
 def sample_quality(X, backend: str, N: int | None, time_limit: float = 3.0) -> dict:
@@ -75,11 +89,14 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer states (about 3 minutes)")
     ap.add_argument("--run", help="run directory: add its training samples' statistics and "
                                   "time its learned controller")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the tuned DAgger states")
+    add_heldout_arg(ap)
     args = ap.parse_args(argv)
+    held = heldout_seed(args.heldout_seed)
     cm, L = model_by_name("cartpole")
     n = 6 if args.quick else 30
-    X = states(n, args.seed, cm)
+    X = {TUNED: states(n, np.random.default_rng(args.seed), cm),
+         HELDOUT: states(n, heldout_rng(held, 0), cm)}
 
     if args.run:
         from contactmip.lvis.run import RunDir
@@ -90,21 +107,24 @@ def main(argv=None) -> int:
         m.set_scales(np.eye(4), np.ones((4, 1)) * 1e3)
         net = m.numpy()
     G = grid_states(cm, 11)[:: (11 if args.quick else 3)]
-    lat = [latency(cm, lvis_controller(cm, net), G, 1.0 if args.quick else 4.0),
-           latency(cm, mpc_lqr_controller(cm, L), G, 1.0 if args.quick else 4.0)]
-    print_table(lat, ["controller", "ticks", "p50_ms", "p99_ms", "max_ms"],
-                "One-step controller latency per tick (target p99 <= 1 ms)")
+    starts = {TUNED: G, HELDOUT: box_states(len(G), heldout_rng(held, 1), cm)}
+    seconds = 1.0 if args.quick else 4.0
+    lat = [{"set": part, **latency(cm, make(), S, seconds)} for make in
+           (lambda: lvis_controller(cm, net), lambda: mpc_lqr_controller(cm, L))
+           for part, S in starts.items()]
+    print_table(lat, ["controller", "set", "ticks", "p50_ms", "p99_ms", "max_ms"],
+                f"One-step controller latency per tick (target p99 <= 1 ms; tuned: the "
+                f"evaluation grid, held-out: seed {held})")
 
-    runs = [sample_quality(X, "scip", None)]
-    if backend_available("bnb"):
-        runs.append(sample_quality(X, "bnb", None))
-    for b in ("scip", "bnb", "gurobi"):
-        if backend_available(b):
-            runs.append(sample_quality(X, b, 8))
-    print_table(runs, ["backend", "N", "samples", "within_1pct", "median_gap", "median_solve_s",
-                       "samples_per_hour_per_core", "skipped"],
-                f"Sample quality, {n} DAgger-distribution states, 3 s limit, 1 % gap")
-    out = {"quick": args.quick, "seed": args.seed, "latency": lat, "samples": runs}
+    configs = [("scip", None)] + ([("bnb", None)] if backend_available("bnb") else [])
+    configs += [(b, 8) for b in ("scip", "bnb", "gurobi") if backend_available(b)]
+    runs = [{"set": part, **sample_quality(X[part], b, N)} for b, N in configs for part in X]
+    print_table(runs, ["backend", "N", "set", "samples", "within_1pct", "median_gap",
+                       "median_solve_s", "samples_per_hour_per_core", "skipped"],
+                f"Sample quality, {n} DAgger-distribution states per set, 3 s limit, 1 % gap "
+                f"(tuned: --seed {args.seed}, held-out: seed {held})")
+    out = {"quick": args.quick, "seed": args.seed, "heldout_seed": held, "latency": lat,
+           "samples": runs}
     if args.run:
         out["run"] = {"path": args.run, **dataset_stats(run.dataset.samples(), run.events())}
         print_table([out["run"]], ["samples", "within_1pct", "median_gap", "median_solve_time",
