@@ -24,6 +24,7 @@ from pathlib import Path
 import platform
 import sys
 import time
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.optimize import linprog
@@ -39,6 +40,9 @@ CASES = [("random", 2, 10), ("random", 2, 100), ("random", 2, 500), ("random", 2
 
 
 DRAKE_START_RADIUS = 1e-2   # Drake's Iris (geometry/optimization/iris.cc, kEpsilonEllipsoid)
+# Drake's IrisOptions defaults (geometry/optimization/iris.h), printed when Drake is absent
+DRAKE_DEFAULTS = {"termination_threshold": 2e-2, "relative_termination_threshold": 1e-3,
+                  "iteration_limit": 100}
 
 
 def load_drake():
@@ -57,19 +61,21 @@ def load_drake():
 
 
 def stopping_rules(drake) -> dict:
-    """The stopping rules compared, read from the two option objects' defaults."""
+    """The stopping rules compared, read from the two option objects' defaults (Drake's
+    documented ones when it is not installed)."""
     ours = IrisOptions()
     rules = {"ours": f"stop when the ellipsoid's volume grows by less than "
                      f"{ours.termination_threshold:g} of its previous volume (relative), or "
                      f"after {ours.iteration_limit} iterations; start ball radius "
                      f"{ours.initial_radius:g} (iris-distro's rule)"}
+    d = drake["IrisOptions"]() if drake else SimpleNamespace(**DRAKE_DEFAULTS)
+    rules["drake"] = (("" if drake else "(not installed, not run) ") +
+                      f"Drake Iris defaults: stop when the volume grows by at most "
+                      f"{d.termination_threshold:g} (absolute, in length^d) or by at most "
+                      f"{d.relative_termination_threshold:g} of the previous best volume "
+                      f"(relative), or after {d.iteration_limit} iterations; start ball "
+                      f"radius {DRAKE_START_RADIUS:g}")
     if drake:
-        d = drake["IrisOptions"]()
-        rules["drake"] = (f"Drake Iris defaults: stop when the volume grows by at most "
-                          f"{d.termination_threshold:g} (absolute, in length^d) or by at most "
-                          f"{d.relative_termination_threshold:g} of the previous best volume "
-                          f"(relative), or after {d.iteration_limit} iterations; start ball "
-                          f"radius {DRAKE_START_RADIUS:g}")
         rules["drake="] = (f"Drake with our rule: absolute test off, relative "
                            f"{ours.termination_threshold:g}, {ours.iteration_limit} iterations, "
                            f"start ball radius {ours.initial_radius:g}")
