@@ -253,7 +253,8 @@ def main(argv=None) -> int:
     probe = [speed_probe()]
     scene_rows = single_scenes(runs, quick, time_limit, args.seed, held)
     probe.append(speed_probe())
-    print_table(scene_rows, ["scene", "set", "solved", "time", "published_s", "speedup", "sos_s",
+    shown = [{**r, "error": r["error"][:48]} if r.get("error") else r for r in scene_rows]
+    print_table(shown, ["scene", "set", "solved", "time", "published_s", "speedup", "sos_s",
                              "sos_over_cuts", "objective", "sos_objective", "gap", "nodes",
                              "verified", "error"],
                 f"Single scenes: time to a proven 1 % gap (s) vs the published Mosek times "
