@@ -13,8 +13,8 @@ objective), and then follows the ticks:
 - Gurobi (gurobipy): one environment and model; ``LB`` / ``UB`` / ``RHS`` set and ``chgCoeff``
   on the changed entries, the previous answer as ``Start`` (Gurobi repairs an infeasible start
   itself), and ``optimize()`` again.
-A tick whose row pattern (equality / finite sides) differs from the built one rebuilds the
-model (``rebuilds`` counts them). Cones are not supported (the one-step MIQP has none).
+A tick whose cost, integers or row pattern (equality / finite sides) differ from the built
+model's rebuilds it (``rebuilds`` counts them). Cones are not supported (the one-step MIQP has none).
 """
 from __future__ import annotations
 
@@ -43,9 +43,12 @@ def changed(old: StandardForm, new: StandardForm):
 
 
 def _same_structure(old: StandardForm, new: StandardForm) -> bool:
-    return (old.n == new.n and old.m == new.m and not new.cones
-            and np.array_equal(old.integer, new.integer)
-            and all(np.array_equal(a, b) for a, b in zip(_pattern(old), _pattern(new))))
+    """Same columns, integers, cost and row pattern: what an update in place keeps."""
+    if old.n != new.n or old.m != new.m or new.cones or old.c0 != new.c0:
+        return False
+    same_cost = (sp.csr_matrix(old.F) != sp.csr_matrix(new.F)).nnz == 0 and all(
+        np.array_equal(getattr(old, k), getattr(new, k)) for k in ("g", "w", "q", "integer"))
+    return same_cost and all(np.array_equal(a, b) for a, b in zip(_pattern(old), _pattern(new)))
 
 
 class _InPlace:
