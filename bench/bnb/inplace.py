@@ -66,6 +66,8 @@ class _InPlace:
             raise ValueError(f"{self.name} in place: cones are not supported")
         if self.std is None or not _same_structure(self.std, std):
             self.rebuilds += self.std is not None
+            if self.previous is not None and self.previous.size != std.n:
+                self.previous = None
             self._build(std, gap)
         else:
             self._update(std, *changed(self.std, std))
