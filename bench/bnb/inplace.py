@@ -7,14 +7,17 @@ it (SCIP: the problem class's preset, one epigraph per cost square; Gurobi: the 
 objective), and then follows the ticks:
 - SCIP (pyscipopt): ``freeTransform()`` back to the original problem, then ``chgVarLb`` /
   ``chgVarUb``, ``chgLhs`` / ``chgRhs`` and ``chgCoefLinear`` on the changed entries only; the
-  previous answer goes in as a complete solution when it is feasible at the new tick (then the
-  preset's heuristics-with-incumbent setting applies, as in ``solve``), else its integers as a
-  partial one, which SCIP completes itself.
+  previous answer is the warm start as ``solve(warm_start=...)`` makes one: as it is when it is
+  feasible at the new tick, else its integers completed by one convex solve (timed with the
+  tick); a feasible start gets the preset's heuristics-with-incumbent setting, as in ``solve``.
+  SCIP's own partial solutions are not used: they stay in its storage across
+  ``freeTransform()`` until it refuses the next one ("limit reached").
 - Gurobi (gurobipy): one environment and model; ``LB`` / ``UB`` / ``RHS`` set and ``chgCoeff``
   on the changed entries, the previous answer as ``Start`` (Gurobi repairs an infeasible start
   itself), and ``optimize()`` again.
 A tick whose cost, integers or row pattern (equality / finite sides) differ from the built
-model's rebuilds it (``rebuilds`` counts them). Cones are not supported (the one-step MIQP has none).
+model's rebuilds it (``rebuilds`` counts them). Cones are not supported (the one-step MIQP
+has none).
 """
 from __future__ import annotations
 
