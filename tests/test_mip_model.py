@@ -75,7 +75,7 @@ def test_bad_input_errors():
             pass
     other = Model()
     y = other.add_vars(5)
-    with pytest.raises(ModelError, match="not in this model"):
+    with pytest.raises(ModelError, match="another model"):
         m.add(y <= 1)
 
 

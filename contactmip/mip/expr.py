@@ -4,6 +4,9 @@ An :class:`Affine` is a vector of affine functions ``A x + c`` held as coefficie
 building thousands of rows never creates a Python object per element. :class:`Var` is a block
 of model variables with a shape; arithmetic on it yields an :class:`Affine` over its flattened
 entries. Comparisons (``<=``, ``>=``, ``==``) give a :class:`Constraint` for ``Model.add``.
+Both remember the model their variables belong to (``model``; None for constants and for a
+``Var`` made from bare column indices), so combining two models' variables, or adding one
+model's rows to another, is a :class:`ModelError` instead of a silent mix-up of columns.
 
 Neither class defines ``__len__``: numpy and scipy then leave ``A @ x`` to our ``__rmatmul__``.
 """
@@ -31,6 +34,30 @@ def _as_float_vector(value, size: int, what: str) -> np.ndarray:
     return arr
 
 
+def describe(e) -> str:
+    """``x[3] of model 'plan'``: the first variable of an expression, for error messages."""
+    if e.model is None:
+        return "a variable"
+    cols = e.cols if isinstance(e, Affine) else e.idx.reshape(-1)
+    var = e.model.var_name(int(cols[0])) if len(cols) else "variables"
+    return f"{var} of model {e.model.name!r}"
+
+
+def common_model(parts):
+    """The one model the variables of ``parts`` belong to (None if none says); two different
+    models are a :class:`ModelError` naming a variable of each."""
+    found = None
+    for p in parts:
+        if p.model is None or p.model is found:
+            continue
+        if found is not None:
+            first = next(q for q in parts if q.model is found)
+            raise ModelError(f"an expression mixes {describe(first)} with {describe(p)}; "
+                             f"variables of different models cannot be combined")
+        found = p.model
+    return found
+
+
 class Affine:
     """Vector of affine functions ``A @ x + c``, rows = entries.
 
@@ -38,7 +65,7 @@ class Affine:
     are numpy concatenations; the sparse matrix (duplicates summed) is formed on demand.
     """
 
-    __slots__ = ("rows", "cols", "vals", "m", "c")
+    __slots__ = ("rows", "cols", "vals", "m", "c", "model")
     __array_ufunc__ = None  # let numpy defer to our reflected operators
     __hash__ = None
 
@@ -51,13 +78,13 @@ class Affine:
         if not np.isfinite(vals).all() or not np.isfinite(c).all():
             raise ModelError("affine expression: NaN or infinite coefficient")
         self.rows, self.cols, self.vals = A.row.astype(np.int64), A.col.astype(np.int64), vals
-        self.m, self.c = A.shape[0], c
+        self.m, self.c, self.model = A.shape[0], c, None
 
     @classmethod
-    def _of(cls, rows, cols, vals, m, c) -> "Affine":
+    def _of(cls, rows, cols, vals, m, c, model=None) -> "Affine":
         """Internal constructor from already-checked triplets."""
         e = object.__new__(cls)
-        e.rows, e.cols, e.vals, e.m, e.c = rows, cols, vals, m, c
+        e.rows, e.cols, e.vals, e.m, e.c, e.model = rows, cols, vals, m, c, model
         return e
 
     # -- construction -------------------------------------------------------------------
@@ -94,19 +121,20 @@ class Affine:
             raise ModelError(f"cannot combine expressions of sizes {self.m} and {size}")
         k = self.vals.size
         return Affine._of(np.repeat(np.arange(size), k), np.tile(self.cols, size),
-                          np.tile(self.vals, size), size, np.repeat(self.c, size))
+                          np.tile(self.vals, size), size, np.repeat(self.c, size), self.model)
 
     def __add__(self, other) -> "Affine":
         other = as_affine(other, self.m)
         size = max(self.m, other.m)
         a, b = self._broadcast(size), other._broadcast(size)
         return Affine._of(np.concatenate([a.rows, b.rows]), np.concatenate([a.cols, b.cols]),
-                          np.concatenate([a.vals, b.vals]), size, a.c + b.c)
+                          np.concatenate([a.vals, b.vals]), size, a.c + b.c,
+                          common_model((a, b)))
 
     __radd__ = __add__
 
     def __neg__(self) -> "Affine":
-        return Affine._of(self.rows, self.cols, -self.vals, self.m, -self.c)
+        return Affine._of(self.rows, self.cols, -self.vals, self.m, -self.c, self.model)
 
     def __sub__(self, other) -> "Affine":
         return self + (-as_affine(other, self.m))
@@ -121,9 +149,11 @@ class Affine:
         if s.ndim == 0:
             if not np.isfinite(s):
                 raise ModelError("scaling an expression by NaN or infinity")
-            return Affine._of(self.rows, self.cols, self.vals * float(s), self.m, self.c * float(s))
+            return Affine._of(self.rows, self.cols, self.vals * float(s), self.m, self.c * float(s),
+                              self.model)
         s = _as_float_vector(s, self.m, "elementwise scale")
-        return Affine._of(self.rows, self.cols, self.vals * s[self.rows], self.m, s * self.c)
+        return Affine._of(self.rows, self.cols, self.vals * s[self.rows], self.m, s * self.c,
+                          self.model)
 
     __rmul__ = __mul__
 
@@ -138,7 +168,7 @@ class Affine:
             raise ModelError(f"matrix with {M.shape[1]} columns times expression of size {self.m}")
         P = sp.coo_array(sp.csr_array(M) @ self.A)
         return Affine._of(P.row.astype(np.int64), P.col.astype(np.int64), P.data, P.shape[0],
-                          np.asarray(M @ self.c).reshape(-1))
+                          np.asarray(M @ self.c).reshape(-1), self.model)
 
     def __getitem__(self, key) -> "Affine":
         sel = np.atleast_1d(np.arange(self.m)[key])
@@ -149,17 +179,17 @@ class Affine:
         ends = np.cumsum(lens)
         src = order[np.repeat(starts[sel] - (ends - lens), lens) + np.arange(ends[-1] if sel.size else 0)]
         return Affine._of(np.repeat(np.arange(sel.size), lens), self.cols[src], self.vals[src],
-                          sel.size, self.c[sel])
+                          sel.size, self.c[sel], self.model)
 
     def sum(self) -> "Affine":
         return Affine._of(np.zeros_like(self.rows), self.cols, self.vals, 1,
-                          np.array([self.c.sum()]))
+                          np.array([self.c.sum()]), self.model)
 
     def dot(self, w) -> "Affine":
         """Weighted sum ``w . self`` (a scalar expression)."""
         w = _as_float_vector(w, self.m, "dot weights")
         return Affine._of(np.zeros_like(self.rows), self.cols, self.vals * w[self.rows], 1,
-                          np.array([w @ self.c]))
+                          np.array([w @ self.c]), self.model)
 
     def value(self, x: np.ndarray) -> np.ndarray:
         """Evaluate at a full variable vector ``x``."""
@@ -168,7 +198,7 @@ class Affine:
 
     # -- comparisons give constraints -----------------------------------------------------
     def _linear(self) -> "Affine":
-        return Affine._of(self.rows, self.cols, self.vals, self.m, np.zeros(self.m))
+        return Affine._of(self.rows, self.cols, self.vals, self.m, np.zeros(self.m), self.model)
 
     def __le__(self, other) -> "Constraint":
         d = self - other
@@ -187,15 +217,17 @@ class Affine:
 
 
 class Var:
-    """A block of model variables with a shape; ``idx`` holds their column indices."""
+    """A block of model variables with a shape; ``idx`` holds their column indices in
+    ``model`` (the :class:`~.model.Model` that made them; None when built from bare indices)."""
 
-    __slots__ = ("idx", "name")
+    __slots__ = ("idx", "name", "model")
     __array_ufunc__ = None
     __hash__ = object.__hash__
 
-    def __init__(self, idx: np.ndarray, name: str = "x"):
+    def __init__(self, idx: np.ndarray, name: str = "x", model=None):
         self.idx = np.asarray(idx, dtype=np.int64)
         self.name = name
+        self.model = model
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -206,23 +238,23 @@ class Var:
         return self.idx.size
 
     def __getitem__(self, key) -> "Var":
-        return Var(np.asarray(self.idx[key]), self.name)
+        return Var(np.asarray(self.idx[key]), self.name, self.model)
 
     def reshape(self, *shape) -> "Var":
-        return Var(self.idx.reshape(*shape), self.name)
+        return Var(self.idx.reshape(*shape), self.name, self.model)
 
     @property
     def T(self) -> "Var":
-        return Var(self.idx.T, self.name)
+        return Var(self.idx.T, self.name, self.model)
 
     def flatten(self) -> "Var":
-        return Var(self.idx.reshape(-1), self.name)
+        return Var(self.idx.reshape(-1), self.name, self.model)
 
     @property
     def expr(self) -> Affine:
         flat = self.idx.reshape(-1)
         return Affine._of(np.arange(flat.size), flat, np.ones(flat.size), flat.size,
-                          np.zeros(flat.size))
+                          np.zeros(flat.size), self.model)
 
     def sum(self, axis=None) -> Affine:
         """Sum over ``axis`` (all entries when None); the result is flat."""
@@ -232,7 +264,7 @@ class Var:
         groups = moved.reshape(-1, moved.shape[-1])
         rows = np.repeat(np.arange(groups.shape[0]), groups.shape[1])
         return Affine._of(rows, groups.reshape(-1), np.ones(rows.size), groups.shape[0],
-                          np.zeros(groups.shape[0]))
+                          np.zeros(groups.shape[0]), self.model)
 
     # arithmetic goes through the flat expression; numeric operands broadcast to the Var's shape
     def _operand(self, o):
@@ -277,7 +309,8 @@ class Var:
             raise ModelError(f"matrix with {M.shape[1]} columns times expression of size {self.size}")
         P = sp.coo_array(M)
         return Affine._of(P.row.astype(np.int64), self.idx.reshape(-1)[P.col].astype(np.int64),
-                          np.asarray(P.data, dtype=float), P.shape[0], np.zeros(P.shape[0]))
+                          np.asarray(P.data, dtype=float), P.shape[0], np.zeros(P.shape[0]),
+                          self.model)
 
     def dot(self, w):
         return self.expr.dot(w)
@@ -316,7 +349,7 @@ def vstack(parts) -> Affine:
     return Affine._of(np.concatenate([p.rows + o for p, o in zip(parts, offsets)]),
                       np.concatenate([p.cols for p in parts]),
                       np.concatenate([p.vals for p in parts]), int(offsets[-1]),
-                      np.concatenate([p.c for p in parts]))
+                      np.concatenate([p.c for p in parts]), common_model(parts))
 
 
 @dataclass

@@ -17,7 +17,7 @@ import scipy.sparse as sp
 
 from .errors import ModelError, UnboundedBigMError
 from .kernels import csr_parts, interval_rows, squares_cost, violations
-from .expr import Affine, Constraint, Var, as_affine, vstack
+from .expr import Affine, Constraint, Var, as_affine, describe, vstack
 
 KINDS = {"continuous": 0, "binary": 1, "integer": 2}
 
@@ -215,17 +215,25 @@ class Model:
     # -- variables ------------------------------------------------------------------------
     def add_vars(self, shape=(), lb=-np.inf, ub=np.inf, kind: str = "continuous",
                  name: str = "x") -> Var:
-        """A block of variables; ``kind`` is continuous, binary or integer."""
+        """A block of variables; ``kind`` is continuous, binary or integer; ``shape`` an int or a
+        tuple of ints >= 0; bounds broadcast to the shape, lb < +inf and ub > -inf."""
         if kind not in KINDS:
             raise ModelError(f"unknown variable kind {kind!r}; use one of {sorted(KINDS)}")
-        shape = (shape,) if isinstance(shape, (int, np.integer)) else tuple(shape)
+        shape = _shape(shape, name)
         size = int(np.prod(shape)) if shape else 1
-        lb = np.broadcast_to(np.asarray(lb, dtype=float), shape).reshape(-1).copy()
-        ub = np.broadcast_to(np.asarray(ub, dtype=float), shape).reshape(-1).copy()
+        try:
+            lb = np.broadcast_to(np.asarray(lb, dtype=float), shape).reshape(-1).copy()
+            ub = np.broadcast_to(np.asarray(ub, dtype=float), shape).reshape(-1).copy()
+        except (ValueError, TypeError):
+            raise ModelError(f"variable block {name!r}: bounds of shape {np.shape(lb)} and "
+                             f"{np.shape(ub)} do not fit the shape {shape}") from None
         if kind == "binary":
             lb, ub = np.maximum(lb, 0.0), np.minimum(ub, 1.0)
         if np.isnan(lb).any() or np.isnan(ub).any():
             raise ModelError(f"variable block {name!r}: NaN bound")
+        if (lb == np.inf).any() or (ub == -np.inf).any():
+            raise ModelError(f"variable block {name!r}: a lower bound of +inf or an upper bound "
+                             f"of -inf leaves no value")
         if (lb > ub).any():
             j = int(np.argmax(lb > ub))
             raise ModelError(f"variable block {name!r}: lower bound {lb[j]} > upper bound {ub[j]} at entry {j}")
@@ -235,7 +243,7 @@ class Model:
         self._ub.append(ub)
         self._kind.append(np.full(size, KINDS[kind], dtype=np.int8))
         self.n += size
-        return Var(idx, name)
+        return Var(idx, name, self)
 
     @property
     def lb(self) -> np.ndarray:
@@ -254,6 +262,7 @@ class Model:
 
     def set_bounds(self, var: Var, lb=None, ub=None) -> None:
         """Change bounds of existing variables (e.g. to fix binaries or update a state)."""
+        self._check_vars(var, "set_bounds")
         lbs, ubs = self.lb, self.ub
         idx = var.idx.reshape(-1)
         for value, target in ((lb, lbs), (ub, ubs)):
@@ -265,6 +274,9 @@ class Model:
                                      f"fit {var.shape}") from None
                 if np.isnan(v).any():
                     raise ModelError(f"bounds of {var.name}: NaN value")
+                if (v == (np.inf if target is lbs else -np.inf)).any():
+                    raise ModelError(f"bounds of {var.name}: a lower bound of +inf or an upper "
+                                     f"bound of -inf leaves no value")
                 target[idx] = v
         if (lbs[idx] > ubs[idx]).any():
             raise ModelError(f"bounds of {var.name}: lower bound above upper bound")
@@ -328,6 +340,7 @@ class Model:
             raise ModelError("implies takes a Constraint built with <=, >= or ==")
         if when not in (0, 1):
             raise ModelError("implies: `when` must be 0 or 1")
+        self._check_vars(z, name)
         zi = np.asarray(z.idx).reshape(-1)
         kind = self.kind
         if zi.size and (kind[zi] != KINDS["binary"]).any():
@@ -389,9 +402,13 @@ class Model:
         self._linear.append(e.sum())
 
     def add_cost_constant(self, value: float) -> None:
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ModelError(f"cost constant must be a number, not {value!r}") from None
         if not np.isfinite(value):
             raise ModelError("cost constant must be finite")
-        self._const += float(value)
+        self._const += value
 
     # -- compile --------------------------------------------------------------------------
     def compile(self, tighten: str = "none") -> StandardForm:
@@ -453,14 +470,35 @@ class Model:
                 np.concatenate([r[2] for r in self._rows]), names)
 
     def _check_width(self, e: Affine, name: str) -> None:
+        if e.model is not None and e.model is not self:
+            raise ModelError(f"{name}: model {self.name!r} was given {describe(e)}, another "
+                             f"model; build its rows from its own variables")
         if e.width > self.n:
             raise ModelError(f"{name}: expression refers to variables not in this model")
 
+    def _check_vars(self, var: Var, name: str) -> None:
+        if not isinstance(var, Var):
+            raise ModelError(f"{name}: expected a Var of this model, got {type(var).__name__}")
+        self._check_width(var.expr, name)
+
+
+def _shape(shape, name) -> tuple[int, ...]:
+    dims = (shape,) if np.ndim(shape) == 0 else tuple(shape)
+    if not all(isinstance(d, (int, np.integer)) and not isinstance(d, bool) and d >= 0
+               for d in dims):
+        raise ModelError(f"variable block {name!r}: shape {shape!r} must be an int or a tuple "
+                         f"of ints >= 0")
+    return tuple(int(d) for d in dims)
+
 
 def _vector(value, size, what):
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
-    if np.isnan(arr).any():
-        raise ModelError(f"{what}: NaN value")
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (size,)).copy()
+    except (ValueError, TypeError):
+        raise ModelError(f"{what}: expected a number or {size} numbers, got shape "
+                         f"{np.shape(value)}") from None
+    if not np.isfinite(arr).all():
+        raise ModelError(f"{what}: NaN or infinite value")
     return arr
 
 
