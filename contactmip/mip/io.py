@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import gzip
 import re
+import zlib
 from collections import defaultdict
 
 import numpy as np
@@ -31,7 +32,7 @@ INF_VALUE = 1e30  # |value| >= this is infinite on read
 _LP_KEYWORDS = {"st", "s.t.", "subject", "such", "bounds", "bound", "min", "max", "minimize",
                 "maximize", "minimum", "maximum", "binary", "binaries", "bin", "general",
                 "generals", "gen", "integer", "integers", "end", "free", "inf", "infinity",
-                "semi", "semis", "semi-continuous", "sos"}
+                "nan", "semi", "semis", "semi-continuous", "sos"}
 
 
 # -- public API -------------------------------------------------------------------------------
@@ -221,7 +222,7 @@ def read_mps(path) -> StandardForm:
                 b.integer[j] = True
                 marker_ints.add(j)
             for r, v in zip(tok[1::2], tok[2::2]):
-                v = b.num(v)
+                v = b.coefficient(v)
                 if r == obj_row:
                     b.obj[j] += v
                 elif r in row_index:
@@ -234,6 +235,13 @@ def read_mps(path) -> StandardForm:
                 b.fail(f"a {section} line is an optional set name and (row, value) pairs")
             for r, v in zip(pairs[::2], pairs[1::2]):
                 v = b.num(v)
+                i = row_index.get(r)
+                if not np.isfinite(v) and (r == obj_row or i is not None) and not (
+                        section == "RHS" and i is not None
+                        and (kinds[i], v) in (("L", np.inf), ("G", -np.inf))):
+                    b.fail(f"{section} of row {r!r} is {v}: it must be finite" + (
+                        " (an infinite right-hand side only on the open side of an L or G row)"
+                        if section == "RHS" else ""))
                 if r == obj_row and section == "RHS":
                     b.offset = -v  # objective constant = -RHS (CPLEX, Gurobi, SCIP, HiGHS)
                 elif r in row_index:
@@ -260,7 +268,7 @@ def read_mps(path) -> StandardForm:
         elif section in ("QUADOBJ", "QMATRIX", "QCMATRIX"):
             if len(tok) != 3:
                 b.fail(f"a {section} line is two columns and a value")
-            i, j, v = b.col(tok[0]), b.col(tok[1]), b.num(tok[2])
+            i, j, v = b.col(tok[0]), b.col(tok[1]), b.coefficient(tok[2])
             if section == "QCMATRIX":
                 b.quad[qrow][i, j] += v
             else:
@@ -309,6 +317,8 @@ def read_lp(path) -> StandardForm:
             if head == "unsupported":
                 b.fail(f"unsupported LP section {words[0]!r}")
             if head in ("min", "max"):
+                if "objective" in sections or section == "objective":
+                    b.fail("a second objective section (one Minimize or Maximize per file)")
                 b.sense = 1.0 if head == "min" else -1.0
                 head = "objective"
             section = head
@@ -328,7 +338,7 @@ def read_lp(path) -> StandardForm:
     for title, binary in (("generals", False), ("binaries", True)):
         for t, lineno in sections[title]:
             b.line = lineno
-            j = b.col(t, declare=True)
+            j = b.col(_lp_checked_name(b, t), declare=True)
             b.integer[j] = True
             if binary:
                 b.lb[j], b.ub[j] = max(b.lb[j], 0.0), min(b.ub[j], 1.0)
@@ -493,7 +503,7 @@ def _read_text(path) -> list[str]:
                 return f.read().splitlines()
         with open(path) as f:
             return f.read().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
+    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as err:
         raise ModelError(f"{path}: cannot read: {err}") from err
 
 
@@ -542,8 +552,14 @@ class _Builder:
         except ValueError:
             self.fail(f"{text!r} is not a number")
         if np.isnan(v):
-            self.fail("NaN value")
+            self.fail(f"{text!r} is NaN, not a number")
         return float(np.copysign(np.inf, v)) if abs(v) >= INF_VALUE else v
+
+    def coefficient(self, text: str) -> float:
+        v = self.num(text)
+        if not np.isfinite(v):
+            self.fail(f"coefficient {text!r} is not finite (|value| >= {INF_VALUE:g} is infinite)")
+        return v
 
     def col(self, name: str, declare: bool = False) -> int:
         if name not in self.index:
@@ -557,6 +573,9 @@ class _Builder:
         return self.index[name]
 
     def apply_bound(self, j: int, kind: str, v) -> None:
+        if v is not None and ((kind in ("LO", "LI", "FX") and v == np.inf)
+                              or (kind in ("UP", "UI", "FX") and v == -np.inf)):
+            self.fail(f"bound {kind} {v} of column {self.names[j]!r} leaves no value")
         if kind in ("LI", "UI", "BV"):
             self.integer[j] = True
         if kind in ("LO", "LI", "FX", "MI", "FR", "BV"):
@@ -707,8 +726,27 @@ def _lp_section(words: list[str]):
     return (head, words[1:]) if head else (None, words)
 
 
+def _lp_checked_name(b: _Builder, tok: str, what: str = "variable") -> str:
+    """``tok`` if it can name a variable or a row in the LP format (CPLEX's rules: not a
+    number, an operator or a keyword, and not starting with a digit or a period)."""
+    if tok in _OPS or tok in "+-*/^[]:" or _NUMBER.fullmatch(tok):
+        b.fail(f"expected a {what} name, found {tok!r}")
+    if tok[0].isdigit() or tok[0] == ".":
+        b.fail(f"{tok!r} is not a name (a name cannot start with a digit or a period; "
+               f"write '{tok[0]} {tok[1:]}' for a product)")
+    if tok.lower() in ("nan", "inf", "infinity"):
+        b.fail(f"{tok!r} is neither a finite number nor a {what} name")
+    if tok.lower() in _LP_KEYWORDS:
+        b.fail(f"{tok!r} is a keyword of the LP format, not a {what} name")
+    return tok
+
+
 class _LPParser:
-    """Recursive-descent reader of one LP section's tokens into a :class:`_Builder`."""
+    """Recursive-descent reader of one LP section's tokens into a :class:`_Builder`.
+
+    Strict where SCIP's reader is: terms are joined by ``+`` or ``-``, coefficients are finite
+    numbers, names are not numbers or keywords (``nan``, ``inf``), and a row or bound ends at its
+    number (what follows on the same line must be a new row's label)."""
 
     def __init__(self, b: _Builder, tokens: list[tuple[str, int]]):
         self.b, self.t, self.k = b, tokens, 0
@@ -724,6 +762,20 @@ class _LPParser:
         self.k += 1
         return tok
 
+    def fail_here(self, what: str):
+        """Fail at the line of the next token."""
+        if self.k < len(self.t):
+            self.b.line = self.t[self.k][1]
+        self.b.fail(what)
+
+    def signs(self) -> tuple[float, int]:
+        """The product of the leading ``+`` / ``-`` tokens, and how many there were."""
+        sign, count = 1.0, 0
+        while self.peek() in ("+", "-"):
+            sign *= -1.0 if self.next() == "-" else 1.0
+            count += 1
+        return sign, count
+
     def is_value(self, d: int = 0) -> bool:
         """Whether a (signed) number starts ``d`` tokens ahead."""
         while self.peek(d) in ("+", "-"):
@@ -732,9 +784,7 @@ class _LPParser:
         return tok is not None and bool(_NUMBER.fullmatch(tok))
 
     def value(self) -> float:
-        sign = 1.0
-        while self.peek() in ("+", "-"):
-            sign *= -1.0 if self.next() == "-" else 1.0
+        sign, _ = self.signs()
         tok = self.next()
         if tok.lower() in ("inf", "infinity"):
             return sign * np.inf
@@ -742,31 +792,45 @@ class _LPParser:
             self.b.fail(f"expected a number, found {tok!r}")
         return sign * self.b.num(tok)
 
+    def coefficient(self) -> float:
+        v = self.value()
+        if not np.isfinite(v):
+            self.b.fail(f"coefficient {self.t[self.k - 1][0]!r} is not finite (|value| >= "
+                        f"{INF_VALUE:g} is infinite)")
+        return v
+
     def name(self) -> int:
-        tok = self.next()
-        if tok in _OPS or tok in "+-*/^[]:" or _NUMBER.fullmatch(tok):
-            self.b.fail(f"expected a variable name, found {tok!r}")
-        return self.b.col(tok, declare=True)
+        return self.b.col(_lp_checked_name(self.b, self.next()), declare=True)
 
     def label(self) -> str | None:
         if self.peek(1) == ":":
-            tok = self.next()
+            tok = _lp_checked_name(self.b, self.next(), "row")
             self.next()
             return tok
         return None
 
+    def end_of_line(self, what: str) -> None:
+        """What follows ``what`` on its line must start a new labelled row."""
+        line = self.b.line
+        if self.k < len(self.t) and self.t[self.k][1] == line and self.peek(1) != ":":
+            self.fail_here(f"{what}: unexpected {self.peek()!r} after its number (a right-hand "
+                           f"side or bound is one number; terms are joined by + or -)")
+
     def expr(self):
         """Linear terms, quadratic terms (x'Mx, M full) and constant, up to a sense or the end."""
         lin, quad, const = defaultdict(float), defaultdict(float), 0.0
+        first = True
         while self.peek() is not None and self.peek() not in _OPS:
-            sign = 1.0
-            while self.peek() in ("+", "-"):
-                sign *= -1.0 if self.next() == "-" else 1.0
+            if not first and self.peek() not in ("+", "-"):
+                self.fail_here(f"expected + or - before {self.peek()!r} (terms are joined by "
+                               f"+ or -)")
+            first = False
+            sign, _ = self.signs()
             if self.peek() == "[":
                 self.next()
                 self.bracket(quad, sign)
             elif self.is_value():
-                c = sign * self.value()
+                c = sign * self.coefficient()
                 nxt = self.peek()
                 if nxt is None or nxt in _OPS or nxt in "+-[":
                     const += c
@@ -779,10 +843,10 @@ class _LPParser:
     def bracket(self, quad, sign: float) -> None:
         terms = []
         while self.peek() != "]":
-            s = 1.0
-            while self.peek() in ("+", "-"):
-                s *= -1.0 if self.next() == "-" else 1.0
-            c = s * (self.value() if self.is_value() else 1.0)
+            if terms and self.peek() not in ("+", "-"):
+                self.fail_here(f"expected + or - before {self.peek()!r} in a quadratic term")
+            s, _ = self.signs()
+            c = s * (self.coefficient() if self.is_value() else 1.0)
             a = self.name()
             op = self.next()
             if op == "^":
@@ -798,6 +862,8 @@ class _LPParser:
         if self.peek() == "/":
             self.next()
             div = self.value()
+            if not (np.isfinite(div) and div > 0):
+                self.b.fail(f"a quadratic term is divided by a positive number, not {div}")
         for a, bcol, c in terms:
             v = sign * c / div
             if a == bcol:
@@ -819,8 +885,14 @@ class _LPParser:
         self.b.offset += const
 
     def constraints(self) -> None:
+        labels: set[str] = set()
         while self.peek() is not None:
-            name = self.label() or f"R{len(self.b.lo)}"
+            label = self.label()
+            if label in labels:
+                self.b.fail(f"row {label!r} is defined twice")
+            if label is not None:
+                labels.add(label)
+            name = label or f"R{len(self.b.lo)}"
             if self.is_value() and self.peek(self._sign_len() + 1) in _OPS:
                 left = self.value()
                 op1 = _OPS[self.next()]
@@ -838,6 +910,9 @@ class _LPParser:
                 rhs = self.value()
                 lo = rhs if op in (">=", "=") else -np.inf
                 hi = rhs if op in ("<=", "=") else np.inf
+            if lo == np.inf or hi == -np.inf or lo > hi:
+                self.b.fail(f"row {name!r}: no value satisfies {lo} <= row <= {hi}")
+            self.end_of_line(f"row {name!r}")
             self.b.row(name, dict(lin), dict(quad), lo - const, hi - const)
 
     def _sign_len(self) -> int:
@@ -864,10 +939,13 @@ class _LPParser:
                     self._bound(j, "<=", np.inf)
                 else:
                     self._bound(j, _OPS.get(self.next()), self.value())
+            self.end_of_line(f"bound of {self.b.names[j]!r}")
 
     def _bound(self, j: int, op, v: float) -> None:
         if op is None:
             self.b.fail("a bound is 'x <= v', 'x >= v', 'x = v', 'lo <= x <= hi' or 'x free'")
+        if (op in (">=", "=") and v == np.inf) or (op in ("<=", "=") and v == -np.inf):
+            self.b.fail(f"bound {op} {v} of {self.b.names[j]!r} leaves no value")
         if op in (">=", "="):
             self.b.lb[j] = v
             self.b.lb_line[j] = self.b.line
