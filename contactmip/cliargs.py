@@ -93,3 +93,13 @@ def writable_dir(path: str | os.PathLike) -> Path:
     except OSError as err:
         raise InputError(f"output folder {str(out)!r} is not writable: {err.strerror or err}") from None
     return out
+
+
+def writable_file(path: str | os.PathLike) -> Path:
+    """An output file: not a folder, in a folder that is (made) writable (:func:`writable_dir`),
+    so a bad ``--solution`` path fails before the computation instead of after it."""
+    out = Path(path)
+    if out.is_dir():
+        raise InputError(f"output file {str(out)!r} is a folder")
+    writable_dir(out.parent)
+    return out
