@@ -1,8 +1,12 @@
 """`contactmip mip solve FILE`: solve a model file (.lp / .mps) and print one JSON line."""
 from __future__ import annotations
 
+import inspect
 import json
 import sys
+
+from contactmip import cliargs
+from contactmip.errors import ContactMipError
 
 from .solve import BACKENDS
 
@@ -12,34 +16,48 @@ def register(sub) -> None:
     mip_sub = p.add_subparsers(dest="mip_command", metavar="ACTION", required=True)
     s = mip_sub.add_parser("solve", help="solve a .lp or .mps file (quadratic objective and cones allowed)")
     s.add_argument("file", help="model file: .lp, .mps (optionally .gz)")
-    s.add_argument("--backend", choices=sorted(BACKENDS), default="scip")
-    s.add_argument("--time-limit", type=float, default=None, help="seconds")
-    s.add_argument("--gap", type=float, default=1e-4, help="relative gap to prove (default 1e-4)")
-    s.add_argument("--threads", type=int, default=1)
-    s.add_argument("--tighten", choices=["none", "propagate", "lp"], default="none",
-                   help="bound tightening before solving")
+    s.add_argument("--backend", choices=["auto", *sorted(BACKENDS)], default="auto",
+                   help="auto (default): the default back-end for the model's class")
+    s.add_argument("--time-limit", type=cliargs.positive_float, default=None, help="seconds")
+    s.add_argument("--gap", type=cliargs.gap, default=1e-4,
+                   help="relative gap to prove, in [0, 1) (default 1e-4)")
+    s.add_argument("--threads", type=cliargs.positive_int, default=1)
     s.add_argument("--json", action="store_true", help="print one JSON line (default: a short table)")
     s.add_argument("--solution", metavar="FILE", help="write the incumbent as JSON {name: value}")
     s.set_defaults(func=run_solve)
 
 
+def _backend(name: str):
+    """The ``backend`` argument of ``solve`` for a ``--backend`` choice: "auto" is None once
+    ``solve`` picks the back-end per problem class (its default is then None), else "default"."""
+    from .solve import solve
+    if name != "auto":
+        return name
+    return None if inspect.signature(solve).parameters["backend"].default is None else "default"
+
+
 def run_solve(args) -> int:
-    from .errors import BackendUnavailable, ModelError
     from .io import read_model
     from .solve import solve
 
     try:
+        if args.solution:
+            cliargs.writable_file(args.solution)
         std = read_model(args.file)
-        result = solve(std, args.backend, time_limit=args.time_limit, gap=args.gap,
+        result = solve(std, _backend(args.backend), time_limit=args.time_limit, gap=args.gap,
                        threads=args.threads)
-    except (ModelError, BackendUnavailable, OSError) as err:
-        print(json.dumps({"status": "error", "message": str(err)}) if args.json else f"error: {err}",
-              file=sys.stdout if args.json else sys.stderr)
+    except ContactMipError as err:
+        if not args.json:
+            raise  # one line on stderr, exit 2 (contactmip.cli)
+        print(json.dumps({"status": "error", "message": str(err)}))
         return 2
     summary = result.summary()
-    if args.solution and result.x is not None:
-        with open(args.solution, "w") as fh:
-            json.dump({std.names(j): float(v) for j, v in enumerate(result.x)}, fh, indent=1)
+    if args.solution:
+        if result.x is None:
+            print(f"no incumbent ({result.status}): {args.solution} not written", file=sys.stderr)
+        else:
+            with open(args.solution, "w") as fh:
+                json.dump({std.names(j): float(v) for j, v in enumerate(result.x)}, fh, indent=1)
     if args.json:
         print(json.dumps(summary))
     else:

@@ -121,6 +121,9 @@ def write_lp(std: StandardForm, path) -> None:
                               for a, b, v in quad[i] if a <= b]  # Q is symmetric
             lhs.append("]")
         elif not lhs:
+            if not names:
+                raise ModelError(f"{path}: row {ex.row_names[i]!r} has no terms and the model "
+                                 f"no columns; the LP format cannot write it")
             lhs = [f"0 {names[0]}"]
         name = ex.row_names[i]
         if lo == hi:
@@ -906,6 +909,8 @@ class _LPParser:
                 lin, quad, const = self.expr()
                 if self.peek() is None:
                     self.b.fail(f"row {name!r} has no sense (<=, >=, =)")
+                if not (lin or quad):
+                    self.fail_here(f"row {name!r} has no terms before its sense")
                 op = _OPS[self.next()]
                 rhs = self.value()
                 lo = rhs if op in (">=", "=") else -np.inf
