@@ -11,13 +11,14 @@ Public API (the LVIS pipeline and the benchmarks use these):
   ``horizon.assignment(traj)`` (every variable) and ``horizon.binary_assignment(traj)``.
 - ``lemke(M, q)`` -> :class:`LCPResult` or :class:`LCPFailure`.
 - ``Simulator(model, dt, relinearize=False | True)``: ``step(x, u)``, ``rollout(x0, controller,
-  steps)`` -> :class:`Trajectory` (states, inputs, forces, gaps, modes; ``verify()``).
+  steps)`` -> :class:`Trajectory` (states, inputs, forces, gaps, modes; ``verify()``), or
+  :class:`SimulationError` at the first state it cannot trust.
 - ``ContactEnv``: ``reset()`` / ``step(u)`` in the Gymnasium style.
 - ``lqr(model, dt)`` -> :class:`LQR` (cart-pole: about upright, ZOH; humanoid: in the nullspace
   of the foot contacts, Mason et al. 2016); ``LQR.S`` is the terminal cost-to-go matrix.
 """
 from .errors import (ContactError, InputLimitError, InvalidStateError, LCPFailure,
-                     PenetrationError, StateBoundsError, URDFError)
+                     PenetrationError, SimulationError, StateBoundsError, URDFError)
 from .env import Box, ContactEnv
 from .horizon import Horizon, add_horizon, to_vector
 from .lcp import LCPResult, lemke
@@ -29,8 +30,8 @@ from .simulator import Simulator, Step, Trajectory
 
 __all__ = [
     "ContactError", "InputLimitError", "InvalidStateError", "LCPFailure", "PenetrationError",
-    "StateBoundsError", "URDFError", "Horizon", "add_horizon", "to_vector", "LCPResult", "lemke",
-    "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds", "CartPoleConfig",
-    "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step", "Trajectory", "Box",
-    "ContactEnv", "LQR", "dlqr", "lqr", "zoh",
+    "SimulationError", "StateBoundsError", "URDFError", "Horizon", "add_horizon", "to_vector",
+    "LCPResult", "lemke", "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds",
+    "CartPoleConfig", "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step",
+    "Trajectory", "Box", "ContactEnv", "LQR", "dlqr", "lqr", "zoh",
 ]

@@ -8,16 +8,19 @@ Example: ``contactmip simulate --model cartpole --controller lqr --v0 4 2 --seco
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 
-from .errors import ContactError, LCPFailure
+from contactmip import cliargs
+from contactmip.errors import InputError
+
 from .lqr import lqr
 from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
 from .simulator import Simulator
 
 DEFAULT_V0 = {"cartpole": [4.0, 2.0], "humanoid": [1.0, 0.0, 2.0]}
+MAX_STEPS = 100_000  # about 4 min of LCP steps (2-4 ms each)
+MAX_FRAMES = 1_000  # GIF frames (about 0.2 s each to draw)
 
 
 def register(subparsers) -> None:
@@ -26,17 +29,20 @@ def register(subparsers) -> None:
     p.add_argument("--model", choices=("cartpole", "humanoid"), default="cartpole")
     p.add_argument("--controller", choices=("lqr", "none"), default="lqr",
                    help="lqr: the model's LQR (designed at the model's MPC step); none: zero input")
-    p.add_argument("--v0", type=float, nargs="*", default=None,
+    p.add_argument("--v0", type=cliargs.finite_float, nargs="*", default=None,
                    help="initial velocities (leading entries; default per model: "
                         + ", ".join(f"{k} {v}" for k, v in DEFAULT_V0.items()) + ")")
-    p.add_argument("--seconds", type=float, default=4.0)
-    p.add_argument("--dt", type=float, default=0.01, help="simulation step [s] (100 Hz as the "
-                                                          "thesis's evaluation)")
-    p.add_argument("--contacts", choices=("original", "all"), default="original",
-                   help="humanoid contact pairs: the original's four, or all limbs vs floor/wall")
+    p.add_argument("--seconds", type=cliargs.positive_float, default=4.0)
+    p.add_argument("--dt", type=cliargs.positive_float, default=0.01,
+                   help="simulation step [s] (100 Hz as the thesis's evaluation)")
+    p.add_argument("--contacts", choices=("original", "all"), default=None,
+                   help="humanoid contact pairs: the original's four (default), or all limbs "
+                        "vs floor/wall")
     p.add_argument("--fixed", action="store_true",
                    help="fixed linearisation at the initial state (the optimiser's model)")
-    p.add_argument("--fps", type=int, default=25)
+    p.add_argument("--fps", type=cliargs.bounded(int, 1, 50), default=25,
+                   help="GIF frames per simulated second, 1-50 (GIF delays are whole 10 ms and "
+                        "viewers slow down shorter ones)")
     p.add_argument("--out", default="out", help="output directory")
     p.set_defaults(func=run)
 
@@ -44,24 +50,30 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from contactmip.viz.contact import animate, plot_trajectory
 
+    steps = round(args.seconds / args.dt)
+    if not 1 <= steps <= MAX_STEPS:
+        raise InputError(f"--seconds {args.seconds:g} / --dt {args.dt:g} gives {steps} steps; "
+                         f"give between 1 and {MAX_STEPS}")
+    frames = len(range(0, steps + 1, max(1, round(1.0 / (args.fps * args.dt)))))  # as animate
+    if frames > MAX_FRAMES:
+        raise InputError(f"--seconds {args.seconds:g} at --fps {args.fps} (--dt {args.dt:g}) "
+                         f"gives {frames} GIF frames, more than {MAX_FRAMES}; lower --fps or "
+                         f"--seconds")
+    if args.contacts is not None and args.model != "humanoid":
+        raise InputError("--contacts chooses the humanoid's contact pairs; the cart-pole has "
+                         "only its two walls")
+    out = cliargs.writable_dir(args.out)
     model = cartpole(CartPoleConfig()) if args.model == "cartpole" else \
-        humanoid(HumanoidConfig(contacts=args.contacts))
+        humanoid(HumanoidConfig(contacts=args.contacts or "original"))
     v0 = DEFAULT_V0[args.model] if args.v0 is None else args.v0
     if len(v0) > model.n:
-        print(f"error: --v0 has {len(v0)} values, {model.name} has {model.n} velocities")
-        return 2
+        raise InputError(f"--v0 has {len(v0)} values, {model.name} has {model.n} velocities "
+                         f"({', '.join(model.state_names[model.n:])})")
     x0 = model.x_star.copy()
     x0[model.n: model.n + len(v0)] += v0
     controller = lqr(model) if args.controller == "lqr" else None
     sim = Simulator(model, dt=args.dt, relinearize=not args.fixed)
-    steps = int(round(args.seconds / args.dt))
-    try:
-        traj = sim.rollout(x0, controller, steps)
-    except (ContactError, LCPFailure) as err:
-        print(f"error: {type(err).__name__}: {err}")
-        return 1
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    traj = sim.rollout(x0, controller, steps)  # typed errors end as one line (contactmip.cli)
     stem = f"simulate_{model.name}"
     gif = animate(model, traj, out / f"{stem}.gif", fps=args.fps)
     png = plot_trajectory(model, traj, out / f"{stem}.png")
@@ -71,6 +83,10 @@ def run(args) -> int:
     summary = {
         "model": model.name, "controller": args.controller, "x0": x0.tolist(), "dt": args.dt,
         "steps": steps, "relinearized": traj.relinearized, "check": traj.verify(),
+        "plant": (f"re-linearised at every step; every state within {sim.max_penetration:g} m "
+                  f"of its surfaces" if traj.relinearized else
+                  "fixed linearisation at x0 (the optimiser's model): its own gaps are 'check'; "
+                  "away from x0 the true geometry below does not follow it"),
         "max_penetration_m": float(max(0.0, -min(model.gaps(x).min() for x in traj.x))),
         "peak_normal_force_N": dict(zip([c.name for c in model.contacts],
                                         traj.normal_forces().max(0).round(3).tolist())),
@@ -82,7 +98,7 @@ def run(args) -> int:
         "files": [str(gif), str(png)],
     }
     (out / f"{stem}.json").write_text(json.dumps(summary, indent=2))
-    print(json.dumps({k: summary[k] for k in ("model", "check", "max_penetration_m",
+    print(json.dumps({k: summary[k] for k in ("model", "plant", "check", "max_penetration_m",
                                                 "peak_normal_force_N", "final_error_inf",
                                                 "files")}, indent=2))
     return 0

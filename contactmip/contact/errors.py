@@ -30,3 +30,8 @@ class StateBoundsError(ContactError):
 class LCPFailure(ContactMipError, RuntimeError):
     """The LCP solver ended without a solution it could verify (ray termination, cycling limit,
     or a residual above tolerance); no values are returned in that case."""
+
+
+class SimulationError(ContactMipError, RuntimeError):
+    """A simulated step produced a state that cannot be trusted (not finite, or a contact
+    deeper inside a surface than the simulator's limit); the message names the step."""

@@ -4,6 +4,14 @@ Two plants share the code: ``relinearize=False`` keeps one :class:`~.lcs.LCS` (t
 model, linearised once, by default at the rollout's initial state), so its trajectories satisfy
 the horizon's MIQP rows; ``relinearize=True`` builds the LCS at every visited state (the "real"
 plant used for closed-loop evaluation).
+
+The re-linearised plant linearises each gap over one step, so its states may sit inside a
+surface by an error that grows with the step (for the cart-pole's tip on a circle of radius l,
+about l (h thetadot)^2 / 2). A rollout checks every state it produces: a state that is not
+finite, or a contact deeper than ``max_penetration`` (default 10x the model's tolerance, the
+depth at which ``ContactEnv`` and the DAgger rollouts stop), is a :class:`SimulationError`
+naming the step, instead of a trajectory that passes its own LCP checks but is physically
+meaningless (a 10 s step put the cart-pole's tip 5e6 m into a wall).
 """
 from __future__ import annotations
 
@@ -11,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import PenetrationError
+from .errors import InvalidStateError, PenetrationError, SimulationError
 from .lcp import lemke
 from .lcs import LCS
 
@@ -71,9 +79,15 @@ class Simulator:
     """``step(x, u)`` and ``rollout(x0, controller, steps)`` on a :class:`ContactModel`."""
 
     def __init__(self, model, dt: float | None = None, relinearize: bool = True,
-                 x_lin=None, solver=lemke):
+                 x_lin=None, solver=lemke, max_penetration: float | None = None):
         self.model = model
         self.dt = model.dt if dt is None else float(dt)
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise InvalidStateError(f"time step must be positive and finite, got {dt}")
+        self.max_penetration = (10 * model.penetration_tol if max_penetration is None
+                                else float(max_penetration))
+        if not self.max_penetration >= 0:
+            raise InvalidStateError(f"max_penetration must be >= 0, got {max_penetration}")
         self.relinearize = relinearize
         self.solver = solver
         self.lcs: LCS | None = None if x_lin is None else model.lcs(x_lin, self.dt)
@@ -88,9 +102,9 @@ class Simulator:
     def step(self, x, u, check_penetration: bool = True) -> Step:
         """One step from a checked state and input (typed errors for NaN, limits, penetration).
 
-        The re-linearised plant's own states may sit slightly inside a surface (the gap is
-        linearised over one step, an O(h^2) error that the next step pushes back out), so
-        rollouts check penetration of the initial state only.
+        The re-linearised plant's own states may sit slightly inside a surface (module doc), so
+        rollouts check the given state against the model's tolerance at their first step only,
+        and the states they produce against ``max_penetration``.
         """
         x = self.model.check_state(x)
         u = self.model.check_input(u)
@@ -108,7 +122,10 @@ class Simulator:
         return Step(x_next, w, y, lcs.mode(w, y), res.pivots)
 
     def rollout(self, x0, controller=None, steps: int = 1) -> Trajectory:
-        """Simulate ``steps`` steps with ``u = controller(x)`` (zero input when None)."""
+        """Simulate ``steps`` steps with ``u = controller(x)`` (zero input when None); every
+        produced state is checked (module doc)."""
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 0:
+            raise InvalidStateError(f"steps must be an integer >= 0, not {steps!r}")
         m = self.model
         x = m.check_state(x0)
         if not self.relinearize and self.lcs is None:
@@ -125,5 +142,20 @@ class Simulator:
             s = self.step(x, u, check_penetration=(k == 0))
             U[k], Wf[k], Y[k], Z[k] = u, s.w, s.y, s.z
             x = X[k + 1] = s.x_next
+            self._check_produced(x, k + 1)
         return Trajectory(self.dt, X, U, Wf, Y, Z, lcs0.pair_names, lcs0.slices,
                           m.robot.weight, self.relinearize)
+
+    def _check_produced(self, x, k: int) -> None:
+        m, t = self.model, f"step {k} (t = {k * self.dt:.4g} s)"
+        if not np.isfinite(x).all():
+            raise SimulationError(f"{m.name}: {t} gave a state that is not finite; use a smaller "
+                                  f"time step than {self.dt:g} s")
+        if self.relinearize and m.contacts:
+            g = m.gaps(x)
+            i = int(np.argmin(g))
+            if -g[i] > self.max_penetration:
+                raise SimulationError(
+                    f"{m.name}: after {t} contact {m.contacts[i].name} is {-g[i]:.3g} m inside "
+                    f"its surface, beyond the limit {self.max_penetration:g} m (the plant "
+                    f"linearises the gap over one step of {self.dt:g} s); use a smaller time step")
