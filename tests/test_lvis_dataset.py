@@ -1,5 +1,10 @@
-"""The Parquet dataset: append-only shards, torn shards skipped with a warning, mirroring."""
+"""The Parquet dataset: append-only shards, torn shards skipped with a warning and not counted as
+done, partial shards extended whole, shards of the first format still read, mirroring."""
+import json
+
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 
 from contactmip.lvis.dataset import Dataset, TornShardWarning, training_arrays
@@ -32,6 +37,79 @@ def test_append_read_and_torn_shard(tmp_path):
         got = ds.samples()
     assert len(got) == 4 and ds.skipped == ["c.parquet"]
     assert not list((tmp_path / "d").glob("*.tmp"))
+    # a torn shard is not done, and writing its task again moves the torn file aside
+    assert ds.tasks() == {"a", "b"} and ds.partial() == {}
+    ds.append("c", [fake("c-0", [0, 2, 0, 0], 1.0, 3.0)])
+    assert ds.tasks() == {"a", "b", "c"}
+    assert (tmp_path / "d" / "c.parquet.torn").read_bytes() == raw[: len(raw) // 2]
+    assert [s.key for s in ds.samples()] == ["a-0", "a-1", "a-2", "b-0", "c-0"]
+
+
+def test_a_truncated_shard_of_a_task_is_redone(tmp_path):
+    ds = Dataset(tmp_path)
+    ds.append("t", [fake(f"t-{i}", [i, 0, 0, 0], 1.0, 2.0) for i in range(5)])
+    path = tmp_path / "t.parquet"
+    path.write_bytes(path.read_bytes()[:-20])  # the footer is gone
+    assert ds.tasks() == set() and ds.partial() == {}
+    with pytest.warns(TornShardWarning):
+        assert ds.samples() == []
+    ds.append("t", [fake("t-0", [0, 0, 0, 0], 1.0, 2.0)])
+    assert ds.tasks() == {"t"} and len(ds.samples()) == 1
+
+
+def test_partial_task_is_extended_as_one_shard(tmp_path):
+    ds = Dataset(tmp_path)
+    first = [fake(f"r-s{k:03d}", [k, 0, 0, 0], 1.0, 2.0) for k in range(2)]
+    resume = {"step": 2, "x": [0.1, 0, 0, 0], "rng": "{}"}
+    ds.append("r", first, resume)
+    assert ds.tasks() == set() and ds.partial() == {"r": resume}
+    assert ds.manifest()["shards"]["r.parquet"] == {"rows": 2, "partial": True}
+    with pytest.raises(DatasetError, match="duplicated"):
+        ds.append("r", first[1:])  # a continuation that repeats a step
+    rest = [fake(f"r-s{k:03d}", [k, 0, 0, 0], 1.0, 2.0) for k in range(2, 5)]
+    ds.append("r", rest)
+    assert ds.tasks() == {"r"} and ds.partial() == {}
+    assert [s.key for s in ds.samples()] == [f"r-s{k:03d}" for k in range(5)]
+    assert list(tmp_path.glob("*.parquet")) == [tmp_path / "r.parquet"]
+    with pytest.raises(DatasetError, match="already written"):
+        ds.append("r", [fake("r-s009", [0, 0, 0, 0], 1.0, 2.0)])
+
+
+def test_a_crash_while_extending_keeps_the_previous_version(tmp_path, monkeypatch):
+    ds = Dataset(tmp_path)
+    ds.append("r", [fake("r-s000", [0, 0, 0, 0], 1.0, 2.0)], {"step": 1, "x": [0] * 4, "rng": ""})
+    before = (tmp_path / "r.parquet").read_bytes()
+
+    def dies_mid_write(table, where):
+        with open(where, "wb") as f:
+            f.write(b"PAR1 half a file")
+        raise OSError("disk full")
+    monkeypatch.setattr(pq, "write_table", dies_mid_write)
+    with pytest.raises(OSError):
+        ds.append("r", [fake("r-s001", [0, 0, 0, 0], 1.0, 2.0)])
+    assert (tmp_path / "r.parquet").read_bytes() == before
+    assert [s.key for s in Dataset(tmp_path).samples()] == ["r-s000"]
+    assert Dataset(tmp_path).partial()["r"]["step"] == 1
+
+
+def test_shards_of_the_first_format_are_whole_tasks(tmp_path):
+    """Shards written before partial shards existed have no metadata (a run of that format is
+    in use): they read as complete tasks."""
+    rows = [fake(f"it0000-r00-s{k:03d}", [k, 0, 0, 0], 1.0, 2.0).row() for k in range(3)]
+    pq.write_table(pa.Table.from_pylist(rows), tmp_path / "it0000-r00.parquet")
+    (tmp_path / "manifest.json").write_text(json.dumps(
+        {"format": 1, "shards": {"it0000-r00.parquet": {"rows": 3}}}))
+    ds = Dataset(tmp_path)
+    assert ds.tasks() == {"it0000-r00"} and ds.partial() == {}
+    assert [s.key for s in ds.samples()] == [r["key"] for r in rows]
+
+
+def test_a_shard_that_holds_no_samples_is_skipped_like_a_torn_one(tmp_path):
+    pq.write_table(pa.table({"a": [1, 2]}), tmp_path / "foreign.parquet")
+    ds = Dataset(tmp_path)
+    with pytest.warns(TornShardWarning, match="foreign.parquet"):
+        assert ds.samples() == []
+    assert ds.tasks() == set()
 
 
 def test_mirror_doubles_with_negated_states_and_inputs():

@@ -12,6 +12,13 @@ import sys
 
 import numpy as np
 
+from contactmip import cliargs
+from contactmip.errors import InputError
+from contactmip.mip import BACKENDS
+
+MAX_GRID = 101  # grid cells per axis: 10201 runs per controller
+MAX_SECONDS = 600.0  # one evaluation run: 60000 plant ticks
+
 
 def register(sub) -> None:
     p = sub.add_parser("lvis", help="LVIS: interval samples, training, DAgger, evaluation")
@@ -20,19 +27,26 @@ def register(sub) -> None:
     t = lsub.add_parser("train", help="DAgger data collection and training into a run directory "
                                       "(resumes when the directory exists)")
     t.add_argument("--model", default="cartpole", choices=["cartpole"])
-    t.add_argument("--minutes", type=float, required=True, help="wall-clock budget")
-    t.add_argument("--out", required=True, help="run directory")
+    t.add_argument("--minutes", type=cliargs.positive_float, required=True,
+                   help="wall-clock budget for collecting; a rollout running at the deadline "
+                        "stops before its next step and is kept as a partial rollout, which the "
+                        "next run of the same --out continues (training rounds are not cut)")
+    t.add_argument("--out", required=True, help="run directory (new, empty, or a run to resume)")
     g = t.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    g.add_argument("--workers", type=cliargs.positive_int, default=None,
+                   help="local worker processes (default 2; 1 runs in this process)")
     g.add_argument("--ray", metavar="ADDRESS", help="run rollouts on a Ray cluster ('auto')")
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--seed", type=cliargs.nonnegative_int, default=0)
     _sample_options(t)
-    t.add_argument("--iterations", type=int, help="stop once this many DAgger iterations are done")
-    t.add_argument("--rollouts", type=int, default=3, help="rollouts per DAgger iteration")
-    t.add_argument("--steps", type=int, default=100, help="max steps per rollout")
-    t.add_argument("--epochs", type=int, default=50, help="training epochs per iteration")
-    t.add_argument("--batch-size", type=int, default=1, help="1 as in the original; larger is "
-                                                            "faster")
+    t.add_argument("--iterations", type=cliargs.positive_int,
+                   help="stop once this many DAgger iterations are done")
+    t.add_argument("--rollouts", type=cliargs.bounded(int, 1, 1000), default=3,
+                   help="rollouts per DAgger iteration, 1-1000")
+    t.add_argument("--steps", type=cliargs.positive_int, default=100, help="max steps per rollout")
+    t.add_argument("--epochs", type=cliargs.positive_int, default=50,
+                   help="training epochs per iteration")
+    t.add_argument("--batch-size", type=cliargs.positive_int, default=1,
+                   help="1 as in the original; larger is faster")
     t.add_argument("--no-mirror", action="store_true", help="no (x,u)->(-x,-u) augmentation")
     t.add_argument("--baselines", action="store_true",
                    help="also train the upper-bound-only and lower-bound-only nets")
@@ -42,17 +56,19 @@ def register(sub) -> None:
     f = lsub.add_parser("fit", help="more training epochs of a run's nets on its whole dataset "
                                     "(no new samples); checkpointed like a DAgger round")
     f.add_argument("--run", required=True, help="run directory made by 'lvis train'")
-    f.add_argument("--epochs", type=int, required=True)
+    f.add_argument("--epochs", type=cliargs.positive_int, required=True)
     f.set_defaults(func=run_fit)
 
     e = lsub.add_parser("eval", help="the 121-run grid of thesis 5.4.1 and the figures")
     e.add_argument("--run", required=True, help="run directory made by 'lvis train'")
-    e.add_argument("--grid", type=int, default=11, help="grid size per axis (thesis: 11)")
+    e.add_argument("--grid", type=cliargs.bounded(int, 1, MAX_GRID), default=11,
+                   help=f"grid size per axis, 1-{MAX_GRID} (thesis: 11)")
     e.add_argument("--out", required=True, help="output folder for figures and eval.json")
-    e.add_argument("--workers", type=int, default=2)
-    e.add_argument("--seconds", type=float, default=4.0)
-    e.add_argument("--slice-samples", type=int, default=9,
-                   help="fresh samples along the Fig. 5-4 slice (0: none)")
+    e.add_argument("--workers", type=cliargs.positive_int, default=2)
+    e.add_argument("--seconds", type=cliargs.bounded(float, 0.01, MAX_SECONDS), default=4.0,
+                   help=f"length of each run, 0.01-{MAX_SECONDS:g} s (thesis: 4)")
+    e.add_argument("--slice-samples", type=cliargs.bounded(int, 0, MAX_GRID), default=9,
+                   help=f"fresh samples along the Fig. 5-4 slice, 0-{MAX_GRID} (0: none)")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--mirror-averaged", action="store_true",
                    help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the net")
@@ -60,16 +76,20 @@ def register(sub) -> None:
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
     s.add_argument("--model", default="cartpole", choices=["cartpole"])
-    s.add_argument("--x0", type=float, nargs="+", required=True,
+    s.add_argument("--x0", type=cliargs.finite_float, nargs="+", required=True,
                    metavar="X", help="initial state (cart-pole: x theta xdot thetadot)")
     _sample_options(s)
     s.set_defaults(func=run_sample)
 
 
 def _sample_options(p) -> None:
-    p.add_argument("--time-limit", type=float, default=3.0, help="seconds per MIQP (default 3)")
-    p.add_argument("--gap", type=float, default=0.01, help="relative gap to stop at (0.01)")
-    p.add_argument("--backend", default="scip", help="contactmip.mip back-end (scip, bnb, gurobi)")
+    p.add_argument("--time-limit", type=cliargs.positive_float, default=3.0,
+                   help="seconds per MIQP (default 3)")
+    p.add_argument("--gap", type=cliargs.gap, default=0.01,
+                   help="relative gap to stop at, in [0, 1) (0.01)")
+    p.add_argument("--backend", choices=sorted(BACKENDS), default="scip",
+                   help="contactmip.mip back-end (default scip, the one LVIS samples were "
+                        "measured with)")
 
 
 def _sample_config(args):
@@ -80,8 +100,20 @@ def _sample_config(args):
 def run_sample(args) -> int:
     from .collect import model_by_name
     from .sample import make_sample
+    config = _sample_config(args)
     cm, L = model_by_name(args.model)
-    s = make_sample(cm, np.array(args.x0, float), _sample_config(args), L, key="cli")
+    if len(args.x0) != cm.nx:
+        raise InputError(f"--x0 has {len(args.x0)} values; the {cm.name} state has {cm.nx}: "
+                         f"{' '.join(cm.state_names)}")
+    x0 = cm.check_state(args.x0)
+    lo, hi = np.r_[cm.q_lo, -cm.v_max], np.r_[cm.q_hi, cm.v_max]
+    out = np.flatnonzero((x0 < lo) | (x0 > hi))
+    if out.size:  # the MIQP's bounds (joint limits, the config's v_max): it would be infeasible
+        i = int(out[0])
+        raise InputError(f"--x0: {cm.state_names[i]} = {x0[i]:g} is outside the MIQP's bounds "
+                         f"[{lo[i]:g}, {hi[i]:g}], so its problem has no solution")
+    cm.check_penetration(x0)
+    s = make_sample(cm, x0, config, L, key="cli")
     row = s.row()
     print(json.dumps({k: (None if isinstance(v, float) and not np.isfinite(v) else v)
                       for k, v in row.items()}))
@@ -98,11 +130,15 @@ def run_train(args) -> int:
                     dagger=DaggerConfig(rollouts=args.rollouts, steps=args.steps),
                     train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
                     mirror=not args.no_mirror, nets=nets)
+    cliargs.writable_dir(args.out)
     run = RunDir(args.out, cfg)
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops like Ctrl-C: committed data stays
-    pool = executor(args.workers, args.ray)
+    pool = executor(args.workers or 2, args.ray)
     print(f"run {run.path}: {pool.describe()}, {args.minutes:g} min", file=sys.stderr)
     summary = train(run, args.minutes, pool, progress=not args.quiet, iterations=args.iterations)
+    if summary["partial"]:
+        print(f"the budget ended inside {len(summary['partial'])} rollout(s); their samples are "
+              f"kept and the same command continues them", file=sys.stderr)
     print(json.dumps(summary))
     return 0
 
@@ -110,6 +146,8 @@ def run_train(args) -> int:
 def run_fit(args) -> int:
     from .run import RunDir, fit_round
     run = RunDir(args.run)
+    if not run.dataset.samples():
+        raise InputError(f"{run.path} has no samples yet; collect some with 'lvis train'")
     print(json.dumps(fit_round(run, args.epochs)))
     return 0
 
@@ -120,6 +158,10 @@ def _interrupt(signum, frame):
 
 def run_eval(args) -> int:
     from .evaluate import evaluate_run
+    from .run import RunDir
+    if not RunDir(args.run).checkpoint_path.exists():
+        raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
+    cliargs.writable_dir(args.out)
     report = evaluate_run(args.run, args.out, grid=args.grid, workers=args.workers,
                           seconds=args.seconds, slice_samples=args.slice_samples,
                           figures=not args.no_figures, mirrored=args.mirror_averaged)

@@ -4,12 +4,14 @@ A task is a small frozen dataclass with a ``run()`` method and a ``name``; it ca
 only (states, configs, net weights as numpy arrays), so any process can run it. Executors:
 
 - :class:`LocalPool` (the default): a process pool (``spawn``) of ``workers`` processes, or the
-  calling process itself for ``workers <= 1``;
+  calling process itself for ``workers == 1``;
 - :class:`RayPool`: the same tasks as Ray remote functions on a cluster (``address="auto"`` joins
   a running one, ``"local"`` starts a local cluster of ``num_cpus``).
 
-Both yield ``(task, result)`` as tasks finish and stop at an optional deadline (running tasks are
-terminated; their work is not committed anywhere, so it is simply redone on resume).
+Both yield ``(task, result)`` as tasks finish. With a ``deadline`` (a ``time.time()``), each
+task is run as ``task.run(deadline)`` and ends itself by then (a DAgger rollout returns what it
+made so far, see :mod:`.dagger`); tasks still running ``grace`` seconds after the deadline are
+terminated, and their work, committed nowhere, is redone on resume.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from contactmip.contact import ContactModel, cartpole, lqr
+from contactmip.errors import InputError
 
 from .sample import Sample, SampleConfig, make_sample
 
@@ -32,7 +35,7 @@ _CACHE: dict[str, tuple] = {}  # per process: model name -> (ContactModel, LQR);
 def model_by_name(name: str) -> tuple[ContactModel, object]:
     """The contact model and its LQR, built once per process."""
     if name not in MODELS:
-        raise ValueError(f"unknown model {name!r}; choose from {sorted(MODELS)}")
+        raise InputError(f"unknown model {name!r}; choose from {sorted(MODELS)}")
     if name not in _CACHE:
         cm = MODELS[name]()
         _CACHE[name] = (cm, lqr(cm))
@@ -54,36 +57,44 @@ class SampleTask:
                 for i, x in enumerate(self.states)]
 
 
-def _run(task):
-    return task.run()
+def _run(task, deadline=None):
+    return task.run() if deadline is None else task.run(deadline)
+
+
+def _overdue(deadline, grace) -> bool:
+    return deadline is not None and time.time() > deadline + grace
 
 
 class LocalPool:
     """Process pool executor (module doc); the worker processes live until :meth:`close` or a
-    deadline, so one pool serves many calls of :meth:`run`."""
+    deadline, so one pool serves many calls of :meth:`run`. ``workers == 1`` runs the tasks in
+    the calling process."""
 
     def __init__(self, workers: int = 2):
+        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+            raise InputError(f"workers must be an integer >= 1, not {workers!r}")
         self.workers = int(workers)
         self._pool = None
 
-    def run(self, tasks: Iterable, deadline: float | None = None) -> Iterator[tuple]:
+    def run(self, tasks: Iterable, deadline: float | None = None,
+            grace: float = 0.0) -> Iterator[tuple]:
         tasks = list(tasks)
-        if self.workers <= 1:
+        if self.workers == 1:
             for t in tasks:
-                if deadline is not None and time.monotonic() > deadline:
+                if deadline is not None and time.time() > deadline:
                     return
-                yield t, t.run()
+                yield t, _run(t, deadline)
             return
         if self._pool is None:
             self._pool = mp.get_context("spawn").Pool(self.workers)
-        pending = {i: self._pool.apply_async(_run, (t,)) for i, t in enumerate(tasks)}
+        pending = {i: self._pool.apply_async(_run, (t, deadline)) for i, t in enumerate(tasks)}
         try:
             while pending:
                 done = [i for i, r in pending.items() if r.ready()]
                 for i in done:
                     yield tasks[i], pending.pop(i).get()
                 if not done:
-                    if deadline is not None and time.monotonic() > deadline:
+                    if _overdue(deadline, grace):
                         return
                     time.sleep(0.05)
         finally:
@@ -105,30 +116,37 @@ class RayPool:
     directory is put on their ``PYTHONPATH``."""
 
     def __init__(self, address: str = "auto", num_cpus: int | None = None):
-        import ray
+        try:
+            import ray
+        except ImportError:
+            raise InputError("Ray is not installed (pip install ray); run rollouts with "
+                             "--workers instead") from None
         self.ray = ray
         self.address = address
         root = str(Path(__file__).resolve().parents[2])
         env = {"env_vars": {"PYTHONPATH": root}}
         self._owns = not ray.is_initialized()
         if self._owns:
-            if address == "local":
-                ray.init(num_cpus=num_cpus, runtime_env=env, include_dashboard=False,
-                         log_to_driver=False)
-            else:
-                ray.init(address=address, runtime_env=env, log_to_driver=False)
+            try:
+                if address == "local":
+                    ray.init(num_cpus=num_cpus, runtime_env=env, include_dashboard=False,
+                             log_to_driver=False)
+                else:
+                    ray.init(address=address, runtime_env=env, log_to_driver=False)
+            except (ConnectionError, ValueError, RuntimeError) as err:
+                raise InputError(f"cannot join a Ray cluster at {address!r}: {err}") from None
         self._remote = ray.remote(num_cpus=1)(_run)
 
-    def run(self, tasks: Iterable, deadline: float | None = None) -> Iterator[tuple]:
+    def run(self, tasks: Iterable, deadline: float | None = None,
+            grace: float = 0.0) -> Iterator[tuple]:
         tasks = list(tasks)
-        refs = {self._remote.remote(t): t for t in tasks}
+        refs = {self._remote.remote(t, deadline): t for t in tasks}
         try:
             while refs:
-                timeout = 0.5 if deadline is None else max(0.0, min(0.5, deadline - time.monotonic()))
-                ready, _ = self.ray.wait(list(refs), num_returns=1, timeout=timeout)
+                ready, _ = self.ray.wait(list(refs), num_returns=1, timeout=0.5)
                 for r in ready:
                     yield refs.pop(r), self.ray.get(r)
-                if not ready and deadline is not None and time.monotonic() > deadline:
+                if not ready and _overdue(deadline, grace):
                     return
         finally:
             for r in refs:

@@ -9,20 +9,27 @@ plant advances one MPC step ``h``. A rollout stops after ``steps`` steps, when
 
 A rollout is a pure function of its task (initial state, seed, net weights, config), up to the
 solver's time limit, so a rollout interrupted before its shard was written is redone on resume.
+Given a deadline, a rollout stops before the first step that would start after it and returns
+the samples made so far with a :class:`Resume` (the step, the state and the random generator's
+state to go on from); a task carrying that ``resume`` continues the rollout exactly there, so a
+rollout cut by the time budget loses nothing and repeats nothing.
 """
 from __future__ import annotations
 
+import json
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from contactmip.contact import ContactError, LCPFailure, PenetrationError, Simulator
+from contactmip.errors import InputError
 
 from .collect import model_by_name
 from .controllers import lvis_controller
 from .errors import NoContactModeError, SampleCheckError
 from .nets import NumpyMLP
-from .sample import Sample, SampleConfig, make_sample
+from .sample import Sample, SampleConfig, is_int, is_number, make_sample
 
 
 @dataclass(frozen=True)
@@ -35,6 +42,46 @@ class DaggerConfig:
     v_sigmas: tuple[float, ...] = (5.0, 0.5, 0.05)
     expert_prob: float = 0.5
     theta_max: float = np.pi / 4
+
+    def __post_init__(self):
+        for name in ("rollouts", "steps"):
+            v = getattr(self, name)
+            if not (is_int(v) and v >= 1):
+                raise InputError(f"DAgger {name} must be an integer >= 1, not {v!r}")
+        sigmas = (self.q_sigma, *self.v_sigmas)
+        if not self.v_sigmas or not all(is_number(v) and v >= 0 for v in sigmas):
+            raise InputError("DAgger q_sigma and v_sigmas must be numbers >= 0 (at least one "
+                             "v_sigma)")
+        if not (is_number(self.expert_prob) and 0 <= self.expert_prob <= 1):
+            raise InputError(f"expert_prob must be in [0, 1], not {self.expert_prob!r}")
+        if not (is_number(self.theta_max) and self.theta_max > 0):
+            raise InputError(f"theta_max must be a number > 0, not {self.theta_max!r}")
+
+
+@dataclass(frozen=True)
+class Resume:
+    """Where a rollout cut by a deadline goes on: its next step, the state there and the
+    random generator's state (JSON of numpy's bit generator state)."""
+
+    step: int
+    x: tuple[float, ...]
+    rng: str
+
+    def to_dict(self) -> dict:
+        return {"step": self.step, "x": list(self.x), "rng": self.rng}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Resume":
+        return cls(int(d["step"]), tuple(float(v) for v in d["x"]), str(d["rng"]))
+
+
+@dataclass
+class Segment:
+    """What one run of a rollout task made: its samples, and a :class:`Resume` when a deadline
+    cut it (None when the rollout ended)."""
+
+    samples: list[Sample]
+    resume: Resume | None = None
 
 
 def initial_state(cm, rng: np.random.Generator, q_sigma: float, v_sigma: float,
@@ -50,7 +97,8 @@ def initial_state(cm, rng: np.random.Generator, q_sigma: float, v_sigma: float,
 
 @dataclass(frozen=True)
 class RolloutTask:
-    """One DAgger rollout; its samples form one shard named ``name``."""
+    """One DAgger rollout (or, with ``resume``, the rest of one); its samples form one shard
+    named ``name``."""
 
     name: str
     x0: tuple[float, ...]
@@ -61,15 +109,24 @@ class RolloutTask:
     model: str = "cartpole"
     iteration: int = 0
     rollout: int = 0
+    resume: Resume | None = None
 
-    def run(self) -> list[Sample]:
+    def run(self, deadline: float | None = None) -> Segment:
+        """The rollout (module doc); ``deadline`` is a ``time.time()`` after which no new step
+        starts."""
         cm, L = model_by_name(self.model)
         rng = np.random.default_rng(self.seed)
         learned = lvis_controller(cm, self.learned)
         plant = Simulator(cm, dt=cm.dt, relinearize=True)
         theta = 1  # index of the pole angle in the cart-pole state
-        x, out = np.array(self.x0, float), []
-        for k in range(self.dagger.steps):
+        x, out, first = np.array(self.x0, float), [], 0
+        if self.resume is not None:
+            x, first = np.array(self.resume.x, float), self.resume.step
+            rng.bit_generator.state = json.loads(self.resume.rng)
+        for k in range(first, self.dagger.steps):
+            if deadline is not None and time.time() >= deadline:
+                return Segment(out, Resume(k, tuple(float(v) for v in x),
+                                           json.dumps(rng.bit_generator.state)))
             key = f"{self.name}-s{k:03d}"
             try:
                 s = make_sample(cm, x, self.config, L, learned=learned, key=key)
@@ -97,7 +154,7 @@ class RolloutTask:
                 break
             if abs(x[theta]) > self.dagger.theta_max or (cm.gaps(x) < -10 * cm.penetration_tol).any():
                 break
-        return out
+        return Segment(out)
 
 
 def _failed(cm, x, key, message, task) -> Sample:

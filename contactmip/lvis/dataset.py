@@ -1,12 +1,20 @@
 """An append-only dataset of interval samples: Parquet shards (pyarrow) plus a small manifest.
 
-Each shard holds the samples of one finished task (a DAgger rollout, a batch of independent
-samples) and is named after it (``<task>.parquet``). It is written to a temporary name in the
-same directory and renamed, so a shard is either absent or whole. ``manifest.json`` (also
-written by rename) lists the shards with their row counts; a shard whose rename happened but
-whose manifest update did not (a crash in between) is still read, since the file is complete.
-Reading skips, with a warning, a shard that does not parse (a torn file copied in from
-elsewhere, a truncated disk) and any sample whose key was already read.
+Each shard holds the samples of one task (a DAgger rollout, a batch of independent samples) and
+is named after it (``<task>.parquet``). It is written to a temporary name in the same directory,
+flushed to disk and renamed, so a shard is either absent or whole, and a crash mid-write leaves
+the previous version. A task cut short (a rollout stopped by the time budget) is a *partial*
+shard: its Parquet metadata holds what is needed to continue it (``resume``); the continuation's
+samples are appended by writing the whole task again under the same name, so the shard is
+replaced at once and no sample is lost or written twice. Shards written before partial shards
+existed carry no metadata and are whole tasks.
+
+Reading skips, with a :class:`TornShardWarning`, a shard that does not parse (a truncated file, a
+torn copy) and any sample whose key was already read. A torn shard does not count as done: its
+task is neither in :meth:`Dataset.tasks` nor in :meth:`Dataset.partial`, so a resume runs it
+again, and :meth:`Dataset.append` moves the torn file aside (``<task>.parquet.torn``) before it
+writes the new one. ``manifest.json`` (also written by rename) lists the shards with their row
+counts, for people; the shards themselves are what is read.
 
 Mirror augmentation for the symmetric cart-pole, ``(x, u) -> (-x, -u)`` with the same interval
 (thesis 5.4.1), is applied when arrays are drawn for training (:func:`training_arrays`).
@@ -27,6 +35,7 @@ from .errors import DatasetError
 from .sample import Sample
 
 MANIFEST = "manifest.json"
+META_KEY = b"contactmip"  # Parquet key-value metadata: {"complete": bool, "resume": ...}
 
 
 class TornShardWarning(UserWarning):
@@ -39,34 +48,58 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 class Dataset:
-    """``Dataset(root)``: ``append(task, samples)``, ``tasks()``, ``samples()``."""
+    """``Dataset(root)``: ``append(task, samples, resume)``, ``tasks()``, ``partial()``,
+    ``samples()``. The folder is made by the first ``append``."""
 
     def __init__(self, root):
         self.root = Path(root)
-        self.root.mkdir(parents=True, exist_ok=True)
         self.skipped: list[str] = []
+        self._cache: dict[str, tuple] = {}  # shard name -> ((size, mtime), rows, meta) or None
 
     # -- writing --------------------------------------------------------------------------
-    def append(self, task: str, samples: list[Sample]) -> Path:
-        """Write one task's samples as a new shard; a task is written at most once."""
+    def append(self, task: str, samples: list[Sample], resume: dict | None = None) -> Path:
+        """Write a task's samples; ``resume`` (JSON-able) marks the task partial and says how
+        to continue it. A partial task's shard is extended by later calls (same ``task``); a
+        complete one is written at most once."""
         if not task or "/" in task or task.startswith("."):
             raise DatasetError(f"bad task name {task!r}")
+        self.root.mkdir(parents=True, exist_ok=True)
         path = self.root / f"{task}.parquet"
+        old: list[Sample] = []
         if path.exists():
-            raise DatasetError(f"shard {path.name} exists: task {task!r} was already written")
-        keys = [s.key for s in samples]
+            shard = self._shard(path)
+            if shard is None:  # torn: its task is redone from the start
+                path.replace(_free_name(path.with_name(path.name + ".torn")))
+            elif shard[1].get("complete", True):
+                raise DatasetError(f"shard {path.name} exists: task {task!r} was already written")
+            else:
+                old = [Sample.from_row(r) for r in shard[0]]
+        rows = old + list(samples)
+        keys = [s.key for s in rows]
         if len(set(keys)) != len(keys):
             raise DatasetError(f"task {task!r} has duplicated sample keys")
-        table = pa.Table.from_pylist([s.row() for s in samples]) if samples else \
+        table = pa.Table.from_pylist([s.row() for s in rows]) if rows else \
             pa.table({"key": pa.array([], pa.string())})
+        meta = {"complete": resume is None, "resume": resume}
+        table = table.replace_schema_metadata({META_KEY: json.dumps(meta).encode()})
         tmp = self.root / f".{task}.{os.getpid()}.parquet.tmp"
         pq.write_table(table, tmp)
         with open(tmp, "rb") as f:
             os.fsync(f.fileno())
         os.replace(tmp, path)
+        _fsync_dir(self.root)
         man = self.manifest()
-        man["shards"][path.name] = {"rows": len(samples)}
+        man["shards"][path.name] = {"rows": len(rows), **({} if resume is None else
+                                                           {"partial": True})}
         _atomic_write_text(self.root / MANIFEST, json.dumps(man, indent=1, sort_keys=True))
         return path
 
@@ -86,23 +119,51 @@ class Dataset:
     def shard_paths(self) -> list[Path]:
         return sorted(self.root.glob("*.parquet"))
 
+    def _shard(self, path: Path):
+        """``(rows, meta)`` of a readable shard, None for a torn one or one whose rows are not
+        samples (cached per file version)."""
+        st = path.stat()
+        stamp = (st.st_size, st.st_mtime_ns)
+        hit = self._cache.get(path.name)
+        if hit is not None and hit[0] == stamp:
+            return hit[1]
+        try:
+            table = pq.read_table(path)
+            raw = (table.schema.metadata or {}).get(META_KEY)
+            meta = json.loads(raw) if raw else {"complete": True, "resume": None}
+            rows = table.to_pylist()
+            for r in rows:
+                Sample.from_row(r)
+            shard = (rows, meta)
+        except (pa.ArrowInvalid, OSError, json.JSONDecodeError, UnicodeDecodeError, TypeError,
+                KeyError):
+            shard = None
+        self._cache[path.name] = (stamp, shard)
+        return shard
+
     def tasks(self) -> set[str]:
-        """Tasks whose shard is present (whole, by the rename)."""
-        return {p.stem for p in self.shard_paths()}
+        """Tasks whose shard is readable and complete (a torn or partial one is not done)."""
+        return {p.stem for p in self.shard_paths()
+                if (s := self._shard(p)) is not None and s[1].get("complete", True)}
+
+    def partial(self) -> dict[str, dict]:
+        """``{task: resume}`` of the readable partial shards."""
+        return {p.stem: s[1]["resume"] for p in self.shard_paths()
+                if (s := self._shard(p)) is not None and not s[1].get("complete", True)}
 
     def samples(self) -> list[Sample]:
-        """Every sample of every readable shard, first occurrence of each key only; skipped
-        shards are listed in ``self.skipped`` and reported by a :class:`TornShardWarning`."""
+        """Every sample of every readable shard (partial ones included), first occurrence of
+        each key only; skipped shards are listed in ``self.skipped`` and reported by a
+        :class:`TornShardWarning`."""
         out, seen, self.skipped = [], set(), []
         for p in self.shard_paths():
-            try:
-                rows = pq.read_table(p).to_pylist()
-            except (pa.ArrowInvalid, OSError) as err:
+            shard = self._shard(p)
+            if shard is None:
                 self.skipped.append(p.name)
-                warnings.warn(f"skipping torn shard {p.name}: {err}", TornShardWarning,
-                              stacklevel=2)
+                warnings.warn(f"skipping torn shard {p.name} (its task will be redone)",
+                              TornShardWarning, stacklevel=2)
                 continue
-            for r in rows:
+            for r in shard[0]:
                 if r["key"] in seen:
                     warnings.warn(f"{p.name}: duplicate sample {r['key']} ignored", stacklevel=2)
                     continue
@@ -112,6 +173,15 @@ class Dataset:
 
     def __len__(self) -> int:
         return len(self.samples())
+
+
+def _free_name(path: Path) -> Path:
+    """``path``, or ``path.1``, ``path.2``, ... : the first that does not exist."""
+    out, k = path, 0
+    while out.exists():
+        k += 1
+        out = path.with_name(f"{path.name}.{k}")
+    return out
 
 
 def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float = 0.2):

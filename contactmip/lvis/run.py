@@ -3,33 +3,40 @@
 Layout of ``RUN/``::
 
     config.json          the RunConfig (a resumed run must ask for the same one)
-    data/                the Dataset: one Parquet shard per finished DAgger rollout
+    data/                the Dataset: one Parquet shard per DAgger rollout (partial when the
+                         time budget cut it)
     checkpoint.pt        nets, Adam states, torch RNG state, next iteration, trained sample count
-    logs/events.jsonl    one JSON line per finished rollout and per training round
+    logs/events.jsonl    one JSON line per committed rollout and per training round
 
 :func:`train` loops over DAgger iterations (thesis 5.3.5): collect the iteration's rollouts in
 parallel (each shard is committed when its rollout finishes), then train the cost-to-go net on
 everything so far with the interval loss (eq. 5.10) and the policy net with MSE (5.3.6), then
 checkpoint. Iteration ``i``'s rollouts use the nets of checkpoint ``i`` and their initial
 states and seeds depend only on ``(seed, i, rollout)``, so after a crash or Ctrl-C the rollouts
-whose shards exist are skipped, the others are redone, and nothing is lost or duplicated.
+whose shards are complete are skipped, the others are redone, and nothing is lost or
+duplicated. The time budget is honoured inside a rollout: at the deadline each running rollout
+stops before its next step (so at most one sample's time limit late) and commits its samples
+as a partial shard, which the next run of the same directory continues from where it stopped.
 """
 from __future__ import annotations
 
 import json
+import pickle
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from .collect import model_by_name
-from .dagger import DaggerConfig, iteration_tasks
+from contactmip.errors import InputError
+
+from .collect import MODELS, model_by_name
+from .dagger import DaggerConfig, Resume, iteration_tasks
 from .dataset import Dataset, training_arrays
 from .errors import RunDirError
 from .nets import MLP, TrainConfig, Trainer, load, save
-from .sample import SampleConfig
+from .sample import SampleConfig, is_int, is_number
 
 NETS = {"cost": ("interval", 1), "policy": ("mse", None), "upper": ("upper", 1),
         "lower": ("lower", 1)}
@@ -48,6 +55,25 @@ class RunConfig:
     mirror: bool = True  # (x, u) -> (-x, -u) augmentation (thesis 5.4.1)
     nets: tuple[str, ...] = ("cost", "policy")  # add "upper", "lower" for the baselines
 
+    def __post_init__(self):
+        if self.model not in MODELS:
+            raise InputError(f"unknown model {self.model!r}; choose from {sorted(MODELS)}")
+        if not (is_int(self.seed) and self.seed >= 0):
+            raise InputError(f"seed must be an integer >= 0, not {self.seed!r}")
+        t = self.train
+        if not (is_int(t.epochs) and t.epochs >= 1 and is_int(t.batch_size) and t.batch_size >= 1):
+            raise InputError(f"training epochs and batch size must be integers >= 1, not "
+                             f"{t.epochs!r} and {t.batch_size!r}")
+        if not (is_number(t.lr) and t.lr > 0 and is_number(t.weight_decay) and t.weight_decay >= 0
+                and is_number(t.val_frac) and 0 <= t.val_frac < 1):
+            raise InputError("training needs lr > 0, weight_decay >= 0 and val_frac in [0, 1)")
+        if not self.hidden or not all(is_int(h) and h >= 1 for h in self.hidden):
+            raise InputError(f"hidden layer sizes must be integers >= 1, not {self.hidden!r}")
+        if "cost" not in self.nets or len(set(self.nets)) != len(self.nets) \
+                or not set(self.nets) <= set(NETS):
+            raise InputError(f"nets must hold 'cost' and names from {sorted(NETS)} once each, "
+                             f"not {self.nets!r}")
+
     def to_dict(self) -> dict:
         d = asdict(self)
         d["sample"] = self.sample.to_dict()
@@ -65,23 +91,34 @@ class RunDir:
     """The files of one run (module doc)."""
 
     def __init__(self, path, config: RunConfig | None = None):
+        """Open the run at ``path``; with ``config``, make it if it does not exist (a folder
+        that exists must be empty or a run of the same configuration). Opening without a config
+        writes nothing, so a finished run can be read from a read-only place."""
         self.path = Path(path)
         cfg_file = self.path / "config.json"
-        if cfg_file.exists():
-            stored = RunConfig.from_dict(json.loads(cfg_file.read_text()))
+        if self.path.exists() and not self.path.is_dir():
+            raise RunDirError(f"{self.path} is a file, not a run directory")
+        if cfg_file.is_file():
+            stored = _stored_config(cfg_file)
             if config is not None and config != stored:
                 raise RunDirError(f"{self.path} was made with a different configuration; "
                                   f"use a new directory or the same options")
             self.config = stored
         elif config is None:
             raise RunDirError(f"{self.path} is not a run directory (no config.json)")
+        elif self.path.is_dir() and any(self.path.iterdir()):
+            raise RunDirError(f"{self.path} is not empty and not a run directory (no "
+                              f"config.json); give a new or empty folder, or a run to resume")
         else:
-            self.path.mkdir(parents=True, exist_ok=True)
-            tmp = cfg_file.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps(config.to_dict(), indent=1))
-            tmp.replace(cfg_file)
+            try:
+                self.path.mkdir(parents=True, exist_ok=True)
+                tmp = cfg_file.with_suffix(".json.tmp")
+                tmp.write_text(json.dumps(config.to_dict(), indent=1))
+                tmp.replace(cfg_file)
+            except OSError as err:
+                raise RunDirError(f"cannot make the run directory {self.path}: "
+                                  f"{err.strerror or err}") from None
             self.config = config
-        (self.path / "logs").mkdir(exist_ok=True)
         self.dataset = Dataset(self.path / "data")
 
     @property
@@ -89,6 +126,7 @@ class RunDir:
         return self.path / "checkpoint.pt"
 
     def log(self, event: dict) -> None:
+        (self.path / "logs").mkdir(exist_ok=True)
         with open(self.path / "logs" / "events.jsonl", "a") as f:
             f.write(json.dumps({**event, "time": time.time()}) + "\n")
 
@@ -119,7 +157,11 @@ class RunDir:
     def load_state(self) -> dict:
         if not self.checkpoint_path.exists():
             return self.new_state()
-        ck = load(self.checkpoint_path)
+        try:
+            ck = load(self.checkpoint_path)
+        except (RuntimeError, OSError, EOFError, ValueError, KeyError, pickle.UnpicklingError) as err:
+            raise RunDirError(f"{self.checkpoint_path} cannot be read ({type(err).__name__}: "
+                              f"{err}); restore it or start a new run") from None
         gen = torch.Generator()
         gen.set_state(ck["generator"])
         return {"trainers": {k: Trainer.from_state(v) for k, v in ck["trainers"].items()},
@@ -136,6 +178,14 @@ class RunDir:
         if not self.checkpoint_path.exists():
             raise RunDirError(f"{self.path} has no checkpoint yet")
         return {k: t.net.numpy() for k, t in self.load_state()["trainers"].items()}
+
+
+def _stored_config(cfg_file: Path) -> RunConfig:
+    try:
+        return RunConfig.from_dict(json.loads(cfg_file.read_text()))
+    except (OSError, ValueError, KeyError, TypeError) as err:  # JSONDecodeError is a ValueError
+        raise RunDirError(f"{cfg_file} is not a run configuration ({type(err).__name__}: "
+                          f"{err})") from None
 
 
 @dataclass
@@ -171,10 +221,15 @@ def fit_all(run: RunDir, st: dict, samples, epochs: int | None = None, progress=
 def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: bool = True,
           iterations: int | None = None) -> dict:
     """DAgger until ``minutes`` have passed or the checkpoint reaches iteration ``iterations``
-    (module doc); returns a summary."""
+    (module doc); returns a summary, with the rollouts left partial for a resume."""
     from tqdm import tqdm
+    if not (is_number(minutes) and minutes > 0):
+        raise InputError(f"the time budget must be a number of minutes > 0, not {minutes!r}")
+    if iterations is not None and not (is_int(iterations) and iterations >= 1):
+        raise InputError(f"iterations must be None or an integer >= 1, not {iterations!r}")
     cfg = run.config
-    deadline = time.monotonic() + 60.0 * minutes
+    deadline = time.time() + 60.0 * minutes  # wall clock: workers read it in other processes
+    grace = 2.0 * (cfg.sample.time_limit or 60.0) + 30.0  # a generous bound on one step
     st = run.load_state()
     ds = run.dataset
     prog = Progress(st["iteration"])
@@ -183,22 +238,31 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
         prog.gaps.append(s.gap)
     bar = tqdm(desc="LVIS rollouts", unit="rollout", disable=not progress, dynamic_ncols=True)
     run.log({"event": "start", "iteration": st["iteration"], "samples": prog.samples,
-             "executor": pool.describe(), "minutes": minutes})
+             "executor": pool.describe(), "minutes": minutes, "torn": ds.skipped})
     interrupted = False
     try:
-        while time.monotonic() < deadline and (iterations is None or st["iteration"] < iterations):
+        while time.time() < deadline and (iterations is None or st["iteration"] < iterations):
             it = st["iteration"]
             prog.iteration = it
             learned = st["trainers"]["cost"].net.numpy()
-            todo = [t for t in iteration_tasks(it, cfg.seed, learned, cfg.sample, cfg.dagger,
-                                               cfg.model) if t.name not in ds.tasks()]
-            for task, samples in pool.run(todo, deadline):
-                ds.append(task.name, samples)
+            done, partial = ds.tasks(), ds.partial()
+            todo = [t if t.name not in partial else
+                    replace(t, resume=Resume.from_dict(partial[t.name]))
+                    for t in iteration_tasks(it, cfg.seed, learned, cfg.sample, cfg.dagger,
+                                             cfg.model) if t.name not in done]
+            for task, seg in pool.run(todo, deadline, grace):
+                samples = seg.samples
+                if not samples and seg.resume is not None:
+                    continue  # started after the deadline: nothing to commit
+                ds.append(task.name, samples,
+                          None if seg.resume is None else seg.resume.to_dict())
                 g = [s.gap for s in samples]
                 prog.samples += len(samples)
                 prog.gaps += g
                 ok = [x for x in g if np.isfinite(x)]
                 run.log({"event": "rollout", "task": task.name, "iteration": it,
+                         "first_step": task.resume.step if task.resume else 0,
+                         "partial": seg.resume is not None,
                          "samples": len(samples), "gap_median": float(np.median(ok)) if ok else None,
                          "within_1pct": float(np.mean(np.array(ok) <= 0.01)) if ok else None,
                          "solve_time": float(np.nansum([s.solve_time for s in samples])),
@@ -221,11 +285,13 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
     if final_fit and not interrupted and n > st["trained_on"]:
         _train_round(run, st, None, prog)  # the tail of an unfinished iteration
         run.save_state(st)
+    partial = sorted(ds.partial())
     run.log({"event": "stop", "iteration": st["iteration"], "samples": n,
-             "interrupted": interrupted})
+             "interrupted": interrupted, "partial": partial})
     if interrupted:
         raise KeyboardInterrupt
-    return {"iteration": st["iteration"], "samples": n, "trained_on": st["trained_on"]}
+    return {"iteration": st["iteration"], "samples": n, "trained_on": st["trained_on"],
+            "partial": partial}
 
 
 def _train_round(run: RunDir, st: dict, bar, prog: Progress, epochs: int | None = None) -> dict:
@@ -248,6 +314,8 @@ def _train_round(run: RunDir, st: dict, bar, prog: Progress, epochs: int | None 
 def fit_round(run: RunDir, epochs: int) -> dict:
     """``epochs`` more epochs of every net on the whole dataset, checkpointed (thesis 5.4.1
     trained the cart-pole for 500 epochs in all); returns the final losses."""
+    if not (is_int(epochs) and epochs >= 1):
+        raise InputError(f"epochs must be an integer >= 1, not {epochs!r}")
     st = run.load_state()
     event = _train_round(run, st, None, Progress(st["iteration"]), epochs)
     run.save_state(st)

@@ -18,7 +18,8 @@ import numpy as np
 
 from contactmip.contact import ContactError, ContactModel, LCPFailure
 from contactmip.contact.lqr import LQR
-from contactmip.mip import solve
+from contactmip.errors import InputError
+from contactmip.mip import BACKENDS, solve
 
 from .errors import SampleCheckError
 from .trajopt import TrajOpt, build_trajopt
@@ -37,6 +38,24 @@ class SampleConfig:
     params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
+
+    def __post_init__(self):
+        if self.time_limit is not None and not (is_number(self.time_limit) and self.time_limit > 0):
+            raise InputError(f"sample time limit must be None or a number > 0 s, not "
+                             f"{self.time_limit!r}")
+        if not (is_number(self.gap) and 0 <= self.gap < 1):
+            raise InputError(f"sample gap must be a relative gap in [0, 1), not {self.gap!r}")
+        if self.backend not in BACKENDS and self.backend != "default":
+            raise InputError(f"unknown back-end {self.backend!r}; choose from "
+                             f"{sorted(BACKENDS)}")
+        for name in ("N", "threads"):
+            v = getattr(self, name)
+            if not (v is None and name == "N") and not (is_int(v) and v >= 1):
+                raise InputError(f"sample {name} must be an integer >= 1, not {v!r}")
+        if self.tighten not in ("none", "propagate", "lp"):
+            raise InputError(f"tighten must be none, propagate or lp, not {self.tighten!r}")
+        if not all(is_number(t) and t >= 0 for t in (self.check_rtol, self.check_atol)):
+            raise InputError("sample check tolerances must be numbers >= 0")
 
     def settings(self) -> dict:
         return {"params": dict(self.params)} if self.params else {}
@@ -95,6 +114,17 @@ class Sample:
     def from_row(cls, row: dict) -> "Sample":
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in row.items() if k in names})
+
+
+def is_number(v) -> bool:
+    """A finite real number (not a bool)."""
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) \
+        and bool(np.isfinite(v))
+
+
+def is_int(v) -> bool:
+    """An integer (not a bool)."""
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
 def environment(cm: ContactModel) -> tuple[list[float], list[float]]:
