@@ -50,9 +50,10 @@ def register(subparsers) -> None:
 def run(args) -> int:
     from contactmip.viz.contact import animate, plot_trajectory
 
-    steps = round(args.seconds / args.dt)
-    if not 1 <= steps <= MAX_STEPS:
-        raise InputError(f"--seconds {args.seconds:g} / --dt {args.dt:g} gives {steps} steps; "
+    ratio = args.seconds / args.dt
+    steps = round(ratio) if ratio < 2 * MAX_STEPS else None
+    if steps is None or not 1 <= steps <= MAX_STEPS:
+        raise InputError(f"--seconds {args.seconds:g} / --dt {args.dt:g} gives {ratio:.4g} steps; "
                          f"give between 1 and {MAX_STEPS}")
     frames = len(range(0, steps + 1, max(1, round(1.0 / (args.fps * args.dt)))))  # as animate
     if frames > MAX_FRAMES:

@@ -83,8 +83,8 @@ def register(sub) -> None:
 
 
 def _sample_options(p) -> None:
-    p.add_argument("--time-limit", type=cliargs.positive_float, default=3.0,
-                   help="seconds per MIQP (default 3)")
+    p.add_argument("--time-limit", type=cliargs.bounded(float, 1e-3, 1e9), default=3.0,
+                   help="seconds per MIQP, 0.001 to 1e9 (default 3)")
     p.add_argument("--gap", type=cliargs.gap, default=0.01,
                    help="relative gap to stop at, in [0, 1) (0.01)")
     p.add_argument("--backend", choices=sorted(BACKENDS), default="scip",

@@ -18,7 +18,8 @@ def register(sub) -> None:
     s.add_argument("file", help="model file: .lp, .mps (optionally .gz)")
     s.add_argument("--backend", choices=["auto", *sorted(BACKENDS)], default="auto",
                    help="auto (default): the default back-end for the model's class")
-    s.add_argument("--time-limit", type=cliargs.positive_float, default=None, help="seconds")
+    s.add_argument("--time-limit", type=cliargs.bounded(float, 1e-3, 1e9), default=None,
+                   help="seconds, 0.001 to 1e9")
     s.add_argument("--gap", type=cliargs.gap, default=1e-4,
                    help="relative gap to prove, in [0, 1) (default 1e-4)")
     s.add_argument("--threads", type=cliargs.positive_int, default=1)
