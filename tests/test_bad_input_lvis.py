@@ -171,7 +171,8 @@ def test_the_entry_point_prints_one_line():
     (lambda: RunConfig(train=TrainConfig(lr=0.0)), "lr > 0"),
     (lambda: RunConfig(train=TrainConfig(val_frac=1.0)), "val_frac in [0, 1)"),
     (lambda: RunConfig(hidden=(24, 0)), "hidden layer sizes"),
-    (lambda: RunConfig(nets=("policy",)), "nets must hold 'cost'"),
+    (lambda: RunConfig(nets=("policy",)), "nets must hold 'cost', 'policy'"),
+    (lambda: RunConfig(nets=("cost", "upper")), "nets must hold 'cost', 'policy'"),
     (lambda: RunConfig(nets=("cost", "cost")), "once each"),
 ])
 def test_configurations_refuse(make, fragment):

@@ -92,6 +92,14 @@ def test_a_crash_while_extending_keeps_the_previous_version(tmp_path, monkeypatc
     assert Dataset(tmp_path).partial()["r"]["step"] == 1
 
 
+def test_a_manifest_that_does_not_parse_is_written_afresh(tmp_path):
+    ds = Dataset(tmp_path)
+    ds.append("a", [fake("a-0", [0, 0, 0, 0], 1.0, 2.0)])
+    (tmp_path / "manifest.json").write_text("{ edited by hand")
+    ds.append("b", [fake("b-0", [0, 0, 0, 0], 1.0, 2.0)])
+    assert ds.manifest()["shards"] == {"a.parquet": {"rows": 1}, "b.parquet": {"rows": 1}}
+
+
 def test_shards_of_the_first_format_are_whole_tasks(tmp_path):
     """Shards written before partial shards existed have no metadata (a run of that format is
     in use): they read as complete tasks."""

@@ -1,6 +1,8 @@
-"""`contactmip lvis train | eval | sample`: the LVIS pipeline from the command line (thesis ch. 5).
+"""`contactmip lvis train | fit | eval | sample`: the LVIS pipeline from the command line
+(thesis ch. 5).
 
     contactmip lvis train --model cartpole --minutes 20 --workers 2 --out runs/cp
+    contactmip lvis fit --run runs/cp --epochs 100
     contactmip lvis eval --run runs/cp --grid 11 --out out/lvis
     contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
 """

@@ -14,7 +14,8 @@ torn copy) and any sample whose key was already read. A torn shard does not coun
 task is neither in :meth:`Dataset.tasks` nor in :meth:`Dataset.partial`, so a resume runs it
 again, and :meth:`Dataset.append` moves the torn file aside (``<task>.parquet.torn``) before it
 writes the new one. ``manifest.json`` (also written by rename) lists the shards with their row
-counts, for people; the shards themselves are what is read.
+counts, for people; the shards themselves are what is read (a manifest that does not parse is
+written afresh by the next ``append``).
 
 Mirror augmentation for the symmetric cart-pole, ``(x, u) -> (-x, -u)`` with the same interval
 (thesis 5.4.1), is applied when arrays are drawn for training (:func:`training_arrays`).
@@ -97,7 +98,11 @@ class Dataset:
             os.fsync(f.fileno())
         os.replace(tmp, path)
         _fsync_dir(self.root)
-        man = self.manifest()
+        try:
+            man = self.manifest()
+        except DatasetError:  # a manifest edited by hand: list the shards afresh
+            man = {"format": 1, "shards": {p.name: {"rows": len(s[0])} for p in self.shard_paths()
+                                           if (s := self._shard(p)) is not None}}
         man["shards"][path.name] = {"rows": len(rows), **({} if resume is None else
                                                            {"partial": True})}
         _atomic_write_text(self.root / MANIFEST, json.dumps(man, indent=1, sort_keys=True))

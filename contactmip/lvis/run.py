@@ -69,10 +69,10 @@ class RunConfig:
             raise InputError("training needs lr > 0, weight_decay >= 0 and val_frac in [0, 1)")
         if not self.hidden or not all(is_int(h) and h >= 1 for h in self.hidden):
             raise InputError(f"hidden layer sizes must be integers >= 1, not {self.hidden!r}")
-        if "cost" not in self.nets or len(set(self.nets)) != len(self.nets) \
+        if not {"cost", "policy"} <= set(self.nets) or len(set(self.nets)) != len(self.nets) \
                 or not set(self.nets) <= set(NETS):
-            raise InputError(f"nets must hold 'cost' and names from {sorted(NETS)} once each, "
-                             f"not {self.nets!r}")
+            raise InputError(f"nets must hold 'cost', 'policy' (DAgger and the evaluation use "
+                             f"both) and names from {sorted(NETS)}, once each, not {self.nets!r}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
