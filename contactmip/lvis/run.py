@@ -159,7 +159,8 @@ class RunDir:
             return self.new_state()
         try:
             ck = load(self.checkpoint_path)
-        except (RuntimeError, OSError, EOFError, ValueError, KeyError, pickle.UnpicklingError) as err:
+        except (RuntimeError, OSError, EOFError, ValueError, KeyError,
+                pickle.UnpicklingError) as err:  # what torch.load raises for a damaged file
             raise RunDirError(f"{self.checkpoint_path} cannot be read ({type(err).__name__}: "
                               f"{err}); restore it or start a new run") from None
         gen = torch.Generator()

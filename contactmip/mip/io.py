@@ -13,6 +13,9 @@ get an explicit lower bound, so the MPS rule "a marker integer without bounds is
 Reading: the Hessian is factored (eigh per connected block) into the weighted-squares cost;
 quadratic rows become cones (SOC pattern, rotated pattern, or convex ``x'Qx + a'x <= b`` as a
 rotated cone with second factor 1). A maximisation is read as minimising the negated cost.
+Both readers are strict: a syntax error, a non-finite coefficient or a bound or row that leaves
+no value is a :class:`ModelError` naming ``file:line`` (the LP rules are those of SCIP's reader,
+see ``_LPParser``).
 """
 from __future__ import annotations
 
