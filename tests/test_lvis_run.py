@@ -17,8 +17,10 @@ from contactmip.lvis.dagger import DaggerConfig
 from contactmip.lvis.nets import TrainConfig
 from contactmip.lvis.run import RunConfig
 from contactmip.lvis.sample import SampleConfig
-cfg = RunConfig(seed=7, sample=SampleConfig(time_limit=0.3), dagger=DaggerConfig(rollouts=3, steps=3),
-                train=TrainConfig(epochs=1, batch_size=8))
+# 0.3 s could end every solve without an incumbent on a loaded machine, leaving nothing to train
+# on: 2 s or 20 nodes, whichever comes first
+cfg = RunConfig(seed=7, sample=SampleConfig(time_limit=2.0, params=(("limits/nodes", 20),)),
+                dagger=DaggerConfig(rollouts=3, steps=3), train=TrainConfig(epochs=1, batch_size=8))
 """
 
 
@@ -40,7 +42,8 @@ train(RunDir({str(path)!r}, cfg), 10.0, LocalPool(1), progress=False)
     data = path / "data"
     try:
         t0 = time.monotonic()
-        while not list(data.glob("*.parquet")) and time.monotonic() - t0 < 90:
+        while (not list(data.glob("*.parquet")) and proc.poll() is None
+               and time.monotonic() - t0 < 600):  # a cap for a hung child, not a speed test
             time.sleep(0.05)
     finally:
         proc.kill()
@@ -180,3 +183,24 @@ def test_budget_cut_rollouts_are_kept_and_a_resume_continues_them(tmp_path):
     keys = sorted(s.key for s in run.dataset.samples())
     assert keys == [f"{n}-s{k:03d}" for n in names for k in range(3)]
     assert (run.path / "data" / "it0000-r01.parquet.torn").exists()
+
+
+def test_collection_goes_on_while_no_sample_is_usable(tmp_path):
+    """Every solve ended without an incumbent: the training round is skipped and logged, not a
+    DatasetError that ends the run after its collection."""
+    import math
+
+    from contactmip.lvis.dagger import Segment
+    from contactmip.lvis.errors import DatasetError
+    from contactmip.lvis.run import fit_round
+    run = RunDir(tmp_path / "run", config())
+
+    def no_incumbent(task):
+        s = _fake(f"{task.name}-s000", 0)
+        s.J_ub, s.u = math.inf, [math.nan]
+        return Segment([s])
+    summary = train(run, 10.0, ScriptedPool(no_incumbent), progress=False, iterations=1)
+    assert summary == {"iteration": 1, "samples": 3, "trained_on": 0, "partial": []}
+    assert [e["event"] for e in run.events()].count("train_skipped") == 2  # round, final fit
+    with pytest.raises(DatasetError, match="no usable samples"):
+        fit_round(run, 1)

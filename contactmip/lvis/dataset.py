@@ -189,6 +189,11 @@ def _free_name(path: Path) -> Path:
     return out
 
 
+def usable(samples: list[Sample]) -> list[Sample]:
+    """The samples a net can learn from: a finite interval and a finite input."""
+    return [s for s in samples if s.usable and np.isfinite(s.u).all()]
+
+
 def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float = 0.2):
     """``X (n, nx)``, cost targets ``[J_lb, J_ub]``, inputs ``U`` and the validation mask of the
     usable samples; with ``mirror`` each sample also appears as ``(-x0, -u)`` (same interval).
@@ -196,7 +201,7 @@ def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float
     The split (``val_frac`` to validation) is by sample key (a stable hash), so a sample stays on its side across
     DAgger iterations and its mirror image on the same side.
     """
-    use = [s for s in samples if s.usable and np.isfinite(s.u).all()]
+    use = usable(samples)
     if not use:
         raise DatasetError("no usable samples (finite J_lb, J_ub and u)")
     X = np.array([s.x0 for s in use], float)

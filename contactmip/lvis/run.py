@@ -33,8 +33,8 @@ from contactmip.errors import InputError
 
 from .collect import MODELS, model_by_name
 from .dagger import DaggerConfig, Resume, iteration_tasks
-from .dataset import Dataset, training_arrays
-from .errors import RunDirError
+from .dataset import Dataset, training_arrays, usable
+from .errors import DatasetError, RunDirError
 from .nets import MLP, TrainConfig, Trainer, load, save
 from .sample import SampleConfig, is_int, is_number
 
@@ -295,8 +295,14 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
             "partial": partial}
 
 
-def _train_round(run: RunDir, st: dict, bar, prog: Progress, epochs: int | None = None) -> dict:
+def _train_round(run: RunDir, st: dict, bar, prog: Progress, epochs: int | None = None):
+    """One round of :func:`fit_all` on the whole dataset, logged; skipped (None) while no sample
+    is usable (every solve so far ended without an incumbent), so collection goes on."""
     samples = run.dataset.samples()
+    if not usable(samples):
+        run.log({"event": "train_skipped", "iteration": st["iteration"],
+                 "samples": len(samples), "reason": "no usable samples"})
+        return None
     t0 = time.perf_counter()
 
     def show(rec):
@@ -318,6 +324,8 @@ def fit_round(run: RunDir, epochs: int) -> dict:
     if not (is_int(epochs) and epochs >= 1):
         raise InputError(f"epochs must be an integer >= 1, not {epochs!r}")
     st = run.load_state()
+    if not usable(run.dataset.samples()):
+        raise DatasetError(f"{run.path} has no usable samples (finite J_lb, J_ub and u) to fit")
     event = _train_round(run, st, None, Progress(st["iteration"]), epochs)
     run.save_state(st)
     return {k: {"train": v["train"], "val": v["val"]} for k, v in event["losses"].items()}
