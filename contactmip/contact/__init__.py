@@ -11,7 +11,8 @@ Public API (the LVIS pipeline and the benchmarks use these):
   ``horizon.assignment(traj)`` (every variable) and ``horizon.binary_assignment(traj)``.
 - ``lemke(M, q)`` -> :class:`LCPResult` or :class:`LCPFailure`.
 - ``Simulator(model, dt, relinearize=False | True)``: ``step(x, u)``, ``rollout(x0, controller,
-  steps)`` -> :class:`Trajectory` (states, inputs, forces, gaps, modes; ``verify()``).
+  steps)`` -> :class:`Trajectory` (states, inputs, forces, gaps, modes; ``verify()``), or
+  :class:`SimulationError` at the first state it cannot trust.
 - ``MujocoSimulator(model, MujocoOptions())``: the same ``step(x, u)`` in MuJoCo, an independent
   soft-contact engine for evaluation (MJCF written from the same URDF by ``mjcf(model)``).
 - ``ContactEnv``: ``reset()`` / ``step(u)`` in the Gymnasium style.
@@ -19,7 +20,7 @@ Public API (the LVIS pipeline and the benchmarks use these):
   of the foot contacts, Mason et al. 2016); ``LQR.S`` is the terminal cost-to-go matrix.
 """
 from .errors import (ContactError, EngineUnavailable, InputLimitError, InvalidStateError,
-                     LCPFailure, PenetrationError, StateBoundsError, URDFError)
+                     LCPFailure, PenetrationError, SimulationError, StateBoundsError, URDFError)
 from .env import Box, ContactEnv
 from .horizon import Horizon, add_horizon, to_vector
 from .lcp import LCPResult, lemke
@@ -32,9 +33,9 @@ from .simulator import Simulator, Step, Trajectory
 
 __all__ = [
     "ContactError", "InputLimitError", "InvalidStateError", "LCPFailure", "PenetrationError",
-    "StateBoundsError", "URDFError", "Horizon", "add_horizon", "to_vector", "LCPResult", "lemke",
-    "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds", "CartPoleConfig",
-    "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step", "Trajectory", "Box",
-    "ContactEnv", "LQR", "dlqr", "lqr", "zoh", "EngineUnavailable", "MujocoOptions",
-    "MujocoSimulator", "mjcf",
+    "SimulationError", "StateBoundsError", "URDFError", "Horizon", "add_horizon", "to_vector",
+    "LCPResult", "lemke", "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds",
+    "CartPoleConfig", "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step",
+    "Trajectory", "Box", "ContactEnv", "LQR", "dlqr", "lqr", "zoh", "EngineUnavailable",
+    "MujocoOptions", "MujocoSimulator", "mjcf",
 ]

@@ -34,3 +34,8 @@ class LCPFailure(ContactMipError, RuntimeError):
 
 class EngineUnavailable(ContactMipError, RuntimeError):
     """An independent physics engine (MuJoCo) is not installed."""
+
+
+class SimulationError(ContactMipError, RuntimeError):
+    """A simulated step produced a state that cannot be trusted (not finite, or a contact
+    deeper inside a surface than the simulator's limit); the message names the step."""
