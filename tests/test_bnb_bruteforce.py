@@ -1,6 +1,11 @@
 """bnb against brute-force enumeration on hundreds of tiny random MIQPs: every binary assignment
-solved as a convex QP by Clarabel (contactmip.mip.convex, independent of bnb's DAQP/HiGHS)."""
+solved as a convex QP by Clarabel (contactmip.mip.convex, independent of bnb's DAQP/HiGHS).
+Every way the search can end (gap proven with a node in hand or the tree empty, node and time
+limits, infeasibility, warm starts accepted or rejected, Session re-solves) must leave a bound
+at most the enumerated optimum."""
+import collections
 import itertools
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -10,16 +15,23 @@ from contactmip.mip import Model, solve
 from contactmip.mip.convex import solve_relaxation
 
 
-def enumerate_optimum(std):
+def assignments(std):
+    """(cost, bits, point) of every binary assignment within the bounds, cheapest first
+    (cost inf, point None: infeasible)."""
     ints = np.flatnonzero(std.integer)
-    best = np.inf
+    out = []
     for bits in itertools.product([0.0, 1.0], repeat=ints.size):
         if (np.array(bits) < std.lb[ints]).any() or (np.array(bits) > std.ub[ints]).any():
             continue
         sol = solve_relaxation(std, fix=dict(zip(ints.tolist(), bits)))
-        if sol.status == "optimal":
-            best = min(best, sol.objective)
-    return best
+        ok = sol.status == "optimal"
+        out.append((sol.objective if ok else np.inf, np.array(bits), sol.x if ok else None))
+    return sorted(out, key=lambda t: t[0])
+
+
+def enumerate_optimum(std):
+    table = assignments(std)
+    return table[0][0] if table else np.inf
 
 
 def tol(v):
@@ -109,3 +121,143 @@ def test_degenerate_duplicate_rows_and_redundant_equalities():
     opt = enumerate_optimum(std)
     r = solve(std, "bnb", gap=1e-8)
     assert abs(r.objective - opt) <= tol(opt) and r.bound <= opt + tol(opt)
+
+
+def assert_true_bound(r, opt, gap):
+    """bound <= optimum <= objective, on the result and along its trace; "optimal" means the
+    incumbent is within the gap of the optimum."""
+    assert r.status != "error", r.message
+    assert r.bound <= opt + tol(opt), (r.status, r.bound, opt, r.settings["stats"]["end"])
+    assert all(b <= opt + tol(opt) for _, b, _ in r.trace)
+    if not np.isfinite(opt):
+        assert r.x is None and r.status in ("infeasible", "time_limit")
+        return
+    if r.x is not None:
+        assert r.objective >= opt - tol(opt) and r.check()["ok"]
+    if r.status == "optimal":
+        assert r.objective - opt <= max(gap * abs(r.objective), 1e-6) + tol(opt)
+
+
+# (gap, time limit, settings): gap stops at the root and in dives (plunge 1: always dive; the
+# warm-start neighbourhood search improves the incumbent while a child is in hand), node limits,
+# a time limit already passed
+RUNS = [(1e-7, None, {}), (0.05, None, {}), (0.3, None, {"plunge": 1.0}),
+        (0.05, None, {"plunge": 1.0, "neighbourhood_nodes": 300, "heuristic_every": 1}),
+        (1e-7, None, {"node_limit": 0}), (1e-7, None, {"node_limit": 2, "strong_candidates": 0}),
+        (1e-7, 1e-9, {})]
+
+
+def run_all(std, z, opt, starts):
+    """Every RUNS entry from every warm start; returns how each ended: (end, node in hand?)."""
+    ends = collections.Counter()
+    for ws in starts:
+        for gap, limit, settings in RUNS:
+            r = solve(std, "bnb", gap=gap, time_limit=limit, warm_start=ws, settings=settings)
+            stats = r.settings["stats"]
+            ends[stats["end"], stats["end_depth"]] += 1
+            assert_true_bound(r, opt, gap)
+            if r.warm_start == "accepted" and isinstance(ws, np.ndarray):
+                assert r.objective <= std.objective(ws) + tol(opt)
+    return ends
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_every_end_and_warm_start_keeps_a_true_bound(seed):
+    """Warm starts: none, a worse assignment's full point, its binaries alone, an infeasible
+    assignment's binaries, a point outside every bound, two binaries only."""
+    rng = np.random.default_rng(2000 + seed)
+    ends = collections.Counter()
+    for i in range(8):
+        m, _, z = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        table = assignments(std)
+        feasible = [t for t in table if np.isfinite(t[0])]
+        starts = [None, np.full(std.n, 5.0), {z[:2]: [1.0, 0.0]}]
+        if len(feasible) > 1:
+            worse = feasible[min(2, len(feasible) - 1)]
+            starts += [worse[2], {z: worse[1]}]
+        if not np.isfinite(table[-1][0]):
+            starts.append({z: table[-1][1]})
+        ends += run_all(std, z, table[0][0], starts)
+    got = {(end, min(depth, 1)) for end, depth in ends}
+    # the gap proven with no node in hand and with the root in hand; both limits
+    assert {("gap", -1), ("gap", 0), ("nodes", 0), ("nodes", 1), ("time", 0)} <= got, ends
+
+
+def test_gap_proven_in_a_dive_keeps_the_node_bound():
+    """The neighbourhood search improves the incumbent while the child dived into is in hand,
+    and the gap is proven before that child is solved: its bound stays in the global bound."""
+    rng = np.random.default_rng(2000)
+    in_dive = 0
+    for i in range(16):
+        m, _, z = random_miqp(rng, nx=4, nz=7, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        opt = enumerate_optimum(std)
+        for gap in (0.05, 0.01):
+            r = solve(std, "bnb", gap=gap, settings={"plunge": 1.0, "neighbourhood_nodes": 300,
+                                                     "heuristic_every": 1})
+            in_dive += r.settings["stats"]["end_depth"] > 0
+            assert_true_bound(r, opt, gap)
+    assert in_dive >= 1
+
+
+def test_collapse_onto_the_incumbent_is_not_a_bound():
+    """Warm-started from a worse assignment, the root proves a 30 % gap while it is still in
+    hand: the bound is the root's, not the incumbent's cost."""
+    rng = np.random.default_rng(0)
+    seen = 0
+    for i in range(40):
+        m, _, z = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        feasible = [t for t in assignments(std) if np.isfinite(t[0])]
+        if len(feasible) < 2 or feasible[1][0] - feasible[0][0] < 1e-3 * abs(feasible[0][0]):
+            continue
+        opt = feasible[0][0]
+        r = solve(std, "bnb", gap=0.3, warm_start={z: feasible[1][1]})
+        seen += r.nodes == 0 and r.objective > opt + tol(opt)
+        assert r.status == "optimal" and r.bound <= opt + tol(opt), (i, r.bound, opt, r.objective)
+    assert seen >= 3  # cases where the incumbent stayed worse than the optimum at the root
+
+
+def test_session_resolves_keep_a_true_bound():
+    """A Session's re-runs start from the previous answer (an incumbent before the root is
+    solved): with binaries fixed one way and another, and a 30 % gap."""
+    from contactmip.mip.bnb import Session
+
+    rng = np.random.default_rng(31)
+    for _ in range(6):
+        m, _, z = random_miqp(rng, nx=3, nz=5)
+        std = m.compile()
+        ses = Session(std)
+        for k in range(6):
+            lb, ub = std.lb.copy(), std.ub.copy()
+            j = z.idx[k % 5]
+            lb[j] = ub[j] = float(k % 2)
+            sub = replace(std, lb=lb, ub=ub)
+            opt = enumerate_optimum(sub)
+            for gap in (1e-7, 0.3):
+                r = ses.solve(lb, ub, gap=gap)
+                assert_true_bound(r, opt, gap)
+
+
+@pytest.mark.parametrize("offset", [1e-2, 3e-3])
+def test_small_objectives_are_proven(offset):
+    """The cost's minimiser moved to ``offset`` from a feasible point (objective ~offset^2, as
+    a UAV plan's velocity cost over a short move, ~3e-5; the curvature unchanged): the node
+    solves' tolerance follows the objective, so the tree closes within the relative gap (it
+    used to stop each node at an absolute 1e-3 and report "tree exhausted")."""
+    rng = np.random.default_rng(41)
+    for _ in range(8):
+        m, x, _ = random_miqp(rng, nx=3, nz=4, with_zero_cost=False)
+        y = m.add_vars(2, lb=-10.0, ub=10.0, name="y")   # zero-cost columns in wide boxes
+        m.add(y - rng.normal(size=(2, 3)) @ x == 0.0)
+        std = m.compile()
+        best = assignments(std)[0]
+        if not np.isfinite(best[0]):
+            continue
+        g = -(std.F @ best[2]) + offset * rng.normal(size=std.g.size)
+        near = replace(std, g=g, _qp=None)
+        opt = enumerate_optimum(near)
+        r = solve(near, "bnb", gap=0.01)
+        assert r.status == "optimal", r.message
+        assert_true_bound(r, opt, 0.01)

@@ -1,6 +1,7 @@
 """bnb on the project's cart-pole hybrid MPC MIQPs (contactmip.contact via
 contactmip.lvis.trajopt) against SCIP and (where its licence admits the model) Gurobi; warm
-starts (full, binaries only, shifted plans), the anytime trace and Session re-solves."""
+starts (full, binaries only, shifted plans, worse and infeasible ones), gap stops, node and time
+limits, the anytime trace and Session re-solves; every bound at most the reference optimum."""
 from dataclasses import replace
 
 import numpy as np
@@ -158,3 +159,56 @@ def test_no_qp_starts_after_the_deadline(monkeypatch):
     assert r.status == "time_limit" and r.check()["ok"]
     assert max(starts) < 4.5, starts
     assert np.isfinite(r.bound) and r.bound <= r.objective
+
+
+def test_warm_started_gap_stops_and_limits_keep_a_true_bound():
+    """Warm starts (the LQR rollout, a 30 % answer, its binaries alone, every binary off) with
+    gaps up to 30 % (proven at the root with the start as incumbent), dives, node and time
+    limits: every bound stays at or below the reference optimum (SCIP to 1e-6) and every
+    incumbent above it."""
+    inst = cartpole_frictionless_instance(np.random.default_rng(22))
+    std = inst.model.compile()
+    ref = solve(std, "scip", gap=1e-6, time_limit=120, warm_start=inst.warm_start)
+    assert ref.status == "optimal"
+    # the two solvers' feasibility tolerances: 1e-5 of the cost apart (seen: 2e-6)
+    opt_hi, opt_lo = ref.objective * (1 + 1e-6), ref.bound - 1e-5 * abs(ref.bound)
+    first = solve(std, "bnb", gap=0.3, warm_start=inst.warm_start)
+    z = next(v for v in inst.warm_start if std.integer[v.idx].all())
+    starts = [inst.warm_start, first, {z: first.value(z)}, {z: np.zeros(z.shape)}]
+    ends = set()
+    for ws in starts:
+        for gap, limit, settings in [(0.3, None, {}), (0.05, None, {"plunge": 1.0}),
+                                     (1e-3, None, {"node_limit": 3}), (1e-3, 0.05, {})]:
+            r = solve(std, "bnb", gap=gap, time_limit=limit, warm_start=ws, settings=settings)
+            ends.add(r.settings["stats"]["end"])
+            assert r.status != "error", r.message
+            assert r.bound <= opt_hi, (gap, limit, settings, r.bound, ref.objective)
+            assert all(b <= opt_hi for _, b, _ in r.trace)
+            if r.x is not None:
+                assert r.objective >= opt_lo and r.check()["ok"]
+    assert {"gap", "nodes", "time"} <= ends
+
+
+@pytest.mark.parametrize("method", ["sos", "cuts"])
+def test_short_uav_moves_are_proven(method):
+    """One region, a short move (cost ~1e-5): the plan is the straight line split evenly over
+    the pieces, cost 0.01 |goal - start|^2 / N (unit pieces, velocity cost); bnb must prove it
+    within 1 % (it ended "tree exhausted at gap 1.00e+00" when node solves stopped at an
+    absolute 1e-3), with a zero-width region beside it, apart or on the boundary, too."""
+    from contactmip.geometry import Polytope
+    from contactmip.uav import BoundaryConditions, PlannerOptions, plan
+
+    A = np.vstack([np.eye(2), -np.eye(2)])
+    box = Polytope(A, np.array([1.0, 1.0, 0.0, 0.0]))
+    extras = [[], [Polytope(A, np.array([3.0, 5.0, -2.0, -5.0]))],      # a segment far away
+              [Polytope(A, np.array([1.0, 1.0, -1.0, 0.0]))]]           # the edge x = 1
+    rng = np.random.default_rng(5)
+    moves = [(np.array([0.5, 0.5]), np.array([0.6, 0.6]))] + [
+        (s, s + rng.uniform(-0.2, 0.2, 2)) for s in rng.uniform(0.3, 0.7, (3, 2))]
+    for start, goal in moves:
+        opt = 0.01 * np.sum((goal - start) ** 2) / 6
+        for extra in extras:
+            r = plan([box] + extra, BoundaryConditions(start, goal),
+                     PlannerOptions(degree=1, method=method))
+            assert r.status == "optimal", r.message
+            assert r.bound <= opt * (1 + 1e-6) and opt * (1 - 1e-6) <= r.objective <= opt * 1.01

@@ -124,7 +124,7 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0}
+                      "strong_reductions": 0, "end": "", "end_depth": -1, "open_nodes": 0}
 
     # -- set-up ---------------------------------------------------------------------------
     def rebind(self, std: StandardForm) -> bool:
@@ -167,9 +167,11 @@ class Search:
         return ""
 
     def _tol(self, tree: Tree, gap: float, bound: float) -> float:
-        """Primal-dual gap a node solve may leave: a share of the requested gap."""
+        """Primal-dual gap a node solve may leave: a share of the requested gap, relative to
+        the objective (abs_gap is the only absolute floor; a floor of 1 had node solves stop at
+        an absolute 1e-3 on plans costing 3e-5, and the tree end at a 100 % gap)."""
         ref = tree.objective if np.isfinite(tree.objective) else (bound if np.isfinite(bound) else 1.0)
-        return max(self.cfg.abs_gap, self.cfg.refine_share * gap * max(1.0, abs(ref)))
+        return max(self.cfg.abs_gap, self.cfg.refine_share * gap * abs(ref))
 
     def _cost_floor(self) -> float:
         """The cost's own floor, without the dual bound's rounding margin: weighted squares are
@@ -294,7 +296,8 @@ class Search:
             if not reductions:
                 break
             self.stats["strong_reductions"] += len(reductions)
-            for i, keep_up in reductions:
+            for i, keep_up, dropped in reductions:
+                tree.close(dropped)  # the side cut off leaves the tree with its bound
                 j, v = self.ints[cand[i]], np.floor(xi[cand[i]])
                 if keep_up:
                     lb[j] = v + 1
@@ -371,8 +374,9 @@ class Search:
         """Pseudo-cost product score; strong branching (certified child bounds) on unreliable
         candidates when ``strong_ok`` (the node's first solve). Returns (integer column, (down
         bound, up bound) or Nones, reductions, raised): ``reductions`` lists (position in
-        ``cand``, up) for candidates whose other side reached the cutoff, so the node keeps only
-        that side; ``raised`` is the best min(down, up) over them (a valid node bound)."""
+        ``cand``, up, the other side's bound) for candidates whose other side reached the
+        cutoff, so the node keeps only that side; ``raised`` is the best min(down, up) over them
+        (a valid node bound)."""
         f = xi[cand] - np.floor(xi[cand])
         score = self.pc.scores(cand, f)
         best_sb, reductions = {}, []
@@ -413,7 +417,7 @@ class Search:
                 best_sb[i] = tuple(res)
                 d, u = res
                 if self.cfg.strong_reductions and (d >= cutoff) != (u >= cutoff):
-                    reductions.append((i, d >= cutoff))
+                    reductions.append((i, d >= cutoff, d if d >= cutoff else u))
             score = self.pc.scores(cand, f)
             for i, (d, u) in best_sb.items():
                 gd = min(d - bound, 1e12)
@@ -425,25 +429,34 @@ class Search:
 
     # -- the loop -------------------------------------------------------------------------
     def _explore(self, tree: Tree, root: Node, gap, deadline, node_limit, main=True):
+        """Search from ``root`` until the gap is proven, the tree is exhausted, or a limit
+        stops it; returns why ("gap", "exhausted", "time", "nodes"). On return every node
+        still unresolved is in ``tree`` (a node in hand is put back), so ``tree.global_bound()``
+        bounds the optimum."""
         current = root
         start = self.nodes
+
+        def stop(why):
+            if main:    # the depth of the node in hand (-1: none), for the stats
+                self.stats["end_depth"] = -1 if current is None else current.depth
+            if current is not None:
+                tree.push(current)
+            return why
         while True:
             active = current.bound if current is not None else np.inf
             gb = tree.global_bound(active)
             if main:
                 tree.record(gb)
             if relative_gap(tree.objective, gb) <= gap or tree.objective - gb <= self.cfg.abs_gap:
-                return "gap"
+                return stop("gap")
             if current is None:
                 if not tree.heap:
-                    return "exhausted"
+                    return stop("exhausted")
                 current = tree.pop()
             if time.perf_counter() >= deadline:
-                tree.push(current)
-                return "time"
+                return stop("time")
             if node_limit is not None and self.nodes - start >= node_limit:
-                tree.push(current)
-                return "nodes"
+                return stop("nodes")
             if current.bound >= tree.threshold(gap, self.cfg.abs_gap):
                 tree.close(current.bound)
                 current = None
@@ -502,12 +515,13 @@ class Search:
         if lb is not self.std.lb or ub is not self.std.ub:
             self.std = replace(self.std, lb=lb, ub=ub)
         self.nodes = 0
-        self.stats = dict.fromkeys(self.stats, 0)
+        self.stats = {**dict.fromkeys(self.stats, 0), "end": "", "end_depth": -1}
         self.stats["warm_start_cost"] = np.nan        # a partial warm start's, once completed
         if hasattr(self, "solver"):
             self.solver.stats = dict.fromkeys(self.solver.stats, 0)
         msg = self._setup(self.std.lb, self.std.ub)
         if msg:
+            self.stats["end"] = "presolve"
             return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
         self.solver.deadline = deadline
@@ -528,6 +542,7 @@ class Search:
                                 self._tol(tree, gap, -np.inf))
         if sol.status == "infeasible":
             self.nodes = 1
+            self.stats["end"] = "root"
             return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
@@ -557,6 +572,7 @@ class Search:
         why = self._explore(tree, root, gap, deadline, self.cfg.node_limit)
         bound = tree.global_bound()
         tree.record(bound)
+        self.stats["end"], self.stats["open_nodes"] = why, len(tree)
         stats = self._stats(t0)
         if tree.incumbent is None:
             if why == "exhausted" and bound == np.inf:
