@@ -1,5 +1,5 @@
 """Typed errors of the mixed-integer layer: each names what is wrong."""
-from contactmip.errors import ContactMipError
+from contactmip.errors import ContactMipError, InputError
 
 
 class ModelError(ContactMipError, ValueError):
@@ -18,3 +18,12 @@ class UnboundedBigMError(ModelError):
 
 class BackendUnavailable(ContactMipError, RuntimeError):
     """A solver back-end is not installed or not licensed for this model."""
+
+
+class SolveOptionError(InputError):
+    """An option of ``solve`` is out of range or of the wrong type (gap, time_limit, threads,
+    tighten, settings); the message names it and what is accepted."""
+
+
+class UnknownBackendError(SolveOptionError):
+    """The back-end name is none of ``contactmip.mip.BACKENDS``."""

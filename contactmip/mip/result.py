@@ -26,7 +26,8 @@ def relative_gap(objective: float, bound: float) -> float:
 class Result:
     """Outcome of a solve: a time limit is a normal result with its incumbent and bound.
 
-    ``objective`` is the incumbent's cost (an upper bound), ``bound`` a proven lower bound.
+    ``objective`` is the incumbent's cost recomputed from the model (an upper bound),
+    ``backend_objective`` the cost the back-end claimed for it, ``bound`` a proven lower bound.
     """
 
     status: str
@@ -41,10 +42,13 @@ class Result:
     warm_start: str = "none"  # none | accepted | rejected | partial | infeasible
     settings: dict = field(default_factory=dict)
     trace: list[tuple[float, float, float]] = field(default_factory=list)  # (t, bound, objective)
+    backend_objective: float | None = None  # None: the back-end's claim is ``objective``
 
     def __post_init__(self):
         if self.status not in STATUSES:
             raise ValueError(f"unknown status {self.status!r}")
+        if self.backend_objective is None:
+            self.backend_objective = self.objective
 
     @property
     def gap(self) -> float:
@@ -64,15 +68,18 @@ class Result:
 
     def check(self, tol: float = 1e-5) -> dict:
         """Re-check the incumbent against the model it came from, independently of the solver:
-        constraint residuals, integrality, the cost recomputed, and bound <= objective."""
-        report = {"ok": True, "bound_le_objective": bool(self.bound <= self.objective + tol * max(1, abs(self.objective)))}
+        constraint residuals, integrality, the cost recomputed against the back-end's claim
+        (``backend_objective``), and bound <= the recomputed cost."""
+        cost, report = self.objective, {"ok": True}
         if self.x is not None and self.std is not None:
-            res = self.std.residuals(self.x)
             cost = self.std.objective(self.x)
+            res = self.std.residuals(self.x)
             report.update(res)
             report["objective_recomputed"] = cost
-            report["objective_matches"] = bool(abs(cost - self.objective) <= tol * max(1.0, abs(cost)))
+            report["objective_matches"] = bool(
+                abs(cost - self.backend_objective) <= tol * max(1.0, abs(cost)))
             report["ok"] = all(v <= tol for v in res.values()) and report["objective_matches"]
+        report["bound_le_objective"] = bool(self.bound <= cost + tol * max(1, abs(cost)))
         report["ok"] = bool(report["ok"] and report["bound_le_objective"])
         return report
 

@@ -1,12 +1,15 @@
-"""One entry point for every back-end: ``solve(model, time_limit=, gap=, warm_start=, threads=)``."""
+"""One entry point for every back-end: ``solve(model, backend=None, time_limit=, gap=, warm_start=,
+threads=)``; ``backend=None`` picks the default for the model's problem class."""
 from __future__ import annotations
 
 import importlib
+import math
+import numbers
 import time
 
 import numpy as np
 
-from .errors import BackendUnavailable, ModelError
+from .errors import BackendUnavailable, SolveOptionError, UnknownBackendError
 from .model import Model, StandardForm
 from .result import Result
 from .warmstart import prepare
@@ -16,15 +19,12 @@ BACKENDS = {
     "gurobi": "contactmip.mip.backends.gurobi",
     "bnb": "contactmip.mip.backends.bnb",
 }
-# SCIP for every class. bnb wins on bench.bnb's cart-pole states (large velocities; one run:
-# 0.123 s median to 1 % against SCIP's 1.49 s frictionless, 0.171 s against 0.964 s with
-# friction, 20 instances each), but not on the states LVIS samples, near equilibrium (cart-pole
-# with friction, 3 s): on 8 of them bnb proved 1 % on none (3 with Settings(strong_depth=10**6))
-# where SCIP proved most, mostly at its root. There the QP relaxation is weak (0.25 against an
-# optimum of 31.2 on one) and SCIP's root bound reaches 30.97 with the contact preset's
-# separators off, and 31.11 with presolving off too. Switch a class here once bnb wins on all
-# of it.
+AUTO = (None, "auto", "default")  # each means "the default back-end for the model's class"
+# the default back-end per problem class, measured on held-out instances (docs/tuning.md,
+# "mip back-end defaults"); every other class gets DEFAULT_BACKEND
+CLASS_BACKENDS = {"miqp": "bnb"}
 DEFAULT_BACKEND = "scip"
+TIGHTEN = ("none", "propagate", "lp")
 
 
 def backend_available(name: str) -> bool:
@@ -34,27 +34,104 @@ def backend_available(name: str) -> bool:
         return False
 
 
-def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: float | None = None,
-          gap: float = 1e-4, warm_start=None, threads: int = 1, tighten: str = "none",
-          settings: dict | None = None, verbose: bool = False) -> Result:
+def problem_class(std: StandardForm) -> str:
+    """The class its builder gave the model (contact, uav, footstep), or for a generic one (e.g.
+    read from a file) its structure: "conic" with cones, "miqp" for a quadratic cost over
+    integer and continuous columns with linear rows, "generic" otherwise (e.g. a MILP)."""
+    if std.problem_class != "generic":
+        return std.problem_class
+    if std.cones:
+        return "conic"
+    if std.integer.any() and std.F.nnz and (std.w > 0).any():
+        return "miqp"
+    return "generic"
+
+
+def default_backend(std: StandardForm) -> str:
+    """The back-end ``solve(std, backend=None)`` uses (bnb only for models without cones)."""
+    name = CLASS_BACKENDS.get(problem_class(std), DEFAULT_BACKEND)
+    return DEFAULT_BACKEND if name == "bnb" and std.cones else name
+
+
+def check_options(backend, time_limit, gap, threads, tighten, settings) -> float | None:
+    """Raise SolveOptionError (UnknownBackendError) naming the first bad option; returns the
+    time limit (None for no limit: None or +inf)."""
+    if backend not in AUTO and backend not in BACKENDS:
+        raise UnknownBackendError(f"unknown back-end {backend!r}; choose from {sorted(BACKENDS)} "
+                                  f"or None for the default of the model's class")
+
+    def real(v):
+        return isinstance(v, numbers.Real) and not isinstance(v, bool)
+    if not real(gap) or not math.isfinite(gap) or gap < 0:
+        raise SolveOptionError(f"gap must be a finite number >= 0 (a relative gap, 0.01 = 1 %), "
+                               f"not {gap!r}")
+    if time_limit is not None:
+        if not real(time_limit) or math.isnan(time_limit) or time_limit <= 0:
+            raise SolveOptionError(f"time_limit must be a number of seconds > 0 (or None for no "
+                                   f"limit), not {time_limit!r}")
+        time_limit = None if math.isinf(time_limit) else float(time_limit)
+    if not isinstance(threads, numbers.Integral) or isinstance(threads, bool) or threads < 1:
+        raise SolveOptionError(f"threads must be an integer >= 1, not {threads!r}")
+    if tighten not in TIGHTEN:
+        raise SolveOptionError(f"tighten must be one of {list(TIGHTEN)}, not {tighten!r}")
+    if settings is not None and not isinstance(settings, dict):
+        raise SolveOptionError(f"settings must be a dict of back-end options, not "
+                               f"{type(settings).__name__}")
+    return time_limit
+
+
+def solve(model: Model | StandardForm, backend: str | None = None, *,
+          time_limit: float | None = None, gap: float = 1e-4, warm_start=None, threads: int = 1,
+          tighten: str = "none", settings: dict | None = None, verbose: bool = False) -> Result:
     """Solve to a relative ``gap`` or until ``time_limit`` seconds; always returns a Result.
 
     ``status`` is "optimal" once the requested gap is proven; a time limit returns the best
-    incumbent (``objective``) and proven ``bound`` with status "time_limit". ``warm_start`` is a
-    full vector, a previous Result, or ``{Var: values}``; ``tighten`` ("none", "propagate",
-    "lp") tightens bounds before big-M is computed. ``settings`` override the back-end's preset
-    for the model's problem class. ``backend="default"`` is ``DEFAULT_BACKEND``.
+    incumbent (``objective``, its cost recomputed from the model) and proven ``bound`` with
+    status "time_limit". ``warm_start`` is a full vector, a previous Result, or ``{Var:
+    values}``; ``tighten`` ("none", "propagate", "lp") tightens bounds before big-M is computed
+    (so it needs a Model, not a compiled StandardForm). ``settings`` override the back-end's
+    preset for the model's problem class. ``backend=None`` (or "auto") is
+    ``default_backend``; when that is bnb and bnb refuses the model (e.g. a cost not strictly
+    convex where it is quadratic), DEFAULT_BACKEND solves it. Bad options raise
+    SolveOptionError before any work.
     """
     t0 = time.perf_counter()
-    if backend != "default" and backend not in BACKENDS:
-        raise ModelError(f"unknown back-end {backend!r}; choose from {sorted(BACKENDS)}")
-    if gap < 0 or (time_limit is not None and not time_limit > 0):
-        raise ModelError("gap must be >= 0 and time_limit > 0")
-    std = model.compile(tighten) if isinstance(model, Model) else model
-    name = DEFAULT_BACKEND if backend == "default" else backend
+    time_limit = check_options(backend, time_limit, gap, threads, tighten, settings)
+    if isinstance(model, Model):
+        std = model.compile(tighten)
+    elif isinstance(model, StandardForm):
+        if tighten != "none":
+            raise SolveOptionError(
+                f"tighten={tighten!r} needs a Model: a StandardForm is already compiled (big-M "
+                f"is computed from the bounds when compiling); use Model.compile(tighten)")
+        std = model
+    else:
+        raise SolveOptionError(f"solve takes a Model or a StandardForm, not {type(model).__name__}")
+    name = default_backend(std) if backend in AUTO else backend
     if std.bigm is not None and std.bigm.infeasible:
         return Result("infeasible", None, np.inf, np.inf, time.perf_counter() - t0, 0, name, std,
                       message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
+    try:
+        result, ws = _run(name, std, time_limit, gap, warm_start, threads, settings, verbose)
+    except BackendUnavailable as err:
+        if backend not in AUTO or name == DEFAULT_BACKEND:
+            raise
+        result, ws = _run(DEFAULT_BACKEND, std, time_limit, gap, warm_start, threads, settings,
+                          verbose)
+        result.settings["default_refused"] = f"{name}: {err}"
+    result.std = std
+    if result.x is not None:  # the true cost of the returned point; the claim stays beside it
+        result.backend_objective = result.objective
+        result.objective = std.objective(result.x)
+    if ws is not None:
+        result.warm_start = _warm_start_outcome(ws, result)
+    result.time = time.perf_counter() - t0
+    result.settings.setdefault("tighten", std.bigm.tighten if std.bigm else "none")
+    result.settings["problem_class"] = problem_class(std)
+    return result
+
+
+def _run(name, std, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
     try:
         module = importlib.import_module(BACKENDS[name])
     except ImportError as err:
@@ -62,14 +139,7 @@ def solve(model: Model | StandardForm, backend: str = "default", *, time_limit: 
     ws = prepare(std, warm_start, complete=name != "bnb")   # bnb completes it by a node QP
     result = module.solve(std, time_limit=time_limit, gap=gap, warm_start=ws, threads=threads,
                           settings=settings or {}, verbose=verbose)
-    result.std = std
-    if result.x is not None:  # report the true cost of the returned point
-        result.objective = std.objective(result.x)
-    if ws is not None:
-        result.warm_start = _warm_start_outcome(ws, result)
-    result.time = time.perf_counter() - t0
-    result.settings.setdefault("tighten", std.bigm.tighten if std.bigm else "none")
-    return result
+    return result, ws
 
 
 def _warm_start_outcome(ws, result: Result) -> str:

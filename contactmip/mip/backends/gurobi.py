@@ -93,7 +93,7 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     xs = np.asarray(x.X) if m.SolCount > 0 else None
     if xs is not None:
         xs[std.integer] = np.round(xs[std.integer])
-    obj = std.objective(xs) if xs is not None else np.inf
+    obj = float(m.ObjVal) if xs is not None else np.inf  # Gurobi's claim; solve() recomputes it
     if status == "infeasible":
         bound = np.inf
     elif status == "unbounded":

@@ -127,7 +127,7 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
         sol = m.getBestSol()
         xs = np.array([m.getSolVal(sol, v) for v in x])
         xs[std.integer] = np.round(xs[std.integer])
-        obj = std.objective(xs)
+        obj = m.getSolObjVal(sol)  # SCIP's own claim; solve() recomputes the cost at xs
     if m.getStatus() == "inforunbd":  # tell the two apart by the convex relaxation
         from ..convex import solve_relaxation
         status = "infeasible" if solve_relaxation(std).status == "infeasible" else "unbounded"
