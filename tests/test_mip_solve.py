@@ -129,3 +129,33 @@ def test_check_compares_the_back_ends_claim(monkeypatch):
     check = r.check()
     assert not check["objective_matches"] and not check["ok"]
 
+
+def test_highs_checks_run_after_another_highs_in_the_process():
+    """HiGHS refuses to run an instance whose "threads" option differs from the scheduler the
+    process's first HiGHS run started: LP bound tightening and bnb's HiGHS second opinion must
+    work whatever ran before them (a default-threads HiGHS here)."""
+    import highspy
+
+    from contactmip.mip.bnb.nodeqp import NodeSolver
+
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    lp = highspy.HighsLp()
+    lp.num_col_, lp.num_row_ = 1, 0
+    lp.col_cost_, lp.col_lower_, lp.col_upper_ = np.ones(1), np.zeros(1), np.ones(1)
+    h.passModel(lp)
+    assert h.run() == highspy.HighsStatus.kOk
+    m = Model()
+    x = m.add_vars(1, lb=-100, ub=100)
+    y = m.add_vars(1, lb=-10, ub=10)
+    z = m.add_vars(1, kind="binary")
+    m.add(x + y <= 1)
+    m.add(x - y <= 1)
+    m.implies(z, x <= 0)
+    m.add_cost_squares(x - 3)
+    assert m.compile("lp").bigm.M[0] == pytest.approx(1, abs=1e-5)   # x <= 1 by LP
+    std = m.compile()
+    ns = NodeSolver(std)
+    sol = ns.second_opinion(std.lb, std.ub)
+    assert sol.status == "optimal" and sol.method == "highs-qp"
+    assert sol.x[0] == pytest.approx(1, abs=1e-6)      # x as close to 3 as x <= 1 allows

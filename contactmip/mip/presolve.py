@@ -60,8 +60,8 @@ def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float =
 
     from .quiet import new_highs
 
-    h = new_highs()
-    h.setOptionValue("threads", 1)
+    h = new_highs()  # no "threads" option: HiGHS refuses to run when it differs from the
+    # thread count the first HiGHS run of the process gave its scheduler
     inf = highspy.kHighsInf
     n = lb.size
     Ac = sp.csc_array(A)

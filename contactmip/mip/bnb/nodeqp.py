@@ -67,8 +67,8 @@ class HighsCheck:
         self.idx = np.arange(n, dtype=np.int32)
 
     def _highs(self, model):
-        h = new_highs()
-        h.setOptionValue("threads", 1)
+        h = new_highs()  # no "threads" option: HiGHS refuses to run when it differs from the
+        # thread count the first HiGHS run of the process gave its scheduler
         # iteration caps (not time): a check that hits one answers "not optimal", which the
         # node solver treats as unresolved -- never as a proof
         h.setOptionValue("simplex_iteration_limit", 100_000)
