@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from threadpoolctl import ThreadpoolController
 
 from ..model import StandardForm
 from ..result import Result
@@ -35,13 +36,21 @@ def available() -> bool:
     return True
 
 
+_blas = None  # threadpoolctl's view of the BLAS libraries loaded, made at the first solve
+
+
 def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, verbose) -> Result:
+    global _blas
     from ..bnb import Search, Settings
 
     cfg = {**PRESETS.get(std.problem_class, {}), **settings}
     s = Settings.from_dict(cfg)
+    _blas = _blas or ThreadpoolController()
     t0 = time.perf_counter()
-    out = Search(std, s).run(time_limit, gap, warm_start)
+    # the search is one thread: BLAS threads only wait on its small products (and, on a busy
+    # machine, wait for a core: docs/tuning.md)
+    with _blas.limit(limits=1, user_api="blas"):
+        out = Search(std, s).run(time_limit, gap, warm_start)
     elapsed = time.perf_counter() - t0
     if verbose:
         print(f"bnb: {out.status} obj {out.objective:.6g} bound {out.bound:.6g} "
