@@ -1,7 +1,6 @@
 """`contactmip mip solve FILE`: solve a model file (.lp / .mps) and print one JSON line."""
 from __future__ import annotations
 
-import inspect
 import json
 import sys
 
@@ -28,15 +27,6 @@ def register(sub) -> None:
     s.set_defaults(func=run_solve)
 
 
-def _backend(name: str):
-    """The ``backend`` argument of ``solve`` for a ``--backend`` choice: "auto" is None once
-    ``solve`` picks the back-end per problem class (its default is then None), else "default"."""
-    from .solve import solve
-    if name != "auto":
-        return name
-    return None if inspect.signature(solve).parameters["backend"].default is None else "default"
-
-
 def run_solve(args) -> int:
     from .io import read_model
     from .solve import solve
@@ -45,7 +35,7 @@ def run_solve(args) -> int:
         if args.solution:
             cliargs.writable_file(args.solution)
         std = read_model(args.file)
-        result = solve(std, _backend(args.backend), time_limit=args.time_limit, gap=args.gap,
+        result = solve(std, args.backend, time_limit=args.time_limit, gap=args.gap,
                        threads=args.threads)
     except ContactMipError as err:
         if not args.json:
