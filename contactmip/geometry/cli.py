@@ -2,7 +2,7 @@
 
 FILE.json: {"lower": [...], "upper": [...], "obstacles": [[[x, y, ...], ...], ...],
             "seeds": [[x, y, ...], ...]}   (seeds optional; automatic seeding fills up to K)
-Writes DIR/regions.png and DIR/regions.json:
+Writes DIR/regions.json and, for a 2-D or 3-D world, DIR/regions.png:
     {"regions": [{"A": [[...]], "b": [...], "volume": v,
                   "ellipsoid": {"C": [[...]], "d": [...]}, "seed": [...]}, ...]}
 """
@@ -15,22 +15,34 @@ import sys
 
 import numpy as np
 
-from .errors import GeometryError
+from contactmip.errors import InputError
+from contactmip.cliargs import bounded, nonnegative_float, nonnegative_int, writable_dir
+
 from .iris import IrisOptions
 from .seeding import SeedingOptions, auto_seed
 from .worlds import World, random_boxes, wafr
+
+GENERATED = ("random2d", "random3d", "wafr")
+MAX_OBSTACLES = 10_000       # a generated world; a user's file may hold more
+MAX_REGIONS = 200
+MAX_GRID = 1000              # per axis; the grid's total size is checked by the seeding
+SEEDING_PANELS = 10          # the seeding figure has a panel per region
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("iris", help="large obstacle-free convex regions (IRIS)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--world", default="random2d",
-                   help="random2d | random3d | wafr | FILE.json (default random2d)")
-    p.add_argument("--obstacles", type=int, default=30, help="obstacles in a generated world")
-    p.add_argument("--seed", type=int, default=0, help="random seed of a generated world")
-    p.add_argument("--regions", type=int, default=4, help="regions K (given seeds first)")
-    p.add_argument("--grid", type=int, default=20, help="seeding grid points per axis")
-    p.add_argument("--margin", type=float, default=0.0, help="clearance from every obstacle")
+                   help=f"{' | '.join(GENERATED)} | FILE.json (default random2d)")
+    p.add_argument("--obstacles", type=bounded(int, 0, MAX_OBSTACLES), default=30,
+                   help=f"obstacles in a generated world (0-{MAX_OBSTACLES})")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="random seed of a generated world")
+    p.add_argument("--regions", type=bounded(int, 1, MAX_REGIONS), default=4,
+                   help=f"regions K (given seeds first; 1-{MAX_REGIONS})")
+    p.add_argument("--grid", type=bounded(int, 1, MAX_GRID), default=20,
+                   help="seeding grid points per axis")
+    p.add_argument("--margin", type=nonnegative_float, default=0.0,
+                   help="clearance from every obstacle (>= 0)")
     p.add_argument("--out", type=Path, default=Path("out/iris"), help="output directory")
     p.set_defaults(func=run)
 
@@ -43,7 +55,11 @@ def make_world(args) -> World:
         return random_boxes(rng, args.obstacles, 3)
     if args.world == "wafr":
         return wafr(rng, args.obstacles, 2)
-    return World.from_json(Path(args.world))
+    path = Path(args.world)
+    if not path.exists():
+        raise InputError(f"--world {args.world!r} is neither one of {', '.join(GENERATED)} "
+                         f"nor an existing file")
+    return World.from_json(path)
 
 
 def regions_json(steps) -> dict:
@@ -56,29 +72,36 @@ def regions_json(steps) -> dict:
 
 def run(args) -> int:
     from ..viz.iris import plot_regions, plot_seeding
-    try:
-        world = make_world(args)
-        obs = world.obstacle_set()
-        result = auto_seed(obs, world.bounds, SeedingOptions(args.regions, args.grid),
-                           IrisOptions(margin=args.margin), seeds=world.seeds)
-    except GeometryError as exc:
-        print(f"contactmip iris: {exc}", file=sys.stderr)
-        return 2
-    args.out.mkdir(parents=True, exist_ok=True)
+    out = writable_dir(args.out)
+    world = make_world(args)
+    obs = world.obstacle_set()
+    result = auto_seed(obs, world.bounds, SeedingOptions(args.regions, args.grid),
+                       IrisOptions(margin=args.margin), seeds=world.seeds)
     steps = result.steps
+    if not steps:
+        print("contactmip iris: no free grid point to seed a region; try a finer --grid",
+              file=sys.stderr)
+        return 1
     for s in steps:
-        if not s.result.verify(obs, args.margin):
+        if not s.result.verify(obs, args.margin):   # margin >= 0: obstacle-free too
             print(f"contactmip iris: region at seed {s.seed} failed verification", file=sys.stderr)
             return 1
-    (args.out / "regions.json").write_text(json.dumps(regions_json(steps), indent=1))
-    plot_regions(args.out / "regions.png", world.obstacles, [s.result.region for s in steps],
-                 [s.result.ellipsoid for s in steps], [s.seed for s in steps], world.bounds,
-                 f"{len(steps)} IRIS regions, {len(world.obstacles)} obstacles")
-    if world.dim == 2:
-        plot_seeding(args.out / "seeding.png", result, world.obstacles, world.bounds)
+    (out / "regions.json").write_text(json.dumps(regions_json(steps), indent=1))
+    written = [out / "regions.json"]
+    if world.dim in (2, 3):
+        written.append(plot_regions(
+            out / "regions.png", world.obstacles, [s.result.region for s in steps],
+            [s.result.ellipsoid for s in steps], [s.seed for s in steps], world.bounds,
+            f"{len(steps)} IRIS regions, {len(world.obstacles)} obstacles"))
+    if world.dim == 2 and len(steps) <= SEEDING_PANELS:
+        written.append(plot_seeding(out / "seeding.png", result, world.obstacles, world.bounds))
     for k, s in enumerate(steps):
         print(f"region {k + 1}: seed {np.round(s.seed, 3).tolist()}  faces "
               f"{s.result.region.n_faces}  volume {s.result.region.volume:.4g}  iterations "
               f"{len(s.result.history)}  verified")
-    print(f"wrote {args.out / 'regions.json'} and {args.out / 'regions.png'}")
+    if world.dim not in (2, 3):
+        print(f"no figure for a {world.dim}-D world")
+    elif world.dim == 2 and len(steps) > SEEDING_PANELS:
+        print(f"no seeding figure for more than {SEEDING_PANELS} regions")
+    print("wrote " + ", ".join(map(str, written)))
     return 0

@@ -11,6 +11,7 @@ from .polytope import as_finite
 
 # a standard cinder block (m): the DRC terrain blocks
 CINDER_BLOCK = (0.397, 0.194, 0.146)
+MAX_CELLS = 200_000     # the cinder-block course at 4 mm; segmenting 135k cells takes ~8 s
 
 
 @dataclass(frozen=True)
@@ -85,11 +86,25 @@ class Box:
 
 
 def raycast_heightmap(boxes: list[Box], lower, upper, resolution: float,
-                      ground: float | None = 0.0) -> Heightmap:
+                      ground: float | None = 0.0, max_cells: int = MAX_CELLS) -> Heightmap:
     """Cast a vertical ray down at every cell centre of [lower, upper] (x, y) and keep the highest
     box surface hit (slab test in each box's frame); cells hitting no box get `ground`
-    (None = unknown, NaN)."""
+    (None = unknown, NaN). A map of more than `max_cells` cells is refused before any cast."""
     lo, hi = as_finite("lower", lower, 1), as_finite("upper", upper, 1)
+    if lo.shape != (2,) or hi.shape != (2,) or np.any(hi <= lo):
+        raise HeightmapError(f"the mapped area needs (x, y) corners with upper > lower, got "
+                             f"{lo.tolist()} and {hi.tolist()}")
+    if isinstance(resolution, bool) or not (np.isfinite(resolution) and resolution > 0):
+        raise HeightmapError(f"resolution must be a positive number, got {resolution}")
+    cells = np.prod(np.floor((hi - lo) / resolution) + 1)
+    if cells > max_cells:
+        w, h = hi - lo                      # (w/r + 1)(h/r + 1) = max_cells, rounded up
+        finest = ((w + h) + np.sqrt((w + h) ** 2 + 4 * max_cells * w * h)) / (2 * max_cells)
+        unit = 10.0 ** (np.floor(np.log10(finest)) - 1)
+        finest = float(np.ceil(finest / unit) * unit)
+        raise HeightmapError(f"a {hi[0] - lo[0]:g} x {hi[1] - lo[1]:g} m map at resolution "
+                             f"{resolution:g} m has {cells:.3g} cells, more than {max_cells:,}; "
+                             f"use a resolution of at least {finest:.2g} m")
     nx = int(np.floor((hi[0] - lo[0]) / resolution)) + 1
     ny = int(np.floor((hi[1] - lo[1]) / resolution)) + 1
     X, Y = np.meshgrid(lo[0] + resolution * np.arange(nx), lo[1] + resolution * np.arange(ny))

@@ -18,6 +18,9 @@ from .obstacles import as_obstacle_set
 from .polytope import Polytope, as_finite
 
 
+MAX_GRID_POINTS = 1_000_000      # about 12 s of distance fields with 30 obstacles in 2-D
+
+
 @dataclass(frozen=True)
 class SeedingOptions:
     """Options of `auto_seed`.
@@ -32,6 +35,17 @@ class SeedingOptions:
     max_regions: int = 4
     grid_points: int | tuple[int, ...] = 20
     min_distance: float = 0.0
+
+    def __post_init__(self):
+        if isinstance(self.max_regions, bool) or int(self.max_regions) != self.max_regions \
+                or self.max_regions < 1:
+            raise GeometryError(f"max_regions must be an integer >= 1, got {self.max_regions}")
+        counts = np.asarray(self.grid_points)
+        if counts.dtype.kind not in "iu" or counts.ndim > 1 or np.any(counts < 1):
+            raise GeometryError(f"grid_points must be an integer >= 1 (or one per axis), got "
+                                f"{self.grid_points}")
+        if not (np.isfinite(self.min_distance) and self.min_distance >= 0):
+            raise GeometryError(f"min_distance must be a finite number >= 0, got {self.min_distance}")
 
 
 @dataclass
@@ -57,9 +71,17 @@ def grid_over(bounds: Polytope, grid_points) -> np.ndarray:
     """Cell centres of a regular grid over the bounding box of `bounds`, kept if inside."""
     V = bounds.vertices
     lo, hi = V.min(axis=0), V.max(axis=0)
-    counts = np.broadcast_to(np.asarray(grid_points, dtype=int), lo.shape)
+    try:
+        counts = np.broadcast_to(np.asarray(grid_points, dtype=int), lo.shape)
+    except ValueError:
+        raise GeometryError(f"grid_points gives {np.size(grid_points)} counts for a "
+                            f"{lo.size}-D domain") from None
     if np.any(counts < 1):
         raise GeometryError(f"grid_points must be >= 1 per axis, got {counts.tolist()}")
+    total = float(np.prod(counts.astype(float)))
+    if total > MAX_GRID_POINTS:
+        raise GeometryError(f"a grid of {' x '.join(map(str, counts.tolist()))} points exceeds "
+                            f"{MAX_GRID_POINTS:,} points; use fewer grid points per axis")
     axes = [lo[i] + (np.arange(c) + 0.5) * (hi[i] - lo[i]) / c for i, c in enumerate(counts)]
     G = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, lo.size)
     return G[bounds.contains(G)]
@@ -69,6 +91,9 @@ def auto_seed(obstacles, bounds, options: SeedingOptions = SeedingOptions(),
               iris_options: IrisOptions = IrisOptions(), seeds=()) -> SeedingResult:
     """Regions from the given `seeds` first (thesis Fig. 3-4 (b), (c)), then automatic seeds
     at the farthest grid point until `options.max_regions` regions (Fig. 3-4 (d), (e))."""
+    if not (np.isfinite(iris_options.margin) and iris_options.margin >= 0):
+        raise GeometryError(f"the IRIS margin must be a finite number >= 0, got "
+                            f"{iris_options.margin} (a negative one lets regions overlap obstacles)")
     dim = (bounds.dim if isinstance(bounds, Polytope) else np.asarray(bounds[0]).size)
     domain = as_bounds(bounds, dim)
     obs = as_obstacle_set(obstacles, dim)

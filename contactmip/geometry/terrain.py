@@ -58,6 +58,39 @@ class TerrainOptions:
     yaw_slices: int = 16
     iris: IrisOptions = IrisOptions()
 
+    def __post_init__(self):
+        def bad(name, want):
+            raise GeometryError(f"TerrainOptions.{name} must be {want}, got {getattr(self, name)!r}")
+
+        def number(name, lo, hi, lo_open=True):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) \
+                    or not np.isfinite(v) or v < lo or (lo_open and v == lo) or v > hi:
+                bad(name, f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+
+        def count(name):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                bad(name, "an integer >= 1")
+
+        if self.slope_filter not in ("gradient", "sobel"):
+            bad("slope_filter", "'gradient' or 'sobel'")
+        number("max_slope", 0.0, np.pi / 2)
+        if self.max_step is not None:
+            number("max_step", 0.0, np.inf)
+        number("plane_distance", 0.0, np.inf)
+        number("plane_angle", 0.0, np.pi / 2)
+        number("min_distance", 0.0, np.inf, lo_open=False)
+        for name in ("max_regions", "grid_stride", "yaw_slices"):
+            count(name)
+        if self.foot is not None:
+            f = np.asarray(self.foot, dtype=float) if np.ndim(self.foot) == 1 else None
+            if f is None or f.shape != (2,) or not np.all(np.isfinite(f)) or np.any(f <= 0):
+                bad("foot", "None or (length, width), two positive numbers")
+        y = np.asarray(self.yaw_range, dtype=float)
+        if y.shape != (2,) or not np.all(np.isfinite(y)) or y[0] >= y[1]:
+            bad("yaw_range", "(low, high) with low < high")
+
 
 @dataclass
 class TerrainRegion:

@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import PolyCollection  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 from scipy.spatial import ConvexHull  # noqa: E402
 
@@ -29,8 +30,9 @@ def draw_2d(ax, obstacles, regions, ellipsoids=(), seeds=(), bounds: Polytope | 
     if bounds is not None:
         B = _hull2d(bounds.vertices)
         ax.fill(*B.T, facecolor="none", edgecolor="k", lw=1)
-    for V in obstacles:
-        ax.fill(*_hull2d(np.asarray(V)).T, color="0.35")
+    # one collection for all obstacles: a patch each takes minutes for thousands of them
+    ax.add_collection(PolyCollection([_hull2d(np.asarray(V)) for V in obstacles], color="0.35"))
+    ax.autoscale_view()
     colours = plt.cm.tab10(np.arange(max(len(regions), 1)) % 10)
     for P, c in zip(regions, colours):
         ax.fill(*_hull2d(P.vertices).T, facecolor=(*c[:3], 0.3), edgecolor=c, lw=1.5)
@@ -47,8 +49,9 @@ def _faces3d(V):
 
 
 def draw_3d(ax, obstacles, regions):
-    for V in obstacles:
-        ax.add_collection3d(Poly3DCollection(_faces3d(np.asarray(V)), color="0.4", alpha=0.5))
+    faces = [f for V in obstacles for f in _faces3d(np.asarray(V))]
+    if faces:
+        ax.add_collection3d(Poly3DCollection(faces, color="0.4", alpha=0.5))
     colours = plt.cm.tab10(np.arange(max(len(regions), 1)) % 10)
     for P, c in zip(regions, colours):
         ax.add_collection3d(Poly3DCollection(_faces3d(P.vertices), facecolor=(*c[:3], 0.25),
