@@ -42,7 +42,7 @@ def enumerate_optimum(fm):
         count += 1
         if sol.status == "optimal":
             best = min(best, sol.objective)
-    return best, count
+    return best + fm.cost_offset, count  # the goal cost constant kept out of the model
 
 
 @pytest.mark.parametrize("sectors", ["separate", "shared"])

@@ -63,6 +63,7 @@ class FootstepModel:
     yaw_bounds: np.ndarray  # (N+2, 2)
     trimmable: np.ndarray  # bool (N,): steps that may be trimmed
     extras: dict = field(default_factory=dict)
+    cost_offset: float = 0.0  # the goal cost's constant left out of the model (see _goal_cost)
 
     @property
     def n_steps(self) -> int:
@@ -283,8 +284,7 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
     else:
         D_cost = D
     _cost_squares(m, D_cost, w_rel.reshape(-1))
-    goals = np.stack([problem.goal_foot(problem.foot_of(j)) for j in (N, N + 1)])
-    _cost_squares(m, f[N:].flatten() - goals.reshape(-1), np.tile(np.asarray(W.goal, float), 2))
+    offset = _goal_cost(m, problem, f, lb, ub)
     w_trim = W.trim_reward(robot)
     if w_trim > 0:
         m.add_cost_linear(w_trim * (1.0 - t[np.flatnonzero(trimmable)]))
@@ -293,7 +293,30 @@ def build_model(problem: FootstepProblem, options: FormulationOptions | None = N
             m.add_soc(problem.goal_tolerance, f[j, :2] - problem.goal_foot(problem.foot_of(j))[:2],
                       name=f"goal{j}")
     yb = np.stack([lb[:, 3], ub[:, 3]], axis=1)
-    return FootstepModel(m, problem, opts, f, cs, H, t, sector_vars, trig, yb, trimmable)
+    return FootstepModel(m, problem, opts, f, cs, H, t, sector_vars, trig, yb, trimmable,
+                         cost_offset=offset)
+
+
+def _goal_cost(m: Model, problem: FootstepProblem, f: Var, lb: np.ndarray, ub: np.ndarray) -> float:
+    """The goal cost sum_i w_i (f_i - g_i)^2 on the last two poses, written as the model's part
+    and a constant left out of the model (returned).
+
+    With p the goal clipped to the poses' bounds, w (f - g)^2 = w (f - p)^2 + 2 w (p - g)(f - p)
+    + w (p - g)^2, the first two terms >= 0 on the bounds. The constant (about w |g|^2 for a
+    goal far beyond reach) is left out, so the solver's relative gap measures the part a plan
+    can change; a goal within reach gives p = g: the plain squares and no constant.
+    """
+    N = problem.n_steps
+    g = np.stack([problem.goal_foot(problem.foot_of(j)) for j in (N, N + 1)]).reshape(-1)
+    w = np.tile(np.asarray(problem.weights.goal, float), 2)
+    p = np.clip(g, lb[N:].reshape(-1), ub[N:].reshape(-1))
+    expr = f[N:].flatten() - p
+    _cost_squares(m, expr, w)
+    lin = 2.0 * w * (p - g)
+    far = np.flatnonzero(lin != 0.0)
+    if far.size:
+        m.add_cost_linear(expr[far] * lin[far])
+    return float(np.sum(w * (p - g) ** 2))
 
 
 def _region_rows(m: Model, problem: FootstepProblem, free: Var, H: Var, H_ub: np.ndarray) -> None:

@@ -88,6 +88,24 @@ def rounding_start(fm: FootstepModel, std: StandardForm, max_candidates: int = 4
     return best
 
 
+def standing_still(fm: FootstepModel, std: StandardForm) -> HeuristicStart | None:
+    """Every trimmable step trimmed (with trim to initial: the robot stays where it stands),
+    completed by one convex solve and checked against every row; None if that is infeasible.
+    A witness that the model is feasible when a solver says otherwise."""
+    t = trim_pattern(fm, int(fm.trimmable.sum()))
+    rel_t = solve_relaxation(std, fix=_fix(fm.t, t))
+    if rel_t.status != "optimal":
+        return None
+    sol = solve_relaxation(std, fix=round_binaries(fm, rel_t.x, t))
+    if sol.status != "optimal":
+        return None
+    x = sol.x
+    x[std.integer] = np.round(x[std.integer])
+    if max(std.residuals(x).values()) > 1e-6:
+        return None
+    return HeuristicStart(x, std.objective(x), int(t.sum()), 1)
+
+
 def steps_start(fm: FootstepModel, moves) -> dict | None:
     """Binaries placing ``moves`` (Steps with regions, e.g. the unexecuted rest of the previous
     receding-horizon plan) last, after trimmed steps; None when they do not fit the model."""

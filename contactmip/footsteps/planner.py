@@ -6,11 +6,12 @@ import time
 import numpy as np
 
 from contactmip.mip import Result, solve
+from contactmip.mip.result import relative_gap
 from contactmip.mip.solve import DEFAULT_BACKEND
 
 from .errors import FootstepInfeasible, FootstepSolveError
 from .formulation import FootstepModel, FormulationOptions, build_model
-from .heuristic import rounding_start, steps_start
+from .heuristic import rounding_start, standing_still, steps_start
 from .plan import Plan, Step
 from .problem import FootstepProblem
 
@@ -60,6 +61,20 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.
     """
+    # plan in the frame of the start feet: poses far from the origin (4e8 m) otherwise leave
+    # the solvers a step of 0.3 m in the 9th digit; the shift is exact and undone after
+    origin = np.r_[0.5 * (problem.start_right[:3] + problem.start_left[:3]), 0.0]
+    if _is_steps(warm_start):
+        warm_start = [Step(s.foot, s.pose - origin, s.region) for s in warm_start]
+    plan = _plan(problem.translated(-origin[:3]), backend, gap, time_limit, options, warm_start,
+                 settings, tighten, threads)
+    plan.steps = [Step(s.foot, s.pose + origin, s.region) for s in plan.steps]
+    plan.problem = problem
+    return plan
+
+
+def _plan(problem, backend, gap, time_limit, options, warm_start, settings, tighten,
+          threads) -> Plan:
     if isinstance(warm_start, str) and warm_start == "auto":
         warm_start = None if (DEFAULT_BACKEND if backend == "default" else backend) == "scip" \
             else "heuristic"
@@ -76,18 +91,32 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
         info["heuristic_time"] = time.perf_counter() - t1
         info["heuristic_objective"] = None if h is None else h.objective
         ws = None if h is None else h.x
-    elif isinstance(warm_start, (list, tuple)) and warm_start and isinstance(warm_start[0], Step):
+    elif _is_steps(warm_start):
         ws = steps_start(fm, warm_start)
         info["warm_start_from"] = "steps" if ws is not None else "none (steps did not fit)"
     result = solve(std, backend, time_limit=time_limit, gap=gap, warm_start=ws, settings=settings,
                    threads=threads)
     info["warm_start"] = result.warm_start
-    return plan_from_result(fm, result, time.perf_counter() - t0, info)
+    return plan_from_result(fm, result, time.perf_counter() - t0, info, std)
 
 
-def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: dict) -> Plan:
+def _is_steps(warm_start) -> bool:
+    return isinstance(warm_start, (list, tuple)) and bool(warm_start) \
+        and isinstance(warm_start[0], Step)
+
+
+def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: dict,
+                     std=None) -> Plan:
+    """The Plan of a solver result; an infeasibility claim is first checked against standing
+    still (every step trimmed), which the compiled model ``std`` must then reject too."""
     pb = fm.problem
     if result.status == "infeasible":
+        witness = standing_still(fm, std) if std is not None else None
+        if witness is not None:
+            raise FootstepSolveError(
+                f"{result.backend} reported the problem infeasible ({result.message}), but "
+                f"standing still is a feasible plan (cost {witness.objective + fm.cost_offset:.6g}):"
+                f" the solver failed on this problem's numbers")
         why = ("the goal is unreachable within the tolerance in " if pb.goal_tolerance else
                "no plan satisfies the step limits in ") + f"{pb.n_steps} steps"
         raise FootstepInfeasible(f"{why}: proved infeasible by {result.backend} ({result.message})")
@@ -99,5 +128,6 @@ def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: di
             "backend_build_time": result.settings.get("build_time"),
             "backend_solve_time": result.settings.get("solve_time"),
             "first_incumbent_time": first}
-    return Plan(extract_plan(fm, result.x), result.status, result.objective, result.bound,
-                result.gap, elapsed, result.nodes, result.backend, pb, info)
+    objective, bound = result.objective + fm.cost_offset, result.bound + fm.cost_offset
+    return Plan(extract_plan(fm, result.x), result.status, objective, bound,
+                relative_gap(objective, bound), elapsed, result.nodes, result.backend, pb, info)

@@ -136,6 +136,11 @@ class Region:
         out[3] += float(n @ self.point / n[2])
         return out
 
+    def translated(self, offset) -> "Region":
+        """The region in coordinates shifted by ``offset`` (x, y, z): points p become p + offset."""
+        d = np.asarray(offset, dtype=float)
+        return Region(self.A, self.b + self.A[:, :2] @ d[:2], self.normal, self.point + d)
+
     def mirrored(self) -> "Region":
         """The region mirrored in y (y -> -y, yaw -> -yaw)."""
         flip = np.array([1.0, -1.0, -1.0])
@@ -210,6 +215,13 @@ class FootstepProblem:
 
     def with_(self, **changes) -> "FootstepProblem":
         return replace(self, **changes)
+
+    def translated(self, offset) -> "FootstepProblem":
+        """The scene in coordinates shifted by ``offset`` (x, y, z); plans shift back exactly."""
+        d = np.r_[np.asarray(offset, dtype=float), 0.0]
+        return replace(self, regions=tuple(r.translated(d[:3]) for r in self.regions),
+                       start_right=self.start_right + d, start_left=self.start_left + d,
+                       goal=self.goal + d)
 
     def mirrored(self) -> "FootstepProblem":
         """The scene mirrored in y: regions, goal, and the feet swapped."""
