@@ -6,7 +6,13 @@ import json
 import sys
 from pathlib import Path
 
+from contactmip.cliargs import bounded, gap, nonnegative_int, positive_float, writable_dir
+from contactmip.errors import InputError
+
 SCENES = ("random", "pedestal", "gap", "cinderblocks")
+# the model has second-order cones: bnb (QP relaxations) cannot take it
+BACKENDS = ("default", "scip", "gurobi")
+MAX_STEPS = 100     # the model grows linearly; thesis plans take 10-30 steps
 
 
 def register(subparsers) -> None:
@@ -14,15 +20,18 @@ def register(subparsers) -> None:
     p.add_argument("--scene", default="random",
                    help=f"one of {', '.join(SCENES)}, or a scene FILE.json (format: "
                         "contactmip.footsteps.problem)")
-    p.add_argument("--seed", type=int, default=0, help="random scene seed")
-    p.add_argument("--steps", type=int, default=None, help="free steps N (scene default otherwise)")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="random scene seed")
+    p.add_argument("--steps", type=bounded(int, 2, MAX_STEPS), default=None,
+                   help=f"free steps N, 2-{MAX_STEPS} (scene default otherwise)")
     p.add_argument("--pedestal", choices=["low", "high", "climb"], default="low",
                    help="pedestal scene variant (Fig. 2-6)")
     p.add_argument("--variant", choices=["july2014", "nov2014"], default=None,
                    help="robot parameters (default: the scene's, July 2014)")
-    p.add_argument("--backend", default="default", help="scip (default) or gurobi")
-    p.add_argument("--gap", type=float, default=1e-3, help="relative gap to prove (default 0.1%%)")
-    p.add_argument("--time-limit", type=float, default=60.0, help="seconds")
+    p.add_argument("--backend", choices=BACKENDS, default="default",
+                   help="scip (default) or gurobi")
+    p.add_argument("--gap", type=gap, default=1e-3, help="relative gap to prove, in [0, 1) "
+                                                         "(default 0.1%%)")
+    p.add_argument("--time-limit", type=positive_float, default=60.0, help="seconds (> 0)")
     p.add_argument("--out", default="out/footsteps", help="output directory")
     p.add_argument("--save-scene", metavar="FILE.json", help="also write the scene as JSON")
     p.add_argument("--no-plot", action="store_true")
@@ -47,25 +56,24 @@ def load_scene(args):
         pb = terrain_scenes.narrow_gap()
     elif args.scene == "cinderblocks":
         pb = terrain_scenes.cinderblocks()
+    elif not Path(args.scene).exists():
+        raise InputError(f"--scene {args.scene!r} is neither one of {', '.join(SCENES)} nor an "
+                         f"existing file")
     else:
         return FootstepProblem.load(args.scene, **overrides)
     return pb.with_(**{k: v for k, v in overrides.items() if v is not None})
 
 
 def run(args) -> int:
-    from .errors import FootstepInfeasible, FootstepProblemError, FootstepSolveError
     from .planner import plan_footsteps
 
-    out = Path(args.out)
-    try:
-        problem = load_scene(args)
-        out.mkdir(parents=True, exist_ok=True)
-        if args.save_scene:
-            problem.save(args.save_scene)
-        plan = plan_footsteps(problem, args.backend, gap=args.gap, time_limit=args.time_limit)
-    except (FootstepProblemError, FootstepInfeasible, FootstepSolveError, OSError) as err:
-        print(f"footsteps: {type(err).__name__}: {err}", file=sys.stderr)
-        return 2
+    out = writable_dir(args.out)
+    if args.save_scene and Path(args.save_scene).is_dir():
+        raise InputError(f"--save-scene {args.save_scene!r} is a folder; give a file name")
+    problem = load_scene(args)
+    if args.save_scene:
+        problem.save(args.save_scene)
+    plan = plan_footsteps(problem, args.backend, gap=args.gap, time_limit=args.time_limit)
     d = plan.to_dict()
     (out / "plan.json").write_text(json.dumps(d, indent=1))
     if not args.no_plot:
@@ -74,4 +82,7 @@ def run(args) -> int:
     print(json.dumps({"scene": problem.name, "status": plan.status, "objective": d["objective"],
                       "bound": d["bound"], "gap": d["gap"], "time": round(plan.time, 3),
                       "moves": plan.n_moves, "verify": d["verify"]["ok"], "out": str(out)}))
+    if not d["verify"]["ok"]:
+        print("contactmip footsteps: the plan fails its exact check: "
+              + "; ".join(d["verify"]["failures"]), file=sys.stderr)
     return 0 if d["verify"]["ok"] else 1

@@ -28,8 +28,19 @@ from .robot import CostWeights, RobotParams
 FEET = ("right", "left")
 
 
+SCENE_KEYS = ("name", "regions", "start", "goal", "robot", "weights", "n_steps", "goal_tolerance",
+              "first")
+REGION_KEYS = ("A", "b", "normal", "point")
+
+
 def _array(name, value, shape):
-    arr = np.asarray(value, dtype=float)
+    if isinstance(value, (str, dict)) or value is None:
+        raise FootstepProblemError(f"{name}: expected numbers, got {value!r}"[:120])
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise FootstepProblemError(f"{name}: expected numbers of one shape, got {value!r}"[:120]) \
+            from None
     if shape is not None and arr.shape != shape:
         raise FootstepProblemError(f"{name}: expected shape {shape}, got {arr.shape}")
     if not np.isfinite(arr).all():
@@ -75,6 +86,8 @@ class Region:
         if (norms < 1e-12).any():
             raise FootstepProblemError("region A has a zero row")
         n = _array("region normal", self.normal, (3,))
+        if not np.linalg.norm(n) > 0:
+            raise FootstepProblemError("region normal is zero: give the plane's normal")
         if abs(n[2]) < 1e-6 * np.linalg.norm(n):
             raise FootstepProblemError("region plane is vertical (normal z = 0): z is not fixed")
         object.__setattr__(self, "A", A / norms[:, None])
@@ -153,12 +166,17 @@ class Region:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Region":
+        if not isinstance(d, dict):
+            raise FootstepProblemError(f'a region must be {{"A": [[...]], "b": [...], ...}}, '
+                                       f'got {d!r}'[:120])
         missing = {"A", "b"} - set(d)
         if missing:
             raise FootstepProblemError(f"region: missing fields {sorted(missing)}")
-        return cls(np.asarray(d["A"], float), np.asarray(d["b"], float),
-                   np.asarray(d.get("normal", [0, 0, 1]), float),
-                   np.asarray(d.get("point", [0, 0, 0]), float))
+        unknown = set(d) - set(REGION_KEYS)
+        if unknown:
+            raise FootstepProblemError(f"region: unknown fields {sorted(unknown)}; known "
+                                       f"{list(REGION_KEYS)}")
+        return cls(d["A"], d["b"], d.get("normal", [0, 0, 1]), d.get("point", [0, 0, 0]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,12 +203,18 @@ class FootstepProblem:
         object.__setattr__(self, "regions", regions)
         for name in ("start_right", "start_left", "goal"):
             object.__setattr__(self, name, _array(name, getattr(self, name), (4,)))
-        if int(self.n_steps) != self.n_steps or self.n_steps < 2:
-            raise FootstepProblemError(f"n_steps must be an integer >= 2, got {self.n_steps}")
+        n = self.n_steps
+        if isinstance(n, bool) or not isinstance(n, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(n) or int(n) != n or n < 2:
+            raise FootstepProblemError(f"n_steps must be an integer >= 2, got {n!r}")
+        object.__setattr__(self, "n_steps", int(n))
         if self.first not in FEET:
             raise FootstepProblemError(f"first must be 'right' or 'left', not {self.first!r}")
-        if self.goal_tolerance is not None and not self.goal_tolerance > 0:
-            raise FootstepProblemError("goal_tolerance must be positive (or None for a soft goal)")
+        tol = self.goal_tolerance
+        if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float, np.number))
+                                or not (np.isfinite(tol) and tol > 0)):
+            raise FootstepProblemError(f"goal_tolerance must be a positive number (or None for a "
+                                       f"soft goal), got {tol!r}")
         for foot in FEET:
             pose = self.start(foot)
             if not any(r.contains(pose, 1e-6) for r in regions):
@@ -242,9 +266,23 @@ class FootstepProblem:
 
     @classmethod
     def from_dict(cls, d: dict, **overrides) -> "FootstepProblem":
+        if not isinstance(d, dict):
+            raise FootstepProblemError(f"a scene is a JSON object with the fields {list(SCENE_KEYS)}"
+                                       f", not a {type(d).__name__}")
         missing = {"regions", "start", "goal"} - set(d)
         if missing:
             raise FootstepProblemError(f"scene: missing fields {sorted(missing)}")
+        unknown = set(d) - set(SCENE_KEYS)
+        if unknown:
+            raise FootstepProblemError(f"scene: unknown fields {sorted(unknown)}; known "
+                                       f"{list(SCENE_KEYS)}")
+        if not isinstance(d["regions"], list):
+            raise FootstepProblemError('scene: "regions" must be a list of regions')
+        for key, kind in (("robot", dict), ("weights", dict), ("name", str), ("first", str)):
+            if d.get(key) is not None and not isinstance(d[key], kind):
+                raise FootstepProblemError(f'scene: "{key}" must be a JSON '
+                                           f'{"object" if kind is dict else "string"}, got '
+                                           f'{d[key]!r}'[:120])
         start = d["start"]
         if not isinstance(start, dict) or set(start) != set(FEET):
             raise FootstepProblemError('scene: "start" must be {"right": [x,y,z,yaw], "left": [...]}')
@@ -252,18 +290,25 @@ class FootstepProblem:
                   start_right=start["right"], start_left=start["left"], goal=d["goal"],
                   robot=RobotParams.from_dict(d.get("robot") or {}),
                   weights=CostWeights.from_dict(d.get("weights") or {}),
-                  n_steps=int(d.get("n_steps", 12)), goal_tolerance=d.get("goal_tolerance"),
+                  n_steps=d.get("n_steps", 12), goal_tolerance=d.get("goal_tolerance"),
                   name=str(d.get("name", "scene")), first=str(d.get("first", "right")))
         kw.update({k: v for k, v in overrides.items() if v is not None})
         return cls(**kw)
 
     def save(self, path) -> None:
-        Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+        try:
+            Path(path).write_text(json.dumps(self.to_dict(), indent=1))
+        except OSError as err:
+            raise FootstepProblemError(f"cannot write the scene to {path}: "
+                                       f"{err.strerror or err}") from None
 
     @classmethod
     def load(cls, path, **overrides) -> "FootstepProblem":
         try:
             d = json.loads(Path(path).read_text())
-        except json.JSONDecodeError as err:
-            raise FootstepProblemError(f"scene file {path}: not JSON ({err})") from err
+        except OSError as err:
+            raise FootstepProblemError(f"cannot read scene file {path}: {err.strerror or err}") \
+                from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise FootstepProblemError(f"scene file {path}: not JSON ({err})") from None
         return cls.from_dict(d, **overrides)

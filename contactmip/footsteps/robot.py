@@ -17,6 +17,19 @@ TRIM_MODES = ("initial", "final")
 RELATIVE_COSTS = ("displacement", "nominal")
 
 
+def _floats(name: str, value, owner: str = "robot") -> np.ndarray:
+    """``value`` as a finite float array, or a FootstepProblemError naming ``owner: name``."""
+    if isinstance(value, (str, dict, bool)) or value is None:
+        raise FootstepProblemError(f"{owner}: {name} must be numbers, got {value!r}"[:120])
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise FootstepProblemError(f"{owner}: {name} must be numbers, got {value!r}"[:120]) from None
+    if not np.isfinite(arr).all():
+        raise FootstepProblemError(f"{owner}: {name} holds NaN or infinite values")
+    return arr
+
+
 def circles_from_step_limits(max_forward: float, max_backward: float, min_width: float,
                              max_width: float) -> tuple[tuple[tuple[float, float], ...], tuple[float, float]]:
     """Centres (right stance) and radii of two equal circles through the step-limit corners.
@@ -53,11 +66,18 @@ class RobotParams:
     foot_offset: float = 0.15  # feet +-0.15 about a centre pose (goal and start of scenes)
 
     def __post_init__(self):
-        c = np.asarray(self.circles, dtype=float)
-        if c.ndim != 2 or c.shape[1] != 2 or c.shape[0] != len(self.radii) or c.shape[0] < 1:
+        c = _floats("circles", self.circles)
+        radii = _floats("radii", self.radii)
+        if c.ndim != 2 or c.shape[1] != 2 or radii.shape != (c.shape[0],) or c.shape[0] < 1:
             raise FootstepProblemError("robot: circles must be k (x, y) centres with k radii")
-        if min(self.radii) <= 0:
+        if radii.min() <= 0:
             raise FootstepProblemError("robot: reachability radii must be positive")
+        for name in ("yaw_step", "dz"):
+            if _floats(name, getattr(self, name)).shape != (2,):
+                raise FootstepProblemError(f"robot: {name} must be two numbers")
+        for name in ("nom_forward_step", "nominal_width", "foot_offset"):
+            if _floats(name, getattr(self, name)).shape != ():
+                raise FootstepProblemError(f"robot: {name} must be a number")
         if self.yaw_step[0] > self.yaw_step[1]:
             raise FootstepProblemError("robot: yaw_step must be (lo, hi) with lo <= hi")
         if min(self.dz) < 0:
@@ -114,10 +134,16 @@ class RobotParams:
             raise FootstepProblemError(f"robot: unknown fields {sorted(unknown)}; known {sorted(known)}")
         d = dict(d)
         if "circles" in d:
-            d["circles"] = tuple(tuple(float(v) for v in p) for p in d["circles"])
+            c = _floats("circles", d["circles"])
+            if c.ndim != 2:
+                raise FootstepProblemError("robot: circles must be a list of (x, y) centres")
+            d["circles"] = tuple(tuple(float(v) for v in p) for p in c)
         for k in ("radii", "yaw_step", "dz"):
             if k in d:
-                d[k] = tuple(float(v) for v in d[k])
+                v = _floats(k, d[k])
+                if v.ndim != 1:
+                    raise FootstepProblemError(f"robot: {k} must be a list of numbers")
+                d[k] = tuple(float(x) for x in v)
         return cls(**d)
 
 
@@ -137,10 +163,11 @@ class CostWeights:
 
     def __post_init__(self):
         for name in ("relative", "relative_final", "goal"):
-            w = np.asarray(getattr(self, name), dtype=float)
-            if w.shape != (4,) or (w < 0).any() or not np.isfinite(w).all():
+            w = _floats(name, getattr(self, name), "weights")
+            if w.shape != (4,) or (w < 0).any():
                 raise FootstepProblemError(f"weights.{name}: four finite non-negative numbers")
-        if self.trim is not None and not (np.isfinite(self.trim) and self.trim >= 0):
+        if self.trim is not None and not (_floats("trim", self.trim, "weights").shape == ()
+                                          and self.trim >= 0):
             raise FootstepProblemError("weights.trim must be a non-negative number")
 
     @classmethod
@@ -161,8 +188,8 @@ class CostWeights:
         unknown = set(d) - set(cls.__dataclass_fields__)
         if unknown:
             raise FootstepProblemError(f"weights: unknown fields {sorted(unknown)}")
-        return cls(**{k: (tuple(float(x) for x in v) if isinstance(v, (list, tuple)) else v)
-                      for k, v in d.items()})
+        return cls(**{k: (tuple(_floats(k, v, "weights").tolist())
+                          if isinstance(v, (list, tuple)) else v) for k, v in d.items()})
 
 
 __all__ = ["CostWeights", "RobotParams", "circles_from_step_limits"]
