@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from contactmip.geometry import Polytope
+from contactmip.geometry.batch import bounding_box
 from contactmip.mip import BackendUnavailable, backend_available
 from contactmip.uav import (BoundaryConditions, DisconnectedRegionsError, InfeasiblePlanError,
                             PlannerOptions, StartOutsideRegionsError, plan, solve_fixed)
@@ -21,6 +22,7 @@ def enumerate_assignments(regions, bc, opts):
     """Best objective over all region assignments, each solved on its own (Clarabel SDP)."""
     space = opts.space(bc.dim)
     used = shrink(regions, opts.radius)
+    opts = opts.for_world(bounding_box(used))      # the bounds plan() uses
     best = np.inf
     for a in itertools.product(range(len(regions)), repeat=opts.pieces):
         sol = solve_fixed(space, bc, [(j, used[r].A, used[r].b) for j, r in enumerate(a)],

@@ -3,12 +3,19 @@ the exact verification (thesis 3.3)."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 import sys
 
 import numpy as np
 
+from contactmip.cliargs import bounded, gap, nonnegative_int, positive_float, writable_dir
+from contactmip.errors import InputError
+
 SCENES = ("simple", "random", "clusters", "forest", "office")
+
+
+MAX_PIECES = 100      # models grow with pieces x regions; the thesis plans 6-7 pieces
+MAX_REGIONS = 100
+MAX_OBSTACLES = 1000
 
 
 def register(sub) -> None:
@@ -22,12 +29,17 @@ def register(sub) -> None:
                    help="re-solve with degree-5 min-snap pieces, assignment fixed (thesis 3.2.5)")
     p.add_argument("--faces", action="store_true",
                    help="also solve the obstacle-face formulation (thesis 3.2.7), by --method")
-    p.add_argument("--obstacles", type=int, default=5, help="random scene: obstacle count")
-    p.add_argument("--regions", type=int, default=None, help="override the scene's region count")
-    p.add_argument("--pieces", type=int, default=None, help="override the scene's piece count")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--time-limit", type=float, default=None, help="seconds per mixed-integer solve")
-    p.add_argument("--gap", type=float, default=0.01, help="relative gap to prove (default 1 %%)")
+    p.add_argument("--obstacles", type=bounded(int, 0, MAX_OBSTACLES), default=None,
+                   help=f"random scene: obstacle count (0-{MAX_OBSTACLES}, default 5)")
+    p.add_argument("--regions", type=bounded(int, 1, MAX_REGIONS), default=None,
+                   help=f"override the scene's region count (1-{MAX_REGIONS})")
+    p.add_argument("--pieces", type=bounded(int, 1, MAX_PIECES), default=None,
+                   help=f"override the scene's piece count (1-{MAX_PIECES})")
+    p.add_argument("--seed", type=nonnegative_int, default=0)
+    p.add_argument("--time-limit", type=positive_float, default=None,
+                   help="seconds per mixed-integer solve (> 0)")
+    p.add_argument("--gap", type=gap, default=0.01, help="relative gap to prove, in [0, 1) "
+                                                         "(default 1 %%)")
     p.add_argument("--out", default="out/uav", help="directory for the PNG and JSON files")
     p.set_defaults(func=run)
 
@@ -41,19 +53,22 @@ def run(args) -> int:
     from .formulation import PlannerOptions, plan
     from .smooth import smooth
 
+    if args.obstacles is not None and args.scene != "random":
+        raise InputError(f"--obstacles sets the random scene's obstacle count; the {args.scene} "
+                         f"scene has fixed obstacles")
+    out = writable_dir(args.out)
     rng = np.random.default_rng(args.seed)
-    kw = {"n_obstacles": args.obstacles} if args.scene == "random" else {}
+    kw = {"n_obstacles": 5 if args.obstacles is None else args.obstacles} \
+        if args.scene == "random" else {}
     if args.regions is not None and args.scene in ("random", "clusters"):
         kw["n_regions"] = args.regions
     scene = scenes.make(args.scene, rng, **kw)
     if args.regions is not None:
         scene.n_regions = args.regions
-    regions = scene.grow_regions()
     opts = PlannerOptions(degree=args.degree, pieces=args.pieces or scene.pieces,
                           radius=scene.radius, gap=args.gap, time_limit=args.time_limit,
                           method=args.method)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    regions = scene.grow_regions()
     stem = f"{scene.name}-deg{args.degree}-seed{args.seed}"
     report = {"scene": scene.name, "seed": args.seed, "regions": len(regions),
               "obstacles": len(scene.obstacles), "iris_time": scene.iris_time}
@@ -62,7 +77,9 @@ def run(args) -> int:
     except (UAVError, InfeasiblePlanError) as err:
         report["error"] = f"{type(err).__name__}: {err}"
         (out / f"{stem}.json").write_text(json.dumps(report, indent=1))
-        print(report["error"], file=sys.stderr)
+        if isinstance(err, UAVError):        # the input cannot give a plan: exit 2, one line
+            raise
+        print(f"contactmip uav: {err}", file=sys.stderr)
         return 1
     results = [(f"degree {args.degree}", res)]
     if args.smooth and res.trajectory is not None:

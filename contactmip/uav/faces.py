@@ -14,7 +14,7 @@ from ..mip import Model, Var, solve
 from .convex import solve_fixed_with
 from .errors import InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .cuts import Containment, loop_message, solve_by_cuts
-from .formulation import PlannerOptions, coefficient_bounds
+from .formulation import PlannerOptions, bounds_note, coefficient_bounds
 from .sos import add_nonnegative
 from .trajectory import BoundaryConditions, UAVResult
 
@@ -90,6 +90,7 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
     if options.disjunction != "bigm" and options.disjunction != "hull":
         raise UAVError(f"unknown disjunction {options.disjunction!r}")
     t0 = time.perf_counter()
+    options = options.for_world((lower, upper))
     grown = grow(obstacles, options.radius)
     domain = Polytope.from_box(lower, upper)
     domain = Polytope(domain.A, domain.b - options.radius)
@@ -103,7 +104,8 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
                 settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
-                                  f"pieces avoids these {len(grown)} obstacles: {res.message}")
+                                  f"pieces avoids these {len(grown)} obstacles"
+                                  f"{bounds_note(options)}: {res.message}")
     info = {"backend": res.backend, "method": "sos", "check": None, "solve_time": res.time}
     none = np.full(options.pieces, -1)
     if not res.has_solution:
@@ -147,7 +149,7 @@ def plan_faces_by_cuts(grown, domain, boundary, options, t0) -> UAVResult:
     backend = options.solver_for("cuts", "faces")
     act, sol, bound, status, nodes, log = solve_by_cuts(
         m, C, Z, space, boundary, items, options, backend, None, deadline,
-        f"avoids these {len(grown)} obstacles")
+        f"avoids these {len(grown)} obstacles{bounds_note(options)}")
     info = {"backend": backend, "method": "cuts", "rounds": log}
     message = loop_message(log, status, "crossed a face")
     none = np.full(N, -1)

@@ -5,15 +5,15 @@ t in [0, 1] through SOS conditions; sum_r H[r, j] = 1; squared-derivative cost.
 from __future__ import annotations
 
 from collections import deque
-import itertools
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..geometry import Polytope, UnboundedPolytopeError
+from ..geometry import GeometryError, Polytope, UnboundedPolytopeError
 from ..geometry.batch import bounding_box, overlap_graph, overlaps_and_box
 from ..mip import Model, Var, solve
 from .basis import Basis
@@ -36,8 +36,10 @@ class PlannerOptions:
     pieces: number of polynomial pieces (original 6).
     basis: "legendre" (shifted Legendre on [0, 1], original) or "monomial".
     duration: seconds per piece when scaled afterwards (original dt = 0.5), or one per piece.
-    coefficient_bound, multiplier_bound: |coefficients| and |SOS Gram entries| <= 100 (original),
-        which is what gives every big-M a finite value.
+    coefficient_bound, multiplier_bound: |coefficients| and |SOS Gram entries| <= this, which is
+        what gives every big-M a finite value; None = 100 (original, set for worlds within about
+        20 units) or the world's extent if larger (``world_bound``): a 200-unit world needs
+        coefficients (the pieces' mean positions) and face slacks beyond 100.
     radius: robot radius, subtracted from every (unit-row) b of every region.
     cost_weight: 0.01 (original) times sum_j int_0^1 ||P_j^(cost_order)||^2 dt.
     cost_order, continuity: None = velocity / jerk / snap for degree 1 / 3 / >= 4, and continuity
@@ -85,8 +87,8 @@ class PlannerOptions:
     pieces: int = 6
     basis: str = "legendre"
     duration: float | tuple = 0.5
-    coefficient_bound: float = 100.0
-    multiplier_bound: float = 100.0
+    coefficient_bound: float | None = None
+    multiplier_bound: float | None = None
     radius: float = 0.0
     cost_weight: float = 0.01
     cost_order: int | None = None
@@ -101,6 +103,56 @@ class PlannerOptions:
     polish: bool = True
     method: str = "cuts"
     samples: int | None = None
+
+    def __post_init__(self):
+        def bad(name, want):
+            raise UAVError(f"PlannerOptions.{name} must be {want}, got {getattr(self, name)!r}")
+
+        def integer(name, lo, optional=False):
+            v = getattr(self, name)
+            if optional and v is None:
+                return
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
+                bad(name, f"an integer >= {lo}" + (" or None" if optional else ""))
+
+        def number(name, lo, strict, optional=False):
+            v = getattr(self, name)
+            if optional and v is None:
+                return
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) \
+                    or not np.isfinite(v) or v < lo or (strict and v == lo):
+                bad(name, f"a finite number {'>' if strict else '>='} {lo:g}"
+                    + (" or None" if optional else ""))
+
+        integer("degree", 1)
+        integer("pieces", 1)
+        integer("warm_start_tries", 0, optional=True)
+        integer("samples", 2, optional=True)
+        integer("cost_order", 1, optional=True)
+        integer("continuity", 0, optional=True)
+        number("coefficient_bound", 0.0, True, optional=True)
+        number("multiplier_bound", 0.0, True, optional=True)
+        number("radius", 0.0, False)
+        number("cost_weight", 0.0, True)
+        number("time_limit", 0.0, True, optional=True)
+        if isinstance(self.gap, bool) or not (np.isfinite(self.gap) and 0 <= self.gap < 1):
+            bad("gap", "a relative gap in [0, 1)")
+        d = np.asarray(self.duration, dtype=float) if not isinstance(self.duration, str) else None
+        if d is None or d.size < 1 or not np.all(np.isfinite(d)) or np.any(d <= 0):
+            bad("duration", "positive seconds per piece (one, or one per piece)")
+        if self.method not in ("cuts", "sos"):
+            bad("method", "'cuts' or 'sos'")
+        if self.disjunction not in ("bigm", "hull"):
+            bad("disjunction", "'bigm' or 'hull'")
+        if self.basis not in ("legendre", "monomial"):
+            bad("basis", "'legendre' or 'monomial'")
+
+    def for_world(self, box) -> "PlannerOptions":
+        """These options with the bounds left None set for a world in ``box`` = (lower, upper)
+        (None: a world of unknown extent gets the original 100)."""
+        B = world_bound(box)
+        return replace(self, coefficient_bound=self.coefficient_bound or B,
+                       multiplier_bound=self.multiplier_bound or B)
 
     def space(self, dim: int) -> TrajectorySpace:
         d = self.duration
@@ -143,7 +195,28 @@ class PlannerOptions:
         return default_continuity(self.degree) if self.continuity is None else self.continuity
 
 
+DEFAULT_BOUND = 100.0   # Drake's MISOSTrajectoryProblem coefficient and multiplier bound
+
+
+def world_bound(box) -> float:
+    """The coefficient and SOS multiplier bound for a world in ``box`` = (lower, upper): the
+    original 100, or the largest |coordinate| or width of the box if that is larger."""
+    if box is None:
+        return DEFAULT_BOUND
+    lower, upper = (np.asarray(v, dtype=float) for v in box)
+    extent = max(float(np.abs(lower).max()), float(np.abs(upper).max()),
+                 float((upper - lower).max()))
+    return max(DEFAULT_BOUND, extent) if np.isfinite(extent) else DEFAULT_BOUND
+
+
 @lru_cache(maxsize=64)
+def bounds_note(options: PlannerOptions) -> str:
+    """The bounds a 'no trajectory' claim rests on, for its message."""
+    return (f" with coefficients within +-{options.coefficient_bound:g} and SOS multipliers "
+            f"within +-{options.multiplier_bound:g} (PlannerOptions.coefficient_bound, "
+            f"multiplier_bound)")
+
+
 def trajectory_space(basis: str, degree: int, pieces: int, dim: int, duration) -> TrajectorySpace:
     """One TrajectorySpace per shape (its maps depend on nothing else; they are read-only, and
     its equality rows are cached on it)."""
@@ -253,14 +326,30 @@ def coefficient_bounds(space: TrajectorySpace, regions: list[Polytope], bound: f
 
 def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
     """Up to ``limit`` ways to assign N pieces to a chain of L <= N regions in order (each region
-    at least one piece), the most even first."""
+    at least one piece), the most even first (by largest minus smallest share, then in
+    lexicographic order of the shares). Built spread by spread, so the C(N-1, L-1) ways are
+    never all listed (1.6e8 for 1000 pieces over 4 regions)."""
     L = len(chain)
-
-    def spread(c):                  # largest minus smallest share (plain Python: 4x numpy's speed)
-        sizes = [b - a for a, b in zip((0,) + c, c + (n_pieces,))]
-        return max(sizes) - min(sizes)
-    cuts = sorted(itertools.combinations(range(1, n_pieces), L - 1), key=spread)[:limit]
-    return [np.repeat(chain, np.diff((0,) + c + (n_pieces,))) for c in cuts]
+    want = min(limit, math.comb(n_pieces - 1, L - 1)) if L else 0
+    out: list[tuple[int, ...]] = []
+    for spread in range(n_pieces):
+        if len(out) >= want:
+            break
+        # depth-first in lexicographic order: (shares so far, their sum, min, max)
+        stack = [((), 0, n_pieces, 1)]
+        while stack and len(out) < want:
+            parts, total, mn, mx = stack.pop()
+            k = L - len(parts)
+            if k == 0:
+                if mx - mn == spread:
+                    out.append(parts)
+                continue
+            lo, hi = (max(1, mx - spread), mn + spread) if parts else (1, n_pieces)
+            rest = n_pieces - total
+            first, last = max(lo, rest - (k - 1) * hi), min(hi, rest - (k - 1) * lo)
+            stack.extend((parts + (p,), total + p, min(mn, p), max(mx, p))
+                         for p in range(last, first - 1, -1))
+    return [np.repeat(chain, sizes) for sizes in out]
 
 
 def initial_assignment(space, bc, regions, chain, options):
@@ -351,6 +440,12 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     t0 = time.perf_counter()
     used = shrink(regions, options.radius)
     adj, box = overlaps_and_box(used)        # one LP for both
+    if box is None:
+        try:
+            box = bounding_box(used)
+        except GeometryError:            # unbounded or empty: said where it matters, below
+            box = None
+    options = options.for_world(box)
     chain = region_chain(used, boundary, options.pieces, adj)
     if options.method == "cuts":
         return plan_by_cuts(used, boundary, chain, adj, box, options, t0)
@@ -367,7 +462,8 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
                 warm_start=ws, settings=options.solver_settings)
     if res.status == "infeasible":
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
-                                  f"pieces through these {len(used)} regions: {res.message}")
+                                  f"pieces through these {len(used)} regions{bounds_note(options)}:"
+                                  f" {res.message}")
     info = {"backend": res.backend, "warm_start": res.warm_start, "check": None,
             "solve_time": res.time,
             "settings": {k: v for k, v in res.settings.items() if k != "params"}}
@@ -404,7 +500,7 @@ def plan_by_cuts(used, boundary, chain, adj, box, options, t0) -> UAVResult:
     deadline = None if options.time_limit is None else t0 + options.time_limit
     act, sol, bound, status, nodes, log = solve_by_cuts(
         m, C, H, space, boundary, items, options, options.solver, hint, deadline,
-        f"through these {len(used)} regions")
+        f"through these {len(used)} regions{bounds_note(options)}")
     info = {"backend": options.solver, "method": "cuts", "rounds": log,
             "warm_start": hint is not None}
     if sol is None and hint is not None:    # stopped before a plan: the hint's, if it has one

@@ -101,9 +101,17 @@ def random_obstacles(rng: np.random.Generator, n: int, lower, upper, keep_clear,
     return out
 
 
+def _counts(**counts) -> None:
+    """Each name=(value, least) an integer >= least, or a UAVError naming it."""
+    for name, (v, least) in counts.items():
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least:
+            raise UAVError(f"{name} must be an integer >= {least}, got {v!r}")
+
+
 def random_world(rng: np.random.Generator, n_obstacles: int = 5, n_regions: int = 7) -> Scene:
     """Figs. 3-5, 3-6: uniformly random convex obstacles in [0, 10]^2, start in the upper
     right, goal in the lower left, regions seeded at start and goal then automatically."""
+    _counts(n_obstacles=(n_obstacles, 0), n_regions=(n_regions, 1))
     lower, upper = np.zeros(2), np.full(2, 10.0)
     start, goal = np.array([9.0, 9.0]), np.array([1.0, 1.0])
     obstacles = random_obstacles(rng, n_obstacles, lower, upper, [start, goal])
@@ -114,6 +122,7 @@ def random_world(rng: np.random.Generator, n_obstacles: int = 5, n_regions: int 
 def clusters(rng: np.random.Generator, n_clusters: int = 5, per_cluster: int = 100,
              n_regions: int = 6) -> Scene:
     """Fig. 3-7: 500 small obstacles in 5 clusters (Gaussian about uniform centres)."""
+    _counts(n_clusters=(n_clusters, 0), per_cluster=(per_cluster, 0), n_regions=(n_regions, 1))
     lower, upper = np.zeros(2), np.full(2, 20.0)
     start, goal = np.array([1.0, 19.0]), np.array([19.0, 1.0])
     centres = rng.uniform(3.0, 17.0, (n_clusters, 2))

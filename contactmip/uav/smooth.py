@@ -8,9 +8,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..geometry import GeometryError
+from ..geometry.batch import bounding_box
 from .basis import Basis
 from .convex import solve_fixed
 from .errors import InfeasiblePlanError, UAVError
+from .formulation import world_bound
 from .space import TrajectorySpace, default_cost_order
 from .trajectory import UAVResult
 
@@ -33,21 +36,29 @@ def fixed_constraints(result: UAVResult) -> list[tuple[int, np.ndarray, np.ndarr
 
 
 def smooth(result: UAVResult, degree: int = 5, continuity: int | None = None,
-           cost_weight: float = 0.01, coefficient_bound: float = 100.0,
-           multiplier_bound: float = 100.0, basis: str | None = None) -> UAVResult:
+           cost_weight: float = 0.01, coefficient_bound: float | None = None,
+           multiplier_bound: float | None = None, basis: str | None = None) -> UAVResult:
     """Degree-``degree`` min-snap trajectory with ``result``'s assignment fixed (thesis 3.2.5).
 
     continuity: derivatives kept continuous between pieces. None: through jerk (3), so that the
     body rates from differential flatness are continuous; if that program is infeasible, through
     acceleration (2, eq. 3.21). Note that with 2 a degree-3 solution is itself feasible with zero
     snap, so the re-solve only smooths when jerk must be continuous. The order used is in
-    ``result.continuity``.
+    ``result.continuity``. Bounds left None are the planner's for the result's world
+    (``formulation.world_bound``).
     """
     if result.trajectory is None:
         raise UAVError(f"nothing to smooth: the result has no trajectory ({result.status})")
     if degree < 4:
         raise UAVError(f"the snap re-solve needs degree >= 4, got {degree}")
     old = result.trajectory
+    polys = result.regions or ([result.domain] if result.domain is not None else [])
+    try:
+        box = bounding_box(polys) if polys else None
+    except GeometryError:
+        box = None
+    coefficient_bound = coefficient_bound or world_bound(box)
+    multiplier_bound = multiplier_bound or world_bound(box)
     space = TrajectorySpace(Basis(basis or old.basis.kind, degree), old.n_pieces, old.dim,
                             old.durations)
     cons = fixed_constraints(result)
