@@ -205,10 +205,13 @@ def terrain_regions(hm: Heightmap, options: TerrainOptions = TerrainOptions(),
     body: optional ((length, width), walls) - the robot's bounding box and the (x, y) polygons it
         must not overlap (Fig. 2-7); it makes the regions (x, y, yaw) like a foot does.
     """
+    lower, upper = hm.extent
+    if options.foot is not None and min(options.foot) > min(upper - lower):
+        raise HeightmapError(f"a {options.foot[0]:g} x {options.foot[1]:g} m foot fits nowhere on "
+                             f"a {upper[0] - lower[0]:g} x {upper[1] - lower[1]:g} m map at any yaw")
     safe = safe_cells(hm, options)
     if not safe.any():
         raise HeightmapError("no cell of the heightmap is safe")
-    lower, upper = hm.extent
     yaw_mode = options.foot is not None or body is not None
     ylo, yhi = options.yaw_range
     foot = rectangle(*options.foot) if options.foot is not None else None
