@@ -1,0 +1,118 @@
+"""`contactmip uav` on bad input: refused with exit 2 and a message naming what to fix, before
+the regions are grown; worlds of any size plan; the split enumeration no longer hangs."""
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from cli_runner import expect_refusal, run_cli_process
+from contactmip.geometry import Polytope
+from contactmip.uav import BoundaryConditions, InfeasiblePlanError, PlannerOptions, UAVError, plan
+from contactmip.uav.formulation import splits, world_bound
+
+ARGS = [  # (options, message fragment)
+    (["--pieces", "0"], "--pieces: 0 is outside [1, 100]"),
+    (["--pieces", "-1"], "--pieces: -1 is outside"),
+    (["--pieces", "1000"], "--pieces: 1000 is outside"),
+    (["--pieces", "six"], "'six' is not an integer"),
+    (["--regions", "0"], "--regions: 0 is outside [1, 100]"),
+    (["--regions", "-2"], "--regions: -2 is outside"),
+    (["--obstacles", "-1", "--scene", "random"], "--obstacles: -1 is outside [0, 1000]"),
+    (["--obstacles", "5000", "--scene", "random"], "--obstacles: 5000 is outside"),
+    (["--obstacles", "3"], "--obstacles sets the random scene's obstacle count"),
+    (["--gap", "-1"], "--gap: -1 is not a relative gap in [0, 1)"),
+    (["--gap", "nan"], "--gap: 'nan' is not a finite number"),
+    (["--gap", "1"], "--gap: 1 is not a relative gap"),
+    (["--time-limit", "0"], "--time-limit: 0 must be greater than 0"),
+    (["--time-limit", "-1"], "--time-limit: -1 must be greater than 0"),
+    (["--time-limit", "nan"], "'nan' is not a finite number"),
+    (["--seed", "-1"], "--seed: -1 must be at least 0"),
+    (["--degree", "4"], "invalid choice: 4"),
+    (["--method", "milp"], "invalid choice: 'milp'"),
+    (["--scene", "moon"], "invalid choice: 'moon'"),
+]
+
+
+@pytest.mark.parametrize("options, fragment", ARGS, ids=[" ".join(a) for a, _ in ARGS])
+def test_bad_option_is_refused(options, fragment, tmp_path, capsys):
+    expect_refusal(["uav", *options, "--out", tmp_path], fragment, capsys)
+    assert not list(tmp_path.glob("*.json"))
+
+
+def test_unwritable_out_is_refused_before_the_regions(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    expect_refusal(["uav", "--out", blocker / "sub"], "is not writable", capsys)
+
+
+def test_too_few_pieces_for_the_chain_is_an_input_error(tmp_path, capsys):
+    expect_refusal(["uav", "--pieces", "1", "--out", tmp_path], "needs 4 pieces; only 1", capsys)
+
+
+def test_many_pieces_plan_within_the_time_limit(tmp_path):
+    """--pieces 1000 listed C(999, 3) splits before any deadline; 100 pieces now run."""
+    code, text = run_cli_process(["uav", "--pieces", "100", "--degree", "1", "--time-limit", "2",
+                                  "--out", tmp_path], timeout=120)
+    assert "Traceback" not in text and code in (0, 1), text
+
+
+@settings(max_examples=60, deadline=None)
+@given(n_pieces=st.integers(1, 9), length=st.integers(1, 9), limit=st.integers(1, 40))
+def test_splits_are_the_most_even_first(n_pieces, length, limit):
+    """Against the full enumeration sorted by spread (stable in lexicographic order)."""
+    if length > n_pieces:
+        return
+    chain = list(range(10, 10 + length))
+    every = sorted(itertools.combinations(range(1, n_pieces), length - 1),
+                   key=lambda c: np.ptp(np.diff((0,) + c + (n_pieces,))))[:limit]
+    want = [np.repeat(chain, np.diff((0,) + c + (n_pieces,))) for c in every]
+    got = splits(chain, n_pieces, limit)
+    assert len(got) == len(want) and all(np.array_equal(a, b) for a, b in zip(got, want))
+
+
+def test_splits_of_a_thousand_pieces():
+    out = splits([0, 1, 2, 3], 1000, 20)
+    shares = [tuple(np.bincount(a)) for a in out]
+    assert len(set(shares)) == 20 and shares[0] == (250,) * 4
+    assert all(sum(s) == 1000 and min(s) >= 1 for s in shares)
+    spreads = [np.ptp(s) for s in shares]
+    assert spreads == sorted(spreads) and spreads[1:19] == [2] * 18   # 12 + 6 ways at spread 2
+
+
+L_WORLD = [Polytope.from_box([0, 0], [10, 2]), Polytope.from_box([8, 0], [10, 10])]
+
+
+@pytest.mark.parametrize("method", ["cuts", "sos"])
+def test_a_world_scaled_by_k_plans_at_k_squared_the_cost(method):
+    """A 300-unit world was 'no trajectory' under the fixed bound 100; positions scale by k,
+    so every derivative and the cost (squared) by k^2."""
+    opts = PlannerOptions(degree=1, pieces=3, gap=1e-6, method=method)
+    costs = {}
+    for k in (1.0, 30.0):
+        regions = [Polytope(P.A, P.b * k) for P in L_WORLD]
+        res = plan(regions, BoundaryConditions(np.array([1, 1]) * k, np.array([9, 9]) * k), opts)
+        assert res.status == "optimal" and res.verify().ok
+        costs[k] = res.objective
+    assert costs[30.0] == pytest.approx(900 * costs[1.0], rel=1e-4)
+
+
+def test_the_bound_is_named_when_it_cuts_off_every_plan():
+    regions = [Polytope(P.A, P.b * 30) for P in L_WORLD]
+    opts = PlannerOptions(degree=1, pieces=3, coefficient_bound=100.0, multiplier_bound=100.0)
+    with pytest.raises(InfeasiblePlanError, match=r"coefficients within \+-100 .*coefficient_bound"):
+        plan(regions, BoundaryConditions([30, 30], [270, 270]), opts)
+    assert world_bound((np.zeros(2), np.full(2, 300.0))) == 300.0
+    assert world_bound((np.zeros(2), np.full(2, 10.0))) == 100.0
+
+
+@pytest.mark.parametrize("field, value", [
+    ("pieces", 0), ("pieces", -1), ("pieces", 2.5), ("degree", 0), ("gap", -1.0),
+    ("gap", float("nan")), ("gap", 1.0), ("time_limit", 0.0), ("time_limit", -1.0),
+    ("coefficient_bound", 0.0), ("multiplier_bound", -5.0), ("radius", -0.1),
+    ("radius", float("inf")), ("cost_weight", 0.0), ("duration", 0.0), ("duration", "1"),
+    ("warm_start_tries", -1), ("samples", 1), ("method", "milp"), ("disjunction", "or"),
+    ("basis", "chebyshev"), ("pieces", True)])
+def test_planner_options_name_a_bad_field(field, value):
+    with pytest.raises(UAVError, match=field):
+        PlannerOptions(**{field: value})
