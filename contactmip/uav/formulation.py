@@ -209,7 +209,6 @@ def world_bound(box) -> float:
     return max(DEFAULT_BOUND, extent) if np.isfinite(extent) else DEFAULT_BOUND
 
 
-@lru_cache(maxsize=64)
 def bounds_note(options: PlannerOptions) -> str:
     """The bounds a 'no trajectory' claim rests on, for its message."""
     return (f" with coefficients within +-{options.coefficient_bound:g} and SOS multipliers "
@@ -217,6 +216,7 @@ def bounds_note(options: PlannerOptions) -> str:
             f"multiplier_bound)")
 
 
+@lru_cache(maxsize=64)
 def trajectory_space(basis: str, degree: int, pieces: int, dim: int, duration) -> TrajectorySpace:
     """One TrajectorySpace per shape (its maps depend on nothing else; they are read-only, and
     its equality rows are cached on it)."""
