@@ -6,8 +6,8 @@ from hypothesis import given, settings, strategies as st
 
 from cli_runner import expect_refusal, run_cli_process
 from contactmip.geometry import GeometryError, HeightmapError
-from contactmip.geometry.heightmap import MAX_CELLS, cinderblock_scene, raycast_heightmap
-from contactmip.geometry.terrain import TerrainOptions
+from contactmip.geometry.heightmap import MAX_CELLS, Heightmap, cinderblock_scene, raycast_heightmap
+from contactmip.geometry.terrain import TerrainOptions, terrain_regions
 
 ARGS = [  # (options, message fragment)
     (["--resolution", "0"], "--resolution: 0 is outside [1e-06, 0.1]"),
@@ -63,6 +63,12 @@ def test_any_resolution_gives_a_bounded_map_or_names_the_limit(resolution):
         assert "cells" in str(err) or "2 x 2" in str(err)
         return
     assert hm.heights.size <= MAX_CELLS and min(hm.shape) >= 2
+
+
+def test_a_heightmap_too_large_to_segment_is_refused():
+    hm = Heightmap(np.zeros((MAX_CELLS // 100 + 1, 101)), 0.01)
+    with pytest.raises(HeightmapError, match="cells to segment"):
+        terrain_regions(hm)
 
 
 @pytest.mark.parametrize("field, value", [

@@ -17,7 +17,7 @@ from scipy import ndimage
 from .cspace import rectangle, yaw_obstacles
 from .ellipsoid import Ellipsoid
 from .errors import GeometryError, HeightmapError
-from .heightmap import Heightmap
+from .heightmap import MAX_CELLS, Heightmap
 from .iris import IrisOptions, iris
 from .obstacles import ObstacleSet
 from .polytope import Polytope
@@ -205,6 +205,9 @@ def terrain_regions(hm: Heightmap, options: TerrainOptions = TerrainOptions(),
     body: optional ((length, width), walls) - the robot's bounding box and the (x, y) polygons it
         must not overlap (Fig. 2-7); it makes the regions (x, y, yaw) like a foot does.
     """
+    if hm.heights.size > MAX_CELLS:
+        raise HeightmapError(f"a {hm.shape[0]} x {hm.shape[1]} heightmap has more than "
+                             f"{MAX_CELLS:,} cells to segment; coarsen it")
     lower, upper = hm.extent
     if options.foot is not None and min(options.foot) > min(upper - lower):
         raise HeightmapError(f"a {options.foot[0]:g} x {options.foot[1]:g} m foot fits nowhere on "
