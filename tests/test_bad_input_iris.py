@@ -22,7 +22,7 @@ ARGS = [  # (options, message fragment)
     (["--margin", "nan"], "--margin: 'nan' is not a finite number"),
     (["--margin", "inf"], "not a finite number"),
     (["--margin", "abc"], "'abc' is not a number"),
-    (["--regions", "0"], "--regions: 0 is outside [1, 200]"),
+    (["--regions", "0"], "--regions: 0 is outside [1, 50]"),
     (["--regions", "-3"], "--regions"),
     (["--regions", "1e9"], "is not an integer"),
     (["--grid", "0"], "--grid: 0 is outside"),

@@ -17,6 +17,8 @@ ARGS = [  # (options, message fragment)
     (["--resolution", "10"], "--resolution: 10 is outside"),
     (["--resolution", "fine"], "'fine' is not a number"),
     (["--resolution", "0.001"], "more than 200,000; use a resolution of at least 0.0042 m"),
+    (["--foot", "0.25", "0.12", "--resolution", "0.005"],
+     "more than 5,000 cells to segment into (x, y, yaw) regions; use a resolution of at least"),
     (["--regions", "0"], "--regions: 0 is outside [1, 100]"),
     (["--regions", "-2"], "--regions: -2 is outside"),
     (["--regions", "2.5"], "'2.5' is not an integer"),

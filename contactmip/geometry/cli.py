@@ -24,7 +24,7 @@ from .worlds import World, random_boxes, wafr
 
 GENERATED = ("random2d", "random3d", "wafr")
 MAX_OBSTACLES = 10_000       # a generated world; a user's file may hold more
-MAX_REGIONS = 200
+MAX_REGIONS = 50           # each an IRIS run and a pass over the grid (50 in 3-D: minutes)
 MAX_GRID = 1000              # per axis; the grid's total size is checked by the seeding
 SEEDING_PANELS = 10          # the seeding figure has a panel per region
 

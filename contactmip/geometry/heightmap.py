@@ -12,6 +12,7 @@ from .polytope import as_finite
 # a standard cinder block (m): the DRC terrain blocks
 CINDER_BLOCK = (0.397, 0.194, 0.146)
 MAX_CELLS = 200_000     # the cinder-block course at 4 mm; segmenting 135k cells takes ~8 s
+MAX_YAW_CELLS = 5_000   # (x, y, yaw) regions (a foot): 3.9k cells take 12 s, 8.6k 40 s
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,15 @@ class Box:
         return Rz @ Ry @ Rx
 
 
+def finest_resolution(lower, upper, max_cells: int) -> float:
+    """The finest cell size (rounded up to two digits) giving at most ``max_cells`` cells on
+    [lower, upper]: the root of (w/r + 1)(h/r + 1) = max_cells."""
+    w, h = np.asarray(upper, dtype=float) - np.asarray(lower, dtype=float)
+    r = ((w + h) + np.sqrt((w + h) ** 2 + 4 * max_cells * w * h)) / (2 * max_cells)
+    unit = 10.0 ** (np.floor(np.log10(r)) - 1)
+    return float(np.ceil(r / unit) * unit)
+
+
 def raycast_heightmap(boxes: list[Box], lower, upper, resolution: float,
                       ground: float | None = 0.0, max_cells: int = MAX_CELLS) -> Heightmap:
     """Cast a vertical ray down at every cell centre of [lower, upper] (x, y) and keep the highest
@@ -98,13 +108,9 @@ def raycast_heightmap(boxes: list[Box], lower, upper, resolution: float,
         raise HeightmapError(f"resolution must be a positive number, got {resolution}")
     cells = np.prod(np.floor((hi - lo) / resolution) + 1)
     if cells > max_cells:
-        w, h = hi - lo                      # (w/r + 1)(h/r + 1) = max_cells, rounded up
-        finest = ((w + h) + np.sqrt((w + h) ** 2 + 4 * max_cells * w * h)) / (2 * max_cells)
-        unit = 10.0 ** (np.floor(np.log10(finest)) - 1)
-        finest = float(np.ceil(finest / unit) * unit)
         raise HeightmapError(f"a {hi[0] - lo[0]:g} x {hi[1] - lo[1]:g} m map at resolution "
                              f"{resolution:g} m has {cells:.3g} cells, more than {max_cells:,}; "
-                             f"use a resolution of at least {finest:.2g} m")
+                             f"use a resolution of at least {finest_resolution(lo, hi, max_cells):.2g} m")
     nx = int(np.floor((hi[0] - lo[0]) / resolution)) + 1
     ny = int(np.floor((hi[1] - lo[1]) / resolution)) + 1
     X, Y = np.meshgrid(lo[0] + resolution * np.arange(nx), lo[1] + resolution * np.arange(ny))

@@ -17,7 +17,7 @@ from scipy import ndimage
 from .cspace import rectangle, yaw_obstacles
 from .ellipsoid import Ellipsoid
 from .errors import GeometryError, HeightmapError
-from .heightmap import MAX_CELLS, Heightmap
+from .heightmap import MAX_CELLS, MAX_YAW_CELLS, Heightmap, finest_resolution
 from .iris import IrisOptions, iris
 from .obstacles import ObstacleSet
 from .polytope import Polytope
@@ -205,17 +205,20 @@ def terrain_regions(hm: Heightmap, options: TerrainOptions = TerrainOptions(),
     body: optional ((length, width), walls) - the robot's bounding box and the (x, y) polygons it
         must not overlap (Fig. 2-7); it makes the regions (x, y, yaw) like a foot does.
     """
-    if hm.heights.size > MAX_CELLS:
-        raise HeightmapError(f"a {hm.shape[0]} x {hm.shape[1]} heightmap has more than "
-                             f"{MAX_CELLS:,} cells to segment; coarsen it")
     lower, upper = hm.extent
+    yaw_mode = options.foot is not None or body is not None
+    limit = MAX_YAW_CELLS if yaw_mode else MAX_CELLS
+    if hm.heights.size > limit:
+        raise HeightmapError(
+            f"a {hm.shape[0]} x {hm.shape[1]} heightmap has more than {limit:,} cells to segment"
+            f"{' into (x, y, yaw) regions' if yaw_mode else ''}; use a resolution of at least "
+            f"{finest_resolution(lower, upper, limit):.2g} m")
     if options.foot is not None and min(options.foot) > min(upper - lower):
         raise HeightmapError(f"a {options.foot[0]:g} x {options.foot[1]:g} m foot fits nowhere on "
                              f"a {upper[0] - lower[0]:g} x {upper[1] - lower[1]:g} m map at any yaw")
     safe = safe_cells(hm, options)
     if not safe.any():
         raise HeightmapError("no cell of the heightmap is safe")
-    yaw_mode = options.foot is not None or body is not None
     ylo, yhi = options.yaw_range
     foot = rectangle(*options.foot) if options.foot is not None else None
 

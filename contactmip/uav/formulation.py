@@ -352,11 +352,14 @@ def splits(chain: list[int], n_pieces: int, limit: int) -> list[np.ndarray]:
     return [np.repeat(chain, sizes) for sizes in out]
 
 
-def initial_assignment(space, bc, regions, chain, options):
+def initial_assignment(space, bc, regions, chain, options, deadline: float | None = None):
     """Cheapest feasible split of the shortest region chain (convex solves): a warm start, as
-    (assignment, ConvexSolution), or None."""
+    (assignment, ConvexSolution), or None. No further split is tried after ``deadline``
+    (a perf_counter time)."""
     best = None
     for a in splits(chain, options.pieces, options.tries):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
         sol = polish(space, bc, regions, a, options)
         if sol.status == "optimal" and (best is None or sol.objective < best[1].objective):
             best = (a, sol)
@@ -453,7 +456,9 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
         raise UAVError(f"method must be 'cuts' or 'sos', not {options.method!r}")
     m, C, H, space = build(used, boundary, options, adj, box)
     ws = None
-    start = initial_assignment(space, boundary, used, chain, options) if options.tries else None
+    deadline = None if options.time_limit is None else t0 + options.time_limit
+    start = (initial_assignment(space, boundary, used, chain, options, deadline)
+             if options.tries else None)
     if start is not None:
         H0 = np.zeros((len(used), options.pieces))
         H0[start[0], np.arange(options.pieces)] = 1.0
