@@ -207,3 +207,11 @@ def test_an_infeasibility_claim_is_checked_against_standing_still(monkeypatch):
     # here it is (the start stance is reachable), so the claim is refused the same way
     with pytest.raises(FootstepSolveError, match="standing still"):
         plan_footsteps(wide_scene(1.0).with_(robot=RobotParams.nov2014()))
+
+
+@pytest.mark.parametrize("kw, fragment", [
+    ({"gap": float("nan")}, "gap must be"), ({"gap": -1.0}, "gap must be"), ({"gap": 1.0}, "gap"),
+    ({"time_limit": 0.0}, "time_limit must be"), ({"time_limit": float("nan")}, "time_limit")])
+def test_plan_footsteps_names_a_bad_solve_setting(kw, fragment):
+    with pytest.raises(FootstepProblemError, match=fragment):
+        plan_footsteps(wide_scene(1.0), **kw)

@@ -116,3 +116,13 @@ def test_the_bound_is_named_when_it_cuts_off_every_plan():
 def test_planner_options_name_a_bad_field(field, value):
     with pytest.raises(UAVError, match=field):
         PlannerOptions(**{field: value})
+
+
+@pytest.mark.parametrize("start, goal, fragment", [
+    ("here", [1, 1], "start and goal must be points"), ([1, 1], [1, 1, 1], "must be 1-, 2- or 3-D"),
+    ([np.nan, 1], [1, 1], "must be finite"), ([1, 2, 3, 4], [1, 2, 3, 4], "1-, 2- or 3-D")])
+def test_boundary_conditions_name_what_is_wrong(start, goal, fragment):
+    with pytest.raises(UAVError, match=fragment):
+        BoundaryConditions(start, goal)
+    with pytest.raises(UAVError, match="start_velocity"):
+        BoundaryConditions([1, 1], [2, 2], start_velocity="fast")

@@ -9,7 +9,7 @@ from contactmip.mip import Result, solve
 from contactmip.mip.result import relative_gap
 from contactmip.mip.solve import DEFAULT_BACKEND
 
-from .errors import FootstepInfeasible, FootstepSolveError
+from .errors import FootstepInfeasible, FootstepProblemError, FootstepSolveError
 from .formulation import FootstepModel, FormulationOptions, build_model
 from .heuristic import rounding_start, standing_still, steps_start
 from .plan import Plan, Step
@@ -61,6 +61,11 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.
     """
+    if isinstance(gap, bool) or not (np.isfinite(gap) and 0 <= gap < 1):
+        raise FootstepProblemError(f"gap must be a relative gap in [0, 1), got {gap!r}")
+    if time_limit is not None and not (np.isfinite(time_limit) and time_limit > 0):
+        raise FootstepProblemError(f"time_limit must be a positive number of seconds or None, "
+                                   f"got {time_limit!r}")
     # plan in the frame of the start feet: poses far from the origin (4e8 m) otherwise leave
     # the solvers a step of 0.3 m in the 9th digit; the shift is exact and undone after
     origin = np.r_[0.5 * (problem.start_right[:3] + problem.start_left[:3]), 0.0]

@@ -28,15 +28,22 @@ class BoundaryConditions:
     goal_acceleration: np.ndarray | None = None
 
     def __post_init__(self):
-        self.start = np.asarray(self.start, dtype=float).reshape(-1)
-        self.goal = np.asarray(self.goal, dtype=float).reshape(-1)
+        try:
+            self.start = np.asarray(self.start, dtype=float).reshape(-1)
+            self.goal = np.asarray(self.goal, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise UAVError(f"start and goal must be points (lists of numbers), got "
+                           f"{self.start!r} and {self.goal!r}"[:160]) from None
         n = self.start.size
         if self.goal.size != n or n not in (1, 2, 3):
             raise UAVError(f"start has {n} coordinates and goal {self.goal.size}; both must be "
                            f"1-, 2- or 3-D and agree")
         for name in ("start_velocity", "start_acceleration", "goal_velocity", "goal_acceleration"):
             v = getattr(self, name)
-            v = np.zeros(n) if v is None else np.asarray(v, dtype=float).reshape(-1)
+            try:
+                v = np.zeros(n) if v is None else np.asarray(v, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                v = np.full(1, np.nan)
             if v.size != n or not np.isfinite(v).all():
                 raise UAVError(f"{name} must be {n} finite numbers")
             setattr(self, name, v)
