@@ -24,8 +24,9 @@ ARGS = [  # (options, message fragment)
     (["--gap", "-1"], "--gap: -1 is not a relative gap in [0, 1)"),
     (["--gap", "nan"], "--gap: 'nan' is not a finite number"),
     (["--gap", "2"], "--gap: 2 is not a relative gap"),
-    (["--time-limit", "0"], "--time-limit: 0 must be greater than 0"),
-    (["--time-limit", "-1"], "--time-limit: -1 must be greater than 0"),
+    (["--time-limit", "0"], "--time-limit: 0 is outside [0.001, 1000000000.0]"),
+    (["--time-limit", "1e300"], "--time-limit: 1e+300 is outside"),
+    (["--time-limit", "-1"], "--time-limit: -1 is outside"),
     (["--time-limit", "nan"], "'nan' is not a finite number"),
     (["--time-limit", "inf"], "'inf' is not a finite number"),
     (["--backend", "foo"], "invalid choice: 'foo'"),
@@ -211,7 +212,8 @@ def test_an_infeasibility_claim_is_checked_against_standing_still(monkeypatch):
 
 @pytest.mark.parametrize("kw, fragment", [
     ({"gap": float("nan")}, "gap must be"), ({"gap": -1.0}, "gap must be"), ({"gap": 1.0}, "gap"),
-    ({"time_limit": 0.0}, "time_limit must be"), ({"time_limit": float("nan")}, "time_limit")])
+    ({"time_limit": 0.0}, "time_limit must be"), ({"time_limit": float("nan")}, "time_limit"),
+    ({"time_limit": 1e300}, "time_limit")])
 def test_plan_footsteps_names_a_bad_solve_setting(kw, fragment):
     with pytest.raises(FootstepProblemError, match=fragment):
         plan_footsteps(wide_scene(1.0), **kw)

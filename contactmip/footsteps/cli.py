@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from contactmip.cliargs import bounded, gap, nonnegative_int, positive_float, writable_dir
+from contactmip.cliargs import bounded, gap, nonnegative_int, writable_dir
 from contactmip.errors import InputError
 
 SCENES = ("random", "pedestal", "gap", "cinderblocks")
@@ -31,7 +31,8 @@ def register(subparsers) -> None:
                    help="scip (default) or gurobi")
     p.add_argument("--gap", type=gap, default=1e-3, help="relative gap to prove, in [0, 1) "
                                                          "(default 0.1%%)")
-    p.add_argument("--time-limit", type=positive_float, default=60.0, help="seconds (> 0)")
+    p.add_argument("--time-limit", type=bounded(float, 1e-3, 1e9), default=60.0,
+                   help="seconds, 0.001-1e9 (SCIP refuses more than 1e20)")
     p.add_argument("--out", default="out/footsteps", help="output directory")
     p.add_argument("--save-scene", metavar="FILE.json", help="also write the scene as JSON")
     p.add_argument("--no-plot", action="store_true")

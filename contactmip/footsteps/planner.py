@@ -63,8 +63,8 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     """
     if isinstance(gap, bool) or not (np.isfinite(gap) and 0 <= gap < 1):
         raise FootstepProblemError(f"gap must be a relative gap in [0, 1), got {gap!r}")
-    if time_limit is not None and not (np.isfinite(time_limit) and time_limit > 0):
-        raise FootstepProblemError(f"time_limit must be a positive number of seconds or None, "
+    if time_limit is not None and not (np.isfinite(time_limit) and 0 < time_limit <= 1e9):
+        raise FootstepProblemError(f"time_limit must be seconds in (0, 1e9] or None, "
                                    f"got {time_limit!r}")
     # plan in the frame of the start feet: poses far from the origin (4e8 m) otherwise leave
     # the solvers a step of 0.3 m in the 9th digit; the shift is exact and undone after

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from contactmip.cliargs import bounded, gap, nonnegative_int, positive_float, writable_dir
+from contactmip.cliargs import bounded, gap, nonnegative_int, writable_dir
 from contactmip.errors import InputError
 
 SCENES = ("simple", "random", "clusters", "forest", "office")
@@ -36,8 +36,8 @@ def register(sub) -> None:
     p.add_argument("--pieces", type=bounded(int, 1, MAX_PIECES), default=None,
                    help=f"override the scene's piece count (1-{MAX_PIECES})")
     p.add_argument("--seed", type=nonnegative_int, default=0)
-    p.add_argument("--time-limit", type=positive_float, default=None,
-                   help="seconds per mixed-integer solve (> 0)")
+    p.add_argument("--time-limit", type=bounded(float, 1e-3, 1e9), default=None,
+                   help="seconds per mixed-integer solve, 0.001-1e9")
     p.add_argument("--gap", type=gap, default=0.01, help="relative gap to prove, in [0, 1) "
                                                          "(default 1 %%)")
     p.add_argument("--out", default="out/uav", help="directory for the PNG and JSON files")

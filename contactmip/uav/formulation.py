@@ -135,6 +135,8 @@ class PlannerOptions:
         number("radius", 0.0, False)
         number("cost_weight", 0.0, True)
         number("time_limit", 0.0, True, optional=True)
+        if self.time_limit is not None and self.time_limit > 1e9:
+            bad("time_limit", "seconds in (0, 1e9] or None")
         if isinstance(self.gap, bool) or not (np.isfinite(self.gap) and 0 <= self.gap < 1):
             bad("gap", "a relative gap in [0, 1)")
         d = np.asarray(self.duration, dtype=float) if not isinstance(self.duration, str) else None
