@@ -94,7 +94,7 @@ def _plan(problem, backend, gap, time_limit, options, warm_start, settings, tigh
         t1 = time.perf_counter()
         h = rounding_start(fm, std)
         info["heuristic_time"] = time.perf_counter() - t1
-        info["heuristic_objective"] = None if h is None else h.objective
+        info["heuristic_objective"] = None if h is None else h.objective + fm.cost_offset
         ws = None if h is None else h.x
     elif _is_steps(warm_start):
         ws = steps_start(fm, warm_start)
