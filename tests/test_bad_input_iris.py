@@ -119,7 +119,8 @@ def depth_and_distance(A, b, centre, V):
     return -res.fun, float(gaps.max())
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=12, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(margin=st.floats(min_value=-10, max_value=10, allow_nan=False))
 def test_any_finite_margin_errs_cleanly_or_verifies_honestly(margin, tmp_path, capsys):
     path = tmp_path / "world.json"
@@ -143,7 +144,8 @@ def test_any_finite_margin_errs_cleanly_or_verifies_honestly(margin, tmp_path, c
             assert clearance >= margin - 1e-6
 
 
-json_values = st.recursive(st.none() | st.booleans() | st.floats() | st.integers() | st.text(max_size=4),
+json_values = st.recursive(st.none() | st.booleans() | st.floats() | st.integers()
+                           | st.text(max_size=4),
                            lambda inner: st.lists(inner, max_size=4)
                            | st.dictionaries(st.text(max_size=6), inner, max_size=4),
                            max_leaves=12)

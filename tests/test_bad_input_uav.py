@@ -101,7 +101,8 @@ def test_a_world_scaled_by_k_plans_at_k_squared_the_cost(method):
 def test_the_bound_is_named_when_it_cuts_off_every_plan():
     regions = [Polytope(P.A, P.b * 30) for P in L_WORLD]
     opts = PlannerOptions(degree=1, pieces=3, coefficient_bound=100.0, multiplier_bound=100.0)
-    with pytest.raises(InfeasiblePlanError, match=r"coefficients within \+-100 .*coefficient_bound"):
+    with pytest.raises(InfeasiblePlanError,
+                       match=r"coefficients within \+-100 .*coefficient_bound"):
         plan(regions, BoundaryConditions([30, 30], [270, 270]), opts)
     assert world_bound((np.zeros(2), np.full(2, 300.0))) == 300.0
     assert world_bound((np.zeros(2), np.full(2, 10.0))) == 100.0
