@@ -17,7 +17,7 @@ from scipy import ndimage
 from .cspace import rectangle, yaw_obstacles
 from .ellipsoid import Ellipsoid
 from .errors import GeometryError, HeightmapError
-from .heightmap import Heightmap
+from .heightmap import MAX_CELLS, MAX_YAW_CELLS, Heightmap, finest_resolution
 from .iris import IrisOptions, iris
 from .obstacles import ObstacleSet
 from .polytope import Polytope
@@ -57,6 +57,39 @@ class TerrainOptions:
     yaw_range: tuple[float, float] = (-np.pi, np.pi)
     yaw_slices: int = 16
     iris: IrisOptions = IrisOptions()
+
+    def __post_init__(self):
+        def bad(name, want):
+            raise GeometryError(f"TerrainOptions.{name} must be {want}, got {getattr(self, name)!r}")
+
+        def number(name, lo, hi, lo_open=True):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.number)) \
+                    or not np.isfinite(v) or v < lo or (lo_open and v == lo) or v > hi:
+                bad(name, f"a number in {'(' if lo_open else '['}{lo:g}, {hi:g}]")
+
+        def count(name):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+                bad(name, "an integer >= 1")
+
+        if self.slope_filter not in ("gradient", "sobel"):
+            bad("slope_filter", "'gradient' or 'sobel'")
+        number("max_slope", 0.0, np.pi / 2)
+        if self.max_step is not None:
+            number("max_step", 0.0, np.inf)
+        number("plane_distance", 0.0, np.inf)
+        number("plane_angle", 0.0, np.pi / 2)
+        number("min_distance", 0.0, np.inf, lo_open=False)
+        for name in ("max_regions", "grid_stride", "yaw_slices"):
+            count(name)
+        if self.foot is not None:
+            f = np.asarray(self.foot, dtype=float) if np.ndim(self.foot) == 1 else None
+            if f is None or f.shape != (2,) or not np.all(np.isfinite(f)) or np.any(f <= 0):
+                bad("foot", "None or (length, width), two positive numbers")
+        y = np.asarray(self.yaw_range, dtype=float)
+        if y.shape != (2,) or not np.all(np.isfinite(y)) or y[0] >= y[1]:
+            bad("yaw_range", "(low, high) with low < high")
 
 
 @dataclass
@@ -172,11 +205,20 @@ def terrain_regions(hm: Heightmap, options: TerrainOptions = TerrainOptions(),
     body: optional ((length, width), walls) - the robot's bounding box and the (x, y) polygons it
         must not overlap (Fig. 2-7); it makes the regions (x, y, yaw) like a foot does.
     """
+    lower, upper = hm.extent
+    yaw_mode = options.foot is not None or body is not None
+    limit = MAX_YAW_CELLS if yaw_mode else MAX_CELLS
+    if hm.heights.size > limit:
+        raise HeightmapError(
+            f"a {hm.shape[0]} x {hm.shape[1]} heightmap has more than {limit:,} cells to segment"
+            f"{' into (x, y, yaw) regions' if yaw_mode else ''}; use a resolution of at least "
+            f"{finest_resolution(lower, upper, limit):.2g} m")
+    if options.foot is not None and min(options.foot) > min(upper - lower):
+        raise HeightmapError(f"a {options.foot[0]:g} x {options.foot[1]:g} m foot fits nowhere on "
+                             f"a {upper[0] - lower[0]:g} x {upper[1] - lower[1]:g} m map at any yaw")
     safe = safe_cells(hm, options)
     if not safe.any():
         raise HeightmapError("no cell of the heightmap is safe")
-    lower, upper = hm.extent
-    yaw_mode = options.foot is not None or body is not None
     ylo, yhi = options.yaw_range
     foot = rectangle(*options.foot) if options.foot is not None else None
 
