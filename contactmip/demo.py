@@ -76,24 +76,33 @@ def cli_section(argv: list[str]):
 
 
 def lvis_section(out: Path, rng: np.random.Generator) -> dict:
-    """A short LVIS training (DAgger, interval samples, hinge-loss net) and its evaluation grid;
-    the thesis-scale run is `contactmip lvis train --minutes 120`."""
+    """LVIS on the cart-pole (thesis 5.4.1): the shipped trained run evaluated afresh on the full
+    11 x 11 grid beside its stored result, then a short training from scratch and its 5 x 5 grid
+    to show the pipeline running (the shipped run's own command retrains it at full budget)."""
     from contactmip.cli import main
-    from contactmip.lvis.errors import RunDirError
-    run, figs = out / "lvis" / "run", out / "lvis"
-    steps = [["lvis", "train", "--model", "cartpole", "--minutes", "2", "--steps", "25",
-              "--epochs", "100", "--batch-size", "16", "--out", str(run)],
-             ["lvis", "eval", "--run", str(run), "--grid", "5", "--slice-samples", "3",
-              "--out", str(figs)]]
+    from contactmip.lvis import shipped
+    figs, run = out / "lvis", out / "lvis" / "short-run"
+    prov = shipped.provenance("cartpole")
+    print(f"  shipped run 'cartpole': {prov['samples']} samples, trained by "
+          f"`{prov['train_command']}` at {prov['code_version'][:10]}")
+    steps = [["lvis", "eval", "--run", "cartpole", "--grid", "11", "--slice-samples", "0",
+              "--out", str(figs / "shipped")],
+             ["lvis", "train", "--model", "cartpole", "--minutes", "1", "--steps", "25",
+              "--epochs", "100", "--batch-size", "16", "--quiet", "--out", str(run)],
+             ["lvis", "eval", "--run", str(run), "--grid", "5", "--slice-samples", "0",
+              "--out", str(figs / "short-run")]]
+    shutil.rmtree(run, ignore_errors=True)  # the short run starts afresh every time
     for argv in steps:
-        try:
-            code = main(argv)
-        except RunDirError:  # a run left by an earlier demo with other options: start afresh
-            shutil.rmtree(run)
-            code = main(argv)
-        if code != 0:
+        if main(argv) != 0:
             raise RuntimeError(f"demo step `contactmip {' '.join(argv)}` exited non-zero")
-    return {"lvis": {"run": str(run), "figures": str(figs)}}
+    live = json.loads((figs / "shipped" / "eval.json").read_text())["summary"]["controllers"]
+    stored = prov["evaluation"]["controllers"]
+    for name in stored:
+        print(f"  {name:>18}: {live[name]['stabilised']:3d} / {live[name]['runs']} stabilised "
+              f"(stored: {stored[name]['stabilised']})")
+    return {"lvis": {"shipped": {k: v["stabilised"] for k, v in live.items()},
+                     "stored": {k: v["stabilised"] for k, v in stored.items()},
+                     "figures": str(figs)}}
 
 
 SECTIONS = [
@@ -108,7 +117,7 @@ SECTIONS = [
      cli_section(["uav", "--scene", "simple", "--degree", "3", "--smooth"])),
     ("cart-pole thrown at a wall, LQR, Stewart-Trinkle time stepping (thesis 5.3.1)",
      cli_section(["simulate", "--model", "cartpole", "--v0", "4", "2"])),
-    ("LVIS on the cart-pole: a 2-minute training and a 5 x 5 evaluation grid (thesis 5.4.1)",
+    ("LVIS on the cart-pole: the shipped run's 11 x 11 grid, then a 1-minute training (thesis 5.4.1)",
      lvis_section),
 ]
 

@@ -75,13 +75,13 @@ def check(name: str) -> ShippedReport:
     run = RunDir(path)
     checks = {"dataset_hash": dataset_hash(path / "data") == prov["dataset_hash"],
               "samples": len(run.dataset.samples()) == prov["samples"],
-              "config": run.config.to_dict() == prov["config"],
+              "config": json.loads(json.dumps(run.config.to_dict())) == prov["config"],
               "nets": sorted(run.nets()) == sorted(prov["config"]["nets"])}
     return ShippedReport(all(checks.values()), checks)
 
 
 def package(run_dir, name: str, eval_dir, train_command: str, eval_command: str,
-            code_version: str) -> Path:
+            code_version: str, notes: dict | None = None) -> Path:
     """Copy a finished run and its evaluation into the package data as ``name`` (used once per
     shipped model; the provenance records how to make it again)."""
     from .evaluate import dataset_stats
@@ -102,6 +102,7 @@ def package(run_dir, name: str, eval_dir, train_command: str, eval_command: str,
             "dataset_hash": dataset_hash(dest / "data"), "samples": len(samples),
             "dataset": dataset_stats(samples, run.events()),
             "training": report["summary"].get("training"),
+            "notes": notes or {},
             "evaluation": {"grid": report["summary"]["grid"],
                            "seconds": report["summary"]["seconds"],
                            "controllers": report["summary"]["controllers"]}}

@@ -1,0 +1,60 @@
+"""The trained cart-pole LVIS run shipped with the package (thesis 5.4.1 grid): it matches its
+provenance, loads, and reproduces its stored evaluation on a few grid cells."""
+import shutil
+
+import numpy as np
+import pytest
+
+from contactmip.lvis import shipped
+from contactmip.lvis.errors import RunDirError
+from contactmip.lvis.evaluate import EvalTask
+from contactmip.lvis.run import RunDir
+
+
+def test_cartpole_is_shipped_and_matches_its_provenance():
+    assert "cartpole" in shipped.names()
+    report = shipped.check("cartpole")
+    assert report.ok, report.checks
+    prov = shipped.provenance("cartpole")
+    assert prov["train_command"].startswith("contactmip lvis train")
+    assert len(prov["code_version"]) == 40
+    stored = prov["evaluation"]["controllers"]
+    assert stored["LVIS"]["stabilised"] > stored["MPC + LQR"]["stabilised"]
+
+
+def _cells(runs, k=2):
+    """Per controller: the k stabilised runs farthest below the threshold and the k failed runs
+    with the highest cost (a cell on the edge could flip on another machine's rounding)."""
+    ok = sorted((r for r in runs if r["stabilised"]), key=lambda r: r["cost"])[:k]
+    bad = sorted((r for r in runs if not r["stabilised"] and not r["failed"]),
+                 key=lambda r: -r["cost"])[:k]
+    return ok + bad
+
+
+@pytest.mark.parametrize("controller", ["LVIS", "MPC + LQR", "policy net"])
+def test_shipped_run_reproduces_its_stored_evaluation(controller):
+    stored = shipped.stored_eval("cartpole")
+    nets = RunDir(shipped.resolve("cartpole")).nets()
+    cells = _cells(stored["runs"][controller])
+    assert cells
+    task = EvalTask("check", controller, nets, tuple(tuple(r["x0"]) for r in cells),
+                    tuple(r["index"] for r in cells), stored["summary"]["seconds"])
+    for old, new in zip(cells, task.run()):
+        assert new["stabilised"] == old["stabilised"]
+        assert new["cost"] == pytest.approx(old["cost"], rel=1e-6)
+        assert np.allclose(new["final"], old["final"], atol=1e-6)
+
+
+def test_resolve_names_what_is_shipped():
+    with pytest.raises(RunDirError, match="cartpole"):
+        shipped.resolve("no-such-run")
+
+
+def test_dataset_hash_sees_a_changed_shard(tmp_path):
+    data = shipped.resolve("cartpole") / "data"
+    copy = tmp_path / "data"
+    shutil.copytree(data, copy)
+    assert shipped.dataset_hash(copy) == shipped.dataset_hash(data)
+    shard = sorted(copy.glob("*.parquet"))[0]
+    shard.write_bytes(shard.read_bytes() + b"\0")
+    assert shipped.dataset_hash(copy) != shipped.dataset_hash(data)
