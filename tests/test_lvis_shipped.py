@@ -58,3 +58,15 @@ def test_dataset_hash_sees_a_changed_shard(tmp_path):
     shard = sorted(copy.glob("*.parquet"))[0]
     shard.write_bytes(shard.read_bytes() + b"\0")
     assert shipped.dataset_hash(copy) != shipped.dataset_hash(data)
+
+
+def test_eval_command_takes_the_shipped_name(tmp_path, capsys):
+    """`contactmip lvis eval --run cartpole` evaluates the shipped run (a 2 x 2 grid, 0.2 s)."""
+    import json
+
+    from contactmip.cli import main
+    assert main(["lvis", "eval", "--run", "cartpole", "--grid", "2", "--seconds", "0.2",
+                 "--workers", "1", "--no-figures", "--out", str(tmp_path)]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["controllers"]["LVIS"]["runs"] == 4
+    assert summary["dataset"]["samples"] == shipped.provenance("cartpole")["samples"]

@@ -62,7 +62,8 @@ def register(sub) -> None:
     f.set_defaults(func=run_fit)
 
     e = lsub.add_parser("eval", help="the 121-run grid of thesis 5.4.1 and the figures")
-    e.add_argument("--run", required=True, help="run directory made by 'lvis train'")
+    e.add_argument("--run", required=True,
+                   help="run directory made by 'lvis train', or a shipped run's name (cartpole)")
     e.add_argument("--grid", type=cliargs.bounded(int, 1, MAX_GRID), default=11,
                    help=f"grid size per axis, 1-{MAX_GRID} (thesis: 11)")
     e.add_argument("--out", required=True, help="output folder for figures and eval.json")
@@ -166,7 +167,8 @@ def _interrupt(signum, frame):
 def run_eval(args) -> int:
     from .evaluate import evaluate_run
     from .run import RunDir
-    if not RunDir(args.run).checkpoint_path.exists():
+    from .shipped import resolve
+    if not RunDir(resolve(args.run)).checkpoint_path.exists():
         raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
     cliargs.writable_dir(args.out)
     report = evaluate_run(args.run, args.out, grid=args.grid, workers=args.workers,
