@@ -1,4 +1,5 @@
-"""Maximum-volume inscribed ellipsoid against closed forms.
+"""Maximum-volume inscribed ellipsoid against closed forms, each answer's certificate verified
+(`verify`, from the fuzz: exact containment, the dual bound recomputed).
 
 For a simplex with vertices v_0..v_n and centroid c the answer is centred at c with shape
 E = sum (v_i - c)(v_i - c)^T / (n (n + 1)) (the image of a regular simplex's insphere; for a
@@ -6,8 +7,10 @@ triangle this is the Steiner inellipse)."""
 import numpy as np
 import pytest
 
-from contactmip.geometry import (Ellipsoid, NonFiniteInputError, Polytope,
-                                 UnboundedPolytopeError, inscribed_ellipsoid)
+from contactmip.geometry import (Ellipsoid, EllipsoidOptions, GeometryError, NonFiniteInputError,
+                                 Polytope, SolverError, UnboundedPolytopeError,
+                                 inscribed_ellipsoid)
+from test_geometry_ellipsoid_fuzz import verify
 
 
 def simplex_ellipsoid(V):
@@ -24,20 +27,43 @@ def assert_same(E, centre, shape, rtol=1e-5):
 
 
 def test_unit_square():
-    E = inscribed_ellipsoid(Polytope.from_box([0, 0], [1, 1]))
+    P = Polytope.from_box([0, 0], [1, 1])
+    E = inscribed_ellipsoid(P)
     assert np.allclose(E.C, 0.5 * np.eye(2), atol=1e-7) and np.allclose(E.d, 0.5, atol=1e-7)
+    assert verify(P, E) <= 1e-8
 
 
 def test_random_triangles_give_the_steiner_inellipse():
     rng = np.random.default_rng(0)
     for _ in range(10):
         V = rng.normal(size=(3, 2)) * rng.uniform(0.1, 10)
-        E = inscribed_ellipsoid(Polytope.from_vertices(V))
+        P = Polytope.from_vertices(V)
+        E = inscribed_ellipsoid(P)
         c, S = simplex_ellipsoid(V)
         assert_same(E, c, S)
+        verify(P, E)
         # Steiner: area ratio pi / (3 sqrt 3) of the triangle
         area = 0.5 * abs(np.linalg.det(V[1:] - V[0]))
         assert np.isclose(E.volume, np.pi / (3 * np.sqrt(3)) * area, rtol=1e-6)
+
+
+def test_iris_distro_test_vectors_are_not_optimal():
+    """iris-distro's MOSEK tests expect, for the triangle (0,0), (1,0), (0,1) and the simplex
+    x >= 0, sum x <= 1, ellipsoids that fit (to their printed digits) but are 3.0 % and 7.7 %
+    smaller than the closed form, which our certified answers reach."""
+    cases = [(np.array([[0, 0], [1, 0], [0, 1]], float),
+              [[0.332799, -0.132021], [-0.132021, 0.332799]], [0.358029, 0.358029]),
+             (np.vstack([np.zeros(3), np.eye(3)]),
+              [[0.2523, -0.0740, -0.0740], [-0.0740, 0.2523, -0.0740],
+               [-0.0740, -0.0740, 0.2523]], [0.2732] * 3)]
+    for (V, C, d), loss in zip(cases, [0.030, 0.077]):
+        P = Polytope.from_vertices(V)
+        theirs = Ellipsoid(C, d)
+        assert theirs.inside(P, 2e-4)
+        E = inscribed_ellipsoid(P)
+        assert_same(E, *simplex_ellipsoid(V))
+        assert verify(P, E) <= 1e-8
+        assert np.isclose(1 - theirs.volume / E.volume, loss, atol=1e-3)
 
 
 def test_regular_tetrahedron_insphere():
@@ -66,7 +92,9 @@ def test_box_in_3d():
 ])
 def test_tiny_and_thin_boxes_are_exact(lower, upper):
     lo, hi = np.array(lower, float), np.array(upper, float)
-    E = inscribed_ellipsoid(Polytope.from_box(lo, hi))
+    P = Polytope.from_box(lo, hi)
+    E = inscribed_ellipsoid(P)
+    verify(P, E)
     assert np.allclose(np.diag(E.C), (hi - lo) / 2, rtol=1e-5)
     assert np.allclose(E.d, (hi + lo) / 2, rtol=1e-9, atol=1e-6 * (hi - lo).min())
 
@@ -76,8 +104,38 @@ def test_answer_lies_inside_and_is_maximal_against_perturbations():
     P = Polytope(rng.normal(size=(12, 3)), np.ones(12))
     E = inscribed_ellipsoid(P)
     assert E.inside(P)
+    verify(P, E)
     # no feasible enlargement: scaling up by 1e-4 leaves the polytope
     assert not Ellipsoid(E.C * (1 + 1e-4), E.d).inside(P)
+
+
+def test_warm_start_from_a_frame_gives_the_same_answer_and_never_less():
+    rng = np.random.default_rng(3)
+    P = Polytope(rng.normal(size=(10, 3)), np.ones(10))
+    E = inscribed_ellipsoid(P)
+    for frame in (Ellipsoid(0.5 * E.C, E.d), Ellipsoid(np.diag([1e-3, 1e-3, 1e-3]), E.d), E):
+        F = inscribed_ellipsoid(P, frame=frame)
+        verify(P, F, frame)
+        assert F.certificate.method == "warm start"
+        assert np.isclose(F.volume, E.volume, rtol=1e-8)
+    outside = Ellipsoid(np.eye(3), E.d + 100)          # not inside: the Chebyshev ball is used
+    F = inscribed_ellipsoid(P, frame=outside)
+    assert F.certificate.method == "Chebyshev ball" and np.isclose(F.volume, E.volume, rtol=1e-8)
+
+
+def test_a_certificate_cannot_pass_a_wrong_answer():
+    """The dual bound is tight: a shrunken or off-centre copy of the answer gets a gap at least
+    its loss of log volume."""
+    from contactmip.geometry.ellipsoid import certify
+    P = Polytope.from_vertices(np.array([[0, 0], [3, 0], [0, 1]], float))
+    E = inscribed_ellipsoid(P)
+    cert = E.certificate
+    small = certify(P, 0.99 * E.C, E.d, cert.lam, cert.W, "test")
+    assert small.margin > 0 and small.gap >= 2 * -np.log(0.99) - 1e-8
+    moved = certify(P, 0.9 * E.C, E.d + [0.01, 0.0], cert.lam, cert.W, "test")
+    assert moved.gap > 2 * -np.log(0.9)
+    big = certify(P, 1.01 * E.C, E.d, cert.lam, cert.W, "test")
+    assert big.margin < 0
 
 
 def test_ellipsoid_type_checks():
@@ -88,3 +146,13 @@ def test_ellipsoid_type_checks():
         Ellipsoid(np.eye(2), [np.nan, 0])
     with pytest.raises(UnboundedPolytopeError):
         inscribed_ellipsoid(Polytope(np.array([[0, 1.0], [0, -1]]), np.array([1.0, 1])))
+    with pytest.raises(GeometryError):
+        EllipsoidOptions(tolerance=0.0)
+    with pytest.raises(GeometryError):
+        EllipsoidOptions(tolerance=1e-3, max_gap=1e-6)
+
+
+def test_an_unreachable_gap_is_a_solver_error_naming_what_was_tried():
+    P = Polytope.from_box([0, 0], [1, 1])
+    with pytest.raises(SolverError, match="Chebyshev ball"):
+        inscribed_ellipsoid(P, EllipsoidOptions(tolerance=1e-300, max_gap=1e-300))

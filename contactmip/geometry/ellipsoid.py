@@ -1,23 +1,21 @@
-"""Ellipsoids {C u + d : ||u|| <= 1} and the maximum-volume ellipsoid inscribed in a polytope.
+"""Ellipsoids {C u + d : ||u|| <= 1} and the certified maximum-volume ellipsoid in a polytope.
 
 The inscribed ellipsoid is the second step of the IRIS loop (thesis 2.2.1; Deits & Tedrake 2014,
-sec. 3.2): max log det C s.t. ||C a_i|| <= b_i - a_i^T d. We solve it with Clarabel over a
-lower-triangular factor L of the shape matrix (E = {L u + d}, C = (L L^T)^(1/2)): each face is one
-second-order cone ||L^T a_i|| <= b_i - a_i^T d and log det L = sum_j log L_jj is one exponential
-cone per diagonal entry, so no semidefinite cone is needed and the optimum is global.
+sec. 3.2): max log det C s.t. ||C a_i|| <= b_i - a_i^T d. `mvie.barrier_mvie` solves it; here
+every answer is certified in the caller's coordinates before it is returned: each face is proven
+to hold (rounding errors bounded), and a dual point bounds the optimum from above (the Lagrange
+dual of Boyd & Vandenberghe's problem 8.4.2), so the certificate states how far from the
+maximum volume the answer can be.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 import math
 
-import clarabel
 import numpy as np
-import scipy.sparse as sp
 
 from .errors import DimensionMismatchError, GeometryError, SolverError, UnboundedPolytopeError
-from .lp import csc, settings
+from .mvie import barrier_mvie
 from .polytope import Polytope, as_finite
 
 
@@ -81,114 +79,239 @@ class Ellipsoid:
 
 @dataclass(frozen=True)
 class EllipsoidOptions:
-    """Solver settings for `inscribed_ellipsoid` (the originals used MOSEK defaults; ours below).
+    """Settings of `inscribed_ellipsoid` (the originals used MOSEK's defaults; ours below).
 
-    tolerance: Clarabel's feasibility and gap tolerances (our choice 1e-10; Clarabel's default 1e-8 leaves the centre
-        of a triangle off by 1e-4, the objective being flat there), applied to the
-        problem in the rescaled frame, hence relative to the polytope's size.
-    max_shrink: the answer is certified inside the polytope by shrinking it about its centre if
-        needed; a shrink by more than this fraction means the solve went wrong and raises
-        SolverError (our choice, 1e-6 = a hundred times the tolerance).
-    max_condition: if the answer, seen in the frame it was solved in, has semi-axes in a ratio
-        (or a growth) above this, the problem is solved again in the answer's own frame, where it
-        is a unit ball; thin polytopes need this (our choice, 1e3).
-    max_rounds: cap on those re-solves (our choice, 4).
+    tolerance: the barrier method stops once its central-path gap 2 m / t, a bound on
+        log(maximum volume / volume), is below this (our choice, 1e-9).
+    max_gap: the largest certified gap an answer may carry; if every attempt ends above it,
+        SolverError (our choice, 1e-6: rounding alone costs up to ~1e-7 on 1e-8-thin slivers).
     """
-    tolerance: float = 1e-10
-    max_shrink: float = 1e-6
-    max_condition: float = 1e3
-    max_rounds: int = 4
+    tolerance: float = 1e-9
+    max_gap: float = 1e-6
+
+    def __post_init__(self):
+        if not 0 < self.tolerance <= self.max_gap:
+            raise GeometryError(f"EllipsoidOptions needs 0 < tolerance <= max_gap, got "
+                                f"tolerance {self.tolerance!r}, max_gap {self.max_gap!r}")
+
+
+@dataclass(frozen=True)
+class EllipsoidCertificate:
+    """Why an inscribed ellipsoid lies in its polytope and how far from the largest it can be.
+
+    margin: proven lower bound on min_i (b_i - a_i^T d - ||C a_i||) over the polytope's rows
+        (rounding errors bounded), >= 0: the ellipsoid is inside.
+    gap: proven upper bound on log(maximum inscribed volume / this volume).
+    lam, W: the dual point behind `gap`, one entry / row per face, ||W_i|| <= lam_i: the
+        maximum of log det is at most lam^T b - log det sym(W^T A) - n when A^T lam = 0
+        (a residual of A^T lam is bounded and added).
+    method: the attempt that produced the ellipsoid (its starting frame).
+    """
+    margin: float
+    gap: float
+    lam: np.ndarray
+    W: np.ndarray
+    method: str
+
+
+class InscribedEllipsoid(Ellipsoid):
+    """An ellipsoid returned by `inscribed_ellipsoid`, with its certificate."""
+
+    def __init__(self, C, d, certificate: EllipsoidCertificate):
+        super().__init__(C, d)
+        self.certificate = certificate
 
 
 def inscribed_ellipsoid(polytope: Polytope, options: EllipsoidOptions = EllipsoidOptions(),
-                        frame: Ellipsoid | None = None) -> Ellipsoid:
+                        frame: Ellipsoid | None = None) -> InscribedEllipsoid:
     """Maximum-volume ellipsoid inside `polytope` (thesis 2.2.1; Deits & Tedrake 2014, eq. 6).
 
-    The problem is solved in the affine frame of `frame` (an ellipsoid inside the polytope, e.g.
-    the previous IRIS ellipsoid) or, by default, of the Chebyshev ball: centre moved to the origin
-    and scaled by the radius, so tiny polytopes are solved at unit scale. If the answer is badly
-    conditioned in that frame (a thin polytope) it is solved again in its own frame. The answer is
-    checked: it lies in the polytope (after a shrink of at most `options.max_shrink`) and is at
-    least as large as the frame, which is feasible.
+    The barrier method starts from `frame` (an ellipsoid inside the polytope, e.g. the previous
+    IRIS ellipsoid), then if needed from the Chebyshev ball. Each answer is certified against the
+    polytope's own rows (`EllipsoidCertificate`); the first with a gap within `options.max_gap`
+    is returned, and never one smaller than a starting ellipsoid that is proven inside.
     """
-    A, b = polytope.A, polytope.b
     if not polytope.is_bounded:
         raise UnboundedPolytopeError(f"the {polytope.dim}-D polytope is unbounded, and so are "
                                      f"its inscribed ellipsoids")
-    if frame is None or not frame.inside(polytope):
-        centre, radius = polytope.chebyshev_ball
+    if frame is not None and frame.dim != polytope.dim:
+        raise DimensionMismatchError(f"frame has dimension {frame.dim}, polytope {polytope.dim}")
+
+    def starts():
+        if frame is not None:
+            yield "warm start", frame
+        centre, radius = _chebyshev_ball(polytope)
         if radius <= 0:
-            raise GeometryError("the polytope has no interior: no ellipsoid of positive volume fits")
-        frame = Ellipsoid.ball(centre, radius)
-    F, f = frame.C, frame.d
-    det_frame = float(np.linalg.det(F))
-    for _ in range(options.max_rounds):
-        AF = A @ F                                   # in the frame y: A F y <= b - A f
-        norms = np.linalg.norm(AF, axis=1)
-        Ay, by = AF / norms[:, None], (b - A @ f) / norms
-        L, dy = _solve_scaled(Ay, by, options.tolerance)
-        margin = by - Ay @ dy                        # certificate: shrink about dy if needed
-        reach = np.linalg.norm(Ay @ L, axis=1)
-        shrink = float(np.min(margin / np.maximum(reach, 1e-300)))
-        if shrink < 1 - options.max_shrink or np.any(margin <= 0):
-            raise SolverError(f"Clarabel's ellipsoid violates the polytope (shrink {shrink:.3g})")
-        L = L * min(shrink, 1.0)
-        sv = np.linalg.svd(L, compute_uv=False)
-        S, f = F @ L, f + F @ dy
-        E = S @ S.T
-        w, U = np.linalg.eigh(0.5 * (E + E.T))
-        F = (U * np.sqrt(np.maximum(w, 0.0))) @ U.T
-        if sv[0] <= options.max_condition * sv[-1] and sv[0] <= options.max_condition:
-            break
-    if np.linalg.det(F) < det_frame * (1 - 1e-6):
-        raise SolverError("Clarabel's ellipsoid is smaller than the frame ellipsoid, which is "
-                          "feasible: the solve is not optimal")
-    return Ellipsoid(F, f)
+            raise GeometryError("the polytope has no interior: no ellipsoid of positive volume "
+                                "fits")
+        yield "Chebyshev ball", Ellipsoid.ball(centre, radius)
+
+    best, tried = None, []
+    for method, start in starts():
+        tried.append(method)
+        answer = _attempt(polytope, start, method, options.tolerance)
+        if answer is not None and (best is None or answer.certificate.gap < best.certificate.gap):
+            best = answer
+        if best is not None and best.certificate.gap <= options.max_gap:
+            return best
+    gap = math.inf if best is None else best.certificate.gap
+    raise SolverError(f"no inscribed ellipsoid certified within a log-volume gap of "
+                      f"{options.max_gap:g} ({polytope.n_faces} faces, dimension {polytope.dim}; "
+                      f"tried from {' and '.join(tried)}; best gap {gap:.3g})")
 
 
-def _solve_scaled(A: np.ndarray, b: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """Clarabel on the unit-scale problem; returns (L lower triangular, d)."""
+def _chebyshev_ball(polytope: Polytope) -> tuple[np.ndarray, float]:
+    """The polytope's Chebyshev ball; if Clarabel's LP fails (seen on polytopes far from the
+    origin), the same LP about a nearby point (least squares of A x = b) by HiGHS."""
+    try:
+        return polytope.chebyshev_ball
+    except SolverError:
+        pass
+    from scipy.optimize import linprog
+    A, b = polytope.A, polytope.b
     m, n = A.shape
-    rows_l, cols_l = np.tril_indices(n)               # L[k, j], k >= j, is variable number p
-    nl = rows_l.size
-    n_var = nl + 2 * n                                # [vec L, d, t]
-    d0, t0 = nl, nl + n
-    # second-order cones, one per face: (b_i - a_i^T d, L^T a_i); the cone block i has n + 1 rows
-    base = np.arange(m) * (n + 1)
-    r_d = np.repeat(base, n)
-    c_d = np.tile(d0 + np.arange(n), m)
-    v_d = A.ravel()
-    # (L^T a_i)_j = sum_{k >= j} L[k, j] a_ik : row base+1+j, column p, value -a_ik
-    r_l = (base[:, None] + 1 + cols_l[None, :]).ravel()
-    c_l = np.tile(np.arange(nl), m)
-    v_l = -A[:, rows_l].ravel()
-    # exponential cones (t_j, 1, L_jj): y e^{x/y} <= z means t_j <= log L_jj
-    e0 = m * (n + 1) + 3 * np.arange(n)
-    diag_p = np.flatnonzero(rows_l == cols_l)
-    r_e = np.concatenate([e0, e0 + 2])
-    c_e = np.concatenate([t0 + np.arange(n), diag_p])
-    v_e = -np.ones(2 * n)
-    n_rows = m * (n + 1) + 3 * n
-    M = csc(np.concatenate([r_d, r_l, r_e]), np.concatenate([c_d, c_l, c_e]),
-            np.concatenate([v_d, v_l, v_e]), (n_rows, n_var))
-    h = np.zeros(n_rows)
-    h[base] = b
-    h[e0 + 1] = 1.0
-    q = np.zeros(n_var)
-    q[t0:] = -1.0
-    cones = [clarabel.SecondOrderConeT(n + 1)] * m + [clarabel.ExponentialConeT()] * n
-    solver = clarabel.DefaultSolver(_zero_P(n_var), q, M, h, cones, settings(tol))
-    sol = solver.solve()
-    status = str(sol.status)
-    if status not in ("Solved", "AlmostSolved"):
-        raise SolverError(f"Clarabel returned {status} for the inscribed ellipsoid "
-                          f"({m} faces, dimension {n})")
-    x = np.asarray(sol.x)
-    L = np.zeros((n, n))
-    L[rows_l, cols_l] = x[:nl]
-    return L, x[d0:t0]
+    x0 = np.linalg.lstsq(A, b, rcond=None)[0]
+    s, _ = _slacks(A, b, x0)
+    res = linprog(np.r_[np.zeros(n), -1.0], A_ub=np.hstack([A, np.ones((m, 1))]), b_ub=s,
+                  bounds=[(None, None)] * n + [(0, None)], method="highs")
+    if res.status != 0:
+        raise SolverError(f"the Chebyshev-ball LP failed in Clarabel and in HiGHS "
+                          f"({res.message}; {m} faces, dimension {n})")
+    centre = x0 + res.x[:n]
+    return centre, max(float(np.min(_slacks(A, b, centre)[0])), 0.0)
 
 
-@lru_cache(maxsize=16)
-def _zero_P(n: int) -> sp.csc_matrix:
-    return sp.csc_matrix((n, n))
+def _attempt(polytope: Polytope, start: Ellipsoid, method: str, tolerance: float
+             ) -> InscribedEllipsoid | None:
+    """Barrier method from `start`; the larger of its answer and `start` (if proven inside),
+    certified, or None if the start's centre is not inside or the numerics broke down."""
+    A, b = polytope.A, polytope.b
+    s, s_err = _slacks(A, b, start.d)
+    if np.any(s - s_err <= 0):
+        return None
+    room = float(np.min((s - s_err) / _reach(A, start.C)))
+    try:
+        res = barrier_mvie(A, s, min(0.9, 0.9 * room) * start.C, tolerance)
+        U, sv, _ = np.linalg.svd(res.L)
+        C = (U * sv) @ U.T
+        found = _fit(A, b, 0.5 * (C + C.T), start.d + res.shift)
+    except np.linalg.LinAlgError:
+        return None
+    candidates = [c for c in (found, _fit(A, b, start.C, start.d)) if c is not None]
+    if not candidates:
+        return None
+    C, d = max(candidates, key=lambda cd: _logdet(cd[0])[0])
+    return InscribedEllipsoid(C, d, certify(polytope, C, d, res.lam, res.W, method))
+
+
+def certify(polytope: Polytope, C: np.ndarray, d: np.ndarray, lam: np.ndarray, W: np.ndarray,
+            method: str) -> EllipsoidCertificate:
+    """The certificate of the ellipsoid {C u + d} in `polytope` given a dual point (lam, W).
+
+    margin: proven lower bound on min_i b_i - a_i^T d - ||C a_i||. gap: proven upper bound on
+    log det C* - log det C over every inscribed C*, from the Lagrange dual of B&V 8.4.2 (lam is
+    first raised to ||W_i|| where rounding left it below): for
+    ||W_i|| <= lam_i and H = sym(W^T A) > 0, log det C* <= lam^T b - r^T d* - log det H - n with
+    r = A^T lam. Written at d, lam^T b - r^T d* = lam^T s - r^T y with s = b - A d and
+    y = d* - d, a_i^T y <= s_i; -r^T y is bounded by writing -r = sum_i lam_i beta_i a_i and
+    adding tau r = sum_i tau lam_i a_i, tau = max(-beta_i), to make every coefficient
+    nonnegative: (1 - tau)(-r^T y) <= sum_i lam_i (beta_i + tau) s_i. Rounding errors are
+    bounded to first order and added.
+    """
+    A, b = polytope.A, polytope.b
+    m, n = A.shape
+    s, s_err = _slacks(A, b, d)
+    margin = float(np.min(s - s_err - _reach(A, C)))
+    s_up = s + s_err
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(W))):
+        return EllipsoidCertificate(margin, math.inf, lam, W, method)
+    lam = np.maximum(lam, np.linalg.norm(W, axis=1) * (1 + _gamma(n + 2)))
+    WA = W.T.astype(np.longdouble) @ A.astype(np.longdouble)
+    H = 0.5 * (WA + WA.T)
+    H_err = _gamma(m + 1, _EPS_LD) * 0.5 * (np.abs(W).T @ np.abs(A) + np.abs(A).T @ np.abs(W))
+    r = A.T @ lam
+    beta = np.linalg.lstsq(A.T * lam, -r, rcond=None)[0]     # -r = sum_i lam_i beta_i a_i
+    tau = max(0.0, float(np.max(-beta)))
+    if tau >= 0.5:
+        return EllipsoidCertificate(margin, math.inf, lam, W, method)
+    shift = float((lam * (beta + tau)) @ s_up) / (1 - tau)
+    logdet_H, err_H = _logdet(H, H_err)
+    logdet_C, err_C = _logdet(C, np.zeros_like(C))
+    bound = float(lam @ s_up) + max(shift, 0.0)
+    gap = bound - logdet_H - n - logdet_C
+    rounding = (_gamma(m + 1) * bound + err_H + err_C
+                + _gamma(4) * (bound + abs(logdet_H) + n + abs(logdet_C)))
+    return EllipsoidCertificate(margin, gap + rounding, lam, W, method)
+
+
+_EPS = float(np.finfo(float).eps)
+_EPS_LD = float(np.finfo(np.longdouble).eps)
+
+
+def _gamma(k: int, eps: float = _EPS) -> float:
+    """Higham's gamma_k = k u / (1 - k u) with u = eps (a safe unit roundoff)."""
+    return k * eps / (1 - k * eps)
+
+
+def _slacks(A: np.ndarray, b: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """b - A d (computed in long double) and a bound on its error: far-off polytopes keep
+    their width's digits."""
+    ld = np.longdouble
+    exact = b.astype(ld) - A.astype(ld) @ d.astype(ld)
+    s = exact.astype(float)
+    err = _gamma(A.shape[1] + 1, _EPS_LD) * (np.abs(b) + np.abs(A) @ np.abs(d)) + _EPS * np.abs(s)
+    return s, err
+
+
+def _reach(A: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """Upper bounds on ||C a_i|| (C symmetric): norms computed in long double (a thin axis of
+    a long ellipsoid cancels) plus their rounding error bound."""
+    ld = np.longdouble
+    n = A.shape[1]
+    reach = np.sqrt(np.sum((A.astype(ld) @ C.astype(ld)) ** 2, axis=1)).astype(float)
+    err = _gamma(n, _EPS_LD) * np.linalg.norm(np.abs(A) @ np.abs(C), axis=1)
+    return reach * (1 + _gamma(n + 2, _EPS_LD) + _EPS) + err
+
+
+def _fit(A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray):
+    """(C, d) with C shrunk about d until every face provably holds; None if d is not inside.
+    The shrink leaves room for the rounding of theta C (relative to |C| |a_i|, not C a_i)."""
+    s, s_err = _slacks(A, b, d)
+    room = s - s_err
+    if np.any(room <= 0):
+        return None
+    for _ in range(3):
+        reach = _reach(A, C)
+        if np.all(reach <= room):
+            return C, d
+        spread = 2 * _EPS * np.linalg.norm(np.abs(A) @ np.abs(C), axis=1)
+        theta = float(np.min((room - spread) / reach))
+        if theta <= 0:
+            return None
+        C = C * theta
+    return None
+
+
+def _logdet(M: np.ndarray, M_err: np.ndarray | None = None) -> tuple[float, float]:
+    """(log det M, bound on its error) for symmetric M (float or long double) known to within
+    M_err entrywise; (-inf, inf) if M is not safely positive definite. Cholesky runs in long
+    double (a 1e-8-thin sliver's C has condition 1e8); the bound uses the diagonally scaled
+    matrix, as Cholesky's backward error is relative to sqrt(M_ii M_jj) (Higham, thm. 10.3)."""
+    n = M.shape[0]
+    R = np.array(M, dtype=np.longdouble)
+    for j in range(n):                                 # in place: R's lower triangle
+        pivot = R[j, j] - R[j, :j] @ R[j, :j]
+        if not pivot > 0:
+            return -math.inf, math.inf
+        R[j, j] = np.sqrt(pivot)
+        R[j + 1:, j] = (R[j + 1:, j] - R[j + 1:, :j] @ R[j, :j]) / R[j, j]
+    logdet = 2.0 * float(np.sum(np.log(np.diag(R))))
+    if M_err is None:
+        return logdet, 0.0
+    D = np.sqrt(np.diag(M).astype(float))
+    DD = np.outer(D, D)
+    delta = float(np.linalg.norm((M_err + _gamma(n + 1, _EPS_LD) * DD) / DD))
+    low = float(np.linalg.eigvalsh((M / DD).astype(float))[0]) - _gamma(n * n)
+    if low <= 2 * delta:
+        return logdet, math.inf
+    return logdet, n * delta / (low - delta) + _gamma(n + 2) * abs(logdet)
