@@ -156,3 +156,36 @@ def test_an_unreachable_gap_is_a_solver_error_naming_what_was_tried():
     P = Polytope.from_box([0, 0], [1, 1])
     with pytest.raises(SolverError, match="Chebyshev ball"):
         inscribed_ellipsoid(P, EllipsoidOptions(tolerance=1e-300, max_gap=1e-300))
+
+
+# The polytope and frame IRIS handed the ellipsoid step in `scenes.forest().grow_regions()`,
+# where Clarabel 0.11 stopped after 4 iterations (InsufficientProgress) at any tolerance.
+FOREST_AB = np.array([
+    [1.0, 0.0, 0.0, 3.0],
+    [0.0, 1.0, 0.0, 13.0],
+    [0.0, 0.0, 1.0, 2.0],
+    [-1.0, -0.0, -0.0, 3.0],
+    [-0.0, -1.0, -0.0, 2.0],
+    [-0.0, -0.0, -1.0, -0.01],
+    [0.99764807650583887, 0.068544259017075879, -1.9973689480598988e-16, 1.1705345144860431],
+    [0.41856196381344185, 0.90818824174762092, 1.3280805490560156e-16, 4.4540667963149287],
+    [-0.23172496374933718, -0.9727813429416543, 1.3522157943419193e-18, -2.0149642988067193]])
+FOREST_FRAME = Ellipsoid(
+    [[1.8934893425703356, -0.3824123451702558, -1.2636785933893712e-18],
+     [-0.3824123451702558, 1.5046456584140873, 1.6841200784703676e-18],
+     [-1.2636785933893712e-18, 1.6841200784703676e-18, 0.99499999999647482]],
+    [-1.068280275940132, 3.8783233344543193, 1.004999999996475])
+
+
+def test_the_forest_polytope_and_its_perturbations():
+    P = Polytope(FOREST_AB[:, :3], FOREST_AB[:, 3])
+    E = inscribed_ellipsoid(P, frame=FOREST_FRAME)
+    verify(P, E, FOREST_FRAME)
+    assert np.isclose(inscribed_ellipsoid(P).volume, E.volume, rtol=1e-8)
+    rng = np.random.default_rng(4)
+    for size in 10.0 ** rng.uniform(-12, -6, 60):
+        Q = Polytope(P.A + size * rng.normal(size=P.A.shape), P.b + size * rng.normal(size=9))
+        for frame in (FOREST_FRAME, None):
+            F = inscribed_ellipsoid(Q, frame=frame)
+            verify(Q, F, frame)
+            assert abs(np.log(F.volume / E.volume)) < 1e-4

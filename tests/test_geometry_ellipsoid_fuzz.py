@@ -135,7 +135,8 @@ def dual_bound(P, E):
     worst = 0.0
     if size > 0:
         res = linprog(cost / size, A_ub=AC / k[:, None], b_ub=s / k,
-                      bounds=[(None, None)] * P.dim, method="highs")
+                      bounds=[(None, None)] * P.dim, method="highs",
+                      options={"presolve": False})     # its presolve failed on a few
         assert res.status == 0, res.message
         worst = size * (max(-res.fun, 0.0) + 1e-6 * (1 + np.abs(res.x).max()))
     return float(lam @ s) + worst - np.linalg.slogdet(H)[1] - P.dim
