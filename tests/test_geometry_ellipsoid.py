@@ -146,6 +146,10 @@ def test_ellipsoid_type_checks():
         Ellipsoid(np.eye(2), [np.nan, 0])
     with pytest.raises(UnboundedPolytopeError):
         inscribed_ellipsoid(Polytope(np.array([[0, 1.0], [0, -1]]), np.array([1.0, 1])))
+    half_strip = Polytope(np.array([[0, 1.0], [0, -1], [-1, 0]]), np.array([1.0, 0, 0]))
+    for frame in (None, Ellipsoid.ball([1.0, 0.5], 0.5)):   # its Chebyshev ball is finite
+        with pytest.raises(UnboundedPolytopeError):
+            inscribed_ellipsoid(half_strip, frame=frame)
     with pytest.raises(GeometryError):
         EllipsoidOptions(tolerance=0.0)
     with pytest.raises(GeometryError):

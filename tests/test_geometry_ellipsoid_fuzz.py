@@ -10,16 +10,13 @@ frames IRIS hands over on random box worlds.
 
 Checks, independent of the library: containment in exact rational arithmetic; the dual point's
 cone and definiteness conditions, and its bound recomputed with the residual of A^T lam bounded
-by an LP (scipy's HiGHS); the volume never below the frame's.
+by an LP (HiGHS); the volume never below the frame's.
 """
-from fractions import Fraction
-import math
 import sys
 
+import highspy
 import numpy as np
 import pytest
-from scipy.optimize import linprog
-from scipy.stats import special_ortho_group
 
 from contactmip.geometry import Ellipsoid, IrisOptions, Polytope, inscribed_ellipsoid, iris
 from contactmip.geometry.worlds import free_points, random_boxes
@@ -29,7 +26,28 @@ MAX_GAP = 1e-6
 
 
 def rotation(rng, n):
-    return special_ortho_group.rvs(n, random_state=rng) if n > 1 else np.ones((1, 1))
+    """A uniformly random orthogonal matrix (QR of a Gaussian one, signs fixed)."""
+    Q, R = np.linalg.qr(rng.normal(size=(n, n)))
+    return Q * np.sign(np.diag(R))
+
+
+_HIGHS = highspy.Highs()
+_HIGHS.setOptionValue("output_flag", False)
+_HIGHS.setOptionValue("presolve", "off")               # its presolve failed on a few
+
+
+def lp_min(c, A, b):
+    """(min c^T y s.t. A y <= b, y free, and the minimiser) by HiGHS, one model reused."""
+    m, n = A.shape
+    inf = highspy.kHighsInf
+    _HIGHS.clearModel()
+    _HIGHS.addVars(n, np.full(n, -inf), np.full(n, inf))
+    _HIGHS.changeColsCost(n, np.arange(n, dtype=np.int32), c)
+    _HIGHS.addRows(m, np.full(m, -inf), b, m * n, np.arange(0, m * n, n, dtype=np.int32),
+                   np.tile(np.arange(n, dtype=np.int32), m), A.ravel())
+    _HIGHS.run()
+    assert _HIGHS.getModelStatus() == highspy.HighsModelStatus.kOptimal, _HIGHS.getModelStatus()
+    return _HIGHS.getInfo().objective_function_value, np.array(_HIGHS.getSolution().col_value)
 
 
 def random_polytope(rng, n):
@@ -40,12 +58,10 @@ def random_polytope(rng, n):
         V = rng.normal(size=(n + 1, n))
         P = Polytope.from_vertices(V)
         A0, b0, half, inner = P.A, P.b, np.full(n, 0.1), V.mean(axis=0)
-    elif kind == "normals":
-        m = int(rng.integers(n + 2, 4 * n + 6))
-        A0, b0 = rng.normal(size=(m, n)), np.ones(m)
-        while not Polytope(A0, b0).is_bounded:
-            A0 = rng.normal(size=(m, n))
-        half = np.full(n, 0.3)
+    elif kind == "normals":                            # the last row makes them span
+        A0 = rng.normal(size=(int(rng.integers(n + 1, 4 * n + 5)), n))
+        A0 = np.vstack([A0, -A0.sum(axis=0)])
+        b0, half = np.ones(len(A0)), np.full(n, 0.3)
     else:
         half = rng.uniform(0.2, 1.0, n)
         if kind == "sliver":
@@ -118,7 +134,7 @@ def check_inside_exactly(P, E):
 def dual_bound(P, E):
     """The certificate's upper bound on the largest log det, recomputed: lam^T s + max over
     y in P - d of (-r^T y) - log det sym(W^T A) - n, with s = b - A d (exact) and r = A^T lam;
-    the max by HiGHS, padded by its tolerance."""
+    the max by HiGHS in the ellipsoid's frame, padded by its tolerance."""
     cert = E.certificate
     lam, W = cert.lam, cert.W
     assert lam.shape == (P.n_faces,) and W.shape == P.A.shape
@@ -134,11 +150,8 @@ def dual_bound(P, E):
     size = np.linalg.norm(cost)
     worst = 0.0
     if size > 0:
-        res = linprog(cost / size, A_ub=AC / k[:, None], b_ub=s / k,
-                      bounds=[(None, None)] * P.dim, method="highs",
-                      options={"presolve": False})     # its presolve failed on a few
-        assert res.status == 0, res.message
-        worst = size * (max(-res.fun, 0.0) + 1e-6 * (1 + np.abs(res.x).max()))
+        value, z = lp_min(cost / size, AC / k[:, None], s / k)
+        worst = size * (max(-value, 0.0) + 1e-6 * (1 + np.abs(z).max()))
     return float(lam @ s) + worst - np.linalg.slogdet(H)[1] - P.dim
 
 

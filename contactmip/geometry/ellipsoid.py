@@ -15,7 +15,6 @@ import math
 import numpy as np
 
 from .errors import DimensionMismatchError, GeometryError, SolverError, UnboundedPolytopeError
-from .mvie import barrier_mvie
 from .polytope import Polytope, as_finite
 
 
@@ -82,11 +81,12 @@ class EllipsoidOptions:
     """Settings of `inscribed_ellipsoid` (the originals used MOSEK's defaults; ours below).
 
     tolerance: the barrier method stops once its central-path gap 2 m / t, a bound on
-        log(maximum volume / volume), is below this (our choice, 1e-9).
+        log(maximum volume / volume), is below this (our choice, 1e-11: below the 1e-10 the
+        Clarabel solve used before, so IRIS's ellipsoids are never smaller than they were).
     max_gap: the largest certified gap an answer may carry; if every attempt ends above it,
         SolverError (our choice, 1e-6: rounding alone costs up to ~1e-7 on 1e-8-thin slivers).
     """
-    tolerance: float = 1e-9
+    tolerance: float = 1e-11
     max_gap: float = 1e-6
 
     def __post_init__(self):
@@ -129,11 +129,10 @@ def inscribed_ellipsoid(polytope: Polytope, options: EllipsoidOptions = Ellipsoi
     The barrier method starts from `frame` (an ellipsoid inside the polytope, e.g. the previous
     IRIS ellipsoid), then if needed from the Chebyshev ball. Each answer is certified against the
     polytope's own rows (`EllipsoidCertificate`); the first with a gap within `options.max_gap`
-    is returned, and never one smaller than a starting ellipsoid that is proven inside.
+    is returned, and never one smaller than a starting ellipsoid that is proven inside. A finite
+    gap bounds every inscribed volume, so it proves the polytope bounded; only when no attempt
+    succeeds is boundedness checked by an LP, to tell an unbounded polytope from a failure.
     """
-    if not polytope.is_bounded:
-        raise UnboundedPolytopeError(f"the {polytope.dim}-D polytope is unbounded, and so are "
-                                     f"its inscribed ellipsoids")
     if frame is not None and frame.dim != polytope.dim:
         raise DimensionMismatchError(f"frame has dimension {frame.dim}, polytope {polytope.dim}")
 
@@ -154,6 +153,9 @@ def inscribed_ellipsoid(polytope: Polytope, options: EllipsoidOptions = Ellipsoi
             best = answer
         if best is not None and best.certificate.gap <= options.max_gap:
             return best
+    if not polytope.is_bounded:
+        raise UnboundedPolytopeError(f"the {polytope.dim}-D polytope is unbounded, and so are "
+                                     f"its inscribed ellipsoids")
     gap = math.inf if best is None else best.certificate.gap
     raise SolverError(f"no inscribed ellipsoid certified within a log-volume gap of "
                       f"{options.max_gap:g} ({polytope.n_faces} faces, dimension {polytope.dim}; "
@@ -183,24 +185,23 @@ def _chebyshev_ball(polytope: Polytope) -> tuple[np.ndarray, float]:
 
 def _attempt(polytope: Polytope, start: Ellipsoid, method: str, tolerance: float
              ) -> InscribedEllipsoid | None:
-    """Barrier method from `start`; the larger of its answer and `start` (if proven inside),
-    certified, or None if the start's centre is not inside or the numerics broke down."""
+    """Barrier method from `start`; the larger of its answer and `start` (shrunk until proven
+    inside), certified, or None if the start's centre is not inside or the numerics broke
+    down."""
     A, b = polytope.A, polytope.b
-    s, s_err = _slacks(A, b, start.d)
-    if np.any(s - s_err <= 0):
+    inside = _fit(A, b, start.C, start.d)
+    if inside is None:
         return None
-    room = float(np.min((s - s_err) / _reach(A, start.C)))
+    from .mvie import barrier_mvie      # numba and its compiled loop load on first use only
     try:
-        res = barrier_mvie(A, s, min(0.9, 0.9 * room) * start.C, tolerance)
+        res = barrier_mvie(A, _slacks(A, b, start.d)[0], 0.9 * inside[0], tolerance)
         U, sv, _ = np.linalg.svd(res.L)
         C = (U * sv) @ U.T
         found = _fit(A, b, 0.5 * (C + C.T), start.d + res.shift)
     except np.linalg.LinAlgError:
         return None
-    candidates = [c for c in (found, _fit(A, b, start.C, start.d)) if c is not None]
-    if not candidates:
-        return None
-    C, d = max(candidates, key=lambda cd: _logdet(cd[0])[0])
+    candidates = [c for c in (found, inside) if c is not None]
+    C, d = max(candidates, key=lambda cd: np.linalg.slogdet(cd[0])[1])
     return InscribedEllipsoid(C, d, certify(polytope, C, d, res.lam, res.W, method))
 
 
@@ -292,7 +293,7 @@ def _fit(A: np.ndarray, b: np.ndarray, C: np.ndarray, d: np.ndarray):
     return None
 
 
-def _logdet(M: np.ndarray, M_err: np.ndarray | None = None) -> tuple[float, float]:
+def _logdet(M: np.ndarray, M_err: np.ndarray) -> tuple[float, float]:
     """(log det M, bound on its error) for symmetric M (float or long double) known to within
     M_err entrywise; (-inf, inf) if M is not safely positive definite. Cholesky runs in long
     double (a 1e-8-thin sliver's C has condition 1e8); the bound uses the diagonally scaled
@@ -306,8 +307,6 @@ def _logdet(M: np.ndarray, M_err: np.ndarray | None = None) -> tuple[float, floa
         R[j, j] = np.sqrt(pivot)
         R[j + 1:, j] = (R[j + 1:, j] - R[j + 1:, :j] @ R[j, :j]) / R[j, j]
     logdet = 2.0 * float(np.sum(np.log(np.diag(R))))
-    if M_err is None:
-        return logdet, 0.0
     D = np.sqrt(np.diag(M).astype(float))
     DD = np.outer(D, D)
     delta = float(np.linalg.norm((M_err + _gamma(n + 1, _EPS_LD) * DD) / DD))
