@@ -8,10 +8,11 @@ a random ellipsoid inside, or the largest ellipsoid of the polytope cut further 
 optimal ellipsoid of a smaller polytope, touching some faces), plus the very polytopes and
 frames IRIS hands over on random box worlds.
 
-Checks, independent of the library: containment in exact rational arithmetic; the dual point's
-cone and definiteness conditions, and its bound recomputed with the residual of A^T lam bounded
-by an LP (HiGHS); the volume never below the frame's.
+Checks, independent of the library: containment in exact integer arithmetic; the dual point's
+cone and definiteness conditions, and its bound recomputed (determinants exact) with the
+residual of A^T lam bounded by an LP (HiGHS); the volume never below the frame's.
 """
+import math
 import sys
 
 import highspy
@@ -53,15 +54,17 @@ def lp_min(c, A, b):
 def random_polytope(rng, n):
     """(kind, Polytope, a point inside) of one of the kinds in the module docstring."""
     kind = rng.choice(["box", "sliver", "scaled", "normals", "simplex"])
-    inner = np.zeros(n)
+    inner = np.zeros(n)                                # `half`: a lower bound on the inradius
     if kind == "simplex":
         V = rng.normal(size=(n + 1, n))
         P = Polytope.from_vertices(V)
-        A0, b0, half, inner = P.A, P.b, np.full(n, 0.1), V.mean(axis=0)
+        inner = V.mean(axis=0)
+        A0, b0, half = P.A, P.b, np.min(P.b - P.A @ inner)
     elif kind == "normals":                            # the last row makes them span
         A0 = rng.normal(size=(int(rng.integers(n + 1, 4 * n + 5)), n))
         A0 = np.vstack([A0, -A0.sum(axis=0)])
-        b0, half = np.ones(len(A0)), np.full(n, 0.3)
+        b0 = np.ones(len(A0))
+        half = 1 / np.linalg.norm(A0, axis=1).max()
     else:
         half = rng.uniform(0.2, 1.0, n)
         if kind == "sliver":
@@ -79,7 +82,7 @@ def random_polytope(rng, n):
     offset = np.zeros(n)
     if rng.random() < 0.4:
         far = 10 ** rng.uniform(0, 9)
-        far = min(far, 1e-8 * 2 * half.min() / EPS)
+        far = min(far, 1e-8 * 2 * np.min(half) / EPS)
         offset = far * rng.normal(size=n) / np.sqrt(n)
     return str(kind), Polytope(A, b0 + A @ offset), Q @ inner + offset
 
@@ -131,16 +134,40 @@ def check_inside_exactly(P, E):
         assert s >= 0 and sum(v * v for v in Ca) <= s * s, "the ellipsoid leaves its polytope"
 
 
+def exact_logdet(M, bits):
+    """log det of the integer matrix M (entries in units of 2^-bits), by fraction-free
+    elimination (Bareiss), which also checks M > 0 (every leading minor positive)."""
+    n = len(M)
+    M = [list(row) for row in M]
+    previous = 1
+    for k in range(n):
+        assert M[k][k] > 0, "not positive definite"
+        for i in range(k + 1, n):
+            for j in range(k + 1, n):
+                M[i][j] = (M[i][j] * M[k][k] - M[i][k] * M[k][j]) // previous
+        previous = M[k][k]
+    return math.log(M[n - 1][n - 1]) - n * bits * math.log(2)
+
+
+def exact_logdet_C(E):
+    n = E.dim
+    Cq = exact(E.C)
+    return exact_logdet([Cq[k * n:(k + 1) * n] for k in range(n)], 1074)
+
+
 def dual_bound(P, E):
     """The certificate's upper bound on the largest log det, recomputed: lam^T s + max over
-    y in P - d of (-r^T y) - log det sym(W^T A) - n, with s = b - A d (exact) and r = A^T lam;
-    the max by HiGHS in the ellipsoid's frame, padded by its tolerance."""
+    y in P - d of (-r^T y) - log det sym(W^T A) - n, with s = b - A d and the determinant
+    exact, r = A^T lam; the max by HiGHS in the ellipsoid's frame, padded by its tolerance."""
     cert = E.certificate
     lam, W = cert.lam, cert.W
-    assert lam.shape == (P.n_faces,) and W.shape == P.A.shape
+    m, n = P.A.shape
+    assert lam.shape == (m,) and W.shape == (m, n)
     assert np.all(np.linalg.norm(W, axis=1) <= lam * (1 + 1e-12))
-    H = 0.5 * (W.T @ P.A + P.A.T @ W)
-    assert np.linalg.eigvalsh(H)[0] > 0
+    Wq, Aq = exact(W), exact(P.A)                      # 2 sym(W^T A) in units of 2^-2148
+    H2 = [[sum(Wq[i * n + j] * Aq[i * n + k] + Aq[i * n + j] * Wq[i * n + k] for i in range(m))
+           for k in range(n)] for j in range(n)]
+    logdet_H = exact_logdet(H2, 2148) - n * math.log(2)
     s = np.array([x / (1 << 2148) for x in exact_slacks(P, E.d)])
     r = P.A.T @ lam
     # max -r^T y over A y <= s, solved for y = C z in the ellipsoid's frame (well scaled)
@@ -152,19 +179,20 @@ def dual_bound(P, E):
     if size > 0:
         value, z = lp_min(cost / size, AC / k[:, None], s / k)
         worst = size * (max(-value, 0.0) + 1e-6 * (1 + np.abs(z).max()))
-    return float(lam @ s) + worst - np.linalg.slogdet(H)[1] - P.dim
+    return math.fsum(lam * s) + worst - logdet_H - n
 
 
 def verify(P, E, frame=None):
     """Every property an answer must have; returns its verified gap."""
     check_inside_exactly(P, E)
-    gap = dual_bound(P, E) - np.linalg.slogdet(E.C)[1]
+    logdet = exact_logdet_C(E)
+    gap = dual_bound(P, E) - logdet
     cert = E.certificate
     assert cert.margin >= 0 and cert.gap <= MAX_GAP
-    assert gap <= MAX_GAP + 1e-9, f"the dual point bounds the gap by {gap:.3g} only"
-    assert gap <= cert.gap + 1e-8, f"verified gap {gap:.3g} above the certified {cert.gap:.3g}"
+    assert gap <= MAX_GAP, f"the dual point bounds the gap by {gap:.3g} only"
+    assert gap <= cert.gap + 1e-12, f"verified gap {gap:.3g} above the certified {cert.gap:.3g}"
     if frame is not None and frame.inside(P, 0.0):
-        assert np.linalg.slogdet(E.C)[1] >= np.linalg.slogdet(frame.C)[1] - 1e-9   # rounding
+        assert logdet >= exact_logdet_C(frame) - 1e-9                      # rounding
     return gap
 
 
