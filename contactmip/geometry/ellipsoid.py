@@ -135,6 +135,7 @@ def inscribed_ellipsoid(polytope: Polytope, options: EllipsoidOptions = Ellipsoi
     """
     if frame is not None and frame.dim != polytope.dim:
         raise DimensionMismatchError(f"frame has dimension {frame.dim}, polytope {polytope.dim}")
+    floor = None if frame is None else _fit(polytope.A, polytope.b, frame.C, frame.d)
 
     def starts():
         if frame is not None:
@@ -148,7 +149,7 @@ def inscribed_ellipsoid(polytope: Polytope, options: EllipsoidOptions = Ellipsoi
     best, tried = None, []
     for method, start in starts():
         tried.append(method)
-        answer = _attempt(polytope, start, method, options.tolerance)
+        answer = _attempt(polytope, start, method, options.tolerance, floor)
         if answer is not None and (best is None or answer.certificate.gap < best.certificate.gap):
             best = answer
         if best is not None and best.certificate.gap <= options.max_gap:
@@ -183,11 +184,11 @@ def _chebyshev_ball(polytope: Polytope) -> tuple[np.ndarray, float]:
     return centre, max(float(np.min(_slacks(A, b, centre)[0])), 0.0)
 
 
-def _attempt(polytope: Polytope, start: Ellipsoid, method: str, tolerance: float
-             ) -> InscribedEllipsoid | None:
-    """Barrier method from `start`; the larger of its answer and `start` (shrunk until proven
-    inside), certified, or None if the start's centre is not inside or the numerics broke
-    down."""
+def _attempt(polytope: Polytope, start: Ellipsoid, method: str, tolerance: float,
+             floor: tuple | None) -> InscribedEllipsoid | None:
+    """Barrier method from `start`; the largest of its answer, `start` (shrunk until proven
+    inside) and `floor` (the caller's frame, so shrunk), certified; None if the start's centre
+    is not inside or the numerics broke down."""
     A, b = polytope.A, polytope.b
     inside = _fit(A, b, start.C, start.d)
     if inside is None:
@@ -200,7 +201,7 @@ def _attempt(polytope: Polytope, start: Ellipsoid, method: str, tolerance: float
         found = _fit(A, b, 0.5 * (C + C.T), start.d + res.shift)
     except np.linalg.LinAlgError:
         return None
-    candidates = [c for c in (found, inside) if c is not None]
+    candidates = [c for c in (found, inside, floor) if c is not None]
     C, d = max(candidates, key=lambda cd: np.linalg.slogdet(cd[0])[1])
     return InscribedEllipsoid(C, d, certify(polytope, C, d, res.lam, res.W, method))
 
@@ -209,15 +210,14 @@ def certify(polytope: Polytope, C: np.ndarray, d: np.ndarray, lam: np.ndarray, W
             method: str) -> EllipsoidCertificate:
     """The certificate of the ellipsoid {C u + d} in `polytope` given a dual point (lam, W).
 
-    margin: proven lower bound on min_i b_i - a_i^T d - ||C a_i||. gap: proven upper bound on
-    log det C* - log det C over every inscribed C*, from the Lagrange dual of B&V 8.4.2 (lam is
-    first raised to ||W_i|| where rounding left it below): for
-    ||W_i|| <= lam_i and H = sym(W^T A) > 0, log det C* <= lam^T b - r^T d* - log det H - n with
-    r = A^T lam. Written at d, lam^T b - r^T d* = lam^T s - r^T y with s = b - A d and
-    y = d* - d, a_i^T y <= s_i; -r^T y is bounded by writing -r = sum_i lam_i beta_i a_i and
-    adding tau r = sum_i tau lam_i a_i, tau = max(-beta_i), to make every coefficient
-    nonnegative: (1 - tau)(-r^T y) <= sum_i lam_i (beta_i + tau) s_i. Rounding errors are
-    bounded to first order and added.
+    margin: proven lower bound on min_i b_i - a_i^T d - ||C a_i||.
+    gap: proven upper bound on log det C* - log det C over every inscribed {C* u + d*}, from the
+    Lagrange dual of B&V 8.4.2: if ||W_i|| <= lam_i (lam is raised where rounding left it
+    below) and H = sym(W^T A) > 0, then log det C* <= lam^T b - r^T d* - log det H - n with
+    r = A^T lam. At d, lam^T b - r^T d* = lam^T s - r^T y with s = b - A d, y = d* - d and
+    a_i^T y <= s_i; writing -r = sum_i lam_i beta_i a_i and tau = max(-beta_i) < 1,
+    (1 - tau)(-r^T y) <= sum_i lam_i (beta_i + tau) s_i. Rounding errors are bounded to first
+    order and added.
     """
     A, b = polytope.A, polytope.b
     m, n = A.shape
