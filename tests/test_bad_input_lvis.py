@@ -5,21 +5,13 @@ import sys
 
 import pytest
 
-from contactmip.cli import main
 from contactmip.errors import InputError
 from contactmip.lvis.dagger import DaggerConfig
 from contactmip.lvis.nets import TrainConfig
 from contactmip.lvis.run import RunConfig, RunDir
 from contactmip.lvis.sample import Sample, SampleConfig
+from cli_runner import run_cli
 
-
-def run_cli(argv, capsys):
-    try:
-        code = main(argv)
-    except SystemExit as stop:
-        code = stop.code
-    out = capsys.readouterr()
-    return code, out.err + out.out
 
 
 def _sample(key):
@@ -94,7 +86,7 @@ CLI = [
     (["lvis", "fit", "--run", "{bad_ckpt}", "--epochs", "5"], "checkpoint.pt cannot be read"),
     (["lvis", "fit", "--run", "{bad_config}", "--epochs", "5"], "is not a run configuration"),
     # lvis eval
-    (["lvis", "eval", "--run", "{tmp}/nowhere", "--out", "{tmp}/e"], "is not a run directory"),
+    (["lvis", "eval", "--run", "{tmp}/nowhere", "--out", "{tmp}/e"], "neither a run directory nor a shipped run"),
     (["lvis", "eval", "--run", "{empty_run}", "--out", "{tmp}/e"], "no trained nets yet"),
     (["lvis", "eval", "--run", "{bad_ckpt}", "--out", "{tmp}/e"], "checkpoint.pt cannot be read"),
     (["lvis", "eval", "--run", "{trained}", "--out", "/proc/no/e"], "is not writable"),

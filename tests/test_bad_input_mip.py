@@ -11,22 +11,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from contactmip.cli import main
 from contactmip.mip import Model, ModelError
 from contactmip.mip.io import read_model, write_model
+from cli_runner import run_cli
 
 GOOD_LP = "Minimize\n obj: x + 2 y\nSubject To\n c: x + y >= 1\nBinaries\n y\nEnd\n"
 MPS = "NAME t\nROWS\n N obj\n G c1\n L c2\n E c3\nCOLUMNS\n"
 
-
-def run_cli(argv, capsys):
-    """Exit code and stderr of `contactmip ARGV` (argparse errors exit through SystemExit)."""
-    try:
-        code = main(argv)
-    except SystemExit as stop:
-        code = stop.code
-    out = capsys.readouterr()
-    return code, out.err + out.out
 
 
 # argv (FILE is replaced by a file holding `text`, with the suffix of its name) -> fragment
