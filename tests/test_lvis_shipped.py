@@ -70,3 +70,19 @@ def test_eval_command_takes_the_shipped_name(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert summary["controllers"]["LVIS"]["runs"] == 4
     assert summary["dataset"]["samples"] == shipped.provenance("cartpole")["samples"]
+
+
+def test_package_makes_a_shipped_run_that_checks(tmp_path, monkeypatch):
+    """Packaging the shipped run again (into a scratch data folder) gives a run whose provenance
+    re-derives: same dataset hash, samples and stored grid."""
+    src = tmp_path / "src"
+    shutil.copytree(shipped.resolve("cartpole"), src)
+    prov = shipped.provenance("cartpole")
+    monkeypatch.setattr(shipped, "ROOT", tmp_path / "data")
+    shipped.package(src, "again", src, prov["train_command"], prov["eval_command"],
+                    prov["code_version"])
+    assert shipped.names() == ["again"]
+    assert shipped.check("again").ok
+    again = shipped.provenance("again")
+    assert again["dataset_hash"] == prov["dataset_hash"]
+    assert again["evaluation"] == prov["evaluation"]
