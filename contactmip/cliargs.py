@@ -25,41 +25,27 @@ def _number(text: str, kind):
     return value
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1."""
-    value = _number(text, int)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} must be at least 1")
-    return value
+def _at_least(kind, lo, strict: bool = False):
+    """A type accepting ``kind`` values >= ``lo`` (> ``lo`` when ``strict``)."""
+    def parse(text: str):
+        value = _number(text, kind)
+        shown = f"{value}" if kind is int else f"{value:g}"
+        if value < lo or (strict and value == lo):
+            raise argparse.ArgumentTypeError(
+                f"{shown} must be {'greater than' if strict else 'at least'} {lo}")
+        return value
+    return parse
 
 
-def nonnegative_int(text: str) -> int:
-    """An integer >= 0."""
-    value = _number(text, int)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} must be at least 0")
-    return value
+positive_int = _at_least(int, 1)  # an integer >= 1
+nonnegative_int = _at_least(int, 0)  # an integer >= 0
+positive_float = _at_least(float, 0, strict=True)  # a finite number > 0
+nonnegative_float = _at_least(float, 0)  # a finite number >= 0
 
 
 def finite_float(text: str) -> float:
     """Any finite number (no NaN, no infinity)."""
     return _number(text, float)
-
-
-def positive_float(text: str) -> float:
-    """A finite number > 0."""
-    value = _number(text, float)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"{value:g} must be greater than 0")
-    return value
-
-
-def nonnegative_float(text: str) -> float:
-    """A finite number >= 0."""
-    value = _number(text, float)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value:g} must be at least 0")
-    return value
 
 
 def gap(text: str) -> float:
