@@ -33,7 +33,7 @@ def test_sector_breakpoints_are_the_original_ones():
 def test_july_circles_never_exceed_the_exact_set_but_step_limit_circles_do():
     assert check_reachability_approximation(RobotParams()).ok
     later = check_reachability_approximation(RobotParams.nov2014())
-    assert not later.ok and later.worst_excess > 0.01
+    assert not later.ok and later.value > 0.01
 
 
 def test_circles_from_atlas_step_limits():

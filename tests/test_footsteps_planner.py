@@ -136,3 +136,31 @@ def test_regions_on_planes_fix_z():
     assert plan.verify().ok
     assert [s.region for s in plan.steps[-2:]] == [1, 1]
     assert all(abs(s.pose[2] - (0.2 if s.region == 1 else 0.0)) < 1e-6 for s in plan.steps)
+
+
+def test_verify_names_each_broken_rule_with_its_worst_violation():
+    """A solved plan, then copies broken by hand: each Check carries the violation recomputed
+    here (the stones are flat at z = 0, so lifting a step by h is a plane error of h)."""
+    from dataclasses import replace
+
+    from contactmip.footsteps import Footstep, verify_plan
+    from contactmip.outcome import CheckFailed
+
+    plan = plan_footsteps(tiny_problem(), gap=1e-2)
+    report = plan.verify()
+    assert report.ok and report["approximation"].ok
+    assert {c.name for c in report.checks} >= {"start", "region", "plane", "reach", "yaw", "dz",
+                                               "feet", "regions", "approximation"}
+    last = plan.steps[-1]
+    lifted = plan.steps[:-1] + [Footstep(last.foot, last.pose + [0, 0, 0.4, 0], last.region)]
+    bad = verify_plan(lifted, plan.problem)
+    assert bad["plane"].value == pytest.approx(0.4) and bad["plane"].limit == 1e-5
+    dz_up = plan.problem.robot.dz[1]
+    assert bad["dz"].value >= 0.4 + (last.pose[2] - plan.steps[-2].pose[2]) - dz_up - 1e-9
+    assert set(bad.failures) == {"plane", "dz"}
+    with pytest.raises(CheckFailed, match="plane: 0.4"):
+        bad.require()
+    twice = plan.steps[:-1] + [replace(last, foot=plan.steps[-2].foot)]
+    assert verify_plan(twice, plan.problem)["feet"].detail.endswith("steps in a row")
+    lost = plan.steps[:-1] + [replace(last, region=None)]
+    assert verify_plan(lost, plan.problem).failures == ["regions"]

@@ -62,8 +62,8 @@ def test_footstep_preset_is_the_measured_one():
 def test_default_start_for_scip_skips_the_rounding_heuristic():
     pb = tiny_problem(n_steps=2)
     plan = plan_footsteps(pb, gap=1e-6)
-    assert "heuristic_time" not in plan.info
-    assert plan_footsteps(pb, gap=1e-6, warm_start="heuristic").info["heuristic_time"] > 0
+    assert "heuristic_time" not in plan.stats
+    assert plan_footsteps(pb, gap=1e-6, warm_start="heuristic").stats["heuristic_time"] > 0
 
 
 @pytest.mark.parametrize("sectors", ["separate", "shared"])

@@ -70,12 +70,12 @@ def run_one(problem, gap, time_limit, backend="scip", **kw) -> dict:
     ok = plan.verify().ok
     return {"admitted": True, "solved": plan.status == "optimal", "time": plan.time,
             "objective": plan.objective, "bound": plan.bound, "verify": ok, "moves": plan.n_moves,
-            "warm_start": plan.info.get("warm_start"),
-            "heuristic_objective": plan.info.get("heuristic_objective"),
-            "split": {"build": plan.info.get("build_time"), "start": plan.info.get("heuristic_time", 0.0),
-                      "scip_model": plan.info.get("backend_build_time"),
-                      "optimize": plan.info.get("backend_solve_time"),
-                      "first_incumbent": plan.info.get("first_incumbent_time")}}
+            "warm_start": plan.stats.get("warm_start"),
+            "heuristic_objective": plan.stats.get("heuristic_objective"),
+            "split": {"build": plan.stats.get("build_time"), "start": plan.stats.get("heuristic_time", 0.0),
+                      "scip_model": plan.stats.get("backend_build_time"),
+                      "optimize": plan.stats.get("backend_solve_time"),
+                      "first_incumbent": plan.stats.get("first_incumbent_time")}}
 
 
 def measure(problems, time_limit, config: dict, gurobi: bool) -> dict:

@@ -7,14 +7,14 @@
 """
 from .errors import FootstepInfeasible, FootstepProblemError, FootstepSolveError
 from .formulation import FootstepModel, FormulationOptions, build_model
-from .plan import Plan, Step, VerifyReport, verify_plan
+from .plan import Footstep, Plan, verify_plan
 from .planner import plan_footsteps
 from .problem import FootstepProblem, Region
 from .robot import CostWeights, RobotParams
 from .scenes import random_stepping_stones
 from .trig import check_reachability_approximation
 
-__all__ = ["CostWeights", "FootstepInfeasible", "FootstepModel", "FootstepProblem",
+__all__ = ["CostWeights", "Footstep", "FootstepInfeasible", "FootstepModel", "FootstepProblem",
            "FootstepProblemError", "FootstepSolveError", "FormulationOptions", "Plan", "Region",
-           "RobotParams", "Step", "VerifyReport", "build_model", "check_reachability_approximation",
-           "plan_footsteps", "random_stepping_stones", "verify_plan"]
+           "RobotParams", "build_model", "check_reachability_approximation", "plan_footsteps",
+           "random_stepping_stones", "verify_plan"]

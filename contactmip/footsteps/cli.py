@@ -85,5 +85,5 @@ def run(args) -> int:
                       "moves": plan.n_moves, "verify": d["verify"]["ok"], "out": str(out)}))
     if not d["verify"]["ok"]:
         print("contactmip footsteps: the plan fails its exact check: "
-              + "; ".join(d["verify"]["failures"]), file=sys.stderr)
+              + "; ".join(c["name"] for c in d["verify"]["checks"] if not c["ok"]), file=sys.stderr)
     return 0 if d["verify"]["ok"] else 1

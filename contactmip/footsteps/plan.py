@@ -2,11 +2,11 @@
 
 The plan file format (JSON)::
 
-    {"status", "objective", "bound", "gap", "time",
+    {"status", "objective", "bound", "gap", "time", "nodes", "message", "backend",
      "steps": [{"foot": "right"|"left", "pose": [x, y, z, yaw], "region": index}, ...],
      "robot": {"circles": [{"center": [cx, cy], "radius": r}, ...],
                "yaw_step": [lo, hi], "dz": [lo, hi]},
-     "verify": {...}}
+     "settings": {...}, "stats": {...}, "verify": {...}}
 
 The steps start with the two current feet (ordered so that feet alternate); ``circles`` are
 those of a right-foot stance (mirror y for a left stance), ``yaw_step`` the yaw change allowed
@@ -21,13 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
+from contactmip.outcome import Check, Outcome, Report
+
 from .problem import FootstepProblem, rotation
 from .robot import RobotParams
 from .trig import check_reachability_approximation
 
 
 @dataclass(frozen=True)
-class Step:
+class Footstep:
+    """One foot placement: which foot, its pose and the index of the region it stands in."""
+
     foot: str
     pose: np.ndarray  # x, y, z, yaw
     region: int | None
@@ -37,20 +41,19 @@ class Step:
                 "region": None if self.region is None else int(self.region)}
 
 
-@dataclass
-class Plan:
-    """Steps (the two current feet first), the solver's outcome, and the problem they solve."""
+@dataclass(kw_only=True)
+class Plan(Outcome):
+    """Steps (the two current feet first), the solver's outcome, and the problem they solve.
 
-    steps: list[Step]
-    status: str
-    objective: float
-    bound: float
-    gap: float
-    time: float
-    nodes: int = 0
+    ``settings``: what was asked (gap, time limit, warm start, tightening, threads, the
+    back-end's settings);
+    ``stats`` (from :class:`~contactmip.outcome.Outcome`): what the run measured.
+    """
+
+    steps: list[Footstep]
     backend: str = ""
     problem: FootstepProblem | None = field(default=None, repr=False)
-    info: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
 
     @property
     def poses(self) -> np.ndarray:
@@ -61,21 +64,18 @@ class Plan:
         """Steps actually taken (the plan minus the two current feet)."""
         return len(self.steps) - 2
 
-    def verify(self, tol: float = 1e-5) -> "VerifyReport":
+    def verify(self, tol: float = 1e-5) -> Report:
         return verify_plan(self.steps, self.problem, tol)
 
     def to_dict(self, with_verify: bool = True) -> dict:
-        def num(v):
-            return None if v is None or not np.isfinite(v) else float(v)
         r = self.problem.robot
-        d = {"status": self.status, "objective": num(self.objective), "bound": num(self.bound),
-             "gap": num(self.gap), "time": float(self.time), "nodes": int(self.nodes),
-             "backend": self.backend, "steps": [s.to_dict() for s in self.steps],
+        d = {**self.summary(), "backend": self.backend,
+             "steps": [s.to_dict() for s in self.steps],
              "robot": {"circles": [{"center": [float(c[0]), float(c[1])], "radius": float(rad)}
                                    for c, rad in zip(r.circles, r.radii)],
                        "yaw_step": [float(v) for v in r.yaw_step],
                        "dz": [-float(r.dz[0]), float(r.dz[1])]},
-             "info": {k: v for k, v in self.info.items() if k != "x"}}
+             "settings": self.settings, "stats": self.stats}
         if with_verify:
             d["verify"] = self.verify().to_dict()
         return d
@@ -84,40 +84,31 @@ class Plan:
         Path(path).write_text(json.dumps(self.to_dict(), indent=1))
 
 
-@dataclass
-class VerifyReport:
-    """Worst violation (m or rad) of each rule over the plan; ``ok`` when all are <= tol."""
-
-    ok: bool
-    worst: dict
-    failures: list[str]
-    approximation: dict
-
-    def to_dict(self) -> dict:
-        return {"ok": self.ok, "worst": self.worst, "failures": self.failures,
-                "approximation": self.approximation}
-
-
 @lru_cache(maxsize=32)
-def _approximation(robot: RobotParams) -> dict:
-    return check_reachability_approximation(robot).to_dict()
+def _approximation(robot: RobotParams) -> Check:
+    return check_reachability_approximation(robot)
 
 
-def verify_plan(steps: list[Step], problem: FootstepProblem, tol: float = 1e-5) -> VerifyReport:
+RULES = ("start", "region", "plane", "reach", "yaw", "dz")
+
+
+def verify_plan(steps: list[Footstep], problem: FootstepProblem, tol: float = 1e-5) -> Report:
     """Re-check a plan with the exact rotation (eqs. 2.1, 2.3-2.4 and the step limits).
 
     Each step after the two current feet must lie in its region and on its plane, be reachable
     from the previous step (the circles of that stance foot rotated by its true yaw), turn
-    within the yaw limits, change height within dz, and alternate feet. Separately reports
-    whether the approximate reachable set of these robot parameters stays inside the exact one
-    at every yaw (Fig. 2-5); a violation there makes ``ok`` False too.
+    within the yaw limits, change height within dz, and alternate feet. One Check per rule
+    holds its worst violation over the plan (m or rad) against ``tol``; ``feet`` and
+    ``regions`` say whether the feet alternate and every step has a region, and
+    ``approximation`` whether the approximate reachable set of these robot parameters stays
+    inside the exact one at every yaw (Fig. 2-5).
     """
     robot = problem.robot
-    worst = {"region": 0.0, "plane": 0.0, "reach": 0.0, "yaw": 0.0, "dz": 0.0, "start": 0.0}
-    failures = []
+    worst = dict.fromkeys(RULES, 0.0)
+    feet, unassigned = [], []
     start = {s.foot: s for s in steps[:2]}
     if len(steps) < 2 or set(start) != {"right", "left"}:
-        failures.append("a plan starts with the two current feet, one of each")
+        feet.append("a plan starts with the two current feet, one of each")
     else:
         for foot in ("right", "left"):
             worst["start"] = max(worst["start"],
@@ -125,11 +116,11 @@ def verify_plan(steps: list[Step], problem: FootstepProblem, tol: float = 1e-5) 
     for i in range(1, len(steps)):
         prev, step = steps[i - 1], steps[i]
         if step.foot == prev.foot:
-            failures.append(f"step {i}: two {step.foot} steps in a row")
+            feet.append(f"step {i}: two {step.foot} steps in a row")
             continue
         if i >= 2:
             if step.region is None or not 0 <= step.region < len(problem.regions):
-                failures.append(f"step {i}: no region assigned")
+                unassigned.append(i)
             else:
                 region = problem.regions[step.region]
                 worst["region"] = max(worst["region"], region.violation(step.pose))
@@ -143,12 +134,9 @@ def verify_plan(steps: list[Step], problem: FootstepProblem, tol: float = 1e-5) 
             worst["reach"] = max(worst["reach"], float(dist.max()))
             worst["yaw"] = max(worst["yaw"], float(max(lo - dyaw, dyaw - hi)))
             worst["dz"] = max(worst["dz"], float(max(-robot.dz[0] - dz, dz - robot.dz[1])))
-    worst = {k: max(0.0, v) for k, v in worst.items()}
-    for k, v in worst.items():
-        if v > tol:
-            failures.append(f"{k} violated by {v:.3g}")
-    approx = _approximation(robot)
-    if not approx["ok"]:
-        failures.append(f"the approximate reachable set exceeds the exact one by "
-                        f"{approx['worst_excess']:.3g} m at yaw {approx['worst_yaw']:.3f}")
-    return VerifyReport(not failures, worst, failures, approx)
+    checks = [Check(k, v <= tol, v, tol) for k, v in ((k, max(0.0, v)) for k, v in worst.items())]
+    checks.append(Check("feet", not feet, detail="; ".join(feet)))
+    checks.append(Check("regions", not unassigned,
+                        detail=f"steps {unassigned} have no region" if unassigned else ""))
+    checks.append(_approximation(robot))
+    return Report(tuple(checks), subject="footstep plan")

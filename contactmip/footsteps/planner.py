@@ -6,19 +6,18 @@ import time
 import numpy as np
 
 from contactmip.mip import Result, solve
-from contactmip.mip.result import relative_gap
 from contactmip.mip.solve import DEFAULT_BACKEND
 
 from .errors import FootstepInfeasible, FootstepProblemError, FootstepSolveError
 from .formulation import FootstepModel, FormulationOptions, build_model
 from .heuristic import rounding_start, standing_still, steps_start
-from .plan import Plan, Step
+from .plan import Footstep, Plan
 from .problem import FootstepProblem
 
 DEFAULT_GAP = 1e-3
 
 
-def extract_plan(fm: FootstepModel, x: np.ndarray) -> list[Step]:
+def extract_plan(fm: FootstepModel, x: np.ndarray) -> list[Footstep]:
     """Steps of a solution with the trimmed ones removed (thesis 2.2.3).
 
     Trim to initial: drop the trimmed steps and list the current feet so that feet alternate.
@@ -43,7 +42,7 @@ def extract_plan(fm: FootstepModel, x: np.ndarray) -> list[Step]:
         for j in (j0, j0 + 1):  # copies of the final poses take the final steps' regions
             if region[j] is None:
                 region[j] = region[N + 1] if (N + 1 - j) % 2 == 0 else region[N]
-    return [Step(pb.foot_of(j), f[j].copy(), region[j]) for j in order]
+    return [Footstep(pb.foot_of(j), f[j].copy(), region[j]) for j in order]
 
 
 def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: float = DEFAULT_GAP,
@@ -56,7 +55,7 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     default: the rounding heuristic except for SCIP, whose own heuristics find as good an
     incumbent sooner: measured in ``bench.footsteps --small``, the rounding's 4-9 Clarabel
     solves cost 50-170 ms, more than they save at 2-8 steps; at 12 steps the two break even),
-    None, a list of :class:`Step` to place last (a previous receding-horizon plan shifted), or
+    None, a list of :class:`Footstep` to place last (a previous receding-horizon plan shifted), or
     anything :func:`contactmip.mip.solve` takes.
     Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.
@@ -70,10 +69,13 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     # the solvers a step of 0.3 m in the 9th digit; the shift is exact and undone after
     origin = np.r_[0.5 * (problem.start_right[:3] + problem.start_left[:3]), 0.0]
     if _is_steps(warm_start):
-        warm_start = [Step(s.foot, s.pose - origin, s.region) for s in warm_start]
+        warm_start = [Footstep(s.foot, s.pose - origin, s.region) for s in warm_start]
+    asked = {"gap": gap, "time_limit": time_limit, "tighten": tighten, "threads": threads,
+             "warm_start": _label(warm_start), "backend_settings": dict(settings or {})}
     plan = _plan(problem.translated(-origin[:3]), backend, gap, time_limit, options, warm_start,
                  settings, tighten, threads)
-    plan.steps = [Step(s.foot, s.pose + origin, s.region) for s in plan.steps]
+    plan.settings = asked
+    plan.steps = [Footstep(s.foot, s.pose + origin, s.region) for s in plan.steps]
     plan.problem = problem
     return plan
 
@@ -87,30 +89,39 @@ def _plan(problem, backend, gap, time_limit, options, warm_start, settings, tigh
     fm = build_model(problem, options)
     std = fm.model.compile(tighten)
     t_build = time.perf_counter() - t0
-    info = {"build_time": t_build, "n_vars": std.n, "n_rows": std.m, "n_cones": len(std.cones),
-            "n_binaries": int(std.integer.sum())}
+    stats = {"build_time": t_build, "n_vars": std.n, "n_rows": std.m, "n_cones": len(std.cones),
+             "n_binaries": int(std.integer.sum())}
     ws = warm_start
     if isinstance(warm_start, str) and warm_start == "heuristic":
         t1 = time.perf_counter()
         h = rounding_start(fm, std)
-        info["heuristic_time"] = time.perf_counter() - t1
-        info["heuristic_objective"] = None if h is None else h.objective + fm.cost_offset
+        stats["heuristic_time"] = time.perf_counter() - t1
+        stats["heuristic_objective"] = None if h is None else h.objective + fm.cost_offset
         ws = None if h is None else h.x
     elif _is_steps(warm_start):
         ws = steps_start(fm, warm_start)
-        info["warm_start_from"] = "steps" if ws is not None else "none (steps did not fit)"
+        stats["warm_start_from"] = "steps" if ws is not None else "none (steps did not fit)"
     result = solve(std, backend, time_limit=time_limit, gap=gap, warm_start=ws, settings=settings,
                    threads=threads)
-    info["warm_start"] = result.warm_start
-    return plan_from_result(fm, result, time.perf_counter() - t0, info, std)
+    stats["warm_start"] = result.warm_start
+    return plan_from_result(fm, result, time.perf_counter() - t0, stats, std)
+
+
+def _label(warm_start) -> str:
+    """The warm start asked for, as JSON: its name, "steps", "given" or "none"."""
+    if warm_start is None:
+        return "none"
+    if isinstance(warm_start, str):
+        return warm_start
+    return "steps" if _is_steps(warm_start) else "given"
 
 
 def _is_steps(warm_start) -> bool:
     return isinstance(warm_start, (list, tuple)) and bool(warm_start) \
-        and isinstance(warm_start[0], Step)
+        and isinstance(warm_start[0], Footstep)
 
 
-def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: dict,
+def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, stats: dict,
                      std=None) -> Plan:
     """The Plan of a solver result; an infeasibility claim is first checked against standing
     still (every step trimmed), which the compiled model ``std`` must then reject too."""
@@ -129,10 +140,11 @@ def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: di
         raise FootstepSolveError(f"{result.backend} stopped ({result.status}: {result.message}) "
                                  f"without a plan after {result.time:.2f} s")
     first = next((t for t, _, up in result.trace if np.isfinite(up)), None)
-    info = {**info, "solver_time": result.time, "x": result.x,
-            "backend_build_time": result.settings.get("build_time"),
-            "backend_solve_time": result.settings.get("solve_time"),
-            "first_incumbent_time": first}
-    objective, bound = result.objective + fm.cost_offset, result.bound + fm.cost_offset
-    return Plan(extract_plan(fm, result.x), result.status, objective, bound,
-                relative_gap(objective, bound), elapsed, result.nodes, result.backend, pb, info)
+    stats = {**stats, "solver_time": result.time,
+             "backend_build_time": result.settings.get("build_time"),
+             "backend_solve_time": result.settings.get("solve_time"),
+             "first_incumbent_time": first}
+    return Plan(steps=extract_plan(fm, result.x), status=result.status,
+                objective=result.objective + fm.cost_offset, bound=result.bound + fm.cost_offset,
+                time=elapsed, nodes=result.nodes, message=result.message, backend=result.backend,
+                problem=pb, stats=stats)

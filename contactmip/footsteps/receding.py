@@ -8,21 +8,26 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import FootstepProblemError
-from .plan import Step, VerifyReport, verify_plan
+from contactmip.outcome import Report
+
+from .plan import Footstep, verify_plan
 from .planner import plan_footsteps
 from .problem import FootstepProblem
 
 
 @dataclass
 class RecedingResult:
-    """Executed steps (the two start feet first), and per replan: solve time, gap, warm start."""
+    """Executed steps (the two start feet first), and per replan: solve time, gap, warm start.
 
-    steps: list[Step]
+    Not an :class:`~contactmip.outcome.Outcome`: a walk proves no bound of its own, each replan's
+    does (its ``solves`` entry)."""
+
+    steps: list[Footstep]
     problem: FootstepProblem
     solves: list[dict] = field(default_factory=list)
     reached: bool = False
 
-    def verify(self, tol: float = 1e-5) -> VerifyReport:
+    def verify(self, tol: float = 1e-5) -> Report:
         return verify_plan(self.steps, self.problem, tol)
 
     @property
@@ -42,13 +47,13 @@ def receding_horizon(problem: FootstepProblem, horizon: int = 4, execute: int = 
     """
     if not 2 <= horizon <= 12 or not 1 <= execute <= horizon:
         raise FootstepProblemError("receding horizon: need 2 <= horizon <= 12, 1 <= execute <= horizon")
-    steps = [Step(problem.first, problem.start(problem.first), None),
-             Step(problem.foot_of(1), problem.start(problem.foot_of(1)), None)]
+    steps = [Footstep(problem.first, problem.start(problem.first), None),
+             Footstep(problem.foot_of(1), problem.start(problem.foot_of(1)), None)]
     for s in list(steps):
-        steps[steps.index(s)] = Step(s.foot, s.pose, next(i for i, r in enumerate(problem.regions)
+        steps[steps.index(s)] = Footstep(s.foot, s.pose, next(i for i, r in enumerate(problem.regions)
                                                            if r.contains(s.pose, 1e-6)))
     result = RecedingResult(steps, problem)
-    rest: list[Step] = []
+    rest: list[Footstep] = []
     for _ in range(max_replans):
         a, b = steps[-2], steps[-1]
         feet = {a.foot: a.pose, b.foot: b.pose}
@@ -57,7 +62,7 @@ def receding_horizon(problem: FootstepProblem, horizon: int = 4, execute: int = 
         ws = rest if shift and rest else start
         plan = plan_footsteps(sub, warm_start=ws, **solve_kw)
         result.solves.append({"time": plan.time, "gap": plan.gap, "status": plan.status,
-                              "moves": plan.n_moves, "warm_start": plan.info.get("warm_start"),
+                              "moves": plan.n_moves, "warm_start": plan.stats.get("warm_start"),
                               "from": "shifted" if ws is rest else
                               (start if isinstance(start, str) else "none" if start is None else "given")})
         moves = plan.steps[2:]

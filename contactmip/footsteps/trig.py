@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contactmip.outcome import Check
+
 from .robot import RobotParams
 
 
@@ -127,28 +129,15 @@ def disc_intersection_boundary(centres: np.ndarray, radii: np.ndarray, n: int) -
     return P[inside]
 
 
-@dataclass
-class ApproximationCheck:
-    """Outcome of :func:`check_reachability_approximation`."""
-
-    ok: bool
-    worst_excess: float  # max over yaw and boundary points of the exact-circle violation (m)
-    worst_yaw: float
-    n_yaw: int
-
-    def to_dict(self) -> dict:
-        return {"ok": self.ok, "worst_excess": self.worst_excess, "worst_yaw": self.worst_yaw,
-                "n_yaw": self.n_yaw}
-
-
 def check_reachability_approximation(robot: RobotParams, n_yaw: int = 721, n_arc: int = 720,
-                                     yaw0: float = 0.0, tol: float = 1e-9) -> ApproximationCheck:
+                                     yaw0: float = 0.0, tol: float = 1e-9) -> Check:
     """Is the approximate reachable set (eqs. 2.5-2.6) inside the exact one (2.3-2.4) at every yaw?
 
     For each yaw on a grid over the sector range (plus every breakpoint) and each (c, s) the
     sectors admit there, the approximate set is an intersection of discs centred at R~ p_i;
     the exact distance ``||x - R p_i|| - d_i`` is convex, so its maximum over that convex set is
-    on its boundary, which is sampled densely (arcs and corners). ``worst_excess`` > tol: unsafe.
+    on its boundary, which is sampled densely (arcs and corners). The Check's ``value`` is the
+    worst excess (m) over every yaw, its ``limit`` ``tol``; above it the approximation is unsafe.
     """
     lo, hi = yaw_range(yaw0)
     s_tab, c_tab = sin_sectors(yaw0), cos_sectors(yaw0)
@@ -169,4 +158,5 @@ def check_reachability_approximation(robot: RobotParams, n_yaw: int = 721, n_arc
             excess = np.max(np.linalg.norm(B[:, None, :] - exact_centres[None], axis=2) - radii)
             if excess > worst:
                 worst, worst_yaw = float(excess), float(yaw)
-    return ApproximationCheck(bool(worst <= tol), float(worst), worst_yaw, int(grid.size))
+    return Check("approximation", bool(worst <= tol), float(worst), tol,
+                 f"worst at yaw {worst_yaw:.4f} rad of {grid.size} yaws")
