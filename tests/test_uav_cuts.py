@@ -25,7 +25,7 @@ def test_cuts_match_enumeration_of_assignments(degree, pieces):
     best = enumerate_assignments(L_WORLD, L_BC, opts)
     assert best * (1 - 1e-6) <= res.objective <= best * (1 + 1e-4)
     assert res.bound <= best * (1 + 1e-6)
-    assert all(r["master_bound"] <= best * (1 + 1e-6) for r in res.solver["rounds"])
+    assert all(r["master_bound"] <= best * (1 + 1e-6) for r in res.stats["rounds"])
 
 
 def test_endpoint_samples_need_rounds_of_cuts_and_reach_the_optimum():
@@ -33,7 +33,7 @@ def test_endpoint_samples_need_rounds_of_cuts_and_reach_the_optimum():
     safe one); the loop adds the times of the worst faces until the bounds meet."""
     opts = cuts(degree=5, pieces=3, gap=1e-4, samples=2)
     res = plan(L_WORLD, L_BC, opts)
-    rounds = res.solver["rounds"]
+    rounds = res.stats["rounds"]
     assert len(rounds) > 1 and sum(r["cuts"] for r in rounds) > 0
     assert rounds[0]["master"] < rounds[-1]["objective"] * (1 - 1e-4)   # the first one cheated
     assert res.status == "optimal" and res.verify().ok
@@ -117,5 +117,5 @@ def test_a_cut_at_a_time_already_sampled_stops_the_loop(monkeypatch):
                         lambda traj, items: {k: 0.0 for k in range(len(items))})
     res = plan(L_WORLD, L_BC, cuts(degree=3, pieces=4, gap=0.0))
     assert res.status == "stalled" and "stalled" in res.message
-    assert len(res.solver["rounds"]) == 1
+    assert len(res.stats["rounds"]) == 1
     assert res.trajectory is not None and res.verify().ok and res.bound <= res.objective

@@ -58,7 +58,7 @@ def test_faces_match_enumeration_of_face_choices(faces_plan):
     best = best_face_choice(opts.degree, opts.pieces)
     assert best * (1 - 1e-6) <= res.objective <= best * (1 + 1e-4)
     assert res.bound <= best * (1 + 1e-6)
-    assert res.solver["method"] == opts.method
+    assert res.settings["method"] == opts.method
 
 
 def test_faces_are_no_costlier_than_regions_inside_the_free_space(faces_plan):

@@ -37,7 +37,7 @@ def enumerate_assignments(regions, bc, opts):
 def test_tiny_world_matches_enumeration(degree, pieces):
     opts = PlannerOptions(method="sos", degree=degree, pieces=pieces, gap=1e-6)
     res = plan(L_WORLD, L_BC, opts)
-    assert res.solver["backend"] == ("bnb" if degree == 1 else "scip")  # the default by degree
+    assert res.settings["backend"] == ("bnb" if degree == 1 else "scip")  # the default by degree
     assert res.verify().ok
     best = enumerate_assignments(L_WORLD, L_BC, opts)
     assert res.objective == pytest.approx(best, rel=1e-4)
@@ -52,14 +52,14 @@ def test_degree1_pieces_are_checked_by_their_endpoints():
         R = res.regions[r]
         worst_end = max(R.violation(start[j])[0], R.violation(end[j])[0])
         assert worst_end <= 1e-9
-        assert res.verify().piece_violation[j] == pytest.approx(worst_end, abs=1e-12)
+        assert res.verify()[f"piece {j}"].value == pytest.approx(worst_end, abs=1e-12)
 
 
 def test_unpolished_solver_output_verifies_and_checks():
     res = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, polish=False))
     rep = res.verify(tol=1e-5)
     assert rep.ok, rep
-    assert res.solver["check"]
+    assert res.stats["check"]
     assert res.gap <= 0.01 + 1e-9
 
 
@@ -146,8 +146,9 @@ def test_verify_catches_a_violation():
     traj = res.trajectory
     traj.coefficients[1, 2, 1] += 0.5                      # bend the middle piece
     rep = res.verify()
-    assert not rep.ok and rep.worst_violation > 1e-3
-    assert rep.where.startswith("piece 1")
+    assert "piece 1" in rep.failures and rep["piece 1"].value > 1e-3
+    assert rep["piece 0"].ok and rep["piece 2"].ok and not rep["continuity"].ok  # the bend
+    assert rep["piece 1"].detail.startswith("region")
 
 
 def test_splits_cover_the_chain_in_order():
@@ -163,7 +164,7 @@ def test_splits_cover_the_chain_in_order():
 def test_warm_start_gives_the_same_optimum():
     cold = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, gap=1e-6, warm_start_tries=0))
     warm = plan(L_WORLD, L_BC, PlannerOptions(method="sos", degree=3, pieces=4, gap=1e-6))
-    assert warm.solver["warm_start"] in ("accepted", "rejected")
+    assert warm.stats["warm_start"] in ("accepted", "rejected")
     assert warm.objective == pytest.approx(cold.objective, rel=1e-5)
 
 

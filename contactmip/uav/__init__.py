@@ -15,9 +15,9 @@ from .faces import plan_faces
 from .flatness import FlatState, QuadrotorParams, flat_state
 from .formulation import PlannerOptions, plan
 from .smooth import smooth
-from .trajectory import BoundaryConditions, PiecewisePolynomial, UAVResult, VerifyReport
+from .trajectory import BoundaryConditions, PiecewisePolynomial, UAVResult
 
 __all__ = ["Basis", "BoundaryConditions", "DisconnectedRegionsError", "FlatState",
            "InfeasiblePlanError", "PiecewisePolynomial", "PlannerOptions", "QuadrotorParams",
-           "StartOutsideRegionsError", "UAVError", "UAVResult", "VerifyReport", "flat_state",
+           "StartOutsideRegionsError", "UAVError", "UAVResult", "flat_state",
            "plan", "plan_faces", "smooth", "solve_fixed"]

@@ -14,7 +14,7 @@ from ..mip import Model, Var, solve
 from .convex import solve_fixed_with
 from .errors import InfeasiblePlanError, StartOutsideRegionsError, UAVError
 from .cuts import Containment, loop_message, solve_by_cuts
-from .formulation import PlannerOptions, bounds_note, coefficient_bounds
+from .formulation import PlannerOptions, asked_settings, bounds_note, coefficient_bounds
 from .sos import add_nonnegative
 from .trajectory import BoundaryConditions, UAVResult
 
@@ -106,16 +106,18 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
                                   f"pieces avoids these {len(grown)} obstacles"
                                   f"{bounds_note(options)}: {res.message}")
-    info = {"backend": res.backend, "method": "sos", "check": None, "solve_time": res.time}
+    stats = {"check": None, "solve_time": res.time}
     none = np.full(options.pieces, -1)
+    common = dict(assignment=none, regions=[], boundary=boundary, continuity=options.smoothness,
+                  status=res.status, nodes=res.nodes, message=res.message, formulation="faces",
+                  obstacles=grown, domain=domain,
+                  settings=asked_settings(options, res.backend, "sos"), stats=stats)
     if not res.has_solution:
-        return UAVResult(None, none, [], boundary, options.smoothness, res.status, np.inf,
-                         res.bound, time.perf_counter() - t0, res.nodes, res.message, "faces", grown, domain, info)
-    info["check"] = res.check(1e-5)["ok"]
-    info["incumbent_objective"] = res.objective
+        return UAVResult(trajectory=None, bound=res.bound, time=time.perf_counter() - t0, **common)
+    stats["check"] = res.check(1e-5)["ok"]
+    stats["incumbent_objective"] = res.objective
     chosen = np.array([np.argmax(np.round(res.value(H)), axis=0) for H in Hs],
                       dtype=int).reshape(len(Hs), options.pieces)
-    info["faces"] = chosen.tolist()
     traj, objective = space.trajectory(res.value(C)), res.objective
     if options.polish:
         cons = []
@@ -126,10 +128,9 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
         sol = solve_fixed_with(options, space, boundary, cons)
         if sol.status == "optimal" and sol.objective <= objective * (1 + 1e-6) + 1e-9:
             traj, objective = sol.trajectory, sol.objective
-            info["polished"] = True
-    return UAVResult(traj, none, [], boundary, options.smoothness, res.status, objective,
-                     min(res.bound, objective), time.perf_counter() - t0, res.nodes, res.message, "faces",
-                     grown, domain, info)
+            stats["polished"] = True
+    return UAVResult(trajectory=traj, objective=objective, bound=min(res.bound, objective),
+                     time=time.perf_counter() - t0, faces=chosen, **common)
 
 
 def plan_faces_by_cuts(grown, domain, boundary, options, t0) -> UAVResult:
@@ -150,18 +151,18 @@ def plan_faces_by_cuts(grown, domain, boundary, options, t0) -> UAVResult:
     act, sol, bound, status, nodes, log = solve_by_cuts(
         m, C, Z, space, boundary, items, options, backend, None, deadline,
         f"avoids these {len(grown)} obstacles{bounds_note(options)}")
-    info = {"backend": backend, "method": "cuts", "rounds": log}
-    message = loop_message(log, status, "crossed a face")
     none = np.full(N, -1)
+    common = dict(assignment=none, regions=[], boundary=boundary, continuity=options.smoothness,
+                  status=status, nodes=nodes, message=loop_message(log, status, "crossed a face"),
+                  formulation="faces", obstacles=grown, domain=domain,
+                  settings=asked_settings(options, backend, "cuts"), stats={"rounds": log})
     if sol is None:
-        return UAVResult(None, none, [], boundary, options.smoothness, status, np.inf, bound,
-                         time.perf_counter() - t0, nodes, message, "faces", grown, domain, info)
+        return UAVResult(trajectory=None, bound=bound, time=time.perf_counter() - t0, **common)
     chosen = np.full((len(grown), N), -1)
     for k in act:
         if items[k].key[0] == "face":
             _, o, f, j = items[k].key
             chosen[o, j] = f
-    info["faces"] = chosen.tolist()
-    return UAVResult(sol.trajectory, none, [], boundary, options.smoothness, status,
-                     sol.objective, min(bound, sol.objective), time.perf_counter() - t0, nodes,
-                     message, "faces", grown, domain, info)
+    return UAVResult(trajectory=sol.trajectory, objective=sol.objective,
+                     bound=min(bound, sol.objective), time=time.perf_counter() - t0,
+                     faces=chosen, **common)

@@ -211,6 +211,13 @@ def world_bound(box) -> float:
     return max(DEFAULT_BOUND, extent) if np.isfinite(extent) else DEFAULT_BOUND
 
 
+def asked_settings(options: PlannerOptions, backend: str, method: str) -> dict:
+    """What a plan was asked for, as a result's ``settings``: the back-end that ran, the method,
+    degree, pieces, gap and time limit."""
+    return {"backend": backend, "method": method, "degree": options.degree,
+            "pieces": options.pieces, "gap": options.gap, "time_limit": options.time_limit}
+
+
 def bounds_note(options: PlannerOptions) -> str:
     """The bounds a 'no trajectory' claim rests on, for its message."""
     return (f" with coefficients within +-{options.coefficient_bound:g} and SOS multipliers "
@@ -471,25 +478,26 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
         raise InfeasiblePlanError(f"no trajectory of {options.pieces} degree-{options.degree} "
                                   f"pieces through these {len(used)} regions{bounds_note(options)}:"
                                   f" {res.message}")
-    info = {"backend": res.backend, "warm_start": res.warm_start, "check": None,
-            "solve_time": res.time,
-            "settings": {k: v for k, v in res.settings.items() if k != "params"}}
+    asked = {**asked_settings(options, res.backend, "sos"),
+             "backend_settings": {k: v for k, v in res.settings.items() if k != "params"}}
+    stats = {"warm_start": res.warm_start, "check": None, "solve_time": res.time}
+    common = dict(regions=used, boundary=boundary, continuity=options.smoothness,
+                  status=res.status, nodes=res.nodes, message=res.message, settings=asked,
+                  stats=stats)
     if not res.has_solution:
-        return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
-                         res.status, np.inf, res.bound, time.perf_counter() - t0, res.nodes,
-                         res.message, solver=info)
-    info["check"] = res.check(1e-5)["ok"]
-    info["incumbent_objective"] = res.objective
+        return UAVResult(trajectory=None, assignment=np.full(options.pieces, -1),
+                         bound=res.bound, time=time.perf_counter() - t0, **common)
+    stats["check"] = res.check(1e-5)["ok"]
+    stats["incumbent_objective"] = res.objective
     assignment = np.argmax(np.round(res.value(H)), axis=0)
     traj, objective = space.trajectory(res.value(C)), res.objective
     if options.polish:
         sol = polish(space, boundary, used, assignment, options)
         if sol.status == "optimal" and sol.objective <= objective * (1 + 1e-6) + 1e-9:
             traj, objective = sol.trajectory, sol.objective
-            info["polished"] = True
-    return UAVResult(traj, assignment, used, boundary, options.smoothness, res.status,
-                     objective, min(res.bound, objective), time.perf_counter() - t0, res.nodes,
-                     res.message, solver=info)
+            stats["polished"] = True
+    return UAVResult(trajectory=traj, assignment=assignment, objective=objective,
+                     bound=min(res.bound, objective), time=time.perf_counter() - t0, **common)
 
 
 def plan_by_cuts(used, boundary, chain, adj, box, options, t0) -> UAVResult:
@@ -508,24 +516,23 @@ def plan_by_cuts(used, boundary, chain, adj, box, options, t0) -> UAVResult:
     act, sol, bound, status, nodes, log = solve_by_cuts(
         m, C, H, space, boundary, items, options, options.solver, hint, deadline,
         f"through these {len(used)} regions{bounds_note(options)}")
-    info = {"backend": options.solver, "method": "cuts", "rounds": log,
-            "warm_start": hint is not None}
+    asked = {**asked_settings(options, options.solver, "cuts"), "warm_start": hint is not None}
     if sol is None and hint is not None:    # stopped before a plan: the hint's, if it has one
         fallback = cut_polish(space, boundary, [items[k] for k in hint], options)
         if fallback.status == "optimal":
             act, sol = hint, fallback
-    message = loop_message(log, status, "left a region")
+    common = dict(regions=used, boundary=boundary, continuity=options.smoothness, status=status,
+                  nodes=nodes, message=loop_message(log, status, "left a region"),
+                  settings=asked, stats={"rounds": log})
     if sol is None:
-        return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
-                         status, np.inf, bound, time.perf_counter() - t0, nodes, message,
-                         solver=info)
+        return UAVResult(trajectory=None, assignment=np.full(options.pieces, -1), bound=bound,
+                         time=time.perf_counter() - t0, **common)
     assignment = np.full(options.pieces, -1)
     for k in act:
         r, j = items[k].key
         assignment[j] = r
-    return UAVResult(sol.trajectory, assignment, used, boundary, options.smoothness, status,
-                     sol.objective, min(bound, sol.objective), time.perf_counter() - t0, nodes,
-                     message, solver=info)
+    return UAVResult(trajectory=sol.trajectory, assignment=assignment, objective=sol.objective,
+                     bound=min(bound, sol.objective), time=time.perf_counter() - t0, **common)
 
 
 def polish(space, boundary, regions, assignment, options):

@@ -24,7 +24,7 @@ def fixed_constraints(result: UAVResult) -> list[tuple[int, np.ndarray, np.ndarr
     if result.formulation == "regions":
         return [(j, result.regions[r].A, result.regions[r].b)
                 for j, r in enumerate(result.assignment)]
-    faces = np.asarray(result.solver.get("faces", []), dtype=int)
+    faces = np.zeros((0, 0), dtype=int) if result.faces is None else np.asarray(result.faces)
     if faces.size == 0 and result.obstacles:
         raise UAVError("the face assignment of this result is unknown")
     out = []
@@ -75,4 +75,5 @@ def smooth(result: UAVResult, degree: int = 5, continuity: int | None = None,
     return replace(result, trajectory=sol.trajectory, continuity=c, status="optimal",
                    objective=sol.objective, bound=sol.objective, time=sol.time, nodes=0,
                    message=f"convex re-solve, degree {degree}, continuity {c}",
-                   solver={**result.solver, "smoothed_from_degree": old.degree})
+                   settings={**result.settings, "smoothed_from_degree": old.degree,
+                             "degree": degree, "continuity": c}, stats={})

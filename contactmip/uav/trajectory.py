@@ -12,6 +12,7 @@ import numpy as np
 from numpy.polynomial import polynomial as npoly
 
 from ..geometry import Polytope
+from ..outcome import Check, Outcome, Report
 from .basis import Basis, power_derivative
 from .errors import UAVError
 
@@ -190,25 +191,6 @@ def derivative_root_candidates(f: np.ndarray) -> np.ndarray:
     return np.clip(np.nan_to_num(t, nan=0.0, posinf=0.0, neginf=0.0), 0.0, 1.0)
 
 
-@dataclass
-class VerifyReport:
-    """Exact re-check of a trajectory (thesis 3.1.2): worst face violation over all t of every
-    piece, continuity and boundary residuals, and whether all are within ``tol``."""
-
-    ok: bool
-    worst_violation: float
-    piece_violation: np.ndarray
-    continuity: float
-    boundary: float
-    tol: float
-    where: str = ""
-
-    def to_dict(self) -> dict:
-        return {"ok": self.ok, "worst_violation": self.worst_violation,
-                "piece_violation": self.piece_violation.tolist(), "continuity": self.continuity,
-                "boundary": self.boundary, "tol": self.tol, "where": self.where}
-
-
 def continuity_residuals(traj: PiecewisePolynomial, orders: int) -> float:
     """Worst jump of the physical derivatives 0..orders between consecutive pieces."""
     worst = 0.0
@@ -228,13 +210,15 @@ def boundary_residuals(traj: PiecewisePolynomial, bc: BoundaryConditions, orders
     return worst
 
 
-@dataclass
-class UAVResult:
+@dataclass(kw_only=True)
+class UAVResult(Outcome):
     """A planned trajectory with its region sequence and the solver's account.
 
     ``regions`` are the safe polytopes as used (robot radius already subtracted from b);
     ``assignment[j]`` is the region of piece j (-1 in the obstacle-face formulation, where
-    ``obstacles`` holds the grown obstacles and ``domain`` the shrunk bounds instead).
+    ``obstacles`` holds the grown obstacles, ``domain`` the shrunk bounds and ``faces[o, j]`` the
+    face of obstacle o that piece j lies beyond). ``settings``: what was asked (back-end,
+    method, gap, limits); ``stats``: what the run measured.
     """
 
     trajectory: PiecewisePolynomial | None
@@ -242,22 +226,11 @@ class UAVResult:
     regions: list[Polytope]
     boundary: BoundaryConditions
     continuity: int
-    status: str
-    objective: float
-    bound: float
-    time: float
-    nodes: int = 0
-    message: str = ""
     formulation: str = "regions"
     obstacles: list[Polytope] = field(default_factory=list)
     domain: Polytope | None = None
-    solver: dict = field(default_factory=dict)
-
-    @property
-    def gap(self) -> float:
-        if not (np.isfinite(self.objective) and np.isfinite(self.bound)):
-            return float("inf")
-        return float(max(0.0, self.objective - self.bound) / max(abs(self.objective), 1e-10))
+    faces: np.ndarray | None = None
+    settings: dict = field(default_factory=dict)
 
     @property
     def region_sequence(self) -> list[int]:
@@ -265,47 +238,44 @@ class UAVResult:
         seq = [int(r) for r in self.assignment]
         return [r for i, r in enumerate(seq) if i == 0 or r != seq[i - 1]]
 
-    def verify(self, tol: float = 1e-6) -> VerifyReport:
+    def verify(self, tol: float = 1e-6) -> Report:
         """Exact safety, continuity and boundary check of the returned trajectory.
 
-        Regions: every face of each piece's region, max over t in [0, 1] found from the roots of
-        the face polynomial's derivative. Obstacle faces: each piece must lie wholly beyond some
-        face of every (grown) obstacle, and inside the (shrunk) domain; which face is found here,
-        not read from the solver's binaries.
+        One Check per piece (``"piece j"``): its worst face violation over t in [0, 1], the
+        detail naming the face. Regions: every face of the piece's region, the maximum found
+        from the roots of the face polynomial's derivative. Obstacle faces: the piece must lie
+        wholly beyond some face of every (grown) obstacle, and inside the (shrunk) domain; which
+        face is found here, not read from the solver's binaries. Then ``continuity`` and
+        ``boundary``: the worst residuals, against ``tol`` times the largest coefficient.
         """
         traj = self.trajectory
         if traj is None:
             raise UAVError(f"no trajectory to verify (status {self.status}): {self.message}")
         p = traj.power
-        viol = np.empty(traj.n_pieces)
-        where = ""
-        worst = -np.inf
+        checks = []
         for j in range(traj.n_pieces):
             if self.formulation == "regions":
                 P = self.regions[int(self.assignment[j])]
                 v = face_maxima(p[j], P.A, P.b)
-                viol[j] = v.max()
-                label = f"piece {j}, region {int(self.assignment[j])}, face {int(v.argmax())}"
+                worst = v.max()
+                label = f"region {int(self.assignment[j])}, face {int(v.argmax())}"
             else:
                 v = face_maxima(p[j], self.domain.A, self.domain.b)
-                viol[j], label = v.max(), f"piece {j}, domain face {int(v.argmax())}"
+                worst, label = v.max(), f"domain face {int(v.argmax())}"
                 for o, ob in enumerate(self.obstacles):   # beyond face f: max_t (b - a'P) <= 0
                     best = face_maxima(p[j], -ob.A, -ob.b).min()
-                    if best > viol[j]:
-                        viol[j], label = best, f"piece {j}, obstacle {o}"
-            if viol[j] > worst:
-                worst, where = viol[j], label
+                    if best > worst:
+                        worst, label = best, f"obstacle {o}"
+            checks.append(Check(f"piece {j}", bool(worst <= tol), float(worst), tol, label))
         cont = continuity_residuals(traj, self.continuity)
         bnd = boundary_residuals(traj, self.boundary, min(self.continuity, 2))
         scale = max(1.0, float(np.abs(p).max()))
-        ok = bool(worst <= tol and cont <= tol * scale and bnd <= tol * scale)
-        return VerifyReport(ok, float(worst), viol, cont, bnd, tol, where)
+        checks.append(Check("continuity", bool(cont <= tol * scale), cont, tol * scale,
+                            f"derivatives 0..{self.continuity} between pieces"))
+        checks.append(Check("boundary", bool(bnd <= tol * scale), bnd, tol * scale,
+                            f"derivatives 0..{min(self.continuity, 2)} at start and goal"))
+        return Report(tuple(checks), subject=f"{self.formulation} trajectory")
 
     def summary(self) -> dict:
-        def num(v):
-            return None if v is None or not np.isfinite(v) else float(v)
-        return {"formulation": self.formulation, "status": self.status,
-                "objective": num(self.objective), "bound": num(self.bound), "gap": num(self.gap),
-                "time": round(self.time, 4), "nodes": self.nodes,
-                "regions": self.region_sequence, "assignment": self.assignment.tolist(),
-                "message": self.message}
+        return {"formulation": self.formulation, **super().summary(),
+                "regions": self.region_sequence, "assignment": self.assignment.tolist()}
