@@ -111,6 +111,12 @@ def test_margin_keeps_every_obstacle_at_distance():
     for V in w.obstacles:
         assert distance(r.region, V) >= 0.2 - 1e-5
     assert r.verify(obs, margin=0.2) and not np.all(certify_region(r.region, obs, margin=0.5))
+    report = r.verify(obs, margin=0.5)        # names exactly the obstacles nearer than 0.5
+    assert report["ellipsoid"].ok and report["ellipsoid"].value <= 1e-9
+    near = [f"obstacle {i}" for i, V in enumerate(w.obstacles) if distance(r.region, V) < 0.5 - 1e-6]
+    assert near and set(near) <= set(report.failures)
+    assert all(distance(r.region, w.obstacles[int(n.split()[1])]) < 0.5 + 1e-6
+               for n in report.failures)
 
 
 def test_required_point_is_kept():

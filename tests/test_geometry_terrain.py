@@ -5,19 +5,19 @@ from scipy.optimize import linprog
 
 from contactmip.geometry import HeightmapError, SeedInObstacleError, iris
 from contactmip.geometry.cspace import rectangle, yaw_obstacles
-from contactmip.geometry.heightmap import CINDER_BLOCK, Box, Heightmap, raycast_heightmap
+from contactmip.geometry.heightmap import CINDER_BLOCK, Heightmap, OrientedBox, raycast_heightmap
 from contactmip.geometry.terrain import (TerrainOptions, neighbour_steps, safe_cells,
                                          slope_angles, terrain_regions)
 
 
 def test_raycast_of_a_block_and_a_tilted_block():
     L, W, H = CINDER_BLOCK
-    hm = raycast_heightmap([Box((0, 0, H / 2), CINDER_BLOCK)], [-0.5, -0.5], [0.5, 0.5], 0.01)
+    hm = raycast_heightmap([OrientedBox((0, 0, H / 2), CINDER_BLOCK)], [-0.5, -0.5], [0.5, 0.5], 0.01)
     top = np.abs(hm.centres() - 0).max(axis=-1)
     on = (np.abs(hm.centres()[..., 0]) < L / 2 - 0.01) & (np.abs(hm.centres()[..., 1]) < W / 2 - 0.01)
     assert np.allclose(hm.heights[on], H) and np.allclose(hm.heights[top > 0.3], 0)
     tilt = np.deg2rad(15)
-    hm = raycast_heightmap([Box((0, 0, 0.2), CINDER_BLOCK, (0, tilt, 0))], [-0.1, -0.05],
+    hm = raycast_heightmap([OrientedBox((0, 0, 0.2), CINDER_BLOCK, (0, tilt, 0))], [-0.1, -0.05],
                            [0.1, 0.05], 0.01)
     gx = np.gradient(hm.heights, 0.01, axis=1)[2:-2, 2:-2]
     assert np.allclose(np.abs(gx), np.tan(tilt), atol=1e-9)

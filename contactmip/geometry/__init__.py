@@ -9,7 +9,7 @@ from .iris import IrisOptions, IrisResult, IterationRecord, certify_region, iris
 from .obstacles import ObstacleSet
 from .polytope import Polytope
 from .cspace import rectangle, swept_footprint, yaw_obstacles
-from .heightmap import CINDER_BLOCK, Box, Heightmap, cinderblock_scene, raycast_heightmap
+from .heightmap import CINDER_BLOCK, Heightmap, OrientedBox, cinderblock_scene, raycast_heightmap
 from .seeding import SeedingOptions, SeedingResult, SeedingStep, auto_seed
 from .terrain import (TerrainOptions, TerrainRegion, TerrainResult, safe_cells,
                       terrain_regions)
@@ -21,7 +21,7 @@ __all__ = [
     "IrisOptions", "IrisResult", "IterationRecord", "NonFiniteInputError", "ObstacleSet",
     "Polytope", "SeedError", "SeedInObstacleError", "SeedOutOfBoundsError", "SolverError",
     "UnboundedPolytopeError", "certify_region", "inscribed_ellipsoid", "iris",
-    "rectangle", "swept_footprint", "yaw_obstacles", "CINDER_BLOCK", "Box", "Heightmap",
+    "rectangle", "swept_footprint", "yaw_obstacles", "CINDER_BLOCK", "OrientedBox", "Heightmap",
     "cinderblock_scene", "raycast_heightmap", "SeedingOptions", "SeedingResult", "SeedingStep",
     "auto_seed", "TerrainOptions", "TerrainRegion", "TerrainResult", "safe_cells",
     "terrain_regions", "World", "WorldFileError", "random_boxes", "wafr",

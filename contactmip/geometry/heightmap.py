@@ -72,7 +72,7 @@ class Heightmap:
 
 
 @dataclass(frozen=True)
-class Box:
+class OrientedBox:
     """A box of `size` (x, y, z extents) centred at `centre`, rotated by roll-pitch-yaw `rpy`."""
     centre: tuple[float, float, float]
     size: tuple[float, float, float]
@@ -95,7 +95,7 @@ def finest_resolution(lower, upper, max_cells: int) -> float:
     return float(np.ceil(r / unit) * unit)
 
 
-def raycast_heightmap(boxes: list[Box], lower, upper, resolution: float,
+def raycast_heightmap(boxes: list[OrientedBox], lower, upper, resolution: float,
                       ground: float | None = 0.0, max_cells: int = MAX_CELLS) -> Heightmap:
     """Cast a vertical ray down at every cell centre of [lower, upper] (x, y) and keep the highest
     box surface hit (slab test in each box's frame); cells hitting no box get `ground`
@@ -136,20 +136,20 @@ def raycast_heightmap(boxes: list[Box], lower, upper, resolution: float,
     return Heightmap(heights.reshape(ny, nx), resolution, (float(lo[0]), float(lo[1])))
 
 
-def cinderblock_scene() -> tuple[list[Box], np.ndarray, np.ndarray]:
+def cinderblock_scene() -> tuple[list[OrientedBox], np.ndarray, np.ndarray]:
     """A DRC-style course (thesis 4.1.1, Fig. 4-1): flat blocks, a two-layer step and a field of
     blocks tilted 15 degrees; returns (boxes, lower, upper) of the mapped area."""
     L, W, H = CINDER_BLOCK
     boxes = []
     for k in range(4):                                   # one layer, blocks laid flat, 2 x 4
         for j in range(2):
-            boxes.append(Box((1.0 + L / 2 + j * L, -2 * W + W / 2 + k * W, H / 2), CINDER_BLOCK))
+            boxes.append(OrientedBox((1.0 + L / 2 + j * L, -2 * W + W / 2 + k * W, H / 2), CINDER_BLOCK))
     for k in range(4):                                   # second layer further on
-        boxes.append(Box((1.0 + 1.5 * L, -2 * W + W / 2 + k * W, 1.5 * H), CINDER_BLOCK))
+        boxes.append(OrientedBox((1.0 + 1.5 * L, -2 * W + W / 2 + k * W, 1.5 * H), CINDER_BLOCK))
     tilt = np.deg2rad(15)
     for j in range(2):                                   # tilted blocks
         for k in range(4):
             sign = 1 if (j + k) % 2 == 0 else -1
-            boxes.append(Box((2.2 + L / 2 + j * L, -2 * W + W / 2 + k * W, H / 2 + 0.03),
+            boxes.append(OrientedBox((2.2 + L / 2 + j * L, -2 * W + W / 2 + k * W, H / 2 + 0.03),
                              CINDER_BLOCK, (0.0, sign * tilt, 0.0)))
     return boxes, np.array([0.5, -0.6]), np.array([3.3, 0.6])

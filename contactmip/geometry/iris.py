@@ -13,6 +13,8 @@ from typing import Literal
 
 import numpy as np
 
+from contactmip.outcome import Check, Report
+
 from .closest_point import closest_point_to_origin
 from .ellipsoid import Ellipsoid, EllipsoidOptions, inscribed_ellipsoid
 from .errors import (CertificationError, ContainmentError, DimensionMismatchError, GeometryError,
@@ -79,12 +81,22 @@ class IrisResult:
     def ok(self) -> bool:
         return self.status == "ok"
 
-    def verify(self, obstacles, margin: float = 0.0, tol: float = 1e-9) -> bool:
-        """Re-check: the region contains its ellipsoid and clears every obstacle by `margin`."""
+    def verify(self, obstacles, margin: float = 0.0, tol: float = 1e-9) -> Report:
+        """Re-check: ``ellipsoid``, the region contains its ellipsoid (value: the worst face
+        excess ||C a|| + a'd - b); then one Check per obstacle, ``obstacle i``, that it lies at
+        least ``margin`` from the region (``certify_region``)."""
         if self.region is None or self.ellipsoid is None:
-            return False
-        return (self.ellipsoid.inside(self.region, tol)
-                and bool(np.all(certify_region(self.region, obstacles, margin, tol))))
+            return Report((Check("region", False, detail=f"no region ({self.status})"),),
+                          subject="IRIS region")
+        excess = float(np.max(self.ellipsoid.support(self.region.A) - self.region.b,
+                              initial=-np.inf))
+        checks = [Check("ellipsoid", bool(excess <= tol), excess, tol,
+                        "the region contains its ellipsoid")]
+        clear = certify_region(self.region, obstacles, margin, tol)
+        checks += [Check(f"obstacle {i}", bool(ok),
+                         detail="" if ok else f"closer than the margin {margin:g}")
+                   for i, ok in enumerate(clear)]
+        return Report(tuple(checks), subject="IRIS region")
 
 
 def as_bounds(bounds, dim: int) -> Polytope:
