@@ -94,7 +94,7 @@ def test_the_fixed_plant_says_what_its_gaps_are(tmp_path, capsys):
     assert code == 0
     summary = json.loads(out)
     assert summary["plant"].startswith("fixed linearisation at x0")
-    assert max(summary["check"].values()) < 1e-6  # the linear model's own gaps hold
+    assert max(c["value"] for c in summary["check"]["checks"]) < 1e-6  # the linear model's own gaps hold
 
 
 def test_the_entry_point_prints_one_line(tmp_path):

@@ -94,4 +94,4 @@ def test_simulate_command_writes_gif_plot_and_data(tmp_path):
         assert (tmp_path / f"simulate_cartpole.{ext}").stat().st_size > 0
     summary = json.loads((tmp_path / "simulate_cartpole.json").read_text())
     assert summary["peak_normal_force_N"]["pole_tip-right_wall"] > 10  # it hits the wall
-    assert max(summary["check"].values()) < 1e-9
+    assert summary["check"]["ok"] and max(c["value"] for c in summary["check"]["checks"]) < 1e-9

@@ -41,9 +41,19 @@ def test_complementarity_and_dynamics_hold_at_every_step(cp, relinearize):
     x0 = np.array([0.5, 0.2, 3.0, 1.5])
     traj = Simulator(cp, dt=0.025, relinearize=relinearize).rollout(x0, lqr(cp), 40)
     assert traj.normal_forces().max() > 1.0  # the pole does hit a wall
-    assert max(traj.verify().values()) < 1e-9
+    report = traj.verify()
+    assert report.ok and max(c.value for c in report.checks) < 1e-9
     assert recheck_steps(cp, traj, relinearize) < 1e-8
 
+
+
+def test_verify_reports_each_broken_condition_with_its_worst_value(cp):
+    traj = Simulator(cp, dt=0.025).rollout(np.array([0.5, 0.2, 3.0, 1.5]), lqr(cp), 40)
+    traj.w[3, 0], traj.y[7, 1] = -0.25, -0.125       # a pulling force; a step inside a wall
+    report = traj.verify(tol=1e-6)
+    assert report.failures[:2] == ["force", "gap"]
+    assert report["force"].value == 0.25 and report["gap"].value == 0.125
+    assert report["force"].limit == 1e-6
 
 def test_humanoid_steps_satisfy_complementarity(hm):
     x0 = hm.x_star.copy()

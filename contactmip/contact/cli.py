@@ -83,7 +83,7 @@ def run(args) -> int:
     dx = traj.x[-1] - model.x_star
     summary = {
         "model": model.name, "controller": args.controller, "x0": x0.tolist(), "dt": args.dt,
-        "steps": steps, "relinearized": traj.relinearized, "check": traj.verify(),
+        "steps": steps, "relinearized": traj.relinearized, "check": traj.verify().to_dict(),
         "plant": (f"re-linearised at every step; every state within {sim.max_penetration:g} m "
                   f"of its surfaces" if traj.relinearized else
                   "fixed linearisation at x0 (the optimiser's model): its own gaps are 'check'; "

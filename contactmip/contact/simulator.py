@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contactmip.outcome import Check, Report
+
 from .errors import InvalidStateError, PenetrationError, SimulationError
 from .lcp import lemke
 from .lcs import LCS
@@ -67,12 +69,15 @@ class Trajectory:
         """Contact normal forces in newtons, (T, contacts)."""
         return self.weight * self.w[:, self.slices["cn"]]
 
-    def verify(self) -> dict:
-        """Independent re-check of every step: worst negative force, negative gap and
-        complementarity product ``min(w, y)``."""
-        return {"force": float(max(0.0, -self.w.min(initial=0.0))),
-                "gap": float(max(0.0, -self.y.min(initial=0.0))),
-                "complementarity": float(np.abs(np.minimum(self.w, self.y)).max(initial=0.0))}
+    def verify(self, tol: float = 1e-6) -> Report:
+        """Independent re-check of every step (complementarity, eqs. 5.3a-5.3c): worst negative force
+        ``force``, worst negative gap ``gap`` and worst ``|min(w, y)|`` ``complementarity``,
+        each against ``tol`` (forces in units of the weight, gaps in m)."""
+        worst = {"force": float(max(0.0, -self.w.min(initial=0.0))),
+                 "gap": float(max(0.0, -self.y.min(initial=0.0))),
+                 "complementarity": float(np.abs(np.minimum(self.w, self.y)).max(initial=0.0))}
+        return Report(tuple(Check(k, bool(v <= tol), v, tol) for k, v in worst.items()),
+                      subject=f"{len(self)}-step trajectory")
 
 
 class Simulator:
