@@ -1,5 +1,6 @@
 """The trained cart-pole LVIS run shipped with the package (thesis 5.4.1 grid): it matches its
 provenance, loads, and reproduces its stored evaluation on a few grid cells."""
+import json
 import shutil
 
 import numpy as np
@@ -14,7 +15,8 @@ from contactmip.lvis.run import RunDir
 def test_cartpole_is_shipped_and_matches_its_provenance():
     assert "cartpole" in shipped.names()
     report = shipped.check("cartpole")
-    assert report.ok, report.checks
+    assert report.ok, report.failures
+    assert report.failures == [] and report["dataset_hash"].ok and report["nets"].ok
     prov = shipped.provenance("cartpole")
     assert prov["train_command"].startswith("contactmip lvis train")
     assert len(prov["code_version"]) == 40
@@ -86,3 +88,8 @@ def test_package_makes_a_shipped_run_that_checks(tmp_path, monkeypatch):
     again = shipped.provenance("again")
     assert again["dataset_hash"] == prov["dataset_hash"]
     assert again["evaluation"] == prov["evaluation"]
+    path = shipped.resolve("again") / "provenance.json"       # a provenance that overstates
+    path.write_text(json.dumps({**again, "samples": again["samples"] + 1}))
+    report = shipped.check("again")
+    assert report.failures == ["samples"] and report["samples"].detail.endswith(
+        f"against {again['samples'] + 1}")

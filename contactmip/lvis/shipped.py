@@ -17,8 +17,9 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
-from dataclasses import dataclass, field
 from pathlib import Path
+
+from contactmip.outcome import Check, Report
 
 from .errors import RunDirError
 
@@ -59,25 +60,21 @@ def stored_eval(name: str) -> dict:
     return json.loads((resolve(name) / "eval.json").read_text())
 
 
-@dataclass
-class ShippedReport:
-    """``check`` result: ``ok`` and each check's outcome."""
-
-    ok: bool
-    checks: dict = field(default_factory=dict)
-
-
-def check(name: str) -> ShippedReport:
+def check(name: str) -> Report:
     """Re-derive what the provenance states: the dataset hash and sample count, the config, and
-    a checkpoint that loads with one net per configured name."""
+    a checkpoint that loads with one net per configured name; one Check each."""
     from .run import RunDir
     path, prov = resolve(name), provenance(name)
     run = RunDir(path)
-    checks = {"dataset_hash": dataset_hash(path / "data") == prov["dataset_hash"],
-              "samples": len(run.dataset.samples()) == prov["samples"],
-              "config": json.loads(json.dumps(run.config.to_dict())) == prov["config"],
-              "nets": sorted(run.nets()) == sorted(prov["config"]["nets"])}
-    return ShippedReport(all(checks.values()), checks)
+    digest, samples = dataset_hash(path / "data"), len(run.dataset.samples())
+    nets, want = sorted(run.nets()), sorted(prov["config"]["nets"])
+    checks = (Check("dataset_hash", digest == prov["dataset_hash"],
+                    detail=f"{digest[:12]} against {prov['dataset_hash'][:12]}"),
+              Check("samples", samples == prov["samples"],
+                    detail=f"{samples} against {prov['samples']}"),
+              Check("config", json.loads(json.dumps(run.config.to_dict())) == prov["config"]),
+              Check("nets", nets == want, detail=f"{nets} against {want}"))
+    return Report(checks, subject=f"shipped run {name!r}")
 
 
 def package(run_dir, name: str, eval_dir, train_command: str, eval_command: str,
