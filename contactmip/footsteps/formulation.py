@@ -28,7 +28,7 @@ LOOSE_BOX = 100.0
 
 @dataclass(frozen=True)
 class FormulationOptions:
-    """Formulation levers (each measured in ``bench/footsteps``).
+    """Formulation levers (each measured by ``python -m bench.footsteps --levers``).
 
     sectors: "separate" (Drake: a sin and a cos sector per step, linked by adjacency rows) or
         "shared" (one binary per segment of their common refinement; equivalent).
@@ -322,7 +322,7 @@ def _goal_cost(m: Model, problem: FootstepProblem, f: Var, lb: np.ndarray, ub: n
 def _region_rows(m: Model, problem: FootstepProblem, free: Var, H: Var, H_ub: np.ndarray) -> None:
     """Eq. 2.1: ``H[r, k] => A_r [x y yaw]_j <= b_r  and  n_r . [x y z]_j = n_r . p_r`` for every
     admissible (region, step), written as coefficient triplets in one pass (the same rows, in the
-    same order, as one sparse product per region; ~4x less model-building time for small plans)."""
+    same order, as one sparse product per region would give; docs/tuning.md)."""
     cols_xyyaw = free.idx[:, [0, 1, 3]]
     cols_xyz = free.idx[:, :3]
     rows, cols, vals, lo, hi, z = [], [], [], [], [], []

@@ -52,10 +52,8 @@ def plan_footsteps(problem: FootstepProblem, backend: str = "default", *, gap: f
     """Solve the MIQCQP of thesis 2.2.4 for ``problem``.
 
     ``warm_start``: "heuristic" (rounding of the relaxation, :mod:`.heuristic`), "auto" (the
-    default: the rounding heuristic except for SCIP, whose own heuristics find as good an
-    incumbent sooner: measured in ``bench.footsteps --small``, the rounding's 4-9 Clarabel
-    solves cost 50-170 ms, more than they save at 2-8 steps; at 12 steps the two break even),
-    None, a list of :class:`Footstep` to place last (a previous receding-horizon plan shifted), or
+    default: the rounding heuristic except for SCIP; docs/tuning.md, "footstep planner"), None,
+    a list of :class:`Footstep` to place last (a previous receding-horizon plan shifted), or
     anything :func:`contactmip.mip.solve` takes.
     Raises :class:`FootstepInfeasible` when the solver proves infeasibility and
     :class:`FootstepSolveError` when it stops without a plan.

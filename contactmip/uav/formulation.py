@@ -25,63 +25,31 @@ from .space import TrajectorySpace, default_continuity, default_cost_order
 from .trajectory import BoundaryConditions, UAVResult
 
 
-# SCIP settings measured best on these problems (bench/uav): its primal heuristics cost far more
-# than they find here (5x on the Fig. 3-4 world), a light separation suffices, and pseudo-cost
-# branching avoids strong branching's outer-approximation loops (about 2x fewer nodes).
 @dataclass(frozen=True)
 class PlannerOptions:
-    """Defaults of Drake's MISOSTrajectoryProblem (reference-facts section 3).
+    """Options of ``plan`` and ``plan_faces``; defaults are Drake's ``MISOSTrajectoryProblem.m``
+    unless marked "ours" (the measurements behind them: docs/tuning.md, "uav planner").
 
     degree: 1 (MIQP, eq. 3.12) or 3 (MISOCP, eqs. 3.15-3.17; the original default); 2 also works.
     pieces: number of polynomial pieces (original 6).
     basis: "legendre" (shifted Legendre on [0, 1], original) or "monomial".
     duration: seconds per piece when scaled afterwards (original dt = 0.5), or one per piece.
-    coefficient_bound, multiplier_bound: |coefficients| and |SOS Gram entries| <= this, which is
-        what gives every big-M a finite value; None = 100 (original, set for worlds within about
-        20 units) or the world's extent if larger (``world_bound``): a 200-unit world needs
-        coefficients (the pieces' mean positions) and face slacks beyond 100.
+    coefficient_bound: |basis coefficients| <= this (finite big-M); None = ``world_bound``.
+    multiplier_bound: |SOS Gram entries| <= this; None = ``world_bound`` (original 100).
     radius: robot radius, subtracted from every (unit-row) b of every region.
-    cost_weight: 0.01 (original) times sum_j int_0^1 ||P_j^(cost_order)||^2 dt.
-    cost_order, continuity: None = velocity / jerk / snap for degree 1 / 3 / >= 4, and continuity
-        of position, velocity, acceleration as far as the degree allows.
-    gap, time_limit, backend, settings: passed to contactmip.mip.solve (original: 1 % gap);
-        settings None = the back-end's preset for problem class "uav". backend None = our own
-        branch and bound ("bnb") for MIQPs (degree 1, or method "cuts") and SCIP otherwise
-        (cones): at degree 1, both with 20 warm-start tries, bnb planned in 0.11 s against
-        SCIP's 0.18 s on the Fig. 3-4 world, 0.22 against 0.27 s (median of 10 random
-        worlds), 0.64 / 0.39 / 0.29 s against 1.06 / 0.54 / 0.26 s on the forest, office and
-        clusters scenes. The face formulation (``plan_faces``) uses SCIP with either method:
-        its masters have a binary per obstacle face and piece, and on the Fig. 3-5 world
-        (5 obstacles) the cut method's master took bnb 53 s and 111k nodes, SCIP 0.87 s.
-    disjunction: "bigm" (the thesis, 3.2.2; faster with SCIP here) or "hull" (convex-hull form);
-        see ``build``.
-    implied: add constraints every plan satisfies anyway (our addition): coefficient bounds
-        from the regions' bounding box (smaller big-M), H[r, j] = 0 where region r is too
-        many overlaps from the start or goal, and H[r, j] + H[s, j+1] <= 1 for regions r, s
-        that do not overlap (consecutive pieces share a point).
-    warm_start_tries: method "sos": start the solver from the cheapest of this many splits of
-        the pieces over the shortest chain of overlapping regions (one convex solve each; our
-        addition). It rarely shortens the proof, but with heuristics off it is what gives an
-        incumbent early (the office scene found none in 200 s without it). None = 20 with
-        SCIP, 3 with bnb (degree 1: 12 worlds and the 3-D scenes, median plan 0.17 s with 3
-        tries against 0.30 / 0.19 / 0.20 s with 0 / 6 / 20). Method "cuts" (None = 1): any
-        value > 0 warm-starts the first master with the
-        most even split's binaries alone, completed by the master's back-end (bnb: a node QP);
-        its SOS program is solved only if the loop stops with no plan. 11 scenes (the Fig. 3-4
-        world, the 3-D ones, clusters, 7 random worlds): degree 1 median plan 0.027 s with it
-        against 0.074 s without (total 0.39 against 0.96 s), degree 3 0.055 against 0.063 s
-        (total 0.63 against 2.06 s, one world 1.08 s without).
-    polish: re-solve the convex program of the incumbent's assignment with Clarabel, replacing
-        the incumbent if it is at least as cheap (tightens solver tolerances; our addition).
-    method: "cuts" (default) solves the plan by sampled-time cuts (module ``cuts``, our
-        addition): an MIQP master at every degree, any degree allowed, the same optima as
-        "sos" on every bench.uav scene at 15-500x less time in one run (degree 3: Fig. 3-4
-        world 0.047 vs 1.11 s, clusters 0.16 vs 2.41 s, office 0.19 vs 61 s; Fig. 3-6 7-region
-        worlds median 0.07-0.08 vs 1.4-2.9 s). "sos" puts the SOS conditions
-        into the mixed-integer model, as the thesis does: an MIQP at degree 1, an MISOCP at
-        degree 3. At degree 1 both are the same MIQP.
-    samples: method "cuts": evenly spaced times per piece and region to start from (None =
-        degree + 1; 2 = the endpoints, exact for degree 1).
+    cost_weight: 0.01 (original) times sum_j int_0^1 ||P_j^(cost_order)||^2 dt (eqs. 3.18-3.19).
+    cost_order: None = velocity / jerk / snap for degree 1 / 3 / >= 4.
+    continuity: None = position, velocity, acceleration as far as the degree allows (eq. 3.21).
+    gap: relative gap passed to contactmip.mip.solve (original 1 %).
+    time_limit: seconds for the whole call, None = no limit.
+    backend: None = "bnb" for MIQPs (degree 1 or method "cuts"), SCIP for cones and faces (ours).
+    settings: back-end settings; None = the back-end's preset for problem class "uav".
+    disjunction: "bigm" (the thesis, 3.2.2) or "hull" (convex-hull form, ours); see ``build``.
+    implied: add the bounds and rows every plan satisfies anyway (ours; see ``assignment_model``).
+    warm_start_tries: splits of the shortest region chain tried as a start; None = by back-end.
+    polish: re-solve the incumbent's assignment with Clarabel, kept if no dearer (ours).
+    method: "cuts" (sampled-time cuts, module ``cuts``; ours, the default) or "sos" (the thesis).
+    samples: method "cuts": sample times per piece and region to start from; None = degree + 1.
     """
     degree: int = 3
     pieces: int = 6
@@ -177,7 +145,7 @@ class PlannerOptions:
 
     @property
     def tries(self) -> int:
-        """``warm_start_tries``, or by back-end when it is None (see above)."""
+        """``warm_start_tries``, or when it is None: 1 for "cuts", 3 with bnb, 20 with SCIP."""
         if self.warm_start_tries is not None:
             return self.warm_start_tries
         if self.method == "cuts":
@@ -382,8 +350,7 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
     ``options.disjunction == "bigm"``: H[r, j] => SOS identity of piece j in region r, as big-M
     rows (thesis 3.2.2). ``"hull"``: piece j is split into copies C = sum_r C_r with
     |C_r| <= bound H[r, j] and the homogenised identity b H[r, j] - A P_{j,r}(t) = SOS for every
-    r: the convex-hull (perspective) form of the same disjunction, no big-M (our addition; on
-    these scenes its relaxation is barely tighter and SCIP is slower with it).
+    r: the convex-hull (perspective) form of the same disjunction, no big-M (our addition).
     """
     m, C, H, space = assignment_model(regions, bc, options, adj, box)
     R, N, d = len(regions), options.pieces, options.degree
@@ -416,10 +383,10 @@ def build(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptio
 
 def assignment_model(regions: list[Polytope], bc: BoundaryConditions, options: PlannerOptions,
                      adj: np.ndarray | None = None, box=None):
-    """What every formulation shares (eqs. 3.20-3.22, 3.24): coefficients C, binaries H with one
-    region per piece, boundary and continuity rows, the cost, and (``options.implied``) the
-    implied bounds and rows; containment (eq. 3.23) is added by the caller. ``adj``, ``box``: the
-    regions' overlap_graph and bounding_box, if the caller has them."""
+    """What every formulation shares (eqs. 3.20, 3.21, 3.23, 3.24): coefficients C, binaries H
+    with one region per piece, boundary and continuity rows, the cost, and (``options.implied``)
+    the implied bounds and rows; containment (eq. 3.22) is added by the caller. ``adj``,
+    ``box``: the regions' overlap_graph and bounding_box, if the caller has them."""
     space = options.space(bc.dim)
     R, N = len(regions), options.pieces
     m = Model("uav-regions", problem_class="uav")

@@ -2,7 +2,7 @@
 
 State ``[x, theta, xdot, thetadot]`` with theta = 0 upright; the only contacts are the pole tip
 against the two walls (x = -+1.5, mu = 0.5); the cart force is the input (|u| <= 20 N).
-Parameters are those of LearningMPC.jl (reference-facts section 4), read from ``cartpole.urdf``.
+Parameters are those of LearningMPC.jl's cart-pole with walls, read from ``cartpole.urdf``.
 """
 from __future__ import annotations
 
@@ -23,10 +23,8 @@ class CartPoleConfig:
     horizon: int = 20  # MPC horizon N of the original
     Q: tuple[float, ...] = (10.0, 100.0, 1.0, 10.0)  # code; the thesis prints (10, 100, 0.1, 0.1)
     R: tuple[float, ...] = (0.1,)
-    # MIQP velocity bounds [m/s, rad/s]. The original used the URDF limit 50 for both. Here:
-    # the measured peaks of the warm starts (N-step LQR rollouts of the fixed linearisation) from
-    # every state of the evaluation grid (cart 8 m/s x pole pi rad/s) are 16.5 and 22.0; the
-    # bounds add about 20 % (a warm start beyond them is reported by Horizon.assignment).
+    # MIQP velocity bounds [m/s, rad/s] (original 50; ours: about 20 % above the warm starts'
+    # peaks over the evaluation grid, docs/tuning.md; Horizon.assignment reports one beyond them)
     v_max: tuple[float, float] = (20.0, 25.0)
     forces: ForceBounds = field(default_factory=ForceBounds)
     mu: float | None = None  # wall friction; None keeps the URDF's 0.5

@@ -3,7 +3,8 @@
 Planar floating base ``[y, z, theta]``; two arms and two legs, each a revolute then a prismatic
 joint with position limits; a floor (z = 0) and a wall (y = +1), mu = 1. The three base inputs
 exist (11 inputs, as in the thesis and the original) but their effort limits are zero.
-Parameters are those of LearningMPC.jl (reference-facts section 4), read from ``humanoid.urdf``.
+Parameters are those of LearningMPC.jl's Box Atlas (``boxatlas.jl``), read from
+``humanoid.urdf``.
 """
 from __future__ import annotations
 
@@ -40,11 +41,8 @@ class HumanoidConfig:
     v_weight: float = 0.5
     base_v_weight: tuple[float, float, float] = (20.0, 20.0, 50.0)
     r: float = 1e-5
-    # MIQP velocity bounds: base [m/s, m/s, rad/s] and limb joints [rad/s, m/s]. The original
-    # used 1000 for the base and the URDF's 100 for the limbs. Here: the measured peaks of the
-    # warm starts (N-step LQR rollouts of the fixed linearisation) from every state of the
-    # evaluation grid (1.5 m/s x pi rad/s) are base (4.8, 2.3, 11.1) and 16.7 for the limbs;
-    # the bounds add 20-30 %.
+    # MIQP velocity bounds, base [m/s, m/s, rad/s] and limbs (original 1000 and 100; ours:
+    # 20-30 % above the warm starts' peaks over the evaluation grid, docs/tuning.md)
     base_v_max: tuple[float, float, float] = (6.0, 3.0, 14.0)
     limb_v_max: float = 20.0
     forces: ForceBounds = field(default_factory=ForceBounds)
