@@ -6,7 +6,7 @@ from contactmip.contact import (HumanoidConfig, InputLimitError, InvalidStateErr
                                 PenetrationError, StateBoundsError, cartpole, humanoid)
 from contactmip.contact.lqr import linearize_continuous
 
-MC, MP, LC, IP, G = 0.1, 1.0, 0.5, 0.0835, 9.81  # reference-facts section 4
+MC, MP, LC, IP, G = 0.1, 1.0, 0.5, 0.0835, 9.81  # LearningMPC.jl's cart-pole
 
 
 def cartpole_by_hand(x, u):

@@ -1,7 +1,7 @@
 """Instance generators of bench.mip, built from the package's own models (no second copy).
 
 - ``cartpole``: the hybrid-MPC MIQP of eq. 5.4 for the cart-pole between walls (contact model of
-  ``contactmip.contact``, horizon 20, reference-facts section 4), from x0 = (0, 0, xdot, thetadot)
+  ``contactmip.contact``, horizon 20, as in LearningMPC.jl), from x0 = (0, 0, xdot, thetadot)
   with xdot ~ U[-8, 8] m/s, thetadot ~ U[-pi, pi] rad/s; warm start = the cheaper of the LQR and
   zero-input rollouts on the optimiser's own linear model (thesis 5.3.2).
 - ``cartpole-frictionless``: the same with frictionless walls (one normal-force pair per wall,

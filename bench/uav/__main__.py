@@ -36,7 +36,7 @@ from bench.report import (HELDOUT, TUNED, RESULTS, add_heldout_arg, heldout_rng,
 from contactmip.errors import ContactMipError
 from contactmip.uav import PlannerOptions, plan, plan_faces, scenes, smooth
 
-# seconds, Mosek on 2014-15 hardware (thesis Figs. 3-4 to 3-7, 3.2.5; reference-facts 3)
+# seconds, Mosek on 2014-15 hardware (thesis Figs. 3-4 to 3-7, 3.2.5, 3.3.1)
 PUBLISHED = {"simple-1": 0.1, "simple-3": 1.3, "simple-5": 4.0, "random-5-7": 14.1,
              "random-5-faces": 27.5, "clusters": 20.0, "forest": 200.0, "office": 200.0,
              "smooth": 1.5}

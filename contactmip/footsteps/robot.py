@@ -89,7 +89,7 @@ class RobotParams:
 
     @classmethod
     def july2014(cls, **changes) -> "RobotParams":
-        """The original planner's numbers (reference-facts section 2)."""
+        """The original planner's numbers (Drake's ``footstepMISOCP.m``, July 2014)."""
         return replace(cls(), **changes)
 
     @classmethod

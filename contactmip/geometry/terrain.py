@@ -25,8 +25,8 @@ from .polytope import Polytope
 
 @dataclass(frozen=True)
 class TerrainOptions:
-    """Terrain classification and segmentation; defaults from the Drake code used with Atlas
-    (reference-facts section 2) unless noted.
+    """Terrain classification and segmentation; defaults from the terrain code of Drake's
+    footstep planner as used with Atlas (2014-15; thesis 4.1.1) unless noted.
 
     slope_filter: "gradient" (central differences, what the code used) or "sobel" (the filter
         the thesis names, 2.3 and 4.1.1; normalised so a plane gives its true slope).

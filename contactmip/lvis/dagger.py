@@ -1,7 +1,7 @@
 """DAgger rollouts (thesis 5.3.5): the learned controller and the expert take turns at random.
 
 Per iteration a few rollouts start from ``q ~ q_sigma N(0, 1)``, ``v ~ sigma N(0, 1)`` with
-``sigma`` cycling through ``(5, 0.5, 0.05)`` (reference-facts section 4). At every step the
+``sigma`` cycling through ``(5, 0.5, 0.05)`` (LearningMPC.jl's cart-pole). At every step the
 expert (the MIQP of eq. 5.4) makes one interval sample at the current state, the learned LVIS
 controller proposes its input, one of the two inputs is applied at random, and the re-linearised
 plant advances one MPC step ``h``. A rollout stops after ``steps`` steps, when

@@ -143,7 +143,7 @@ def sample_loss(kind: str, y: torch.Tensor, target: torch.Tensor) -> torch.Tenso
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Training of one net. Defaults are the original's (reference-facts section 4): Adam with
+    """Training of one net. Defaults are LearningMPC.jl's (thesis 5.3.3): Adam with
     its default step, batch size 1, L2 1e-6, 50 epochs per DAgger iteration, 80/20 split."""
 
     epochs: int = 50

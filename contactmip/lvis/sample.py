@@ -27,7 +27,7 @@ from .trajopt import TrajOpt, build_trajopt
 
 @dataclass(frozen=True)
 class SampleConfig:
-    """How one sample is solved; defaults are the original's (reference-facts section 4)."""
+    """How one sample is solved; defaults are LearningMPC.jl's (thesis 5.3.2, 5.4.1)."""
 
     time_limit: float | None = 3.0  # s, the original's offline limit
     clock: str = "wall"  # "cpu": time_limit counts the solver's CPU seconds (SCIP only)

@@ -139,7 +139,8 @@ def clusters(rng: np.random.Generator, n_clusters: int = 5, per_cluster: int = 1
 
 def forest(rng: np.random.Generator | None = None) -> Scene:
     """Figs. 3-1, 3-8: 6 trees (boxes) in bounds [-3,-2,0.01]..[3,13,2], bot radius 0.3,
-    7 pieces, 8 regions seeded at the start, the goal and the middle (reference-facts 3)."""
+    7 pieces, 8 regions seeded at the start, the goal and the middle (the 3-D forest demo
+    of Drake's MISOSTrajectoryProblem)."""
     trees = [(-1.0, 2.0), (1.2, 3.5), (-0.5, 5.5), (1.0, 7.0), (-1.5, 8.5), (0.5, 10.0)]
     if rng is not None:   # jitter the trunks, keeping the layout
         trees = [(x + rng.uniform(-0.3, 0.3), y + rng.uniform(-0.3, 0.3)) for x, y in trees]
