@@ -1,23 +1,16 @@
 """Contact models, one-step linear complementarity systems, an LCP simulator and LQR (thesis ch. 5).
 
-Public API (the LVIS pipeline and the benchmarks use these):
-
-- ``cartpole(CartPoleConfig())``, ``humanoid(HumanoidConfig())`` -> :class:`ContactModel`:
-  URDF (``contactmip/data/urdf``) + Pinocchio, with the original's parameters (thesis 5.2.1).
-- ``model.lcs(x_lin, dt)`` -> :class:`LCS`: one time step linearised at ``x_lin`` (eqs. 5.1-5.3),
-  as matrices of the dynamics rows and of the complementarity gaps.
-- ``add_horizon(mip_model, lcs, x0, N, contact_model=model)`` -> :class:`Horizon` with Vars
-  ``x (N+1, nx)`` (``x[0]`` fixed), ``u (N, nu)``, forces ``w (N, nf)``, binaries ``z (N, nf)``;
-  ``horizon.assignment(traj)`` (every variable) and ``horizon.binary_assignment(traj)``.
-- ``lemke(M, q)`` -> :class:`LCPResult` or :class:`LCPFailure`.
-- ``Simulator(model, dt, relinearize=False | True)``: ``step(x, u)``, ``rollout(x0, controller,
-  steps)`` -> :class:`Trajectory` (states, inputs, forces, gaps, modes; ``verify()``), or
-  :class:`SimulationError` at the first state it cannot trust.
-- ``MujocoSimulator(model, MujocoOptions())``: the same ``step(x, u)`` in MuJoCo, an independent
-  soft-contact engine for evaluation (MJCF written from the same URDF by ``mjcf(model)``).
-- ``ContactEnv``: ``reset()`` / ``step(u)`` in the Gymnasium style.
-- ``lqr(model, dt)`` -> :class:`LQR` (cart-pole: about upright, ZOH; humanoid: in the nullspace
-  of the foot contacts, Mason et al. 2016); ``LQR.S`` is the terminal cost-to-go matrix.
+``models`` (the cart-pole with walls and the planar humanoid of 5.2.1, ``CartPoleConfig`` /
+``HumanoidConfig`` with LearningMPC.jl's numbers, from the URDFs in ``contactmip/data/urdf``
+read by ``robot`` through Pinocchio), ``model`` (``ContactModel``: limits, contact pairs and the
+bounds the MIQP uses), ``lcs`` (one time step linearised at a state, eqs. 5.1-5.3, 5.3.1),
+``lcp`` (Lemke's method), ``simulator`` (Stewart-Trinkle time stepping with one LCP per step;
+``Trajectory.verify()``), ``horizon`` (a horizon of eq. 5.4 as MIQP rows, complementarity by
+big-M, eq. 5.5), ``lqr`` (the LQR baselines and terminal cost, 5.3.2), ``mujoco_engine`` (MuJoCo
+as an independent soft-contact plant for evaluation), ``env`` (a Gymnasium-style
+``reset`` / ``step``). Model parameters, force and velocity bounds, ``MujocoOptions`` and the
+simulator's tolerances may change here alone; the LCS layout (``slices``, ``pair_names``) and
+``Horizon``'s variables are read by lvis.
 """
 from .errors import (ContactError, EngineUnavailable, InputLimitError, InvalidStateError,
                      LCPFailure, PenetrationError, SimulationError, StateBoundsError, URDFError)

@@ -1,5 +1,16 @@
 """Mixed-integer footstep planning (thesis chapter 2): regions, sin/cos sectors, trims, cones.
 
+``problem`` (safe regions with their planes, eq. 2.1, the current feet and the goal),
+``robot`` (reachability circles, yaw and height limits, eqs. 2.3-2.4, and the cost weights,
+2.2.4), ``trig`` (piecewise-linear sin and cos, eqs. 2.7-2.8, and the exact check of the
+approximate reachable set, Fig. 2-5), ``formulation`` (the MIQCQP of 2.2.4, trims of 2.2.3),
+``heuristic`` (a rounding warm start), ``planner`` (``plan_footsteps``, to the 0.1 % gap of 2.3),
+``plan`` (``Plan``, an Outcome, and ``verify_plan`` with exact sin and cos), ``receding``
+(receding-horizon replanning, 2.2.5), ``scenes`` and ``terrain_scenes`` (Figs. 2-1, 2-2, 2-6,
+2-8, 4-1). Robot parameters, weights, ``FormulationOptions`` and scenes may change here alone;
+``terrain_scenes`` reads geometry's ``iris`` and terrain regions, and the planner solves through
+``contactmip.mip.solve``.
+
     from contactmip.footsteps import plan_footsteps, random_stepping_stones
     problem = random_stepping_stones(np.random.default_rng(0))     # Fig. 2-2
     plan = plan_footsteps(problem, gap=1e-3)                         # MIQCQP of thesis 2.2.4

@@ -1,5 +1,18 @@
 """Polytopes, ellipsoids, IRIS regions, automatic seeding and terrain maps (thesis 2.2.1, 3.2.1,
-4.1.1, 4.2.1)."""
+4.1.1, 4.2.1).
+
+``polytope`` (H-form ``A x <= b`` with unit rows, eq. 2.1), ``ellipsoid`` and ``mvie`` (the
+maximum-volume inscribed ellipsoid of IRIS's second step), ``separation`` and
+``closest_point`` (its first step, the separating planes), ``iris`` (the loop of thesis 2.2.1 /
+3.2.1, Deits & Tedrake 2014 Algorithm 1, with ``certify_region``), ``seeding`` (automatic seeds,
+thesis 3.2.1, Fig. 3-4), ``cspace`` ((x, y, yaw) obstacles of a footprint, 2.3, Fig. 2-7),
+``heightmap`` and ``terrain`` (ray-cast heightmaps, safe cells and terrain regions, 2.3, 4.1.1),
+``batch`` (overlaps and bounding boxes of many polytopes in one LP), ``obstacles`` and
+``worlds`` (obstacle sets, generated worlds and the JSON map format), ``lp`` (Clarabel helpers).
+Options (``IrisOptions``, ``EllipsoidOptions``, ``SeedingOptions``, ``TerrainOptions``) and the
+worlds may change here alone; ``Polytope`` and ``Ellipsoid`` are read by footsteps and uav, and
+``iris``'s signature by their scenes.
+"""
 from .ellipsoid import Ellipsoid, EllipsoidOptions, inscribed_ellipsoid
 from .errors import (CertificationError, ContainmentError, DegeneratePolytopeError,
                      DimensionMismatchError, EmptyPolytopeError, GeometryError, HeightmapError,

@@ -1,6 +1,18 @@
 """Mixed-integer UAV trajectories: piecewise polynomials provably inside convex safe regions for
 all time (thesis chapter 3).
 
+``basis`` (shifted Legendre and monomial bases, eq. 3.3), ``space`` (boundary and continuity
+rows, eq. 3.21, face polynomials, eq. 3.9, the cost, eqs. 3.18-3.19), ``sos`` (nonnegativity on
+[0, 1] as sums of squares, eqs. 3.9-3.17), ``formulation`` (``PlannerOptions`` and ``plan``: the
+region-assignment problem of 3.2.6, eqs. 3.20-3.24), ``cuts`` (the same problem by sampled-time
+cuts, our addition), ``faces`` (the obstacle-face baseline of 3.2.7, eq. 3.25), ``convex`` and
+``smooth`` (the assignment fixed: one SDP, and the degree-5 min-snap re-solve of 3.2.5),
+``trajectory`` (``PiecewisePolynomial`` and ``UAVResult``, an Outcome whose ``verify()`` is
+exact for all time, 3.1.2), ``flatness`` (quadrotor states from the flat outputs, 3.1.1),
+``scenes`` (Figs. 3-4 to 3-8, regions from geometry's IRIS). ``PlannerOptions``, bases and scenes
+may change here alone; regions are geometry ``Polytope``s and every solve goes through
+``contactmip.mip``.
+
     from contactmip.uav import scenes, plan, PlannerOptions, smooth, flat_state
     scene = scenes.simple(); regions = scene.grow_regions()
     result = plan(regions, scene.boundary, PlannerOptions(degree=3))
