@@ -13,6 +13,12 @@ Bounds, each finite because big-M needs it (the tighter, the smaller M):
   from ``x0`` in ``l`` steps, ``|q_l - q_0| <= l h v_max`` (implied by ``q+ - q = h v+``);
 - inputs: the effort limits;
 - forces: ``0 <= w <= lcs.w_max`` (:class:`~.model.ForceBounds`, LCPSim.jl's numbers).
+
+With ``bounds="reach"`` these boxes are then tightened step by step from ``x0`` by
+:func:`~.reach.reach` (state, force and gap bounds from one-step LPs, thesis 5.3.2), and the
+binaries of pairs that cannot switch are fixed; ``gap_vars=True`` also gives every gap its own
+column, bounded by the gap's proven interval, so that big-M is that interval rather than interval
+arithmetic over the state box.
 """
 from __future__ import annotations
 
@@ -25,6 +31,9 @@ from contactmip.mip.expr import Var
 
 from .errors import InvalidStateError, StateBoundsError
 from .lcs import LCS
+from .reach import FREE, Reach, reach as reach_bounds
+
+BOUNDS = ("box", "reach")
 
 
 @dataclass
@@ -39,6 +48,8 @@ class Horizon:
     w: Var
     z: Var
     bounds: dict  # Var name -> (lb, ub) arrays as given to the model
+    gaps: Var | None = None  # (N, nf) gap columns, with ``gap_vars``
+    reach: Reach | None = None  # the tightening, with ``bounds="reach"``
 
     def force(self, kind: str) -> Var:
         """The force variables of one kind (``cn``, ``beta``, ``lam``, ``jlo``, ``jhi``)."""
@@ -59,6 +70,8 @@ class Horizon:
         N = self.N
         values = {self.x: traj.x[: N + 1], self.u: traj.u[:N], self.w: traj.w[:N],
                   self.z: np.asarray(traj.z[:N], dtype=float)}
+        if self.gaps is not None:
+            values[self.gaps] = np.maximum(traj.y[:N], 0.0)
         for var, val in values.items():
             lb, ub = self.bounds[var.name]
             out = (val < lb - tol) | (val > ub + tol)
@@ -89,17 +102,23 @@ def to_vector(assignment: dict[Var, np.ndarray], n: int) -> np.ndarray:
     return x
 
 
-def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h") -> Horizon:
+def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h",
+                bounds: str = "box", gap_vars: bool = False) -> Horizon:
     """Add ``N`` steps of ``lcs`` from ``x0`` to the mixed-integer ``model`` (see module doc).
 
     ``contact_model`` (the :class:`~.model.ContactModel` the LCS came from) supplies the state
-    and input bounds; it must be given.
+    and input bounds; it must be given. ``bounds`` is ``"box"`` or ``"reach"`` (module doc);
+    ``gap_vars`` (with ``"reach"``) adds the bounded gap columns.
     """
     cm = contact_model
     if cm is None:
         raise InvalidStateError("add_horizon needs the contact model for its bounds")
     if N < 1:
         raise InvalidStateError(f"horizon length must be >= 1, got {N}")
+    if bounds not in BOUNDS:
+        raise InvalidStateError(f"bounds must be one of {BOUNDS}, not {bounds!r}")
+    if gap_vars and bounds != "reach":
+        raise InvalidStateError("gap_vars needs bounds='reach' (the gaps' proven intervals)")
     x0 = cm.check_state(x0)
     n, nx, nf, h = cm.n, cm.nx, lcs.nf, lcs.dt
     q0 = x0[:n]
@@ -114,6 +133,10 @@ def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h"
     x_lb[0], x_ub[0] = x0, x0
     u_lb, u_ub = np.tile(cm.u_lo, (N, 1)), np.tile(cm.u_hi, (N, 1))
     w_lb, w_ub = np.zeros((N, nf)), np.tile(lcs.w_max, (N, 1))
+    R = None
+    if bounds == "reach":
+        R = reach_bounds(lcs, x0, N, x_lb, x_ub, u_lb, u_ub, w_ub)
+        x_lb, x_ub, w_ub = R.x_lb, R.x_ub, R.w_ub
     x = model.add_vars((N + 1, nx), lb=x_lb, ub=x_ub, name=f"{name}.x")
     u = model.add_vars((N, cm.nu), lb=u_lb, ub=u_ub, name=f"{name}.u")
     w = model.add_vars((N, nf), lb=w_lb, ub=w_ub, name=f"{name}.w")
@@ -124,7 +147,18 @@ def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h"
            + sp.kron(I, lcs.Fw) @ wf)
     model.add(dyn == np.tile(lcs.e0, N), name=f"{name}.dynamics")
     gaps = sp.kron(I, lcs.Yx) @ xn + sp.kron(I, lcs.Yw) @ wf + np.tile(lcs.y0, N)
+    g = None
+    if gap_vars:
+        g = model.add_vars((N, nf), lb=R.gap_lb, ub=R.gap_ub, name=f"{name}.gap")
+        model.add(g.flatten() - gaps == 0.0, name=f"{name}.gaps")
+        gaps = g.flatten()
     z = model.complementarity(gaps, wf, name=f"{name}.contact").reshape(N, nf)
-    bounds = {x.name: (x_lb, x_ub), u.name: (u_lb, u_ub), w.name: (w_lb, w_ub),
-              z.name: (np.zeros((N, nf)), np.ones((N, nf)))}
-    return Horizon(lcs, N, x, u, w, z, bounds)
+    z_lb, z_ub = np.zeros((N, nf)), np.ones((N, nf))
+    if R is not None:
+        fixed = R.z_fixed != FREE
+        z_lb[fixed] = z_ub[fixed] = R.z_fixed[fixed]
+        model.set_bounds(z, z_lb, z_ub)
+    box = {x.name: (x_lb, x_ub), u.name: (u_lb, u_ub), w.name: (w_lb, w_ub), z.name: (z_lb, z_ub)}
+    if g is not None:
+        box[g.name] = (R.gap_lb, R.gap_ub)
+    return Horizon(lcs, N, x, u, w, z, box, g, R)
