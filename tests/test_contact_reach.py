@@ -17,9 +17,11 @@ from contactmip.contact.reach import FREE, OFF, ON
 from contactmip.mip import Model, solve
 from contactmip.mip.convex import solve_relaxation
 
-# cart-pole states heading for a wall (tip at x + sin(theta)), and one at rest
+# cart-pole states heading for a wall (tip at x + sin(theta)), one at rest, and one with the tip
+# 0.5 mm inside the right wall (the re-linearised plant leaves such states; x0's gaps are free)
 CARTPOLE_STATES = [np.array([1.0, 0.3, 2.0, 3.0]), np.array([-0.9, -0.4, -3.0, -2.0]),
-                   np.array([0.0, 0.0, 0.5, 0.5]), np.array([1.2, 0.25, 0.0, 0.0])]
+                   np.array([0.0, 0.0, 0.5, 0.5]), np.array([1.2, 0.25, 0.0, 0.0]),
+                   np.array([1.0, np.arcsin(0.5005), -0.5, -1.0])]
 
 
 @lru_cache(maxsize=None)

@@ -5,7 +5,7 @@ tighter M comes from maximising each gap over the other constraints, an LP when 
 left out. :func:`reach` does that step by step along the horizon, from ``x0``, on the *window*
 of one step ``k``: the columns ``(x_k, u_k, w_k, x_{k+1})``, the dynamics rows (eq. 5.1),
 every gap ``y_k = Yx x_{k+1} + Yw w_k + y0 >= 0`` (eq. 5.3, each side of a complementarity pair
-is non-negative), the position gaps at ``x_k`` too, and the box of each column. Step ``k``'s box
+is non-negative), the position gaps at ``x_k`` too (for ``k >= 1``), and the box of each column. Step ``k``'s box
 of ``x_k`` is what step ``k - 1`` proved, so every bound holds at every point of the MIQP
 (induction over ``k``; ``x_0`` is fixed). Per step, with one LP per quantity (HiGHS):
 
@@ -113,6 +113,13 @@ class _Window:
         self.lb[j], self.ub[j] = lo, hi
         self.h.changeColBounds(int(j), float(lo), float(hi))
 
+    def gaps_at_start(self, on: bool) -> None:
+        """The position gaps at ``x_k`` as rows (``k >= 1``: step ``k - 1``'s gap rows) or not
+        (``k = 0``: the MIQP does not constrain ``x_0``'s gaps, which may be slightly negative)."""
+        rows = np.arange(self.gap_row + self.nf, self.row_lo.size, dtype=np.int32)
+        lo = self.row_lo[rows] if on else np.full(rows.size, -self.inf)
+        self.h.changeRowsBounds(rows.size, rows, lo, self.row_hi[rows])
+
     def set_gap(self, i: int, fixed_zero: bool) -> None:
         """Gap row ``i`` as ``y_i = 0`` or back to ``y_i >= 0``."""
         r = self.gap_row + i
@@ -165,6 +172,7 @@ def reach(lcs: LCS, x0, N: int, x_lb, x_ub, u_lb, u_ub, w_ub, margin: float = 1e
     for k in range(N):
         win.set_box(np.concatenate([x_lb[k], u_lb[k], np.zeros(nf), x_lb[k + 1]]),
                     np.concatenate([x_ub[k], u_ub[k], w_ub[k], x_ub[k + 1]]))
+        win.gaps_at_start(k > 0)
         if win.optimum({}, 1.0)[1] == "infeasible":
             raise InvalidStateError(f"horizon step {k}: its rows admit no point within the bounds "
                                     f"(the state {x0} cannot be continued)")
