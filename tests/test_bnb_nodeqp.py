@@ -349,7 +349,7 @@ def test_new_rows_in_fixed_columns_shift_the_sides_others_reload_the_engine(qp_e
     """A tick's set_rows: new coefficients only in columns fixed by lb == ub keep the engine's
     rows with shifted sides; a new coefficient in a free column reloads them. Either way the
     node's answer must match a fresh solver built on the new rows (Clarabel as the reference)."""
-    from contactmip.mip.kernels import fixed_column_shift
+    from contactmip.mip.bnb.kernels import fixed_column_shift
 
     rng = np.random.default_rng(21)
     checked = {"shifted": 0, "reloaded": 0}
@@ -392,7 +392,7 @@ def test_new_rows_in_fixed_columns_shift_the_sides_others_reload_the_engine(qp_e
 def test_fixed_column_shift_refuses_free_columns_and_new_patterns():
     import scipy.sparse as sp
 
-    from contactmip.mip.kernels import fixed_column_shift
+    from contactmip.mip.bnb.kernels import fixed_column_shift
 
     A0 = sp.csr_array(np.array([[1.0, 2.0, 0.0], [0.0, 3.0, 4.0]]))
     lb, ub = np.array([0.5, -1.0, 2.0]), np.array([0.5, 1.0, 2.0])  # columns 0 and 2 fixed

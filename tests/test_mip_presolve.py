@@ -1,4 +1,4 @@
-"""Bound propagation (contactmip.mip.presolve.Propagator): every bound it returns is implied by
+"""Bound propagation (contactmip.mip.tighten.Propagator): every bound it returns is implied by
 the rows (checked by LP min/max of each column), infeasibility claims are LP-infeasible, and
 interval row ranges match a dense evaluation."""
 import numpy as np
@@ -7,8 +7,8 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from contactmip.mip.kernels import csr_parts, violations
-from contactmip.mip.model import interval_range
-from contactmip.mip.presolve import InfeasibleBounds, Propagator
+from contactmip.mip.bigm import interval_range
+from contactmip.mip.tighten import InfeasibleBounds, Propagator
 
 
 def random_rows(rng):

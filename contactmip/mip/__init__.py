@@ -8,7 +8,8 @@
 """
 from .errors import BackendUnavailable, ModelError, UnboundedBigMError
 from .expr import Affine, Constraint, Var, vstack
-from .model import Model, StandardForm
+from .model import Model
+from .standard import StandardForm
 from .result import Result
 from .solve import BACKENDS, backend_available, solve
 

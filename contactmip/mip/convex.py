@@ -12,7 +12,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from .model import StandardForm
+from .standard import StandardForm
 
 
 @dataclass

@@ -28,8 +28,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from .adapters import NotConvex, psd_squares
 from .errors import ModelError
-from .model import Cone, StandardForm, VarNames
+from .standard import Cone, StandardForm, VarNames
 
 INF_VALUE = 1e30  # |value| >= this is infinite on read
 _LP_KEYWORDS = {"st", "s.t.", "subject", "such", "bounds", "bound", "min", "max", "minimize",
@@ -667,13 +668,12 @@ class _Builder:
         Q = np.zeros((len(cols), len(cols)))
         for (r, c), v in sym.items():
             Q[pos[r], pos[c]] = Q[pos[c], pos[r]] = v
-        lam, V = np.linalg.eigh(Q)
-        scale = max(1.0, float(np.abs(lam).max(initial=0.0)))
-        if lam.min(initial=0.0) < -1e-9 * scale:
+        try:
+            R, w = psd_squares(Q)
+        except NotConvex as err:
             self.fail(f"quadratic row {name!r} is neither a second-order cone pattern nor "
-                      f"convex (eigenvalue {lam.min():.3g})")
-        keepk = lam > 1e-14 * scale
-        R = np.sqrt(lam[keepk])[:, None] * V[:, keepk].T  # x'Qx = ||R x_cols||^2
+                      f"convex (eigenvalue {err.eigenvalue:.3g})")
+        R = np.sqrt(w)[:, None] * R  # x'Qx = ||R x_cols||^2
         rr, cc = np.nonzero(R)
         rest = sp.csr_array((R[rr, cc], (rr, np.array(cols)[cc])), shape=(R.shape[0], n))
         G = sp.vstack([sp.csr_array(-a[None, :]), sp.csr_array((1, n)), rest], format="csr")
@@ -695,16 +695,15 @@ def _squares(Pd: dict, n: int, sense: float, path: str):
     used[r] = used[c] = True
     for k in np.unique(label[used]):
         cols = np.flatnonzero(label == k)
-        lam, V = np.linalg.eigh(P[cols][:, cols].toarray())
-        scale = max(1.0, float(np.abs(lam).max()))
-        if lam.min() < -1e-9 * scale:
+        try:
+            R, w = psd_squares(P[cols][:, cols].toarray())
+        except NotConvex as err:
             raise ModelError(f"{path}: the quadratic objective is not convex (eigenvalue "
-                             f"{lam.min():.3g} on a block of {cols.size} columns starting at column {cols[0]})")
-        for lk, vk in zip(lam, V.T):
-            if lk > 1e-14 * scale:
-                rows.append(sp.csr_array((vk, (np.zeros(cols.size, dtype=int), cols)),
-                                         shape=(1, n)))
-                weights.append(0.5 * lk)
+                             f"{err.eigenvalue:.3g} on a block of {cols.size} columns starting at "
+                             f"column {cols[0]})") from None
+        for lk, vk in zip(w, R):
+            rows.append(sp.csr_array((vk, (np.zeros(cols.size, dtype=int), cols)), shape=(1, n)))
+            weights.append(0.5 * lk)
     F = sp.vstack(rows, format="csr") if rows else sp.csr_array((0, n))
     return sp.csr_array(F), np.array(weights)
 

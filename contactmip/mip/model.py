@@ -1,189 +1,24 @@
-"""The mixed-integer model every planner builds and every back-end reads.
-
-Variables (continuous, binary, integer) with bounds; linear rows ``lo <= A x <= hi``;
-second-order cones ``||x|| <= t`` and rotated cones ``||x||^2 <= u v`` (u, v >= 0); a convex
-quadratic cost held as a weighted sum of squares of affine terms plus a linear part and a
-constant. Logical constraints (``implies``, ``complementarity``) are stored symbolically and
-turned into big-M rows by :meth:`Model.compile`, after optional bound tightening, with M from
-interval arithmetic over the (tightened) bounds (thesis 5.3.2, eqs. 5.5-5.7).
+"""The mixed-integer model every planner builds: variables (continuous, binary, integer) with
+bounds, linear rows, second-order and rotated cones, a convex quadratic cost held as a weighted
+sum of squares of affine terms plus a linear part and a constant, and logical constraints
+(``implies``, ``complementarity``, thesis eq. 5.5) kept symbolic until :meth:`Model.compile`
+writes them as big-M rows (:mod:`.bigm`) after optional bound tightening (:mod:`.tighten`).
 """
 from __future__ import annotations
 
-import bisect
-from dataclasses import dataclass, field
+import time
 
 import numpy as np
 import scipy.sparse as sp
 
-from .errors import ModelError, UnboundedBigMError
-from .kernels import csr_parts, interval_rows, squares_cost, violations
+from .adapters import psd_squares
+from .bigm import BigMReport, Implication, bigm_rows, interval_M
+from .errors import ModelError
 from .expr import Affine, Constraint, Var, as_affine, describe, vstack
+from .standard import Cone, StandardForm, VarNames
+from .tighten import InfeasibleBounds, tighten_bounds
 
 KINDS = {"continuous": 0, "binary": 1, "integer": 2}
-
-
-@dataclass
-class Cone:
-    """``kind == "soc"``: ||G[1:] x + h[1:]|| <= G[0] x + h[0].
-    ``kind == "rsoc"``: ||G[2:] x + h[2:]||^2 <= (G[0] x + h[0]) (G[1] x + h[1]), both >= 0."""
-
-    kind: str
-    G: sp.csr_array
-    h: np.ndarray
-    name: str = ""
-
-    def residual(self, x: np.ndarray) -> float:
-        """Amount by which ``x`` violates the cone (0 when inside)."""
-        v = self.G @ x[: self.G.shape[1]] + self.h
-        if self.kind == "soc":
-            return max(0.0, float(np.linalg.norm(v[1:]) - v[0]))
-        u, w, rest = v[0], v[1], v[2:]
-        viol = max(0.0, -u, -w)
-        # ||rest||^2 <= u w  <=>  ||(2 rest, u - w)|| <= u + w
-        return max(viol, float(np.hypot(2 * np.linalg.norm(rest), u - w) - (u + w)) / 2)
-
-
-@dataclass
-class Implication:
-    """``z == when  =>  lo <= expr <= hi`` row-wise (one binary per row, or one for all)."""
-
-    z: np.ndarray  # column index of the binary, per row
-    when: int
-    expr: Affine
-    lo: np.ndarray
-    hi: np.ndarray
-    name: str
-
-
-@dataclass
-class BigMReport:
-    """What compile did: the M of every big-M row, before and after bound tightening."""
-
-    names: list[str]
-    M_interval: np.ndarray  # from the bounds as given
-    M: np.ndarray  # from the bounds after tightening (== M_interval without tightening)
-    tighten: str
-    bounds_tightened: int
-    time: float
-    infeasible: str = ""  # set when tightening proved the rows infeasible
-
-    def summary(self) -> dict:
-        def stats(a):
-            return {"median": float(np.median(a)) if a.size else 0.0,
-                    "max": float(a.max()) if a.size else 0.0}
-        return {"rows": int(self.M.size), "tighten": self.tighten, "time": self.time,
-                "bounds_tightened": self.bounds_tightened,
-                "M_interval": stats(self.M_interval), "M": stats(self.M)}
-
-
-@dataclass
-class StandardForm:
-    """A compiled model: what back-ends read.
-
-    Cost = sum_k w_k (F_k x + g_k)^2 + q.x + c0; rows lo <= A x <= hi; cones; bounds; integrality.
-    """
-
-    lb: np.ndarray
-    ub: np.ndarray
-    integer: np.ndarray  # bool per column (binaries are integers in [0, 1])
-    A: sp.csr_array
-    lo: np.ndarray
-    hi: np.ndarray
-    cones: list[Cone]
-    F: sp.csr_array
-    g: np.ndarray
-    w: np.ndarray
-    q: np.ndarray
-    c0: float
-    names: "VarNames"
-    bigm: BigMReport | None = None
-    problem_class: str = "generic"
-    row_names: list[tuple[int, str]] = field(default_factory=list)  # (first row, block name)
-    _qp: tuple | None = field(default=None, repr=False, compare=False)
-    _socs: tuple | None = field(default=None, repr=False, compare=False)
-
-    @property
-    def n(self) -> int:
-        return self.lb.size
-
-    @property
-    def m(self) -> int:
-        return self.A.shape[0]
-
-    def objective(self, x: np.ndarray) -> float:
-        return float(squares_cost(*csr_parts(self.F), self.g, self.w, self.q, float(self.c0),
-                                  np.asarray(x, dtype=float)))
-
-    def qp(self) -> tuple[sp.csc_array, np.ndarray, float]:
-        """The cost as 0.5 x'P x + p.x + const (computed once; the cost data are not changed
-        after compile)."""
-        if self._qp is None:
-            F = sp.csr_array(self.F)
-            WF = sp.csr_array((F.data * np.repeat(self.w, np.diff(F.indptr)), F.indices,
-                               F.indptr), shape=F.shape)          # diag(w) F, row by row
-            P = sp.csc_array(2.0 * (F.T @ WF))
-            p = 2.0 * (WF.T @ self.g) + self.q
-            self._qp = (P, p, float(self.w @ (self.g * self.g) + self.c0))
-        return self._qp
-
-    def soc_stack(self) -> tuple[sp.csr_array, np.ndarray, list[int]]:
-        """Every cone in second-order form, stacked: (G, h, cone sizes), G with n columns, each
-        cone as ||G[1:] x + h[1:]|| <= G[0] x + h[0]; a rotated cone becomes
-        ||(u - v, 2 r)|| <= u + v. Computed once, in one sparse product for all cones."""
-        if self._socs is None:
-            sizes = np.array([c.G.shape[0] for c in self.cones], dtype=int)
-            G = sp.vstack([sp.csr_array((c.G.data, c.G.indices, c.G.indptr),
-                                        shape=(c.G.shape[0], self.n)) for c in self.cones],
-                          format="csr") if self.cones else sp.csr_array((0, self.n))
-            h = np.concatenate([c.h for c in self.cones]) if self.cones else np.zeros(0)
-            # T maps each rotated cone's rows (u, v, r) to (u + v, u - v, 2 r), others unchanged
-            rotated = np.array([c.kind == "rsoc" for c in self.cones], dtype=bool)
-            first = np.cumsum(sizes) - sizes
-            pos = np.arange(h.size) - np.repeat(first, sizes)  # row within its cone
-            is_rot = np.repeat(rotated, sizes)
-            diag = np.where(is_rot & (pos >= 2), 2.0, np.where(is_rot & (pos == 1), -1.0, 1.0))
-            u = first[rotated]
-            rows = np.concatenate([np.arange(h.size), u, u + 1])
-            cols = np.concatenate([np.arange(h.size), u + 1, u])
-            vals = np.concatenate([diag, np.ones(2 * u.size)])
-            T = sp.csr_array((vals, (rows, cols)), shape=(h.size, h.size))
-            self._socs = (sp.csr_array(T @ G), T @ h, sizes.tolist())
-        return self._socs
-
-    def residuals(self, x: np.ndarray) -> dict:
-        """Independent check of a point: worst violation of each constraint family."""
-        x = np.asarray(x, dtype=float)
-        rows, bounds, ints = violations(*csr_parts(self.A), self.lo, self.hi, self.lb, self.ub,
-                                        self.integer, x)
-        return {"rows": rows, "bounds": bounds, "integrality": ints,
-                "cones": float(max((c.residual(x) for c in self.cones), default=0.0))}
-
-    def satisfied(self, x: np.ndarray, tol: float = 1e-6) -> bool:
-        """Whether the worst residual of ``x`` (:meth:`residuals`) is within tol (1 + max |x_j|)
-        -- the feasibility test of incumbents and warm starts."""
-        x = np.asarray(x, dtype=float)
-        return max(self.residuals(x).values()) <= tol * (1.0 + float(np.abs(x).max(initial=0.0)))
-
-    def row_block(self, i: int) -> str:
-        starts = [s for s, _ in self.row_names]
-        k = bisect.bisect_right(starts, i) - 1
-        return self.row_names[k][1] if k >= 0 else f"row{i}"
-
-
-class VarNames:
-    """Element names ``block[i,j]`` computed on demand from the variable blocks."""
-
-    def __init__(self, blocks: list[tuple[int, str, tuple[int, ...]]]):
-        self.blocks = blocks
-        self._starts = [b[0] for b in blocks]
-
-    def __call__(self, j: int) -> str:
-        k = bisect.bisect_right(self._starts, j) - 1
-        start, name, shape = self.blocks[k]
-        if shape == ():
-            return name
-        index = np.unravel_index(j - start, shape)
-        return f"{name}[{','.join(str(int(i)) for i in index)}]"
 
 
 class Model:
@@ -352,7 +187,7 @@ class Model:
             raise ModelError(f"implies: {zi.size} binaries for {m} rows")
         self._check_width(constraint.expr, name)
         imp = Implication(zi, when, constraint.expr, constraint.lo, constraint.hi, name)
-        _interval_M(imp, self.lb, self.ub, self.var_name)  # raises now if a bound is missing
+        interval_M(imp, self.lb, self.ub, self.var_name)  # raises now if a bound is missing
         self._implications.append(imp)
 
     def complementarity(self, f, g, name: str = "comp") -> Var:
@@ -386,14 +221,9 @@ class Model:
         Q = np.asarray(Q, dtype=float)
         if Q.shape != (e.size, e.size) or not np.isfinite(Q).all():
             raise ModelError(f"quadratic form: Q must be finite {e.size}x{e.size}")
-        Q = 0.5 * (Q + Q.T)
-        lam, V = np.linalg.eigh(Q)
-        scale = max(1.0, float(np.abs(lam).max(initial=0.0)))
-        if lam.min(initial=0.0) < -1e-9 * scale:
-            raise ModelError(f"quadratic form is not convex (eigenvalue {lam.min():.3g})")
-        keep = lam > 1e-14 * scale
-        if keep.any():
-            self.add_cost_squares(V[:, keep].T @ e, lam[keep])
+        R, w = psd_squares(Q)
+        if w.size:
+            self.add_cost_squares(R @ e, w)
 
     def add_cost_linear(self, expr) -> None:
         """Add the sum of the entries of ``expr`` (its constant included)."""
@@ -416,9 +246,6 @@ class Model:
 
         Bound tightening runs before big-M is computed, so M shrinks with the bounds.
         """
-        from .presolve import InfeasibleBounds, tighten_bounds  # presolve builds on this module
-        import time
-
         if tighten not in ("none", "propagate", "lp"):
             raise ModelError(f"tighten must be none, propagate or lp, not {tighten!r}")
         n = self.n
@@ -428,7 +255,7 @@ class Model:
         M0 = None                             # big-M before tightening (the report's); = M if none
         tightened, infeasible = 0, ""
         if tighten != "none":
-            M0 = np.concatenate([_interval_M(i, lb, ub, self.var_name)
+            M0 = np.concatenate([interval_M(i, lb, ub, self.var_name)
                                  for i in self._implications]) \
                 if self._implications else np.zeros(0)
             try:
@@ -500,74 +327,3 @@ def _vector(value, size, what):
     if not np.isfinite(arr).all():
         raise ModelError(f"{what}: NaN or infinite value")
     return arr
-
-
-def interval_range(E: sp.csr_array, c, lb: np.ndarray, ub: np.ndarray):
-    """Interval-arithmetic range [lo, hi] of each row of ``E x + c`` over the box [lb, ub]; a
-    row is unbounded on a side where one of its terms needs an infinite bound."""
-    indptr, indices, data = csr_parts(E)
-    c = np.broadcast_to(np.asarray(c, dtype=float), (E.shape[0],)).copy()
-    return interval_rows(indptr, indices, data, c, np.asarray(lb, float), np.asarray(ub, float))
-
-
-def _interval_sides(imp: Implication, lb, ub, var_name):
-    """M for the hi side (max expr - hi) and the lo side (lo - min expr) of an implication."""
-    E = imp.expr.widened(lb.size)
-    lo_e, hi_e = interval_range(E, imp.expr.c, lb, ub)
-    with np.errstate(invalid="ignore"):  # inf - inf on rows without that side
-        M_hi = np.where(np.isfinite(imp.hi), hi_e - imp.hi, 0.0)
-        M_lo = np.where(np.isfinite(imp.lo), imp.lo - lo_e, 0.0)
-    for M, side, bound in ((M_hi, "upper", imp.hi), (M_lo, "lower", imp.lo)):
-        bad = np.isfinite(bound) & ~np.isfinite(M)
-        if bad.any():
-            r = int(np.flatnonzero(bad)[0])
-            row = E[[r]]
-            cols, vals = row.indices, row.data
-            need_ub = (vals > 0) if side == "upper" else (vals < 0)
-            culprit = [j for j, up in zip(cols, need_ub) if not np.isfinite(ub[j] if up else lb[j])][0]
-            which = "upper" if ((vals[list(cols).index(culprit)] > 0) == (side == "upper")) else "lower"
-            raise UnboundedBigMError(var_name(int(culprit)), which, f"{imp.name}[{r}]")
-    return M_hi, M_lo
-
-
-def _interval_M(imp: Implication, lb, ub, var_name) -> np.ndarray:
-    M_hi, M_lo = _interval_sides(imp, lb, ub, var_name)
-    parts = []
-    if np.isfinite(imp.hi).any():
-        parts.append(np.maximum(M_hi[np.isfinite(imp.hi)], 0.0))
-    if np.isfinite(imp.lo).any():
-        parts.append(np.maximum(M_lo[np.isfinite(imp.lo)], 0.0))
-    return np.concatenate(parts) if parts else np.zeros(0)
-
-
-def bigm_rows(implications, n, lb, ub, var_name=str):
-    """Big-M rows of all implications: ``expr - hi <= M (1 - z)`` (when=1) or ``<= M z``
-    (when=0), and the same for the lower side; returns (A, hi, M, row names). The rows are
-    assembled as one set of triplets (the expressions' own, plus the z column of each row)."""
-    r_all, c_all, v_all, rhs_all, M_all, names, start = [], [], [], [], [], [], 0
-    for imp in implications:
-        M_hi, M_lo = _interval_sides(imp, lb, ub, var_name)
-        e = imp.expr
-        for side, M, sign, rhs in (("hi", M_hi, 1.0, imp.hi), ("lo", M_lo, -1.0, -imp.lo)):
-            finite = np.isfinite(rhs)
-            rows = np.flatnonzero(finite)
-            if not rows.size:
-                continue
-            Mr = np.maximum(M[rows], 0.0)
-            new_row = np.cumsum(finite) - 1 + start        # the expression's row -> its big-M row
-            keep = finite[e.rows]
-            # sign*expr - rhs <= M (1 - z)  <=>  sign*expr + M z <= rhs + M     (when = 1)
-            # sign*expr - rhs <= M z        <=>  sign*expr - M z <= rhs         (when = 0)
-            r_all += [new_row[e.rows[keep]], start + np.arange(rows.size)]
-            c_all += [e.cols[keep], imp.z[rows]]
-            v_all += [sign * e.vals[keep], Mr if imp.when == 1 else -Mr]
-            rhs_all.append(rhs[rows] + (Mr if imp.when == 1 else 0.0))
-            M_all.append(Mr)
-            names += [f"{imp.name}.{side}"] * rows.size
-            start += rows.size
-    if not rhs_all:
-        return sp.csr_array((0, n)), np.zeros(0), np.zeros(0), []
-    A = sp.csr_array((np.concatenate(v_all), (np.concatenate(r_all), np.concatenate(c_all))),
-                     shape=(start, n))
-    A.eliminate_zeros()     # e.g. a z entry whose M is 0: the row never binds
-    return A, np.concatenate(rhs_all), np.concatenate(M_all), names

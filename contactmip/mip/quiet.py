@@ -1,6 +1,6 @@
 """Keep solver libraries from writing noise to the process's stdout and stderr.
 
-HiGHS prints a banner when constructed and SCIP its log, at the C level, where
+HiGHS prints a banner when constructed (:func:`contactmip.mip.adapters.new_highs`) and SCIP its log, at the C level, where
 ``contextlib.redirect_stdout`` cannot catch them; the file descriptor itself is pointed at
 /dev/null for the duration. SoPlex (inside SCIP) writes "Cannot set feasibility tolerance ...
 without GMP" to stderr, up to hundreds of times in a long solve: :func:`filtered_stderr` drops
@@ -46,12 +46,3 @@ def filtered_stderr(drop: tuple[str, ...]):
             if kept:
                 sys.stderr.write("".join(kept))
 
-
-def new_highs():
-    """A HiGHS instance without its banner, with logging off."""
-    import highspy
-
-    with silenced_stdout():
-        h = highspy.Highs()
-    h.silent()
-    return h

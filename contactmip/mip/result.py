@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .expr import Affine, Var
-from .model import StandardForm
+from .standard import StandardForm
 
 STATUSES = ("optimal", "time_limit", "infeasible", "unbounded", "error")
 

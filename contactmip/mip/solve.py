@@ -10,7 +10,8 @@ import time
 import numpy as np
 
 from .errors import BackendUnavailable, SolveOptionError, UnknownBackendError
-from .model import Model, StandardForm
+from .model import Model
+from .standard import StandardForm
 from .result import Result
 from .warmstart import prepare
 

@@ -14,7 +14,7 @@ import numpy as np
 from .convex import solve_relaxation
 from .errors import ModelError
 from .expr import Var
-from .model import StandardForm
+from .standard import StandardForm
 
 
 @dataclass

@@ -12,7 +12,7 @@ import time
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from ..model import StandardForm
+from ..standard import StandardForm
 from ..result import Result
 
 # per problem class, over the Settings defaults (which bench.bnb measured on cart-pole MIQPs).

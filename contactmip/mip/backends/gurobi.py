@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import BackendUnavailable
-from ..model import StandardForm
+from ..standard import StandardForm
 from ..result import Result
 
 _STATUS = {2: "optimal", 9: "time_limit", 3: "infeasible", 5: "unbounded", 4: "infeasible",

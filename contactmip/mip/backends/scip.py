@@ -12,7 +12,7 @@ from contextlib import nullcontext
 
 import numpy as np
 
-from ..model import StandardForm
+from ..standard import StandardForm
 from ..quiet import filtered_stderr, silenced_stdout
 from ..result import Result
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernels import csr_parts, verified_cost
-from ..model import StandardForm
+from ..kernels import csr_parts
+from ..standard import StandardForm
+from .kernels import verified_cost
 from .nodeqp import NodeSolver
 
 

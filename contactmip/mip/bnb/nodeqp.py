@@ -24,13 +24,15 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from ..adapters import highs_lp, highs_qp, new_highs
 from ..errors import BackendUnavailable, ModelError
-from ..kernels import (centred_cost, csr_parts, dual_bound, farkas_margin, fixed_column_shift,
-                       integral, move_multipliers, node_values)
+from ..kernels import csr_parts
+from ..standard import StandardForm
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
-from ..quiet import new_highs
-from ..model import StandardForm
+from .kernels import (centred_cost, dual_bound, farkas_margin, fixed_column_shift, integral,
+                      move_multipliers, node_values)
+
 
 class HighsCheck:
     """HiGHS as the second method: Farkas rays for infeasibility, and an exact QP fallback."""
@@ -39,36 +41,15 @@ class HighsCheck:
         import highspy
 
         self.hs = highspy
-        inf = highspy.kHighsInf
-        n, m = p.size, A.shape[0]
-        Ac = sp.csc_array(A)
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = n, m
-        lp.col_cost_ = np.zeros(n)
-        lp.col_lower_, lp.col_upper_ = np.zeros(n), np.zeros(n)
-        lp.row_lower_ = np.where(np.isfinite(lo), lo, -inf)
-        lp.row_upper_ = np.where(np.isfinite(hi), hi, inf)
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = Ac.indptr.astype(np.int32)
-        lp.a_matrix_.index_ = Ac.indices.astype(np.int32)
-        lp.a_matrix_.value_ = Ac.data.astype(float)
-        self.lp = self._highs(lp)
-        Pt = sp.csc_array(sp.tril(P))  # HiGHS reads the lower triangle column-wise
-        hess = highspy.HighsHessian()
-        hess.dim_, hess.format_ = n, highspy.HessianFormat.kTriangular
-        hess.start_ = Pt.indptr.astype(np.int32)
-        hess.index_ = Pt.indices.astype(np.int32)
-        hess.value_ = Pt.data.astype(float)
-        lp.col_cost_ = p.astype(float)
-        model = highspy.HighsModel()
-        model.lp_, model.hessian_ = lp, hess
-        self.qp = self._highs(model)
-        self.n, self.inf = n, inf
+        n = p.size
+        zero = np.zeros(n)   # column bounds: each run sets the node's (_bounds)
+        self.lp = self._highs(highs_lp(A, lo, hi, zero, zero))
+        self.qp = self._highs(highs_qp(highs_lp(A, lo, hi, zero, zero, cost=p), P))
+        self.n, self.inf = n, highspy.kHighsInf
         self.idx = np.arange(n, dtype=np.int32)
 
     def _highs(self, model):
-        h = new_highs()  # no "threads" option: HiGHS refuses to run when it differs from the
-        # thread count the first HiGHS run of the process gave its scheduler
+        h = new_highs()
         # iteration caps (not time): a check that hits one answers "not optimal", which the
         # node solver treats as unresolved -- never as a proof
         h.setOptionValue("simplex_iteration_limit", 100_000)

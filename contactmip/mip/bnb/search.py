@@ -12,14 +12,14 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from ..errors import ModelError
-from ..model import StandardForm
-from ..presolve import InfeasibleBounds, Propagator
+from ..standard import StandardForm
+from ..tighten import InfeasibleBounds, Propagator
 from ..result import relative_gap
 from ..warmstart import WarmStart, completed
 from .branching import PseudoCosts
 from .heuristics import neighbourhood, round_and_repair, verified
 from .nodeqp import NodeSolver
-from .presolve import presolve
+from .root_presolve import presolve
 from .tree import Node, Tree
 
 

@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from ..errors import ModelError
-from ..model import StandardForm
+from ..standard import StandardForm
 from ..result import Result
 from .search import Search, Settings
 

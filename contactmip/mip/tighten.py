@@ -1,5 +1,7 @@
-"""Bound tightening before big-M: activity-based propagation of linear rows, and optionally one
-LP per bound (thesis 5.3.2 names both the interval bound and the LP bound on f(x)).
+"""Model-level bound tightening before big-M (``Model.compile(tighten=...)``): activity-based
+propagation of linear rows, and optionally one LP per bound (thesis 5.3.2 names both the
+interval bound and the LP bound on f(x)). The branch and bound's own root presolve is
+:mod:`contactmip.mip.bnb.root_presolve`.
 
 Both only ever return bounds implied by the rows, so the model's feasible set is unchanged;
 a tighter box then gives a smaller M through interval arithmetic.
@@ -9,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from .adapters import highs_lp, new_highs
+from .bigm import bigm_rows
 from .errors import ModelError
 from .kernels import csr_parts, propagate_rounds
 
@@ -58,24 +62,8 @@ def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float =
     """Min and max of each listed column over the LP relaxation (HiGHS, warm-started)."""
     import highspy
 
-    from .quiet import new_highs
-
-    h = new_highs()  # no "threads" option: HiGHS refuses to run when it differs from the
-    # thread count the first HiGHS run of the process gave its scheduler
-    inf = highspy.kHighsInf
-    n = lb.size
-    Ac = sp.csc_array(A)
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = n, A.shape[0]
-    lp.col_cost_ = np.zeros(n)
-    lp.col_lower_ = np.where(np.isfinite(lb), lb, -inf)
-    lp.col_upper_ = np.where(np.isfinite(ub), ub, inf)
-    lp.row_lower_ = np.where(np.isfinite(lo), lo, -inf)
-    lp.row_upper_ = np.where(np.isfinite(hi), hi, inf)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = Ac.indptr.astype(np.int32)
-    lp.a_matrix_.index_ = Ac.indices.astype(np.int32)
-    lp.a_matrix_.value_ = Ac.data
+    h = new_highs()
+    lp = highs_lp(A, lo, hi, lb, ub)
     h.passModel(lp)
     lb, ub = lb.copy(), ub.copy()
     for j in columns:
@@ -99,8 +87,6 @@ def lp_bounds(A: sp.csr_array, lo, hi, lb, ub, columns: np.ndarray, tol: float =
 def tighten_bounds(A, lo, hi, lb, ub, integer, implications, use_lp=False, rounds=3):
     """Alternate propagation with recomputed big-M rows (valid rows for any M from valid bounds);
     with ``use_lp`` also bound the variables the implications depend on by LP."""
-    from .model import bigm_rows  # the same rows compile emits
-
     lb0, ub0 = lb.copy(), ub.copy()
     n = lb.size
     cols = np.unique(np.concatenate([imp.expr.widened(n).indices for imp in implications])) \

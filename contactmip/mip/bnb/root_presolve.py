@@ -1,4 +1,5 @@
-"""Root presolve for branch and bound: bound propagation over all rows (big-M rows included),
+"""The branch and bound's root presolve (model-level tightening before big-M is
+:mod:`contactmip.mip.tighten`): bound propagation over all rows (big-M rows included),
 which also fixes binaries implied by the bounds, and fixing of dead integer columns (cost-free
 columns whose every row is redundant over the box, e.g. complementarity pairs that cannot
 switch)."""
@@ -8,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kernels import presolve_box
-from ..model import StandardForm
-from ..presolve import InfeasibleBounds, Propagator
+from .kernels import presolve_box
+from ..standard import StandardForm
+from ..tighten import InfeasibleBounds, Propagator
 
 
 @dataclass
@@ -23,7 +24,7 @@ class Presolved:
 
 def presolve(std: StandardForm, lb: np.ndarray, ub: np.ndarray, prop: Propagator,
              cost_free: np.ndarray, rounds: int = 20, tol: float = 1e-9) -> Presolved:
-    """Tightened column bounds ``lb, ub`` of ``std``; raises presolve.InfeasibleBounds when the
+    """Tightened column bounds ``lb, ub`` of ``std``; raises tighten.InfeasibleBounds when the
     rows are infeasible. ``prop``: the propagator of ``std``'s rows; ``cost_free``: columns
     that appear nowhere in the cost. Dead: an integer column free of cost whose every row is
     redundant over the whole box is fixed at its lower bound."""
