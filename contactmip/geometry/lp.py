@@ -1,9 +1,12 @@
-"""Small sparse helpers for Clarabel: building CSC matrices quickly and solving small LPs."""
+"""Small sparse helpers: building CSC matrices quickly and solving small LPs (Clarabel, through
+:func:`contactmip.mip.adapters.solve_conic`)."""
 from __future__ import annotations
 
 import clarabel
 import numpy as np
 import scipy.sparse as sp
+
+from contactmip.mip.adapters import solve_conic
 
 from .errors import SolverError
 
@@ -17,13 +20,6 @@ def csc(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, shape: tuple[int, 
     return sp.csc_matrix((vals[order], rows[order].astype(np.int64), indptr), shape=shape)
 
 
-def settings(tol: float = 1e-8) -> clarabel.DefaultSettings:
-    s = clarabel.DefaultSettings()
-    s.verbose = False
-    s.tol_feas = s.tol_gap_abs = s.tol_gap_rel = tol
-    return s
-
-
 def solve_lp(c: np.ndarray, A_ub: np.ndarray, b_ub: np.ndarray, nonneg: np.ndarray | None = None
              ) -> tuple[str, np.ndarray | None]:
     """min c^T x s.t. A_ub x <= b_ub and x_j >= 0 for j in `nonneg` (Clarabel). A_ub is dense, or
@@ -34,17 +30,11 @@ def solve_lp(c: np.ndarray, A_ub: np.ndarray, b_ub: np.ndarray, nonneg: np.ndarr
     blocks = A_ub if isinstance(A_ub, list) else [A_ub]
     M, m, n = _block_diagonal(blocks, np.asarray([] if nonneg is None else nonneg, np.int64))
     h = np.concatenate([b_ub, np.zeros(M.shape[0] - m)])
-    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), np.asarray(c, float), M, h,
-                                    [clarabel.NonnegativeConeT(M.shape[0])], settings())
-    sol = solver.solve()
-    status = str(sol.status)
-    if status in ("Solved", "AlmostSolved"):
-        return "optimal", np.asarray(sol.x)
-    if "PrimalInfeasible" in status:
-        return "infeasible", None
-    if "DualInfeasible" in status:
-        return "unbounded", None
-    raise SolverError(f"Clarabel returned {status} on a {m}x{n} LP")
+    ans = solve_conic(sp.csc_matrix((n, n)), np.asarray(c, float), M, h,
+                      [clarabel.NonnegativeConeT(M.shape[0])], tol=1e-8)
+    if ans.status == "error":
+        raise SolverError(f"Clarabel returned {ans.message} on a {m}x{n} LP")
+    return ans.status, ans.x
 
 
 def _block_diagonal(blocks: list[np.ndarray], nonneg: np.ndarray):

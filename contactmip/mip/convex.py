@@ -1,4 +1,4 @@
-"""Convex subproblems of a compiled model, solved with Clarabel (interior point).
+"""The convex relaxation of a compiled model (integrality dropped), solved with Clarabel.
 
 Used to complete a partial warm start (binaries given, continuous values found), as the
 independent reference for brute-force tests, and for relaxation bounds. Integrality is dropped;
@@ -12,18 +12,21 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
+from .adapters import solve_conic
 from .standard import StandardForm
 
 
 @dataclass
-class ConvexSolution:
-    status: str  # optimal | infeasible | unbounded | error
+class RelaxationSolution:
+    """The relaxation's answer: status optimal | infeasible | unbounded | error."""
+
+    status: str
     x: np.ndarray | None
     objective: float
 
 
 def solve_relaxation(std: StandardForm, fix: dict[int, float] | None = None,
-                     lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> ConvexSolution:
+                     lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> RelaxationSolution:
     """min cost s.t. rows, cones and bounds (optionally replaced by ``lb``/``ub``), ints relaxed."""
     n = std.n
     lb = (std.lb if lb is None else lb).copy()
@@ -33,7 +36,7 @@ def solve_relaxation(std: StandardForm, fix: dict[int, float] | None = None,
         vals = np.fromiter(fix.values(), dtype=float)
         lb[cols], ub[cols] = vals, vals
     if (lb > ub + 1e-9).any():
-        return ConvexSolution("infeasible", None, np.inf)
+        return RelaxationSolution("infeasible", None, np.inf)
     P, p, const = std.qp()
     eye = sp.identity(n, format="csr")
 
@@ -67,19 +70,9 @@ def solve_relaxation(std: StandardForm, fix: dict[int, float] | None = None,
         b = np.concatenate(blocks_b)
     else:
         A, b = sp.csc_matrix((0, n)), np.zeros(0)
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = 1e-9
-    settings.tol_feas = 1e-9
-    solver = clarabel.DefaultSolver(sp.csc_matrix(sp.triu(P)), p, A, b, cones, settings)
-    sol = solver.solve()
-    status = str(sol.status)
-    if status in ("Solved", "AlmostSolved"):
-        x = np.asarray(sol.x)
-        x = np.clip(x, lb, ub)
-        return ConvexSolution("optimal", x, std.objective(x))
-    if "PrimalInfeasible" in status:
-        return ConvexSolution("infeasible", None, np.inf)
-    if "DualInfeasible" in status:
-        return ConvexSolution("unbounded", None, -np.inf)
-    return ConvexSolution("error", None, np.nan)
+    ans = solve_conic(sp.csc_matrix(sp.triu(P)), p, A, b, cones, tol=1e-9)
+    if ans.status == "optimal":
+        x = np.clip(ans.x, lb, ub)
+        return RelaxationSolution("optimal", x, std.objective(x))
+    return RelaxationSolution(ans.status, None, {"infeasible": np.inf, "unbounded": -np.inf}.get(
+        ans.status, np.nan))

@@ -13,6 +13,8 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
+from contactmip.mip.adapters import solve_conic
+
 from .sos import sos_structure
 from .space import TrajectorySpace
 from .trajectory import BoundaryConditions, PiecewisePolynomial
@@ -22,7 +24,9 @@ SQRT2 = float(np.sqrt(2.0))
 
 @dataclass
 class ConvexSolution:
-    status: str            # optimal | infeasible | error
+    """One assignment's SOS program: status optimal | infeasible | error."""
+
+    status: str
     trajectory: PiecewisePolynomial | None
     objective: float
     time: float
@@ -86,21 +90,15 @@ def solve_fixed(space: TrajectorySpace, bc: BoundaryConditions, constraints, con
     Q = space.cost_matrix(cost_order, cost_weight)
     P = sp.csc_matrix(np.triu(2.0 * Q))
     P.resize((n, n))
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    settings.tol_gap_abs = settings.tol_gap_rel = 1e-10
-    settings.tol_feas = 1e-10
-    solver = clarabel.DefaultSolver(P, np.zeros(n), A, b, cones, settings)
-    sol = solver.solve()
-    status = str(sol.status)
+    ans = solve_conic(P, np.zeros(n), A, b, cones, tol=1e-10)
     elapsed = time.perf_counter() - t0
-    if status in ("Solved", "AlmostSolved"):
-        x = np.asarray(sol.x)
-        traj = space.trajectory(x)
-        return ConvexSolution("optimal", traj, float(x[:space.nvar] @ Q @ x[:space.nvar]), elapsed, status)
-    if "PrimalInfeasible" in status:
-        return ConvexSolution("infeasible", None, np.inf, elapsed, status)
-    return ConvexSolution("error", None, np.nan, elapsed, status)
+    if ans.status == "optimal":
+        traj = space.trajectory(ans.x)
+        x = ans.x[:space.nvar]
+        return ConvexSolution("optimal", traj, float(x @ Q @ x), elapsed, ans.message)
+    if ans.status == "infeasible":
+        return ConvexSolution("infeasible", None, np.inf, elapsed, ans.message)
+    return ConvexSolution("error", None, np.nan, elapsed, ans.message)
 
 
 def solve_fixed_with(options, space: TrajectorySpace, bc: BoundaryConditions,
