@@ -3,7 +3,7 @@ dual active-set engine (or DAQP) with certified Lagrangian bounds, checked Farka
 infeasibility, reliability branching, plunging best-bound search and contact-oriented
 heuristics. Use it as ``solve(model, "bnb")``."""
 from .nodeqp import NodeSolver, QPAnswer
-from .search import Outcome, Search, Settings
+from .search import Search, SearchOutcome, Settings
 from .session import Session
 
-__all__ = ["NodeSolver", "Outcome", "QPAnswer", "Search", "Session", "Settings"]
+__all__ = ["NodeSolver", "QPAnswer", "Search", "SearchOutcome", "Session", "Settings"]

@@ -91,7 +91,7 @@ class HighsCheck:
 
 
 @dataclass
-class Basis:
+class ActiveSet:
     """A node's final working set (as multipliers), to warm-start its children when the
     engine's own state cannot be used."""
 
@@ -105,7 +105,7 @@ class NodeSolution:
     status: str
     bound: float  # certified lower bound on the node (inf when certified infeasible)
     x: np.ndarray | None
-    sense: Basis | None  # active set to warm-start the children
+    sense: ActiveSet | None  # active set to warm-start the children
     method: str  # engine | engine-ray | highs-qp | farkas | none
 
 
@@ -277,21 +277,21 @@ class NodeSolver:
     def _integral(self, x: np.ndarray) -> bool:
         return integral(x, self.ints, self.int_tol)
 
-    def _sense(self, basis: Basis | None, fixed: np.ndarray) -> np.ndarray:
-        """Constraint states (DAQP's bits): the basis' active sides, equalities, fixed columns."""
-        if basis is None:
+    def _sense(self, active: ActiveSet | None, fixed: np.ndarray) -> np.ndarray:
+        """Constraint states (DAQP's bits): the active sides, equalities, fixed columns."""
+        if active is None:
             sense = np.concatenate([np.zeros(self.n, dtype=np.int32), self.row_sense])
         else:
-            lam = basis.lam
+            lam = active.lam
             sense = np.where(lam > 0, ACTIVE, np.where(lam < 0, ACTIVE | LOWER, 0)).astype(np.int32)
             sense[self.n:][self.row_eq] = EQUALITY
         sense[:self.n][fixed] = EQUALITY
         return sense
 
-    def solve(self, lb: np.ndarray, ub: np.ndarray, basis: Basis | None,
+    def solve(self, lb: np.ndarray, ub: np.ndarray, active: ActiveSet | None,
               center: np.ndarray | None = None, tol: float = np.inf,
               refine: int = 3, cutoff: float = -np.inf) -> NodeSolution:
-        """Solve one node; every returned bound and infeasibility is certified. ``basis``: the
+        """Solve one node; every returned bound and infeasibility is certified. ``active``: the
         parent's working set (None: cold). The proximal term is centred at ``center`` (e.g.
         the parent's solution) and re-centred up to ``refine`` times while primal value -
         bound > ``tol`` and a tighter bound can change the caller's decision: the point is
@@ -303,7 +303,7 @@ class NodeSolver:
         # warm start from the engine's own state -- the previous solve's working set, usually a
         # sibling's or the parent's, a few bounds away -- without refactorising it: measured
         # ~3x faster per node than re-loading the parent's sense (bench/bnb, cart-pole)
-        sense = None if basis is not None and self._warm else self._sense(basis, lb == ub)
+        sense = None if active is not None and self._warm else self._sense(active, lb == ub)
         f = self.p.copy()
         last = None
         for it in range(refine + 1):
@@ -334,7 +334,7 @@ class NodeSolver:
             sense = None  # re-centred solves continue from this working set
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
-            last = NodeSolution("optimal", b, x, Basis(ans.lam), "engine")
+            last = NodeSolution("optimal", b, x, ActiveSet(ans.lam), "engine")
             if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
                     or time.perf_counter() >= self.deadline:
                 return last

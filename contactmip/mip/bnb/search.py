@@ -100,7 +100,9 @@ def integers_given(std: StandardForm, ws: WarmStart) -> np.ndarray | None:
 
 
 @dataclass
-class Outcome:
+class SearchOutcome:
+    """What one ``Search.run`` proved (the back-end turns it into a :class:`~contactmip.mip.Result`)."""
+
     status: str
     x: np.ndarray | None
     objective: float
@@ -112,7 +114,11 @@ class Outcome:
 
 
 class Search:
-    """One MIQP; ``run`` may be called once."""
+    """The search over one MIQP structure. Each :meth:`run` searches afresh for the bounds it is
+    given; what carries from run to run (a :class:`~contactmip.mip.bnb.session.Session`'s
+    ticks) is set up here: the propagator of the rows, the pseudo-costs, the node solver (built
+    by the first run, on its presolved box) with its engine's working set, and the last root's
+    active set."""
 
     def __init__(self, std: StandardForm, settings: Settings | None = None, engine=None):
         self.std = std
@@ -120,6 +126,15 @@ class Search:
         self.ints = np.flatnonzero(std.integer)
         self.engine = engine
         self.pc = PseudoCosts(self.ints.size, self.cfg.reliability)
+        self.prop = Propagator(std.A, std.lo, std.hi)  # root presolve's and every node's
+        P, _, _ = std.qp()
+        self._cost_free = ~(np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0) & (std.q == 0)
+        self.solver: NodeSolver | None = None
+        self.lb, self.ub = std.lb, std.ub          # the presolved box of the current run
+        self._root_x: np.ndarray | None = None      # the current run's root relaxation point
+        self._root_sense = None                    # the last root's active set (a re-run starts there)
+        self._root_bound = -np.inf
+        self._pending_neighbourhood = False
         self.nodes = 0
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
@@ -132,28 +147,29 @@ class Search:
         and cost: a controller tick whose linearisation moved); False when the node solver
         cannot be updated in place (the equality pattern changed, or a zero-cost column lost
         a finite bound), and then nothing is changed."""
-        if hasattr(self, "solver"):
+        if self.solver is not None:
             Z = self.solver.Z
             if not np.isfinite(std.lb[Z] + std.ub[Z]).all():  # both sides of every Z box
                 return False
             if not self.solver.set_rows(std.A, std.lo, std.hi, std.lb, std.ub):
                 return False
-        if hasattr(self, "prop"):
-            self.prop.set_rows(std.A, std.lo, std.hi)
+        self.prop.set_rows(std.A, std.lo, std.hi)
         self.std = std
         return True
 
+    def _reset_run(self) -> None:
+        """Zero the counters of a run (nodes, stats, the node solver's stats)."""
+        self.nodes = 0
+        self.stats = {**dict.fromkeys(self.stats, 0), "end": "", "end_depth": -1}
+        self.stats["warm_start_cost"] = np.nan        # a partial warm start's, once completed
+        if self.solver is not None:
+            self.solver.stats = dict.fromkeys(self.solver.stats, 0)
+
     def _setup(self, lb: np.ndarray, ub: np.ndarray) -> str:
-        """Presolve the box and build the node solver (once per Search); returns a message
-        when presolve proves infeasibility."""
+        """Presolve the box (and, on the first run, build the node solver on it); returns a
+        message when presolve proves infeasibility."""
         std = self.std
-        if not hasattr(self, "prop"):
-            self.prop = Propagator(std.A, std.lo, std.hi)  # presolve's and every node's
         if self.cfg.presolve:
-            if not hasattr(self, "_cost_free"):
-                P, _, _ = std.qp()
-                touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
-                self._cost_free = ~touched & (std.q == 0)
             try:
                 pre = presolve(std, lb, ub, self.prop, self._cost_free, self.cfg.presolve_rounds)
             except InfeasibleBounds as err:
@@ -161,7 +177,7 @@ class Search:
             lb, ub = pre.lb, pre.ub
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
-        if not hasattr(self, "solver"):
+        if self.solver is None:
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
         return ""
@@ -503,9 +519,9 @@ class Search:
 
     def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None,
             lb: np.ndarray | None = None, ub: np.ndarray | None = None,
-            start: np.ndarray | None = None) -> Outcome:
+            start: np.ndarray | None = None) -> SearchOutcome:
         """Search; ``lb``/``ub`` replace the model's column bounds for this run (a
-        :class:`~contactmip.mip.bnb.session.Session` re-runs one Search with new bounds);
+        :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick);
         ``start``: a point whose integers are repaired into a first incumbent."""
         t0 = time.perf_counter()
         deadline = t0 + (time_limit if time_limit is not None else np.inf)
@@ -514,15 +530,11 @@ class Search:
         ub = self.std.ub if ub is None else ub
         if lb is not self.std.lb or ub is not self.std.ub:
             self.std = replace(self.std, lb=lb, ub=ub)
-        self.nodes = 0
-        self.stats = {**dict.fromkeys(self.stats, 0), "end": "", "end_depth": -1}
-        self.stats["warm_start_cost"] = np.nan        # a partial warm start's, once completed
-        if hasattr(self, "solver"):
-            self.solver.stats = dict.fromkeys(self.solver.stats, 0)
+        self._reset_run()
         msg = self._setup(self.std.lb, self.std.ub)
         if msg:
             self.stats["end"] = "presolve"
-            return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
+            return SearchOutcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
         self.solver.deadline = deadline
         if warm_start is not None and warm_start.complete:
@@ -538,12 +550,12 @@ class Search:
         lb, ub = self._box(root)
         # a re-run (a Session's next tick) starts from the engine's working set of the last one:
         # 4 % off the one-step tick's p50 (300 ticks, interleaved with a cold-started Session)
-        sol = self.solver.solve(lb, ub, getattr(self, "_root_sense", None), None,
+        sol = self.solver.solve(lb, ub, self._root_sense, None,
                                 self._tol(tree, gap, -np.inf))
         if sol.status == "infeasible":
             self.nodes = 1
             self.stats["end"] = "root"
-            return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
+            return SearchOutcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
         self._root_sense = sol.sense
@@ -576,10 +588,10 @@ class Search:
         stats = self._stats(t0)
         if tree.incumbent is None:
             if why == "exhausted" and bound == np.inf:
-                return Outcome("infeasible", None, np.inf, np.inf, self.nodes, tree.trace,
+                return SearchOutcome("infeasible", None, np.inf, np.inf, self.nodes, tree.trace,
                                "bnb: every node certified infeasible or pruned", stats)
             status = "error" if why == "exhausted" else "time_limit"
-            return Outcome(status, None, np.inf, bound, self.nodes, tree.trace,
+            return SearchOutcome(status, None, np.inf, bound, self.nodes, tree.trace,
                            f"bnb: no incumbent ({why}; {self.stats['unresolved_leaves']} unresolved leaves)", stats)
         g = relative_gap(tree.objective, bound)
         if why in ("gap", "exhausted") and (g <= gap or tree.objective - bound <= self.cfg.abs_gap):
@@ -589,12 +601,12 @@ class Search:
                                     f"{self.stats['unresolved_leaves']} unresolved leaves")
         else:
             status, msg = "time_limit", f"bnb: stopped by {why} limit at gap {g:.2e}"
-        return Outcome(status, tree.incumbent, tree.objective, bound, self.nodes, tree.trace, msg, stats)
+        return SearchOutcome(status, tree.incumbent, tree.objective, bound, self.nodes, tree.trace, msg, stats)
 
     def _stats(self, t0) -> dict:
         total = time.perf_counter() - t0
         s = dict(self.stats)
-        if hasattr(self, "solver"):
+        if self.solver is not None:
             s.update(self.solver.stats)
         qp = s.get("qp_time", 0.0) + s.get("farkas_time", 0.0) + s.get("highs_qp_time", 0.0)
         s.update(total_time=total, node_qp_time=qp, bookkeeping_time=max(total - qp, 0.0),

@@ -22,7 +22,7 @@ class Node:
     depth: int
     lbI: np.ndarray
     ubI: np.ndarray
-    sense: object = None  # parent's working set (nodeqp.Basis, the engine's warm start)
+    sense: object = None  # parent's working set (nodeqp.ActiveSet, the engine's warm start)
     branch: tuple | None = None  # (int column k, up?, parent bound, fractional distance)
     center: np.ndarray | None = None  # parent's solution (centre of the proximal term)
 
