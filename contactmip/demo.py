@@ -48,7 +48,7 @@ def mip_section(out: Path, rng: np.random.Generator) -> dict:
     result = solve(m, "scip", time_limit=60, gap=1e-3)
     check = result.check()
     print(f"  mip: {result.status}, cost {result.objective:.4f}, bound {result.bound:.4f}, "
-          f"gap {result.gap:.2e}, {result.nodes} nodes, {result.time:.2f} s, check ok={check['ok']}")
+          f"gap {result.gap:.2e}, {result.nodes} nodes, {result.time:.2f} s, check ok={check.ok}")
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -199,8 +199,8 @@ def test_a_scene_far_from_the_origin_plans_as_at_the_origin():
 
 def test_an_infeasibility_claim_is_checked_against_standing_still(monkeypatch):
     def claims_infeasible(std, *args, **kw):
-        return Result("infeasible", None, np.inf, np.inf, 0.0, 0, "scip", std,
-                      message="presolve")
+        return Result(status="infeasible", objective=np.inf, bound=np.inf, backend="scip",
+                      std=std, message="presolve")
     monkeypatch.setattr(planner_module, "solve", claims_infeasible)
     with pytest.raises(FootstepSolveError, match="standing still is a feasible plan"):
         plan_footsteps(wide_scene(1.0))

@@ -50,8 +50,8 @@ def test_random_miqps_match_enumeration(seed, engine):
         # every third instance also runs the warm-start neighbourhood search (off by default)
         settings = {"qp_engine": engine, **({"neighbourhood_nodes": 300} if i % 3 == 0 else {})}
         r = solve(std, "bnb", gap=1e-7, settings=settings)
-        neighbourhood += r.settings["stats"]["neighbourhood_nodes"]
-        reductions += r.settings["stats"]["strong_reductions"]
+        neighbourhood += r.stats["neighbourhood_nodes"]
+        reductions += r.stats["strong_reductions"]
         if not np.isfinite(opt):
             infeasible += 1
             assert r.status == "infeasible", r.message
@@ -59,7 +59,7 @@ def test_random_miqps_match_enumeration(seed, engine):
         assert r.status == "optimal", r.message
         assert abs(r.objective - opt) <= tol(opt), (i, r.objective, opt)
         assert r.bound <= opt + tol(opt)
-        assert r.check()["ok"]
+        assert r.check().ok
         assert all(b <= opt + tol(opt) for _, b, _ in r.trace)
     assert infeasible < 25
     assert neighbourhood > 0  # the neighbourhood's answers were checked above too
@@ -77,7 +77,7 @@ def test_node_limit_keeps_a_valid_bound():
         if np.isfinite(opt):
             assert r.bound <= opt + tol(opt)
             if r.x is not None:
-                assert r.objective >= opt - tol(opt) and r.check()["ok"]
+                assert r.objective >= opt - tol(opt) and r.check().ok
         else:
             assert r.x is None
 
@@ -127,13 +127,13 @@ def assert_true_bound(r, opt, gap):
     """bound <= optimum <= objective, on the result and along its trace; "optimal" means the
     incumbent is within the gap of the optimum."""
     assert r.status != "error", r.message
-    assert r.bound <= opt + tol(opt), (r.status, r.bound, opt, r.settings["stats"]["end"])
+    assert r.bound <= opt + tol(opt), (r.status, r.bound, opt, r.stats["end"])
     assert all(b <= opt + tol(opt) for _, b, _ in r.trace)
     if not np.isfinite(opt):
         assert r.x is None and r.status in ("infeasible", "time_limit")
         return
     if r.x is not None:
-        assert r.objective >= opt - tol(opt) and r.check()["ok"]
+        assert r.objective >= opt - tol(opt) and r.check().ok
     if r.status == "optimal":
         assert r.objective - opt <= max(gap * abs(r.objective), 1e-6) + tol(opt)
 
@@ -153,7 +153,7 @@ def run_all(std, z, opt, starts):
     for ws in starts:
         for gap, limit, settings in RUNS:
             r = solve(std, "bnb", gap=gap, time_limit=limit, warm_start=ws, settings=settings)
-            stats = r.settings["stats"]
+            stats = r.stats
             ends[stats["end"], stats["end_depth"]] += 1
             assert_true_bound(r, opt, gap)
             if r.warm_start == "accepted" and isinstance(ws, np.ndarray):
@@ -196,7 +196,7 @@ def test_gap_proven_in_a_dive_keeps_the_node_bound():
         for gap in (0.05, 0.01):
             r = solve(std, "bnb", gap=gap, settings={"plunge": 1.0, "neighbourhood_nodes": 300,
                                                      "heuristic_every": 1})
-            in_dive += r.settings["stats"]["end_depth"] > 0
+            in_dive += r.stats["end_depth"] > 0
             assert_true_bound(r, opt, gap)
     assert in_dive >= 1
 

@@ -34,7 +34,7 @@ def test_short_horizon_against_scip():
     ref = solve(P.model, "scip", gap=1e-6, time_limit=60)
     assert ref.status == "optimal"
     r = solve(P.model, "bnb", gap=1e-6, time_limit=60)
-    assert r.status == "optimal" and r.check()["ok"]
+    assert r.status == "optimal" and r.check().ok
     within(r, ref, 1e-5)
     ts, bs, objs = np.array(r.trace).T
     assert (np.diff(ts) >= 0).all() and (objs[1:] <= objs[:-1]).all()
@@ -49,7 +49,7 @@ def test_horizon_ten_against_gurobi():
     except BackendUnavailable:
         pytest.skip("model beyond the gurobi pip licence")
     r = solve(P.model, "bnb", gap=1e-4, time_limit=60)
-    assert r.status == "optimal" and r.check()["ok"]
+    assert r.status == "optimal" and r.check().ok
     within(r, ref, 1e-4)
 
 
@@ -60,7 +60,7 @@ def test_warm_starts_full_binaries_only_and_shifted():
     assert full.warm_start == "accepted" and full.objective <= r.objective + 1e-6
     zs = r.value(z)
     part = solve(P.model, "bnb", gap=1e-3, warm_start={z: zs})
-    assert part.warm_start in ("accepted", "rejected") and part.check()["ok"]
+    assert part.warm_start in ("accepted", "rejected") and part.check().ok
     assert abs(part.objective - r.objective) <= 1e-3 * r.objective + 1e-6
     shifted = shift_plan(zs)
     assert shifted.shape == zs.shape and (shifted[:-1] == zs[1:]).all() and (shifted[-1] == zs[-1]).all()
@@ -79,7 +79,7 @@ def test_time_limit_returns_certified_pair():
     assert r.status in ("time_limit", "optimal")
     assert r.bound <= ref.objective * (1 + 1e-6)
     if r.x is not None:
-        assert r.check()["ok"] and r.objective >= ref.bound - 1e-6 * abs(ref.bound)
+        assert r.check().ok and r.objective >= ref.bound - 1e-6 * abs(ref.bound)
 
 
 def test_session_resolves_with_new_bounds():
@@ -98,7 +98,7 @@ def test_session_resolves_with_new_bounds():
         assert r.status == ref.status
         if ref.status == "optimal":
             within(r, ref, 1e-4)
-            assert r.check()["ok"] and (r.x[idx] <= ub[idx] + 1e-9).all()
+            assert r.check().ok and (r.x[idx] <= ub[idx] + 1e-9).all()
 
 
 def test_session_rejects_bounds_outside_the_compiled_model():
@@ -130,7 +130,7 @@ def test_session_follows_relinearised_ticks():
             ref = solve(std, "scip", gap=1e-6, time_limit=30)
             assert r.status == ref.status == "optimal"
             within(r, ref, 1e-4)
-            assert r.check()["ok"] and r.bound <= ref.objective + 1e-6 * (1 + abs(ref.objective))
+            assert r.check().ok and r.bound <= ref.objective + 1e-6 * (1 + abs(ref.objective))
     other = one_step(draw_state(rng), True, N=2).model.compile()
     with pytest.raises(ModelError):
         ses.solve(std=other)
@@ -156,7 +156,7 @@ def test_no_qp_starts_after_the_deadline(monkeypatch):
     monkeypatch.setattr(nodeqp.SparseDualEngine, "solve", slow)
     monkeypatch.setattr(nodeqp.time, "perf_counter", lambda: clock["t"])
     r = solve(std, "bnb", gap=1e-6, time_limit=4.5, warm_start=inst.warm_start)
-    assert r.status == "time_limit" and r.check()["ok"]
+    assert r.status == "time_limit" and r.check().ok
     assert max(starts) < 4.5, starts
     assert np.isfinite(r.bound) and r.bound <= r.objective
 
@@ -180,12 +180,12 @@ def test_warm_started_gap_stops_and_limits_keep_a_true_bound():
         for gap, limit, settings in [(0.3, None, {}), (0.05, None, {"plunge": 1.0}),
                                      (1e-3, None, {"node_limit": 3}), (1e-3, 0.05, {})]:
             r = solve(std, "bnb", gap=gap, time_limit=limit, warm_start=ws, settings=settings)
-            ends.add(r.settings["stats"]["end"])
+            ends.add(r.stats["end"])
             assert r.status != "error", r.message
             assert r.bound <= opt_hi, (gap, limit, settings, r.bound, ref.objective)
             assert all(b <= opt_hi for _, b, _ in r.trace)
             if r.x is not None:
-                assert r.objective >= opt_lo and r.check()["ok"]
+                assert r.objective >= opt_lo and r.check().ok
     assert {"gap", "nodes", "time"} <= ends
 
 

@@ -102,7 +102,7 @@ def test_random_tiny_models_match_brute_force(backend, with_cone):
         assert abs(r.objective - opt) <= tol, (trial, r.objective, opt)
         assert r.bound <= opt + tol
         check = r.check(tol=1e-5)
-        assert check["ok"], check
+        assert check.ok, check.to_dict()
 
 
 @pytest.mark.parametrize("tighten", ["propagate", "lp"])
@@ -155,4 +155,4 @@ def test_time_limit_returns_incumbent_and_valid_bound():
     r = solve(m, "scip", time_limit=0.5, gap=0.0)
     assert r.status in ("time_limit", "optimal")
     assert r.x is not None and r.bound <= r.objective + 1e-6
-    assert r.check()["ok"]
+    assert r.check().ok

@@ -67,7 +67,7 @@ def test_other_bad_inputs():
 def test_infinite_time_limit_means_none():
     m, _, _ = small_miqp()
     r = solve(m, "bnb", time_limit=math.inf)
-    assert r.status == "optimal" and r.check()["ok"]
+    assert r.status == "optimal" and r.check().ok
 
 
 def test_default_backend_by_class_and_structure(tmp_path):
@@ -77,7 +77,7 @@ def test_default_backend_by_class_and_structure(tmp_path):
     std = read_model(path)
     assert problem_class(std) == "miqp" and default_backend(std) == "bnb"
     r = solve(std, gap=1e-6)
-    assert r.backend == "bnb" and r.status == "optimal" and r.check()["ok"]
+    assert r.backend == "bnb" and r.status == "optimal" and r.check().ok
     assert r.settings["problem_class"] == "miqp"
     ref = solve(std, "scip", gap=1e-6)
     assert abs(r.objective - ref.objective) <= 1e-5 * max(1, abs(ref.objective))
@@ -104,7 +104,7 @@ def test_default_falls_back_when_bnb_refuses():
     m.add_cost_squares(x[0] + x[1] - 0.3)
     r = solve(m)
     assert r.backend == "scip" and r.status == "optimal"
-    assert "bnb" in r.settings["default_refused"]
+    assert "bnb" in r.stats["default_refused"]
 
 
 def test_check_compares_the_back_ends_claim(monkeypatch):
@@ -115,7 +115,7 @@ def test_check_compares_the_back_ends_claim(monkeypatch):
     m, _, _ = small_miqp()
     honest = solve(m, "bnb", gap=1e-6)
     assert honest.backend_objective == pytest.approx(honest.objective, rel=1e-9)
-    assert honest.check()["objective_matches"]
+    assert honest.check()["objective_matches"].ok
     real = bnb_backend.solve
 
     def lying(std, **kw):
@@ -127,7 +127,9 @@ def test_check_compares_the_back_ends_claim(monkeypatch):
     assert r.objective == pytest.approx(honest.objective, rel=1e-9)   # the true cost
     assert r.backend_objective == pytest.approx(honest.objective - 0.5, rel=1e-9)
     check = r.check()
-    assert not check["objective_matches"] and not check["ok"]
+    assert not check["objective_matches"].ok and not check.ok
+    assert check.failures == ["objective_matches"]
+    assert check["objective_matches"].value == pytest.approx(0.5, rel=1e-6)
 
 
 def test_highs_checks_run_after_another_highs_in_the_process():

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from contactmip.mip import BackendUnavailable, backend_available, solve
-from contactmip.mip.result import relative_gap
+from contactmip.outcome import relative_gap
 
 from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_rng, heldout_seed,
                           print_table)
@@ -63,7 +63,7 @@ def run_one(std, backend, cap, warm_start):
     else:
         out["gap3"] = solve(std, backend, gap=GAP, time_limit=3.0, warm_start=warm_start).gap
     if backend == "bnb":
-        out["stats"] = r.settings["stats"]
+        out["stats"] = r.stats
     return out
 
 
@@ -112,7 +112,8 @@ def summarise(rows, solvers):
             summary[f"median_t_gap_{ref}_paired"] = float(np.median([r[ref]["t_gap"] for r in paired]))
     stats = [r["bnb"]["stats"] for r in feasible if "stats" in r["bnb"]]
     if stats:
-        tot = {k: sum(s.get(k, 0.0) for s in stats) for k in stats[0]}
+        tot = {k: sum(s.get(k, 0.0) for s in stats) for k, v in stats[0].items()
+               if isinstance(v, (int, float))}      # "end" (why the search stopped) is a word
         total = max(tot["total_time"], 1e-12)
         summary["bnb_time_split"] = {
             "node_qp_engine": tot["qp_time"] / total, "highs_farkas": tot["farkas_time"] / total,
@@ -230,9 +231,9 @@ def humanoid(count, heldout, seed=3, limit=3.0):
                 row[b] = {"status": r.status, "gap": r.gap, "gap_trace_3s": gap_by(r, limit),
                           "bound": r.bound, "objective": r.objective, "nodes": r.nodes,
                           "time": r.time, "warm_start": r.warm_start,
-                          "check_ok": r.check(tol=1e-4)["ok"], "message": r.message}
+                          "check_ok": r.check(tol=1e-4).ok, "message": r.message}
                 if b == "bnb":
-                    row[b]["stats"] = r.settings["stats"]
+                    row[b]["stats"] = r.stats
             rows[part].append(row)
             print(part, i, {b: (row[b].get("status"), round(row[b].get("gap", np.nan), 4),
                                 round(row[b].get("time", np.nan), 2)) for b in ("bnb", "scip")},

@@ -182,8 +182,9 @@ class ScipInPlace(_InPlace):
             obj = std.objective(xs)
         bound = m.getDualbound()
         bound = np.inf if status == "infeasible" else (-np.inf if abs(bound) >= 1e19 else bound)
-        return Result(status, xs, obj, float(bound), m.getSolvingTime(), int(m.getNNodes()),
-                      "scip", std=std, message=m.getStatus())
+        return Result(status=status, x=xs, objective=obj, bound=float(bound),
+                      time=m.getSolvingTime(), nodes=int(m.getNNodes()), backend="scip", std=std,
+                      message=m.getStatus())
 
 
 class GurobiInPlace(_InPlace):
@@ -243,8 +244,7 @@ class GurobiInPlace(_InPlace):
         except gp.GurobiError as err:
             if err.errno == 10010:   # beyond the size-limited licence, as the back-end says
                 raise BackendUnavailable(f"gurobi: {err} ({std.n} variables)") from err
-            return Result("error", None, np.inf, -np.inf, 0.0, 0, "gurobi", std=std,
-                          message=str(err))
+            return Result(status="error", backend="gurobi", std=std, message=str(err))
         status = _STATUS.get(m.Status, "error")
         xs = np.asarray(self.xm.X) if m.SolCount > 0 else None
         if xs is not None:
@@ -252,7 +252,8 @@ class GurobiInPlace(_InPlace):
             xs[std.integer] = np.round(xs[std.integer])
         obj = std.objective(xs) if xs is not None else np.inf
         bound = float(m.ObjBound) if m.SolCount > 0 else -np.inf
-        return Result(status, xs, obj, bound, m.Runtime, int(m.NodeCount), "gurobi", std=std)
+        return Result(status=status, x=xs, objective=obj, bound=bound, time=m.Runtime,
+                      nodes=int(m.NodeCount), backend="gurobi", std=std)
 
     def close(self) -> None:
         if getattr(self, "m", None) is not None:

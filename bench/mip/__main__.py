@@ -29,7 +29,7 @@ from .instances import CLASSES
 
 def gap_at(result, t: float) -> float:
     """Relative gap of the anytime trace at solver time t (inf before both bounds exist)."""
-    from contactmip.mip.result import relative_gap
+    from contactmip.outcome import relative_gap
     best = (np.inf, -np.inf)
     for tt, lo, up in result.trace:
         if tt > t:
@@ -92,10 +92,10 @@ def run_class(name: str, n_instances: int, cap: float, quick: bool, seed: int,
                 except BackendUnavailable:
                     times.append(None), gaps3.append(None), nodes.append(None), statuses.append("n/a")
                     continue
-                ok = r.status == "optimal" and r.check(tol=1e-4)["ok"]
+                ok = r.status == "optimal" and r.check(tol=1e-4).ok
                 if r.status == "optimal" and not ok:
                     print(f"  ! {label} {part} instance {k}: result fails its check: "
-                          f"{r.check(tol=1e-4)}")
+                          f"{r.check(tol=1e-4).failures}")
                 times.append(r.time if ok else np.inf)
                 gaps3.append(gap_at(r, 3.0))
                 nodes.append(r.nodes)

@@ -6,7 +6,7 @@ import time
 import numpy as np
 
 from contactmip.mip import Result, solve
-from contactmip.mip.result import relative_gap
+from contactmip.outcome import relative_gap
 from contactmip.mip.solve import DEFAULT_BACKEND
 
 from .errors import FootstepInfeasible, FootstepProblemError, FootstepSolveError
@@ -130,8 +130,8 @@ def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, info: di
                                  f"without a plan after {result.time:.2f} s")
     first = next((t for t, _, up in result.trace if np.isfinite(up)), None)
     info = {**info, "solver_time": result.time, "x": result.x,
-            "backend_build_time": result.settings.get("build_time"),
-            "backend_solve_time": result.settings.get("solve_time"),
+            "backend_build_time": result.stats.get("build_time"),
+            "backend_solve_time": result.stats.get("solve_time"),
             "first_incumbent_time": first}
     objective, bound = result.objective + fm.cost_offset, result.bound + fm.cost_offset
     return Plan(extract_plan(fm, result.x), result.status, objective, bound,

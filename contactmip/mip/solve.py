@@ -110,8 +110,8 @@ def solve(model: Model | StandardForm, backend: str | None = None, *,
         raise SolveOptionError(f"solve takes a Model or a StandardForm, not {type(model).__name__}")
     name = default_backend(std) if backend in AUTO else backend
     if std.bigm is not None and std.bigm.infeasible:
-        return Result("infeasible", None, np.inf, np.inf, time.perf_counter() - t0, 0, name, std,
-                      message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
+        return Result(status="infeasible", objective=np.inf, bound=np.inf,
+                      time=time.perf_counter() - t0, backend=name, std=std, message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
     try:
         result, ws = _run(name, std, time_limit, gap, warm_start, threads, settings, verbose)
     except BackendUnavailable as err:
@@ -119,7 +119,7 @@ def solve(model: Model | StandardForm, backend: str | None = None, *,
             raise
         result, ws = _run(DEFAULT_BACKEND, std, time_limit, gap, warm_start, threads, settings,
                           verbose)
-        result.settings["default_refused"] = f"{name}: {err}"
+        result.stats["default_refused"] = f"{name}: {err}"
     result.std = std
     if result.x is not None:  # the true cost of the returned point; the claim stays beside it
         result.backend_objective = result.objective
@@ -146,7 +146,7 @@ def _run(name, std, time_limit, gap, warm_start, threads, settings, verbose) -> 
 def _warm_start_outcome(ws, result: Result) -> str:
     cost = ws.objective if ws.feasible else np.inf
     if not ws.complete:   # bnb completes one that gives every integer and reports its cost
-        cost = result.settings.get("stats", {}).get("warm_start_cost", np.nan)
+        cost = result.stats.get("warm_start_cost", np.nan)
         if np.isnan(cost):
             return "partial"
     if not np.isfinite(cost):

@@ -111,7 +111,7 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
     if not res.has_solution:
         return UAVResult(None, none, [], boundary, options.smoothness, res.status, np.inf,
                          res.bound, time.perf_counter() - t0, res.nodes, res.message, "faces", grown, domain, info)
-    info["check"] = res.check(1e-5)["ok"]
+    info["check"] = res.check(1e-5).ok
     info["incumbent_objective"] = res.objective
     chosen = np.array([np.argmax(np.round(res.value(H)), axis=0) for H in Hs],
                       dtype=int).reshape(len(Hs), options.pieces)

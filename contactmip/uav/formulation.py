@@ -478,7 +478,7 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
         return UAVResult(None, np.full(options.pieces, -1), used, boundary, options.smoothness,
                          res.status, np.inf, res.bound, time.perf_counter() - t0, res.nodes,
                          res.message, solver=info)
-    info["check"] = res.check(1e-5)["ok"]
+    info["check"] = res.check(1e-5).ok
     info["incumbent_objective"] = res.objective
     assignment = np.argmax(np.round(res.value(H)), axis=0)
     traj, objective = space.trajectory(res.value(C)), res.objective

@@ -56,6 +56,6 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
         print(f"bnb: {out.status} obj {out.objective:.6g} bound {out.bound:.6g} "
               f"nodes {out.nodes} ({out.stats['nodes_per_s']:.0f}/s) {elapsed:.3f}s")
     x = None if out.x is None else np.asarray(out.x, dtype=float)
-    return Result(out.status, x, out.objective, out.bound, elapsed, out.nodes, "bnb",
-                  message=out.message, settings={**cfg, "stats": out.stats, "threads": 1},
-                  trace=out.trace)
+    return Result(status=out.status, x=x, objective=out.objective, bound=out.bound, time=elapsed,
+                  nodes=out.nodes, backend="bnb", message=out.message,
+                  settings={**cfg, "threads": 1}, stats=out.stats, trace=out.trace)

@@ -88,7 +88,7 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     except gp.GurobiError as err:
         if err.errno == 10010:
             raise BackendUnavailable(f"gurobi: {err} ({std.n} variables)") from err
-        return Result("error", None, np.inf, -np.inf, 0.0, 0, "gurobi", message=str(err))
+        return Result(status="error", backend="gurobi", message=str(err))
     status = _STATUS.get(m.Status, "error")
     xs = np.asarray(x.X) if m.SolCount > 0 else None
     if xs is not None:
@@ -104,8 +104,9 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     big = 1e99  # Gurobi's infinity in the trace
     points = [(t, lo if abs(lo) < big else -np.inf, up if abs(up) < big else np.inf)
               for t, lo, up in points]
-    out = Result(status, xs, obj, bound, m.Runtime, int(m.NodeCount), "gurobi", message=message,
-                 settings={"build_time": build, "solve_time": m.Runtime, **settings}, trace=points)
+    out = Result(status=status, x=xs, objective=obj, bound=bound, time=m.Runtime,
+                 nodes=int(m.NodeCount), backend="gurobi", message=message, settings=dict(settings),
+                 stats={"build_time": build, "solve_time": m.Runtime}, trace=points)
     m.dispose()
     env.dispose()
     return out

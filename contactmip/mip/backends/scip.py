@@ -142,9 +142,10 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
     big = 1e19  # SCIP's infinity in the trace
     points = [(t, lo if abs(lo) < big else -np.inf, up if abs(up) < big else np.inf)
               for t, lo, up in trace.points]
-    return Result(status, xs, obj, float(bound), solve_time, int(m.getNNodes()), "scip",
-                  message=message, settings={**cfg, "build_time": build, "solve_time": solve_time,
-                                             "heuristics_used": heur}, trace=points)
+    return Result(status=status, x=xs, objective=obj, bound=float(bound), time=solve_time,
+                  nodes=int(m.getNNodes()), backend="scip", message=message,
+                  settings={**cfg, "heuristics_used": heur},
+                  stats={"build_time": build, "solve_time": solve_time}, trace=points)
 
 
 def _add_columns(m, std):

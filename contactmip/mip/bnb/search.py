@@ -11,10 +11,11 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from contactmip.outcome import relative_gap
+
 from ..errors import ModelError
 from ..standard import StandardForm
 from ..tighten import InfeasibleBounds, Propagator
-from ..result import relative_gap
 from ..warmstart import WarmStart, completed
 from .branching import PseudoCosts
 from .heuristics import neighbourhood, round_and_repair, verified

@@ -80,6 +80,6 @@ class Session:
         out = self.search.run(time_limit, gap, None, lb, ub, start=start)
         if out.x is not None:
             self.previous = out.x
-        return Result(out.status, out.x, out.objective, out.bound, time.perf_counter() - t0,
-                      out.nodes, "bnb", std=self.search.std, message=out.message,
-                      settings={"stats": out.stats}, trace=out.trace)
+        return Result(status=out.status, x=out.x, objective=out.objective, bound=out.bound,
+                      time=time.perf_counter() - t0, nodes=out.nodes, backend="bnb",
+                      std=self.search.std, message=out.message, stats=out.stats, trace=out.trace)
