@@ -1,6 +1,7 @@
 """Big-M rows of the logical constraints and the interval arithmetic that sizes M (thesis
-5.3.2, eqs. 5.5-5.7): ``z == when => lo <= expr <= hi`` becomes
-``expr - hi <= M (1 - z)`` (or ``<= M z``) with M the range of ``expr`` over the column box.
+5.3.2, eqs. 5.6-5.7, M from interval arithmetic over the variables' bounds as ConditionalJuMP.jl
+does): ``z == when => lo <= expr <= hi`` becomes ``expr - hi <= M (1 - z)`` (or ``<= M z``),
+M the range of ``expr`` over the column box.
 """
 from __future__ import annotations
 

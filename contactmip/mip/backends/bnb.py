@@ -15,15 +15,7 @@ from threadpoolctl import ThreadpoolController
 from ..standard import StandardForm
 from ..result import Result
 
-# per problem class, over the Settings defaults (which bench.bnb measured on cart-pole MIQPs).
-# "uav": no bound propagation at the nodes; the sampled-time masters of contactmip.uav.cuts,
-# 11 scenes (Fig. 3-4, forest, office, clusters, 7 random worlds), best of 2 whole plans each:
-# degree 1 median 0.049 s against 0.062 s, total 0.48 against 0.65 s; degree 3 median 0.071
-# against 0.078 s, total 0.77 against 1.01 s; the same node counts on 17 of the 22 plans.
-# eps 1e-3 (the node QP's proximal weight on zero-cost columns, e.g. a piece's mean under a
-# velocity cost): 8 scenes (Fig. 3-4, forest, office, 5 random worlds) at degrees 1 and 3,
-# node-QP engine solves 1507 against 3072 with 1e-2 (3e-4: 1341, 1e-4: 1258), the sum of
-# median plan times 0.43 against 0.53 s; the same optima to the 1 % gap
+# per problem class, over the Settings defaults (docs/tuning.md, "bnb presets")
 PRESETS: dict[str, dict] = {"uav": {"propagate": 0, "eps": 1e-3}}
 
 

@@ -1,9 +1,8 @@
 """SCIP (pyscipopt) back-end: the open-source default.
 
-SCIP takes a quadratic objective only through an epigraph. How it is written matters: one
-epigraph variable per squared cost term (``epigraph="per_term"``) gives a far better LP outer
-approximation than one for the whole sum (``"block"``). Settings are chosen per problem class
-(``PRESETS``); measured in ``bench/mip`` (see its README for the numbers).
+SCIP takes a quadratic objective only through an epigraph: one epigraph variable per squared
+cost term (``epigraph="per_term"``) or one for the whole sum (``"block"``). Settings are chosen
+per problem class (``PRESETS``; measurements in docs/tuning.md, "SCIP presets").
 """
 from __future__ import annotations
 
@@ -16,24 +15,16 @@ from ..standard import StandardForm
 from ..quiet import filtered_stderr, silenced_stdout
 from ..result import Result
 
-# Per problem class. "heuristics_with_incumbent": setting used when a complete feasible warm start
-# is given (the start is already a good incumbent; heuristics then mostly cost time).
+# Per problem class; "heuristics_with_incumbent" is used when a complete feasible warm start is
+# given (the start is already a good incumbent).
 PRESETS: dict[str, dict] = {
     "generic": {"epigraph": "per_term", "separating": "default", "heuristics": "default",
                 "heuristics_with_incumbent": "default", "presolving": "default", "params": {}},
     "contact": {"epigraph": "per_term", "separating": "off", "heuristics": "default",
                 "heuristics_with_incumbent": "off", "presolving": "default", "params": {}},
-    # measured in bench.footsteps --small (2-6 steps, 12 seeds, interleaved): separating off,
-    # heuristics fast (the default set runs Ipopt sub-NLPs, 1.7 s of a 2.3 s 6-step solve) and
-    # inference branching (strong branching was half the solve) take 6 steps from 0.62 to
-    # 0.28 s median to 1 %, 8 steps 0.52 -> 0.26 s, 12 steps no slower
     "footstep": {"epigraph": "per_term", "separating": "off", "heuristics": "fast",
                  "heuristics_with_incumbent": "off", "presolving": "default",
                  "params": {"branching/inference/priority": 100000}},
-    # measured in bench.uav: heuristics off ~5x faster on Fig. 3-4, pseudo-cost branching
-    # priority ~2x fewer nodes; symmetry handled by orbital reduction only (usesymmetry 2):
-    # the office scene 21 -> 11 s (SCIP 10's dynamic lexicographic reduction spent 8 s of
-    # presolve adding 44k constraints), forest and 19 random Fig. 3-6 worlds unchanged
     "uav": {"epigraph": "per_term", "separating": "fast", "heuristics": "off",
             "heuristics_with_incumbent": "off", "presolving": "default",
             "params": {"branching/pscost/priority": 100000, "misc/usesymmetry": 2}},

@@ -55,11 +55,8 @@ class DaqpEngine:
         if flag < 0:
             raise BackendUnavailable(f"bnb: DAQP setup failed (flag {flag})")
         s = self.model.settings
-        s["eq_reduction"] = 1  # measured ~7x faster per warm-started node on the cart-pole
-        # the default singularity tolerance (3.7e-11) makes DAQP claim infeasibility on ~90 % of
-        # the cart-pole nodes that are feasible but degenerate (fixed contact modes make gap
-        # rows parallel); at 1e-12 it solves ~85 % of them (bench/bnb, HiGHS-checked)
-        s["sing_tol"] = 1e-12
+        s["eq_reduction"] = 1  # docs/tuning.md, "bnb node QP engines"
+        s["sing_tol"] = 1e-12  # degenerate nodes (parallel gap rows) are solved, not refused
         s.update(settings or {})
         self.model.settings = s
         self.default_iterations = self.iterations = int(s["iter_limit"])
@@ -89,8 +86,7 @@ class DaqpEngine:
     def solve(self, f: np.ndarray, bl: np.ndarray, bu: np.ndarray,
               sense: np.ndarray | None) -> QPAnswer:
         """``sense=None`` keeps the working set (and its factorisation) of the previous solve;
-        passing a sense array refactors it from scratch (~1.6 ms on the 184-column cart-pole,
-        more than a typical solve)."""
+        passing a sense array refactors it from scratch (dearer than a typical solve)."""
         data = {"f": f, "bupper": bu, "blower": bl}
         if sense is not None:
             data["sense"] = sense

@@ -158,7 +158,7 @@ class NodeSolver:
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
                                 self.row_sense])
         if engine is None:
-            if qp_engine == "auto":  # see Settings.qp_engine
+            if qp_engine == "auto":  # docs/tuning.md, "bnb search settings"
                 qp_engine = "sparse" if self.n >= 40 else "daqp"
             engines = {"sparse": SparseDualEngine, "daqp": DaqpEngine}
             if qp_engine not in engines:
@@ -205,7 +205,7 @@ class NodeSolver:
         by lb == ub (a tick's state re-linearised: the one-step cart-pole's pendulum
         coefficient), the engine keeps its rows and takes row sides shifted by
         (A - A_engine)[:, fixed] x_fixed instead: the same feasible set, without DAQP's
-        refactoring of new rows (a DAQP update with rows took 20 us, without 5 us)."""
+        refactoring of new rows."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         eq = np.isfinite(lo) & (lo == hi)
         if A.shape != self._A_sparse.shape or eq.tobytes() != self.row_eq.tobytes():
@@ -301,8 +301,8 @@ class NodeSolver:
         bl = np.concatenate([lb, self._lo_engine])
         bu = np.concatenate([ub, self._hi_engine])
         # warm start from the engine's own state -- the previous solve's working set, usually a
-        # sibling's or the parent's, a few bounds away -- without refactorising it: measured
-        # ~3x faster per node than re-loading the parent's sense (bench/bnb, cart-pole)
+        # sibling's or the parent's, a few bounds away -- without refactorising it
+        # (docs/tuning.md, "bnb node QP engines")
         sense = None if active is not None and self._warm else self._sense(active, lb == ub)
         f = self.p.copy()
         last = None

@@ -26,56 +26,20 @@ from .tree import Node, Tree
 
 @dataclass
 class Settings:
-    """Tuning knobs of the search (all measured in bench/bnb)."""
+    """Tuning knobs of the search; each default's measurement is in docs/tuning.md ("bnb
+    search settings")."""
 
-    # regularisation of zero-cost columns in the node QP; measured with DAQP on the 20
-    # frictionless cart-pole instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within
-    # 3 s), 3e-3 36 s, 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal
-    # bound loosens); with the sparse engine 3e-3 against 1e-2 gave a median of 0.252 against
-    # 0.265 s but a mean of 0.328 against 0.243 s (20 instances, seed 7)
-    eps: float = 1e-2
-    # node QP engine: "sparse" (ours, contactmip.mip.bnb.dualqp), "daqp", or "auto": DAQP below
-    # 40 columns, where its set-up is the cheaper (one-step cart-pole, 13 columns: fresh solve
-    # p50 0.64 against 2.2 ms), ours from 40 (20 frictionless h20 cart-pole instances, 184
-    # columns, interleaved: median 0.954 -> 0.336 s; 9 degree-1 UAV worlds, 48 columns: median
-    # plan 0.27 -> 0.16 s)
-    qp_engine: str = "auto"
-    presolve: bool = True
+    eps: float = 1e-2  # proximal weight on zero-cost columns in the node QP
+    qp_engine: str = "auto"  # node QP engine: "sparse" (.dualqp), "daqp", "auto" (DAQP below 40 columns)
+    presolve: bool = True  # root presolve (.root_presolve)
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
-    # strong-branch up to strong_candidates candidates until each has `reliability` pseudo-cost
-    # samples (infeasible sides count), at nodes no deeper than strong_depth: the top of the
-    # tree decides most, and deeper down the pseudo-costs it measured are used. Measured by the
-    # work each solve does (engine iterations, nodes and strong solves, weighted by their
-    # measured costs: a time free of the machine's drift), median over 20 instances per seed:
-    # frictionless h20 cart-pole (40 binaries), seeds 1 / 2 / 3: none 0.140 / 0.158 / 0.136 s,
-    # 8 to depth 5 0.122 / 0.109 / 0.125, to depth 8 0.124 / 0.120 / 0.145, to depth 20
-    # 0.126 / 0.123 / 0.146, 12 to depth 5 0.127 / 0.124 / 0.162; with friction (160 binaries),
-    # seeds 2 / 3 / 4: the earlier 2 at every depth 0.160 / 0.160 / 0.182, 8 to depth 5
-    # 0.155 / 0.149 / 0.139. (Earlier, 2 candidates at every depth had cost the frictionless
-    # class ~30 %: below the top, strong solves buy little.) Cart-pole states near equilibrium
-    # with friction (LVIS's samples; QP relaxation 0.25 against an optimum of 31.2 on one) want
-    # the opposite: within 3 s, 8 candidates to depth 5 proved 1 % on 0 of 8, without a depth
-    # limit on 3, 40 candidates on 4 (SCIP most), at 0.127 / 0.123 (8, no limit) on seeds 1 / 2
-    # above; strong_depth=10**6 is the setting for them.
-    reliability: int = 1
-    strong_candidates: int = 8
-    strong_depth: int = 5
-    # a candidate whose strong-branching child reaches the cutoff keeps only its other side at
-    # the node, which is solved again and branched on pseudo-costs (SCIP's domain reductions);
-    # measured as deterministic work (QP iterations, nodes, strong solves), median of 20: lower
-    # on 6 of 7 frictionless seeds (e.g. 0.182 -> 0.118, 200 -> 143 nodes) and 3 of 3 friction
-    strong_reductions: bool = True
-    # strong-branch this many candidates at the root (None: strong_candidates); 10**6 proved
-    # 5/8 near-equilibrium friction LVIS states in 3 s against 0/8, and costs the bench's
-    # frictionless suite about 30 % more work, so it is a per-class setting, not the default
-    root_strong_candidates: int | None = None
-    # rounding + QP repair every k nodes (and at the root); 100 rather than 20 (same runs)
-    heuristic_every: int = 100
-    # node budget of the warm-start neighbourhood search; off by default: on the 20 frictionless
-    # cart-pole instances (interleaved) 300 nodes took 31 s in all, 17/20 within 3 s, against
-    # 27 s and 20/20 without (16 % fewer nodes; it rarely improved the start), and on 6 friction
-    # instances the median fell from 5.3 to 4.6 s
-    neighbourhood_nodes: int = 0
+    reliability: int = 1  # pseudo-cost samples per side before a candidate is trusted
+    strong_candidates: int = 8  # unreliable candidates strong-branched per node
+    strong_depth: int = 5  # deepest node that strong-branches (10**6: near-equilibrium states)
+    strong_reductions: bool = True  # a candidate with one side cut off fixes the node to the other
+    root_strong_candidates: int | None = None  # strong candidates at the root (None: strong_candidates)
+    heuristic_every: int = 100  # rounding + QP repair every k nodes (and at the root)
+    neighbourhood_nodes: int = 0  # node budget of the warm-start neighbourhood search (0: off)
     plunge: float = 0.25  # dive while the child's bound is within this share of the gap
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
@@ -549,8 +513,7 @@ class Search:
             self._complete(tree, warm_start)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
-        # a re-run (a Session's next tick) starts from the engine's working set of the last one:
-        # 4 % off the one-step tick's p50 (300 ticks, interleaved with a cold-started Session)
+        # a re-run (a Session's next tick) starts from the last root's active set
         sol = self.solver.solve(lb, ub, self._root_sense, None,
                                 self._tol(tree, gap, -np.inf))
         if sol.status == "infeasible":

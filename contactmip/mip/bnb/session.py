@@ -14,12 +14,8 @@ from ..standard import StandardForm
 from ..result import Result
 from .search import Search, Settings
 
-# a tick is re-solved from the previous answer: no strong branching, node propagation or
-# neighbourhood search, and a short presolve (3 rounds fix the binaries the current state rules
-# out at the first steps: on the one-step cart-pole, both of them, so the tick is one QP).
-# DAQP as the node QP engine: new rows outside fixed columns cost the sparse engine a rebuild
-# of M and of its working set (one-step cart-pole tick p50 1.47 ms against 0.27 ms with DAQP);
-# with the cart-pole's rows shifted instead (NodeSolver.set_rows) the two measured the same
+# a tick re-solves from the previous answer: a short presolve and no strong branching, node
+# propagation or neighbourhood search, DAQP nodes (docs/tuning.md, "bnb Session defaults")
 SESSION_DEFAULTS = {"presolve": True, "presolve_rounds": 3, "propagate": 0,
                     "neighbourhood_nodes": 0, "strong_candidates": 0, "qp_engine": "daqp"}
 
