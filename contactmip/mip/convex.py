@@ -26,7 +26,8 @@ class RelaxationSolution:
 
 
 def solve_relaxation(std: StandardForm, fix: dict[int, float] | None = None,
-                     lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> RelaxationSolution:
+                     lb: np.ndarray | None = None,
+                     ub: np.ndarray | None = None) -> RelaxationSolution:
     """min cost s.t. rows, cones and bounds (optionally replaced by ``lb``/``ub``), ints relaxed."""
     n = std.n
     lb = (std.lb if lb is None else lb).copy()

@@ -111,7 +111,8 @@ def solve(model: Model | StandardForm, backend: str | None = None, *,
     name = default_backend(std) if backend in AUTO else backend
     if std.bigm is not None and std.bigm.infeasible:
         return Result(status="infeasible", objective=np.inf, bound=np.inf,
-                      time=time.perf_counter() - t0, backend=name, std=std, message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
+                      time=time.perf_counter() - t0, backend=name, std=std,
+                      message=f"presolve ({std.bigm.tighten}) proved it: {std.bigm.infeasible}")
     try:
         result, ws = _run(name, std, time_limit, gap, warm_start, threads, settings, verbose)
     except BackendUnavailable as err:

@@ -30,14 +30,14 @@ class Settings:
     search settings")."""
 
     eps: float = 1e-2  # proximal weight on zero-cost columns in the node QP
-    qp_engine: str = "auto"  # node QP engine: "sparse" (.dualqp), "daqp", "auto" (DAQP below 40 columns)
+    qp_engine: str = "auto"  # node QPs: "sparse" (.dualqp), "daqp", "auto" (DAQP below 40 columns)
     presolve: bool = True  # root presolve (.root_presolve)
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
     reliability: int = 1  # pseudo-cost samples per side before a candidate is trusted
     strong_candidates: int = 8  # unreliable candidates strong-branched per node
     strong_depth: int = 5  # deepest node that strong-branches (10**6: near-equilibrium states)
     strong_reductions: bool = True  # a candidate with one side cut off fixes the node to the other
-    root_strong_candidates: int | None = None  # strong candidates at the root (None: strong_candidates)
+    root_strong_candidates: int | None = None  # at the root (None: strong_candidates)
     heuristic_every: int = 100  # rounding + QP repair every k nodes (and at the root)
     neighbourhood_nodes: int = 0  # node budget of the warm-start neighbourhood search (0: off)
     plunge: float = 0.25  # dive while the child's bound is within this share of the gap
@@ -66,7 +66,7 @@ def integers_given(std: StandardForm, ws: WarmStart) -> np.ndarray | None:
 
 @dataclass
 class SearchOutcome:
-    """What one ``Search.run`` proved (the back-end turns it into a :class:`~contactmip.mip.Result`)."""
+    """What one ``Search.run`` proved (a back-end makes a :class:`~contactmip.mip.Result` of it)."""
 
     status: str
     x: np.ndarray | None
@@ -97,7 +97,7 @@ class Search:
         self.solver: NodeSolver | None = None
         self.lb, self.ub = std.lb, std.ub          # the presolved box of the current run
         self._root_x: np.ndarray | None = None      # the current run's root relaxation point
-        self._root_sense = None                    # the last root's active set (a re-run starts there)
+        self._root_sense = None                    # the last root's active set (a re-run's start)
         self._root_bound = -np.inf
         self._pending_neighbourhood = False
         self.nodes = 0
