@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from contactmip.mip.model import interval_range
+from contactmip.mip.bigm import interval_range
 
 from .errors import InvalidStateError
 from .lcs import LCS
@@ -67,7 +67,7 @@ class _Window:
     def __init__(self, lcs: LCS, nu: int):
         import highspy
 
-        from contactmip.mip.quiet import new_highs
+        from contactmip.mip.adapters import highs_lp, new_highs
 
         nx, nf = lcs.nx, lcs.nf
         self.nx, self.nu, self.nf = nx, nu, nf
@@ -85,19 +85,7 @@ class _Window:
         self.row_hi = np.concatenate([lcs.e0, np.full(nf + pos.size, self.inf)])
         self.gap_row = nx  # first gap row
         self.y0 = lcs.y0
-        Ac = sp.csc_array(A)
-        Ac.eliminate_zeros()
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = self.n, A.shape[0]
-        lp.col_cost_ = np.zeros(self.n)
-        lp.col_lower_ = np.zeros(self.n)
-        lp.col_upper_ = np.zeros(self.n)
-        lp.row_lower_ = self.row_lo
-        lp.row_upper_ = self.row_hi
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = Ac.indptr.astype(np.int32)
-        lp.a_matrix_.index_ = Ac.indices.astype(np.int32)
-        lp.a_matrix_.value_ = Ac.data
+        lp = highs_lp(A, self.row_lo, self.row_hi, np.zeros(self.n), np.zeros(self.n))
         self.h = new_highs()
         self.h.passModel(lp)
         self.Yrow = sp.csr_array(np.hstack([Z((nf, nx + nu)), lcs.Yw, lcs.Yx]))

@@ -139,8 +139,8 @@ def plan_from_result(fm: FootstepModel, result: Result, elapsed: float, stats: d
                                  f"without a plan after {result.time:.2f} s")
     first = next((t for t, _, up in result.trace if np.isfinite(up)), None)
     stats = {**stats, "solver_time": result.time,
-             "backend_build_time": result.settings.get("build_time"),
-             "backend_solve_time": result.settings.get("solve_time"),
+             "backend_build_time": result.stats.get("build_time"),
+             "backend_solve_time": result.stats.get("solve_time"),
              "first_incumbent_time": first}
     return Plan(steps=extract_plan(fm, result.x), status=result.status,
                 objective=result.objective + fm.cost_offset, bound=result.bound + fm.cost_offset,

@@ -114,7 +114,7 @@ def plan_faces(obstacles, lower, upper, boundary: BoundaryConditions,
                   settings=asked_settings(options, res.backend, "sos"), stats=stats)
     if not res.has_solution:
         return UAVResult(trajectory=None, bound=res.bound, time=time.perf_counter() - t0, **common)
-    stats["check"] = res.check(1e-5)["ok"]
+    stats["check"] = res.check(1e-5).ok
     stats["incumbent_objective"] = res.objective
     chosen = np.array([np.argmax(np.round(res.value(H)), axis=0) for H in Hs],
                       dtype=int).reshape(len(Hs), options.pieces)

@@ -454,7 +454,7 @@ def plan(regions, boundary: BoundaryConditions, options: PlannerOptions = Planne
     if not res.has_solution:
         return UAVResult(trajectory=None, assignment=np.full(options.pieces, -1),
                          bound=res.bound, time=time.perf_counter() - t0, **common)
-    stats["check"] = res.check(1e-5)["ok"]
+    stats["check"] = res.check(1e-5).ok
     stats["incumbent_objective"] = res.objective
     assignment = np.argmax(np.round(res.value(H)), axis=0)
     traj, objective = space.trajectory(res.value(C)), res.objective

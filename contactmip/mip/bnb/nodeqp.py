@@ -24,13 +24,15 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from ..adapters import highs_lp, highs_qp, new_highs
 from ..errors import BackendUnavailable, ModelError
-from ..kernels import (centred_cost, csr_parts, dual_bound, farkas_margin, fixed_column_shift,
-                       integral, move_multipliers, node_values)
+from ..kernels import csr_parts
+from ..standard import StandardForm
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
-from ..quiet import new_highs
-from ..model import StandardForm
+from .kernels import (centred_cost, dual_bound, farkas_margin, fixed_column_shift, integral,
+                      move_multipliers, node_values)
+
 
 class HighsCheck:
     """HiGHS as the second method: Farkas rays for infeasibility, and an exact QP fallback."""
@@ -39,36 +41,15 @@ class HighsCheck:
         import highspy
 
         self.hs = highspy
-        inf = highspy.kHighsInf
-        n, m = p.size, A.shape[0]
-        Ac = sp.csc_array(A)
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = n, m
-        lp.col_cost_ = np.zeros(n)
-        lp.col_lower_, lp.col_upper_ = np.zeros(n), np.zeros(n)
-        lp.row_lower_ = np.where(np.isfinite(lo), lo, -inf)
-        lp.row_upper_ = np.where(np.isfinite(hi), hi, inf)
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = Ac.indptr.astype(np.int32)
-        lp.a_matrix_.index_ = Ac.indices.astype(np.int32)
-        lp.a_matrix_.value_ = Ac.data.astype(float)
-        self.lp = self._highs(lp)
-        Pt = sp.csc_array(sp.tril(P))  # HiGHS reads the lower triangle column-wise
-        hess = highspy.HighsHessian()
-        hess.dim_, hess.format_ = n, highspy.HessianFormat.kTriangular
-        hess.start_ = Pt.indptr.astype(np.int32)
-        hess.index_ = Pt.indices.astype(np.int32)
-        hess.value_ = Pt.data.astype(float)
-        lp.col_cost_ = p.astype(float)
-        model = highspy.HighsModel()
-        model.lp_, model.hessian_ = lp, hess
-        self.qp = self._highs(model)
-        self.n, self.inf = n, inf
+        n = p.size
+        zero = np.zeros(n)   # column bounds: each run sets the node's (_bounds)
+        self.lp = self._highs(highs_lp(A, lo, hi, zero, zero))
+        self.qp = self._highs(highs_qp(highs_lp(A, lo, hi, zero, zero, cost=p), P))
+        self.n, self.inf = n, highspy.kHighsInf
         self.idx = np.arange(n, dtype=np.int32)
 
     def _highs(self, model):
-        h = new_highs()  # no "threads" option: HiGHS refuses to run when it differs from the
-        # thread count the first HiGHS run of the process gave its scheduler
+        h = new_highs()
         # iteration caps (not time): a check that hits one answers "not optimal", which the
         # node solver treats as unresolved -- never as a proof
         h.setOptionValue("simplex_iteration_limit", 100_000)
@@ -110,7 +91,7 @@ class HighsCheck:
 
 
 @dataclass
-class Basis:
+class ActiveSet:
     """A node's final working set (as multipliers), to warm-start its children when the
     engine's own state cannot be used."""
 
@@ -124,7 +105,7 @@ class NodeSolution:
     status: str
     bound: float  # certified lower bound on the node (inf when certified infeasible)
     x: np.ndarray | None
-    sense: Basis | None  # active set to warm-start the children
+    sense: ActiveSet | None  # active set to warm-start the children
     method: str  # engine | engine-ray | highs-qp | farkas | none
 
 
@@ -177,7 +158,7 @@ class NodeSolver:
         sense = np.concatenate([np.where(std.lb == std.ub, EQUALITY, 0).astype(np.int32),
                                 self.row_sense])
         if engine is None:
-            if qp_engine == "auto":  # see Settings.qp_engine
+            if qp_engine == "auto":  # docs/tuning.md, "bnb search settings"
                 qp_engine = "sparse" if self.n >= 40 else "daqp"
             engines = {"sparse": SparseDualEngine, "daqp": DaqpEngine}
             if qp_engine not in engines:
@@ -224,7 +205,7 @@ class NodeSolver:
         by lb == ub (a tick's state re-linearised: the one-step cart-pole's pendulum
         coefficient), the engine keeps its rows and takes row sides shifted by
         (A - A_engine)[:, fixed] x_fixed instead: the same feasible set, without DAQP's
-        refactoring of new rows (a DAQP update with rows took 20 us, without 5 us)."""
+        refactoring of new rows."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)
         eq = np.isfinite(lo) & (lo == hi)
         if A.shape != self._A_sparse.shape or eq.tobytes() != self.row_eq.tobytes():
@@ -296,21 +277,21 @@ class NodeSolver:
     def _integral(self, x: np.ndarray) -> bool:
         return integral(x, self.ints, self.int_tol)
 
-    def _sense(self, basis: Basis | None, fixed: np.ndarray) -> np.ndarray:
-        """Constraint states (DAQP's bits): the basis' active sides, equalities, fixed columns."""
-        if basis is None:
+    def _sense(self, active: ActiveSet | None, fixed: np.ndarray) -> np.ndarray:
+        """Constraint states (DAQP's bits): the active sides, equalities, fixed columns."""
+        if active is None:
             sense = np.concatenate([np.zeros(self.n, dtype=np.int32), self.row_sense])
         else:
-            lam = basis.lam
+            lam = active.lam
             sense = np.where(lam > 0, ACTIVE, np.where(lam < 0, ACTIVE | LOWER, 0)).astype(np.int32)
             sense[self.n:][self.row_eq] = EQUALITY
         sense[:self.n][fixed] = EQUALITY
         return sense
 
-    def solve(self, lb: np.ndarray, ub: np.ndarray, basis: Basis | None,
+    def solve(self, lb: np.ndarray, ub: np.ndarray, active: ActiveSet | None,
               center: np.ndarray | None = None, tol: float = np.inf,
               refine: int = 3, cutoff: float = -np.inf) -> NodeSolution:
-        """Solve one node; every returned bound and infeasibility is certified. ``basis``: the
+        """Solve one node; every returned bound and infeasibility is certified. ``active``: the
         parent's working set (None: cold). The proximal term is centred at ``center`` (e.g.
         the parent's solution) and re-centred up to ``refine`` times while primal value -
         bound > ``tol`` and a tighter bound can change the caller's decision: the point is
@@ -320,9 +301,9 @@ class NodeSolver:
         bl = np.concatenate([lb, self._lo_engine])
         bu = np.concatenate([ub, self._hi_engine])
         # warm start from the engine's own state -- the previous solve's working set, usually a
-        # sibling's or the parent's, a few bounds away -- without refactorising it: measured
-        # ~3x faster per node than re-loading the parent's sense (bench/bnb, cart-pole)
-        sense = None if basis is not None and self._warm else self._sense(basis, lb == ub)
+        # sibling's or the parent's, a few bounds away -- without refactorising it
+        # (docs/tuning.md, "bnb node QP engines")
+        sense = None if active is not None and self._warm else self._sense(active, lb == ub)
         f = self.p.copy()
         last = None
         for it in range(refine + 1):
@@ -353,7 +334,7 @@ class NodeSolver:
             sense = None  # re-centred solves continue from this working set
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
-            last = NodeSolution("optimal", b, x, Basis(ans.lam), "engine")
+            last = NodeSolution("optimal", b, x, ActiveSet(ans.lam), "engine")
             if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
                     or time.perf_counter() >= self.deadline:
                 return last

@@ -11,70 +11,35 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from contactmip.outcome import relative_gap
+
 from ..errors import ModelError
-from ..model import StandardForm
-from ..presolve import InfeasibleBounds, Propagator
-from ..result import relative_gap
+from ..standard import StandardForm
+from ..tighten import InfeasibleBounds, Propagator
 from ..warmstart import WarmStart, completed
 from .branching import PseudoCosts
 from .heuristics import neighbourhood, round_and_repair, verified
 from .nodeqp import NodeSolver
-from .presolve import presolve
+from .root_presolve import presolve
 from .tree import Node, Tree
 
 
 @dataclass
 class Settings:
-    """Tuning knobs of the search (all measured in bench/bnb)."""
+    """Tuning knobs of the search; each default's measurement is in docs/tuning.md ("bnb
+    search settings")."""
 
-    # regularisation of zero-cost columns in the node QP; measured with DAQP on the 20
-    # frictionless cart-pole instances of bench.bnb, interleaved: 1e-3 60 s in all (65 % within
-    # 3 s), 3e-3 36 s, 1e-2 26-33 s (85-95 %), 3e-2 28 s, 1e-1 40 s (more nodes: the proximal
-    # bound loosens); with the sparse engine 3e-3 against 1e-2 gave a median of 0.252 against
-    # 0.265 s but a mean of 0.328 against 0.243 s (20 instances, seed 7)
-    eps: float = 1e-2
-    # node QP engine: "sparse" (ours, contactmip.mip.bnb.dualqp), "daqp", or "auto": DAQP below
-    # 40 columns, where its set-up is the cheaper (one-step cart-pole, 13 columns: fresh solve
-    # p50 0.64 against 2.2 ms), ours from 40 (20 frictionless h20 cart-pole instances, 184
-    # columns, interleaved: median 0.954 -> 0.336 s; 9 degree-1 UAV worlds, 48 columns: median
-    # plan 0.27 -> 0.16 s)
-    qp_engine: str = "auto"
-    presolve: bool = True
+    eps: float = 1e-2  # proximal weight on zero-cost columns in the node QP
+    qp_engine: str = "auto"  # node QPs: "sparse" (.dualqp), "daqp", "auto" (DAQP below 40 columns)
+    presolve: bool = True  # root presolve (.root_presolve)
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
-    # strong-branch up to strong_candidates candidates until each has `reliability` pseudo-cost
-    # samples (infeasible sides count), at nodes no deeper than strong_depth: the top of the
-    # tree decides most, and deeper down the pseudo-costs it measured are used. Measured by the
-    # work each solve does (engine iterations, nodes and strong solves, weighted by their
-    # measured costs: a time free of the machine's drift), median over 20 instances per seed:
-    # frictionless h20 cart-pole (40 binaries), seeds 1 / 2 / 3: none 0.140 / 0.158 / 0.136 s,
-    # 8 to depth 5 0.122 / 0.109 / 0.125, to depth 8 0.124 / 0.120 / 0.145, to depth 20
-    # 0.126 / 0.123 / 0.146, 12 to depth 5 0.127 / 0.124 / 0.162; with friction (160 binaries),
-    # seeds 2 / 3 / 4: the earlier 2 at every depth 0.160 / 0.160 / 0.182, 8 to depth 5
-    # 0.155 / 0.149 / 0.139. (Earlier, 2 candidates at every depth had cost the frictionless
-    # class ~30 %: below the top, strong solves buy little.) Cart-pole states near equilibrium
-    # with friction (LVIS's samples; QP relaxation 0.25 against an optimum of 31.2 on one) want
-    # the opposite: within 3 s, 8 candidates to depth 5 proved 1 % on 0 of 8, without a depth
-    # limit on 3, 40 candidates on 4 (SCIP most), at 0.127 / 0.123 (8, no limit) on seeds 1 / 2
-    # above; strong_depth=10**6 is the setting for them.
-    reliability: int = 1
-    strong_candidates: int = 8
-    strong_depth: int = 5
-    # a candidate whose strong-branching child reaches the cutoff keeps only its other side at
-    # the node, which is solved again and branched on pseudo-costs (SCIP's domain reductions);
-    # measured as deterministic work (QP iterations, nodes, strong solves), median of 20: lower
-    # on 6 of 7 frictionless seeds (e.g. 0.182 -> 0.118, 200 -> 143 nodes) and 3 of 3 friction
-    strong_reductions: bool = True
-    # strong-branch this many candidates at the root (None: strong_candidates); 10**6 proved
-    # 5/8 near-equilibrium friction LVIS states in 3 s against 0/8, and costs the bench's
-    # frictionless suite about 30 % more work, so it is a per-class setting, not the default
-    root_strong_candidates: int | None = None
-    # rounding + QP repair every k nodes (and at the root); 100 rather than 20 (same runs)
-    heuristic_every: int = 100
-    # node budget of the warm-start neighbourhood search; off by default: on the 20 frictionless
-    # cart-pole instances (interleaved) 300 nodes took 31 s in all, 17/20 within 3 s, against
-    # 27 s and 20/20 without (16 % fewer nodes; it rarely improved the start), and on 6 friction
-    # instances the median fell from 5.3 to 4.6 s
-    neighbourhood_nodes: int = 0
+    reliability: int = 1  # pseudo-cost samples per side before a candidate is trusted
+    strong_candidates: int = 8  # unreliable candidates strong-branched per node
+    strong_depth: int = 5  # deepest node that strong-branches (10**6: near-equilibrium states)
+    strong_reductions: bool = True  # a candidate with one side cut off fixes the node to the other
+    root_strong_candidates: int | None = None  # at the root (None: strong_candidates)
+    heuristic_every: int = 100  # rounding + QP repair every k nodes (and at the root)
+    neighbourhood_nodes: int = 0  # node budget of the warm-start neighbourhood search (0: off)
     plunge: float = 0.25  # dive while the child's bound is within this share of the gap
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
@@ -100,7 +65,9 @@ def integers_given(std: StandardForm, ws: WarmStart) -> np.ndarray | None:
 
 
 @dataclass
-class Outcome:
+class SearchOutcome:
+    """What one ``Search.run`` proved (a back-end makes a :class:`~contactmip.mip.Result` of it)."""
+
     status: str
     x: np.ndarray | None
     objective: float
@@ -112,7 +79,11 @@ class Outcome:
 
 
 class Search:
-    """One MIQP; ``run`` may be called once."""
+    """The search over one MIQP structure. Each :meth:`run` searches afresh for the bounds it is
+    given; what carries from run to run (a :class:`~contactmip.mip.bnb.session.Session`'s
+    ticks) is set up here: the propagator of the rows, the pseudo-costs, the node solver (built
+    by the first run, on its presolved box) with its engine's working set, and the last root's
+    active set."""
 
     def __init__(self, std: StandardForm, settings: Settings | None = None, engine=None):
         self.std = std
@@ -120,6 +91,15 @@ class Search:
         self.ints = np.flatnonzero(std.integer)
         self.engine = engine
         self.pc = PseudoCosts(self.ints.size, self.cfg.reliability)
+        self.prop = Propagator(std.A, std.lo, std.hi)  # root presolve's and every node's
+        P, _, _ = std.qp()
+        self._cost_free = ~(np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0) & (std.q == 0)
+        self.solver: NodeSolver | None = None
+        self.lb, self.ub = std.lb, std.ub          # the presolved box of the current run
+        self._root_x: np.ndarray | None = None      # the current run's root relaxation point
+        self._root_sense = None                    # the last root's active set (a re-run's start)
+        self._root_bound = -np.inf
+        self._pending_neighbourhood = False
         self.nodes = 0
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
@@ -132,28 +112,29 @@ class Search:
         and cost: a controller tick whose linearisation moved); False when the node solver
         cannot be updated in place (the equality pattern changed, or a zero-cost column lost
         a finite bound), and then nothing is changed."""
-        if hasattr(self, "solver"):
+        if self.solver is not None:
             Z = self.solver.Z
             if not np.isfinite(std.lb[Z] + std.ub[Z]).all():  # both sides of every Z box
                 return False
             if not self.solver.set_rows(std.A, std.lo, std.hi, std.lb, std.ub):
                 return False
-        if hasattr(self, "prop"):
-            self.prop.set_rows(std.A, std.lo, std.hi)
+        self.prop.set_rows(std.A, std.lo, std.hi)
         self.std = std
         return True
 
+    def _reset_run(self) -> None:
+        """Zero the counters of a run (nodes, stats, the node solver's stats)."""
+        self.nodes = 0
+        self.stats = {**dict.fromkeys(self.stats, 0), "end": "", "end_depth": -1}
+        self.stats["warm_start_cost"] = np.nan        # a partial warm start's, once completed
+        if self.solver is not None:
+            self.solver.stats = dict.fromkeys(self.solver.stats, 0)
+
     def _setup(self, lb: np.ndarray, ub: np.ndarray) -> str:
-        """Presolve the box and build the node solver (once per Search); returns a message
-        when presolve proves infeasibility."""
+        """Presolve the box (and, on the first run, build the node solver on it); returns a
+        message when presolve proves infeasibility."""
         std = self.std
-        if not hasattr(self, "prop"):
-            self.prop = Propagator(std.A, std.lo, std.hi)  # presolve's and every node's
         if self.cfg.presolve:
-            if not hasattr(self, "_cost_free"):
-                P, _, _ = std.qp()
-                touched = np.bincount(P.indices, np.abs(P.data) > 0, std.n) > 0
-                self._cost_free = ~touched & (std.q == 0)
             try:
                 pre = presolve(std, lb, ub, self.prop, self._cost_free, self.cfg.presolve_rounds)
             except InfeasibleBounds as err:
@@ -161,7 +142,7 @@ class Search:
             lb, ub = pre.lb, pre.ub
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
-        if not hasattr(self, "solver"):
+        if self.solver is None:
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
         return ""
@@ -503,9 +484,9 @@ class Search:
 
     def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None,
             lb: np.ndarray | None = None, ub: np.ndarray | None = None,
-            start: np.ndarray | None = None) -> Outcome:
+            start: np.ndarray | None = None) -> SearchOutcome:
         """Search; ``lb``/``ub`` replace the model's column bounds for this run (a
-        :class:`~contactmip.mip.bnb.session.Session` re-runs one Search with new bounds);
+        :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick);
         ``start``: a point whose integers are repaired into a first incumbent."""
         t0 = time.perf_counter()
         deadline = t0 + (time_limit if time_limit is not None else np.inf)
@@ -514,15 +495,11 @@ class Search:
         ub = self.std.ub if ub is None else ub
         if lb is not self.std.lb or ub is not self.std.ub:
             self.std = replace(self.std, lb=lb, ub=ub)
-        self.nodes = 0
-        self.stats = {**dict.fromkeys(self.stats, 0), "end": "", "end_depth": -1}
-        self.stats["warm_start_cost"] = np.nan        # a partial warm start's, once completed
-        if hasattr(self, "solver"):
-            self.solver.stats = dict.fromkeys(self.solver.stats, 0)
+        self._reset_run()
         msg = self._setup(self.std.lb, self.std.ub)
         if msg:
             self.stats["end"] = "presolve"
-            return Outcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
+            return SearchOutcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
         self.solver.deadline = deadline
         if warm_start is not None and warm_start.complete:
@@ -536,14 +513,13 @@ class Search:
             self._complete(tree, warm_start)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
-        # a re-run (a Session's next tick) starts from the engine's working set of the last one:
-        # 4 % off the one-step tick's p50 (300 ticks, interleaved with a cold-started Session)
-        sol = self.solver.solve(lb, ub, getattr(self, "_root_sense", None), None,
+        # a re-run (a Session's next tick) starts from the last root's active set
+        sol = self.solver.solve(lb, ub, self._root_sense, None,
                                 self._tol(tree, gap, -np.inf))
         if sol.status == "infeasible":
             self.nodes = 1
             self.stats["end"] = "root"
-            return Outcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
+            return SearchOutcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
         self._root_sense = sol.sense
@@ -576,10 +552,10 @@ class Search:
         stats = self._stats(t0)
         if tree.incumbent is None:
             if why == "exhausted" and bound == np.inf:
-                return Outcome("infeasible", None, np.inf, np.inf, self.nodes, tree.trace,
+                return SearchOutcome("infeasible", None, np.inf, np.inf, self.nodes, tree.trace,
                                "bnb: every node certified infeasible or pruned", stats)
             status = "error" if why == "exhausted" else "time_limit"
-            return Outcome(status, None, np.inf, bound, self.nodes, tree.trace,
+            return SearchOutcome(status, None, np.inf, bound, self.nodes, tree.trace,
                            f"bnb: no incumbent ({why}; {self.stats['unresolved_leaves']} unresolved leaves)", stats)
         g = relative_gap(tree.objective, bound)
         if why in ("gap", "exhausted") and (g <= gap or tree.objective - bound <= self.cfg.abs_gap):
@@ -589,12 +565,12 @@ class Search:
                                     f"{self.stats['unresolved_leaves']} unresolved leaves")
         else:
             status, msg = "time_limit", f"bnb: stopped by {why} limit at gap {g:.2e}"
-        return Outcome(status, tree.incumbent, tree.objective, bound, self.nodes, tree.trace, msg, stats)
+        return SearchOutcome(status, tree.incumbent, tree.objective, bound, self.nodes, tree.trace, msg, stats)
 
     def _stats(self, t0) -> dict:
         total = time.perf_counter() - t0
         s = dict(self.stats)
-        if hasattr(self, "solver"):
+        if self.solver is not None:
             s.update(self.solver.stats)
         qp = s.get("qp_time", 0.0) + s.get("farkas_time", 0.0) + s.get("highs_qp_time", 0.0)
         s.update(total_time=total, node_qp_time=qp, bookkeeping_time=max(total - qp, 0.0),
