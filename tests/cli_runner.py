@@ -2,7 +2,7 @@
 import subprocess
 import sys
 
-from contactmip.cli import main
+from contactmip.app.cli import main
 
 
 def run_cli(argv, capsys) -> tuple[int, str]:

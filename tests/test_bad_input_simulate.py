@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from contactmip.cli import main
+from contactmip.app.cli import main
 from contactmip.contact import (InvalidStateError, LCPFailure, PenetrationError, SimulationError,
                                 Simulator, cartpole)
 

@@ -2,7 +2,7 @@
 import subprocess
 import sys
 
-from contactmip.cli import SUBCOMMANDS, main
+from contactmip.app.cli import SUBCOMMANDS, main
 
 
 def test_help_lists_every_subcommand(capsys):
@@ -58,13 +58,13 @@ def test_mip_solve_reports_a_bad_file(tmp_path, capsys):
 
 def test_a_typed_error_is_one_line_and_exit_2(monkeypatch, capsys):
     """Any ContactMipError raised by a command ends as one stderr line and exit code 2."""
-    import contactmip.mip.cli
+    import contactmip.app.mip
     from contactmip.errors import InputError
 
     def boom(args):
         raise InputError("--thing must be positive")
 
-    monkeypatch.setattr(contactmip.mip.cli, "run_solve", boom)
+    monkeypatch.setattr(contactmip.app.mip, "run_solve", boom)
     assert main(["mip", "solve", "x.lp"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["contactmip mip: error: --thing must be positive"]
@@ -75,20 +75,20 @@ def test_shared_argument_types_refuse_bad_values(tmp_path):
 
     import pytest
 
-    from contactmip import cliargs
+    from contactmip.app import argtypes
     from contactmip.errors import InputError
-    table = [(cliargs.positive_int, "0"), (cliargs.positive_int, "-3"), (cliargs.positive_int, "2.5"),
-             (cliargs.nonnegative_int, "-1"), (cliargs.finite_float, "nan"),
-             (cliargs.finite_float, "inf"), (cliargs.positive_float, "0"),
-             (cliargs.positive_float, "-1e-3"), (cliargs.nonnegative_float, "-1"),
-             (cliargs.gap, "-1"), (cliargs.gap, "1"), (cliargs.gap, "nan"),
-             (cliargs.bounded(float, 0.5, 2.0), "3"), (cliargs.positive_int, "abc")]
+    table = [(argtypes.positive_int, "0"), (argtypes.positive_int, "-3"), (argtypes.positive_int, "2.5"),
+             (argtypes.nonnegative_int, "-1"), (argtypes.finite_float, "nan"),
+             (argtypes.finite_float, "inf"), (argtypes.positive_float, "0"),
+             (argtypes.positive_float, "-1e-3"), (argtypes.nonnegative_float, "-1"),
+             (argtypes.gap, "-1"), (argtypes.gap, "1"), (argtypes.gap, "nan"),
+             (argtypes.bounded(float, 0.5, 2.0), "3"), (argtypes.positive_int, "abc")]
     for parse, text in table:
         with pytest.raises(argparse.ArgumentTypeError):
             parse(text)
-    assert cliargs.positive_int("3") == 3 and cliargs.gap("0.01") == 0.01
-    assert cliargs.writable_dir(tmp_path / "a" / "b").is_dir()
+    assert argtypes.positive_int("3") == 3 and argtypes.gap("0.01") == 0.01
+    assert argtypes.writable_dir(tmp_path / "a" / "b").is_dir()
     blocker = tmp_path / "file"
     blocker.write_text("x")
     with pytest.raises(InputError, match="not writable"):
-        cliargs.writable_dir(blocker / "sub")
+        argtypes.writable_dir(blocker / "sub")

@@ -85,7 +85,7 @@ def test_env_reset_step_api():
 
 
 def test_simulate_command_writes_gif_plot_and_data(tmp_path):
-    from contactmip.cli import main
+    from contactmip.app.cli import main
 
     code = main(["simulate", "--model", "cartpole", "--v0", "4", "2", "--seconds", "0.6",
                  "--fps", "10", "--out", str(tmp_path)])

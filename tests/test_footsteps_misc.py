@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from contactmip.cli import main
+from contactmip.app.cli import main
 from contactmip.footsteps import (FootstepProblem, FootstepProblemError, Region, RobotParams,
                                   check_reachability_approximation, random_stepping_stones)
 from contactmip.footsteps.planner import plan_footsteps

@@ -4,7 +4,7 @@ import json
 import numpy as np
 from scipy.optimize import linprog
 
-from contactmip.cli import main
+from contactmip.app.cli import main
 
 
 def test_iris_cli_on_a_user_map(tmp_path):

@@ -61,7 +61,7 @@ def test_checks_reject_a_wrong_upper_bound_and_a_crossed_interval(cp):
 
 
 def test_sample_cli_prints_one_json_line(capsys):
-    from contactmip.cli import main
+    from contactmip.app.cli import main
     assert main(["lvis", "sample", "--model", "cartpole", "--x0", "0", "0", "0", "1",
                  "--time-limit", "2"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()

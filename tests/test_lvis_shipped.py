@@ -64,7 +64,7 @@ def test_eval_command_takes_the_shipped_name(tmp_path, capsys):
     """`contactmip lvis eval --run cartpole` evaluates the shipped run (a 2 x 2 grid, 0.2 s)."""
     import json
 
-    from contactmip.cli import main
+    from contactmip.app.cli import main
     assert main(["lvis", "eval", "--run", "cartpole", "--grid", "2", "--seconds", "0.2",
                  "--workers", "1", "--no-figures", "--out", str(tmp_path)]) == 0
     summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])

@@ -138,7 +138,7 @@ def test_scene_regions_hold_their_seeds_and_avoid_obstacles():
 
 
 def test_cli_writes_png_and_verified_json(tmp_path):
-    from contactmip.cli import main
+    from contactmip.app.cli import main
     code = main(["uav", "--scene", "simple", "--degree", "1", "--out", str(tmp_path)])
     assert code == 0
     report = json.loads((tmp_path / "simple-deg1-seed0.json").read_text())

@@ -67,7 +67,7 @@ def mip_section(out: Path, rng: np.random.Generator) -> dict:
 def cli_section(argv: list[str]):
     """A demo section that runs one `contactmip` subcommand with its figures under DIR/<name>."""
     def section(out: Path, rng: np.random.Generator) -> dict:
-        from contactmip.cli import main
+        from contactmip.app.cli import main
         code = main([*argv, "--out", str(out / argv[0])])
         if code != 0:
             raise RuntimeError(f"demo step `contactmip {' '.join(argv)}` exited with {code}")
@@ -79,7 +79,7 @@ def lvis_section(out: Path, rng: np.random.Generator) -> dict:
     """LVIS on the cart-pole (thesis 5.4.1): the shipped trained run evaluated afresh on the full
     11 x 11 grid beside its stored result, then a short training from scratch and its 5 x 5 grid
     to show the pipeline running (the shipped run's own command retrains it at full budget)."""
-    from contactmip.cli import main
+    from contactmip.app.cli import main
     from contactmip.lvis import shipped
     figs, run = out / "lvis", out / "lvis" / "short-run"
     prov = shipped.provenance("cartpole")

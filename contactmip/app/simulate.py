@@ -11,12 +11,10 @@ import json
 
 import numpy as np
 
-from contactmip import cliargs
+from contactmip.app import argtypes
 from contactmip.errors import InputError
 
-from .lqr import lqr
-from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
-from .simulator import Simulator
+from contactmip.contact import CartPoleConfig, HumanoidConfig, Simulator, cartpole, humanoid, lqr
 
 DEFAULT_V0 = {"cartpole": [4.0, 2.0], "humanoid": [1.0, 0.0, 2.0]}
 MAX_STEPS = 100_000  # about 4 min of LCP steps (2-4 ms each)
@@ -29,18 +27,18 @@ def register(subparsers) -> None:
     p.add_argument("--model", choices=("cartpole", "humanoid"), default="cartpole")
     p.add_argument("--controller", choices=("lqr", "none"), default="lqr",
                    help="lqr: the model's LQR (designed at the model's MPC step); none: zero input")
-    p.add_argument("--v0", type=cliargs.finite_float, nargs="*", default=None,
+    p.add_argument("--v0", type=argtypes.finite_float, nargs="*", default=None,
                    help="initial velocities (leading entries; default per model: "
                         + ", ".join(f"{k} {v}" for k, v in DEFAULT_V0.items()) + ")")
-    p.add_argument("--seconds", type=cliargs.positive_float, default=4.0)
-    p.add_argument("--dt", type=cliargs.positive_float, default=0.01,
+    p.add_argument("--seconds", type=argtypes.positive_float, default=4.0)
+    p.add_argument("--dt", type=argtypes.positive_float, default=0.01,
                    help="simulation step [s] (100 Hz as the thesis's evaluation)")
     p.add_argument("--contacts", choices=("original", "all"), default=None,
                    help="humanoid contact pairs: the original's four (default), or all limbs "
                         "vs floor/wall")
     p.add_argument("--fixed", action="store_true",
                    help="fixed linearisation at the initial state (the optimiser's model)")
-    p.add_argument("--fps", type=cliargs.bounded(int, 1, 50), default=25,
+    p.add_argument("--fps", type=argtypes.bounded(int, 1, 50), default=25,
                    help="GIF frames per simulated second, 1-50 (GIF delays are whole 10 ms and "
                         "viewers slow down shorter ones)")
     p.add_argument("--out", default="out", help="output directory")
@@ -63,7 +61,7 @@ def run(args) -> int:
     if args.contacts is not None and args.model != "humanoid":
         raise InputError("--contacts chooses the humanoid's contact pairs; the cart-pole has "
                          "only its two walls")
-    out = cliargs.writable_dir(args.out)
+    out = argtypes.writable_dir(args.out)
     model = cartpole(CartPoleConfig()) if args.model == "cartpole" else \
         humanoid(HumanoidConfig(contacts=args.contacts or "original"))
     v0 = DEFAULT_V0[args.model] if args.v0 is None else args.v0
@@ -74,7 +72,7 @@ def run(args) -> int:
     x0[model.n: model.n + len(v0)] += v0
     controller = lqr(model) if args.controller == "lqr" else None
     sim = Simulator(model, dt=args.dt, relinearize=not args.fixed)
-    traj = sim.rollout(x0, controller, steps)  # typed errors end as one line (contactmip.cli)
+    traj = sim.rollout(x0, controller, steps)  # typed errors end as one line (contactmip.app.cli)
     stem = f"simulate_{model.name}"
     gif = animate(model, traj, out / f"{stem}.gif", fps=args.fps)
     png = plot_trajectory(model, traj, out / f"{stem}.png")

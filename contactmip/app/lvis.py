@@ -14,7 +14,7 @@ import sys
 
 import numpy as np
 
-from contactmip import cliargs
+from contactmip.app import argtypes
 from contactmip.errors import InputError
 from contactmip.mip import BACKENDS
 
@@ -29,25 +29,25 @@ def register(sub) -> None:
     t = lsub.add_parser("train", help="DAgger data collection and training into a run directory "
                                       "(resumes when the directory exists)")
     t.add_argument("--model", default="cartpole", choices=["cartpole"])
-    t.add_argument("--minutes", type=cliargs.positive_float, required=True,
+    t.add_argument("--minutes", type=argtypes.positive_float, required=True,
                    help="wall-clock budget for collecting; a rollout running at the deadline "
                         "stops before its next step and is kept as a partial rollout, which the "
                         "next run of the same --out continues (training rounds are not cut)")
     t.add_argument("--out", required=True, help="run directory (new, empty, or a run to resume)")
     g = t.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=cliargs.positive_int, default=None,
+    g.add_argument("--workers", type=argtypes.positive_int, default=None,
                    help="local worker processes (default 2; 1 runs in this process)")
     g.add_argument("--ray", metavar="ADDRESS", help="run rollouts on a Ray cluster ('auto')")
-    t.add_argument("--seed", type=cliargs.nonnegative_int, default=0)
+    t.add_argument("--seed", type=argtypes.nonnegative_int, default=0)
     _sample_options(t)
-    t.add_argument("--iterations", type=cliargs.positive_int,
+    t.add_argument("--iterations", type=argtypes.positive_int,
                    help="stop once this many DAgger iterations are done")
-    t.add_argument("--rollouts", type=cliargs.bounded(int, 1, 1000), default=3,
+    t.add_argument("--rollouts", type=argtypes.bounded(int, 1, 1000), default=3,
                    help="rollouts per DAgger iteration, 1-1000")
-    t.add_argument("--steps", type=cliargs.positive_int, default=100, help="max steps per rollout")
-    t.add_argument("--epochs", type=cliargs.positive_int, default=50,
+    t.add_argument("--steps", type=argtypes.positive_int, default=100, help="max steps per rollout")
+    t.add_argument("--epochs", type=argtypes.positive_int, default=50,
                    help="training epochs per iteration")
-    t.add_argument("--batch-size", type=cliargs.positive_int, default=1,
+    t.add_argument("--batch-size", type=argtypes.positive_int, default=1,
                    help="1 as in the original; larger is faster")
     t.add_argument("--no-mirror", action="store_true", help="no (x,u)->(-x,-u) augmentation")
     t.add_argument("--baselines", action="store_true",
@@ -58,19 +58,19 @@ def register(sub) -> None:
     f = lsub.add_parser("fit", help="more training epochs of a run's nets on its whole dataset "
                                     "(no new samples); checkpointed like a DAgger round")
     f.add_argument("--run", required=True, help="run directory made by 'lvis train'")
-    f.add_argument("--epochs", type=cliargs.positive_int, required=True)
+    f.add_argument("--epochs", type=argtypes.positive_int, required=True)
     f.set_defaults(func=run_fit)
 
     e = lsub.add_parser("eval", help="the 121-run grid of thesis 5.4.1 and the figures")
     e.add_argument("--run", required=True,
                    help="run directory made by 'lvis train', or a shipped run's name (cartpole)")
-    e.add_argument("--grid", type=cliargs.bounded(int, 1, MAX_GRID), default=11,
+    e.add_argument("--grid", type=argtypes.bounded(int, 1, MAX_GRID), default=11,
                    help=f"grid size per axis, 1-{MAX_GRID} (thesis: 11)")
     e.add_argument("--out", required=True, help="output folder for figures and eval.json")
-    e.add_argument("--workers", type=cliargs.positive_int, default=2)
-    e.add_argument("--seconds", type=cliargs.bounded(float, 0.01, MAX_SECONDS), default=4.0,
+    e.add_argument("--workers", type=argtypes.positive_int, default=2)
+    e.add_argument("--seconds", type=argtypes.bounded(float, 0.01, MAX_SECONDS), default=4.0,
                    help=f"length of each run, 0.01-{MAX_SECONDS:g} s (thesis: 4)")
-    e.add_argument("--slice-samples", type=cliargs.bounded(int, 0, MAX_GRID), default=9,
+    e.add_argument("--slice-samples", type=argtypes.bounded(int, 0, MAX_GRID), default=9,
                    help=f"fresh samples along the Fig. 5-4 slice, 0-{MAX_GRID} (0: none)")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--mirror-averaged", action="store_true",
@@ -79,16 +79,16 @@ def register(sub) -> None:
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
     s.add_argument("--model", default="cartpole", choices=["cartpole"])
-    s.add_argument("--x0", type=cliargs.finite_float, nargs="+", required=True,
+    s.add_argument("--x0", type=argtypes.finite_float, nargs="+", required=True,
                    metavar="X", help="initial state (cart-pole: x theta xdot thetadot)")
     _sample_options(s)
     s.set_defaults(func=run_sample)
 
 
 def _sample_options(p) -> None:
-    p.add_argument("--time-limit", type=cliargs.bounded(float, 1e-3, 1e9), default=3.0,
+    p.add_argument("--time-limit", type=argtypes.bounded(float, 1e-3, 1e9), default=3.0,
                    help="seconds per MIQP, 0.001 to 1e9 (default 3)")
-    p.add_argument("--gap", type=cliargs.gap, default=0.01,
+    p.add_argument("--gap", type=argtypes.gap, default=0.01,
                    help="relative gap to stop at, in [0, 1) (0.01)")
     p.add_argument("--backend", choices=sorted(BACKENDS), default="scip",
                    help="contactmip.mip back-end (default scip, the one LVIS samples were "
@@ -100,14 +100,14 @@ def _sample_options(p) -> None:
 
 
 def _sample_config(args):
-    from .sample import SampleConfig
+    from contactmip.lvis.sample import SampleConfig
     return SampleConfig(time_limit=args.time_limit, gap=args.gap, backend=args.backend,
                         clock=args.clock)
 
 
 def run_sample(args) -> int:
-    from .collect import model_by_name
-    from .sample import make_sample
+    from contactmip.lvis.collect import model_by_name
+    from contactmip.lvis.sample import make_sample
     config = _sample_config(args)
     cm, L = model_by_name(args.model)
     if len(args.x0) != cm.nx:
@@ -129,16 +129,16 @@ def run_sample(args) -> int:
 
 
 def run_train(args) -> int:
-    from .collect import executor
-    from .dagger import DaggerConfig
-    from .nets import TrainConfig
-    from .run import RunConfig, RunDir, train
+    from contactmip.lvis.collect import executor
+    from contactmip.lvis.dagger import DaggerConfig
+    from contactmip.lvis.nets import TrainConfig
+    from contactmip.lvis.run import RunConfig, RunDir, train
     nets = ("cost", "policy", "upper", "lower") if args.baselines else ("cost", "policy")
     cfg = RunConfig(model=args.model, seed=args.seed, sample=_sample_config(args),
                     dagger=DaggerConfig(rollouts=args.rollouts, steps=args.steps),
                     train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
                     mirror=not args.no_mirror, nets=nets)
-    cliargs.writable_dir(args.out)
+    argtypes.writable_dir(args.out)
     run = RunDir(args.out, cfg)
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops like Ctrl-C: committed data stays
     pool = executor(args.workers or 2, args.ray)
@@ -152,7 +152,7 @@ def run_train(args) -> int:
 
 
 def run_fit(args) -> int:
-    from .run import RunDir, fit_round
+    from contactmip.lvis.run import RunDir, fit_round
     run = RunDir(args.run)
     if not run.dataset.samples():
         raise InputError(f"{run.path} has no samples yet; collect some with 'lvis train'")
@@ -165,12 +165,12 @@ def _interrupt(signum, frame):
 
 
 def run_eval(args) -> int:
-    from .evaluate import evaluate_run
-    from .run import RunDir
-    from .shipped import resolve
+    from contactmip.lvis.evaluate import evaluate_run
+    from contactmip.lvis.run import RunDir
+    from contactmip.lvis.shipped import resolve
     if not RunDir(resolve(args.run)).checkpoint_path.exists():
         raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
-    cliargs.writable_dir(args.out)
+    argtypes.writable_dir(args.out)
     report = evaluate_run(args.run, args.out, grid=args.grid, workers=args.workers,
                           seconds=args.seconds, slice_samples=args.slice_samples,
                           figures=not args.no_figures, mirrored=args.mirror_averaged)

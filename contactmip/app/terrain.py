@@ -10,10 +10,10 @@ import sys
 
 import numpy as np
 
-from contactmip.cliargs import bounded, positive_float, writable_dir
+from contactmip.app.argtypes import bounded, positive_float, writable_dir
 
-from .heightmap import CINDER_BLOCK, cinderblock_scene, raycast_heightmap
-from .terrain import TerrainOptions, terrain_regions
+from contactmip.geometry import (CINDER_BLOCK, TerrainOptions, cinderblock_scene, raycast_heightmap,
+                                 terrain_regions)
 
 # coarser cells than half a block's width (0.194 m) miss blocks: the map would look flat
 MAX_RESOLUTION = 0.1
@@ -37,7 +37,7 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..viz.iris import plot_terrain
+    from contactmip.viz.iris import plot_terrain
     out = writable_dir(args.out)
     opts = TerrainOptions(slope_filter=args.slope_filter, max_regions=args.regions,
                           foot=tuple(args.foot) if args.foot else None)

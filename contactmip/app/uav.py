@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from contactmip.cliargs import bounded, gap, nonnegative_int, writable_dir
+from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir
 from contactmip.errors import InputError
 
 SCENES = ("simple", "random", "clusters", "forest", "office")
@@ -45,13 +45,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..viz import uav as viz
-    from . import scenes
-    from .errors import InfeasiblePlanError, UAVError
-    from .faces import plan_faces
-    from .flatness import flat_state
-    from .formulation import PlannerOptions, plan
-    from .smooth import smooth
+    from contactmip.uav import (InfeasiblePlanError, PlannerOptions, UAVError, flat_state, plan,
+                                plan_faces, scenes, smooth)
+    from contactmip.viz import uav as viz
 
     if args.obstacles is not None and args.scene != "random":
         raise InputError(f"--obstacles sets the random scene's obstacle count; the {args.scene} "

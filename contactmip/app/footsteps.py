@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from contactmip.cliargs import bounded, gap, nonnegative_int, writable_dir
+from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir
 from contactmip.errors import InputError
 
 SCENES = ("random", "pedestal", "gap", "cinderblocks")
@@ -42,9 +42,7 @@ def register(subparsers) -> None:
 def load_scene(args):
     import numpy as np
 
-    from . import scenes, terrain_scenes
-    from .problem import FootstepProblem
-    from .robot import RobotParams
+    from contactmip.footsteps import FootstepProblem, RobotParams, scenes, terrain_scenes
 
     overrides = {"n_steps": args.steps}
     if args.variant:
@@ -66,7 +64,7 @@ def load_scene(args):
 
 
 def run(args) -> int:
-    from .planner import plan_footsteps
+    from contactmip.footsteps import plan_footsteps
 
     out = writable_dir(args.out)
     if args.save_scene and Path(args.save_scene).is_dir():

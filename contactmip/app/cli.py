@@ -9,14 +9,14 @@ from contactmip.errors import ContactMipError
 
 # subcommand -> module with `register(subparsers)`; a module adds its parser and a `func`
 SUBCOMMANDS = {
-    "mip": "contactmip.mip.cli",
-    "simulate": "contactmip.contact.cli",
-    "demo": "contactmip.demo",
-    "iris": "contactmip.geometry.cli",
-    "terrain": "contactmip.geometry.cli_terrain",
-    "footsteps": "contactmip.footsteps.cli",
-    "uav": "contactmip.uav.cli",
-    "lvis": "contactmip.lvis.cli",
+    "mip": "contactmip.app.mip",
+    "simulate": "contactmip.app.simulate",
+    "demo": "contactmip.app.demo",
+    "iris": "contactmip.app.iris",
+    "terrain": "contactmip.app.terrain",
+    "footsteps": "contactmip.app.footsteps",
+    "uav": "contactmip.app.uav",
+    "lvis": "contactmip.app.lvis",
 }
 
 

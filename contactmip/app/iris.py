@@ -16,11 +16,9 @@ import sys
 import numpy as np
 
 from contactmip.errors import InputError
-from contactmip.cliargs import bounded, nonnegative_float, nonnegative_int, writable_dir
+from contactmip.app.argtypes import bounded, nonnegative_float, nonnegative_int, writable_dir
 
-from .iris import IrisOptions
-from .seeding import SeedingOptions, auto_seed
-from .worlds import World, random_boxes, wafr
+from contactmip.geometry import IrisOptions, SeedingOptions, World, auto_seed, random_boxes, wafr
 
 GENERATED = ("random2d", "random3d", "wafr")
 MAX_OBSTACLES = 10_000       # a generated world; a user's file may hold more
@@ -71,7 +69,7 @@ def regions_json(steps) -> dict:
 
 
 def run(args) -> int:
-    from ..viz.iris import plot_regions, plot_seeding
+    from contactmip.viz.iris import plot_regions, plot_seeding
     out = writable_dir(args.out)
     world = make_world(args)
     obs = world.obstacle_set()

@@ -4,10 +4,10 @@ from __future__ import annotations
 import json
 import sys
 
-from contactmip import cliargs
+from contactmip.app import argtypes
 from contactmip.errors import ContactMipError
 
-from .solve import BACKENDS
+from contactmip.mip import BACKENDS
 
 
 def register(sub) -> None:
@@ -17,29 +17,29 @@ def register(sub) -> None:
     s.add_argument("file", help="model file: .lp, .mps (optionally .gz)")
     s.add_argument("--backend", choices=["auto", *sorted(BACKENDS)], default="auto",
                    help="auto (default): the default back-end for the model's class")
-    s.add_argument("--time-limit", type=cliargs.bounded(float, 1e-3, 1e9), default=None,
+    s.add_argument("--time-limit", type=argtypes.bounded(float, 1e-3, 1e9), default=None,
                    help="seconds, 0.001 to 1e9")
-    s.add_argument("--gap", type=cliargs.gap, default=1e-4,
+    s.add_argument("--gap", type=argtypes.gap, default=1e-4,
                    help="relative gap to prove, in [0, 1) (default 1e-4)")
-    s.add_argument("--threads", type=cliargs.positive_int, default=1)
+    s.add_argument("--threads", type=argtypes.positive_int, default=1)
     s.add_argument("--json", action="store_true", help="print one JSON line (default: a short table)")
     s.add_argument("--solution", metavar="FILE", help="write the incumbent as JSON {name: value}")
     s.set_defaults(func=run_solve)
 
 
 def run_solve(args) -> int:
-    from .io import read_model
-    from .solve import solve
+    from contactmip.mip import solve
+    from contactmip.mip.io import read_model
 
     try:
         if args.solution:
-            cliargs.writable_file(args.solution)
+            argtypes.writable_file(args.solution)
         std = read_model(args.file)
         result = solve(std, args.backend, time_limit=args.time_limit, gap=args.gap,
                        threads=args.threads)
     except ContactMipError as err:
         if not args.json:
-            raise  # one line on stderr, exit 2 (contactmip.cli)
+            raise  # one line on stderr, exit 2 (contactmip.app.cli)
         print(json.dumps({"status": "error", "message": str(err)}))
         return 2
     summary = result.summary()
