@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q -c constraints.txt --upgrade pip
 	$(PY) -m pip install -q -c constraints.txt -e '.[test]'
-	$(PY) -m contactmip.mip.bnb  # compile and cache bnb's numba kernels once, ahead of any solve
+	$(PY) -m contactmip.app.precompile  # compile and cache bnb's numba kernels once, ahead of any solve
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -1,19 +1,28 @@
-"""``python -m contactmip.mip.bnb``: compile the mixed-integer layer's numba kernels into their
-on-disk cache (``cache=True``), so that the first solve of a fresh installation loads them
-instead of compiling them. It solves small generated MIQPs along every path that calls a
-kernel: both node QP engines, strong branching and its reductions, infeasible nodes (Farkas
-rays), bound propagation and tightening, the residual check, and a Session whose rows change
-in fixed columns."""
+"""Compile the mixed-integer layer's numba kernels into their on-disk cache (``cache=True``), so
+that the first solve of a fresh installation loads them instead of compiling them. It solves small
+generated MIQPs along every path that calls a kernel: both node QP engines, strong branching and
+its reductions, infeasible nodes (Farkas rays), bound propagation and tightening, the residual
+check, and a Session whose rows change in fixed columns. The command is
+``python -m contactmip.app.precompile``."""
 from __future__ import annotations
 
-import sys
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from ..model import Model
-from ..solve import solve
+from contactmip.mip import Model, solve
+
 from .session import Session
+
+
+@dataclass(frozen=True)
+class WarmUp:
+    """What :func:`compile_kernels` ran."""
+
+    solves: int  # MIQPs solved by ``solve(..., "bnb")``
+    session_solves: int  # re-solves of one Session at new rows
+    seconds: float  # wall-clock time, compilation included
 
 
 def warm_model(rng: np.random.Generator, n_x: int = 30, n_z: int = 12, shift: float = 0.0):
@@ -38,9 +47,11 @@ def warm_model(rng: np.random.Generator, n_x: int = 30, n_z: int = 12, shift: fl
     return m
 
 
-def main() -> int:
+def compile_kernels() -> WarmUp:
+    """Run every kernel path once (module doc); returns what it ran."""
     t0 = time.perf_counter()
     rng = np.random.default_rng(0)
+    solves = 0
     for engine in ("sparse", "daqp"):
         for k in range(3):
             m = warm_model(rng)
@@ -48,17 +59,15 @@ def main() -> int:
                 r = solve(m, "bnb", gap=1e-6, tighten=tighten, settings={"qp_engine": engine})
                 r.check()
             solve(m, "bnb", gap=0.3, warm_start=r, settings={"qp_engine": engine, "plunge": 1.0})
+            solves += 3
     infeasible = warm_model(rng, 30, 2)
     z = infeasible.add_vars(2, kind="binary", name="w")
     infeasible.add(2.0 * z.sum() == 1.0)             # feasible relaxation, no integer point
     solve(infeasible, "bnb")
+    solves += 1
     std = warm_model(np.random.default_rng(1)).compile()
     ses = Session(std)
-    for shift in (0.0, 0.1, 0.2):
+    shifts = (0.0, 0.1, 0.2)
+    for shift in shifts:
         ses.solve(std=warm_model(np.random.default_rng(1), shift=shift).compile(), gap=1e-6)
-    print(f"contactmip.mip kernels compiled and cached in {time.perf_counter() - t0:.1f} s")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return WarmUp(solves, len(shifts), time.perf_counter() - t0)
