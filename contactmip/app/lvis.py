@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import signal
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -165,14 +166,20 @@ def _interrupt(signum, frame):
 
 
 def run_eval(args) -> int:
-    from contactmip.lvis.evaluate import evaluate_run
+    from contactmip.lvis.evaluate import evaluate_run, write_report
     from contactmip.lvis.run import RunDir
     from contactmip.lvis.shipped import resolve
-    if not RunDir(resolve(args.run)).checkpoint_path.exists():
+    path = resolve(args.run)
+    if not RunDir(path).checkpoint_path.exists():
         raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
     argtypes.writable_dir(args.out)
-    report = evaluate_run(args.run, args.out, grid=args.grid, workers=args.workers,
-                          seconds=args.seconds, slice_samples=args.slice_samples,
-                          figures=not args.no_figures, mirrored=args.mirror_averaged)
+    done = evaluate_run(path, args.out, grid=args.grid, workers=args.workers,
+                        seconds=args.seconds, slice_samples=args.slice_samples,
+                        figures=not args.no_figures, mirrored=args.mirror_averaged)
+    report = done.report
+    if done.figures is not None:
+        from contactmip.viz.lvis import all_figures
+        report["figures"] = all_figures(done.figures, args.out)
+        write_report(Path(args.out) / "eval.json", report)
     print(json.dumps(report["summary"]))
     return 0

@@ -21,6 +21,7 @@ from contactmip.contact import ContactError, LCPFailure, Simulator
 from .collect import LocalPool, model_by_name
 from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
 from .errors import NoContactModeError
+from .figure_data import EvalFigures, figure_data
 from .nets import MirrorAveraged, NumpyMLP
 
 STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
@@ -189,13 +190,22 @@ def _workers(starts) -> int | None:
     return None
 
 
+@dataclass(frozen=True)
+class Evaluation:
+    """What :func:`evaluate_run` wrote to ``eval.json`` and the data of its figures."""
+
+    report: dict  # {"summary": ..., "runs": ...}
+    figures: EvalFigures | None  # None when figures were not asked for
+
+
 def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float = 4.0,
-                 slice_samples: int = 9, figures: bool = True, mirrored: bool = False) -> dict:
-    """Grid evaluation of a run's nets (a run directory or a shipped run's name), its dataset
-    statistics, figures and ``eval.json``."""
+                 slice_samples: int = 9, figures: bool = True,
+                 mirrored: bool = False) -> Evaluation:
+    """Grid evaluation of the nets of the run directory ``run_path`` (a shipped run's is
+    ``shipped.resolve(name)``), its dataset statistics, written to ``out/eval.json``, and the
+    data of its figures."""
     from .run import RunDir
-    from .shipped import resolve
-    run = RunDir(resolve(run_path))
+    run = RunDir(run_path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     nets = run.nets()
@@ -211,18 +221,16 @@ def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float
                               "dataset": dataset_stats(samples, events),
                               "training": _training(events)},
                   "runs": runs}
-        _write(out / "eval.json", report)  # the grid is kept even if a figure fails
-        if figures:
-            from contactmip.viz import lvis as fig
-            report["figures"] = fig.all_figures(run, runs, nets, samples, events, out, grid,
-                                                slice_samples, pool)
-            _write(out / "eval.json", report)
+        write_report(out / "eval.json", report)  # the grid is kept even if a figure fails
+        data = figure_data(run, runs, nets, samples, events, grid, slice_samples, pool) \
+            if figures else None
     finally:
         pool.close()
-    return report
+    return Evaluation(report, data)
 
 
-def _write(path: Path, report: dict) -> None:
+def write_report(path: Path, report: dict) -> None:
+    """``report`` as JSON at ``path``, replaced in one step (a reader never sees half a file)."""
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(report, indent=1, default=_num))
     tmp.replace(path)

@@ -1,6 +1,7 @@
 """Figures of an LVIS run (thesis 5.4.1): Fig. 5-4 intervals and the learned cost along a slice,
 Fig. 5-5 gap histogram, Fig. 5-7 accumulated-cost grids, Fig. 5-8 learned vs LQR cost-to-go, the
-training curve, and the Fig. 5-6 recovery as a GIF (``contactmip.viz.contact.animate``)."""
+training curve, and the Fig. 5-6 recovery as a GIF (``contactmip.viz.contact.animate``), all from
+the data of :mod:`contactmip.lvis.figure_data`."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,22 +13,22 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import LogNorm  # noqa: E402
 
+from contactmip.lvis.figure_data import CostToGoPlane, EvalFigures, IntervalSlice  # noqa: E402
 
-def intervals_slice(samples, net, lqr_ctrl, path, axis: int = 2, label: str = "cart velocity [m/s]"):
+from .contact import animate  # noqa: E402
+
+
+def intervals_slice(data: IntervalSlice, path):
     """Fig. 5-4: each sample's [J_lb, J_ub] as a connected pair over ``x0[axis]`` (other states 0),
     with the learned cost and the LQR cost-to-go along the same line."""
     path = Path(path)
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    xs = np.array([s.x0[axis] for s in samples])
-    for s, x in zip(samples, xs):
-        ax.plot([x, x], [s.J_lb, s.J_ub], "-o", color="0.35", ms=3, lw=1)
-    line = np.linspace(xs.min(), xs.max(), 200) if xs.size else np.linspace(-8, 8, 200)
-    X = np.zeros((line.size, 4))
-    X[:, axis] = line
-    ax.plot(line, [float(net(x)[0]) for x in X], color="C2", lw=2, label="learned cost-to-go")
-    ax.plot(line, [lqr_ctrl.cost_to_go(x) for x in X], color="C3", lw=1.5, label="LQR cost-to-go")
+    for x, lo, hi in zip(data.x, data.lower, data.upper):
+        ax.plot([x, x], [lo, hi], "-o", color="0.35", ms=3, lw=1)
+    ax.plot(data.line, data.learned, color="C2", lw=2, label="learned cost-to-go")
+    ax.plot(data.line, data.lqr, color="C3", lw=1.5, label="LQR cost-to-go")
     ax.plot([], [], "-o", color="0.35", ms=3, label="sample [J_lb, J_ub]")
-    ax.set(xlabel=label, ylabel="cost-to-go", title="Interval samples and the learned cost (Fig. 5-4)")
+    ax.set(xlabel=data.label, ylabel="cost-to-go", title="Interval samples and the learned cost (Fig. 5-4)")
     ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -79,17 +80,11 @@ def cost_grids(runs: dict, grid: int, path):
     return path
 
 
-def cost_to_go_slice(net, lqr_ctrl, path, n: int = 41):
+def cost_to_go_slice(data: CostToGoPlane, path):
     """Fig. 5-8: learned cost-to-go and the LQR cost-to-go on the q1 = q2 = 0 slice, one shared
     logarithmic colour scale."""
     path = Path(path)
-    xd, td = np.linspace(-8, 8, n), np.linspace(-np.pi, np.pi, n)
-    J = np.zeros((n, n))
-    S = np.zeros((n, n))
-    for i, a in enumerate(xd):
-        for j, b in enumerate(td):
-            x = np.array([0.0, 0.0, a, b])
-            J[i, j], S[i, j] = float(net(x)[0]), lqr_ctrl.cost_to_go(x)
+    xd, td, J, S = data.cart_velocity, data.pole_velocity, data.learned, data.lqr
     hi = max(J.max(), S.max())
     norm = LogNorm(max(1.0, min(J.min(), S.min())), hi)  # one log scale: both shapes visible
     fig, axs = plt.subplots(1, 2, figsize=(10, 4.2), constrained_layout=True)
@@ -125,36 +120,15 @@ def training_curve(events, path):
     return path
 
 
-def recovery_animation(cm, controller, path, x0=(0.0, 0.0, 0.0, 8.0), seconds: float = 1.5,
-                       dt: float = 0.01):
-    """Fig. 5-6: the LVIS controller recovering from a pole velocity of 8 rad/s; GIF."""
-    from contactmip.contact import Simulator
-
-    from .contact import animate
-    sim = Simulator(cm, dt=dt, relinearize=True)
-    traj = sim.rollout(np.array(x0, float), controller, int(round(seconds / dt)))
-    animate(cm, traj, path)
-    return Path(path), traj
-
-
-def all_figures(run, runs, nets, samples, events, out, grid, slice_samples, pool) -> dict:
+def all_figures(figs: EvalFigures, out) -> dict:
     """Every figure of an evaluation into ``out``; returns {figure: file}."""
-    from contactmip.lvis.collect import SampleTask, model_by_name
-    from contactmip.lvis.controllers import lvis_controller
-    cm, L = model_by_name(run.config.model)
     out = Path(out)
     paths = {}
-    if slice_samples:
-        states = tuple((0.0, 0.0, float(v), 0.0) for v in np.linspace(-8, 8, slice_samples))
-        tasks = [SampleTask(f"slice{i}", (s,), run.config.sample, run.config.model)
-                 for i, s in enumerate(states)]
-        fresh = [s for _, res in pool.run(tasks) for s in res if s.usable]
-        paths["fig5_4"] = str(intervals_slice(fresh, nets["cost"], L, out / "fig5_4_intervals.png"))
-    paths["fig5_5"] = str(gap_histogram(samples, out / "fig5_5_gaps.png",
-                                        run.config.sample.time_limit or 0))
-    paths["fig5_7"] = str(cost_grids(runs, grid, out / "fig5_7_cost_grids.png"))
-    paths["fig5_8"] = str(cost_to_go_slice(nets["cost"], L, out / "fig5_8_cost_to_go.png"))
-    paths["training"] = str(training_curve(events, out / "training_curve.png"))
-    gif, _ = recovery_animation(cm, lvis_controller(cm, nets["cost"]), out / "fig5_6_recovery.gif")
-    paths["fig5_6"] = str(gif)
+    if figs.slice is not None:
+        paths["fig5_4"] = str(intervals_slice(figs.slice, out / "fig5_4_intervals.png"))
+    paths["fig5_5"] = str(gap_histogram(figs.samples, out / "fig5_5_gaps.png", figs.time_limit))
+    paths["fig5_7"] = str(cost_grids(figs.runs, figs.grid, out / "fig5_7_cost_grids.png"))
+    paths["fig5_8"] = str(cost_to_go_slice(figs.cost_to_go, out / "fig5_8_cost_to_go.png"))
+    paths["training"] = str(training_curve(figs.events, out / "training_curve.png"))
+    paths["fig5_6"] = str(animate(figs.model, figs.recovery, out / "fig5_6_recovery.gif"))
     return paths
