@@ -150,3 +150,19 @@ def test_the_cycle_finder_finds_a_cycle():
         assert any("contactmip.mip.errors" in c for c in cycles_in("mip"))
     finally:
         GRAPH["contactmip.mip.errors"].discard("contactmip.mip.solve")
+
+
+def test_the_package_docstring_draws_the_real_graph():
+    """contactmip/__init__.py lists, per package, exactly the packages and root modules it
+    imports."""
+    drawn = {}
+    for line in contactmip.__doc__.splitlines():
+        name, arrow, targets = line.partition(" -> ")
+        if arrow and name.strip() in ALLOWED:
+            drawn[name.strip()] = {t.strip() for t in targets.split(",")}
+    real = {p: set() for p in ALLOWED if p != "root"}
+    for m, ts in GRAPH.items():
+        for t in ts:
+            if layer(t) != layer(m):
+                real[layer(m)].add(t.split(".")[1] if layer(t) == "root" else layer(t))
+    assert drawn == real
