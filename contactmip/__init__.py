@@ -6,19 +6,20 @@ from the code by tests/test_layers.py, which also forbids module cycles):
 
     app        -> viz, lvis, footsteps, uav, contact, geometry, mip, errors
     viz        -> lvis, footsteps, geometry
-    lvis       -> contact, mip, errors
-    footsteps  -> geometry, mip, errors
-    uav        -> geometry, mip, errors
-    contact    -> mip, errors
-    geometry   -> errors
-    mip        -> errors
+    lvis       -> contact, mip, errors, outcome
+    footsteps  -> geometry, mip, errors, outcome
+    uav        -> geometry, mip, errors, outcome
+    contact    -> mip, errors, outcome
+    geometry   -> mip, errors, outcome
+    mip        -> errors, outcome
     errors, outcome: the root modules (outcome -> errors)
 
 footsteps, uav and contact are one layer: none imports another.
 
 - ``mip``: the model (variables, linear rows, cones, convex quadratic cost), ``implies`` and
   complementarity by big-M from interval bounds (eqs. 2.1, 5.6-5.7), back-ends, results that
-  re-check themselves, our branch and bound (``mip.bnb``).
+  re-check themselves, our branch and bound (``mip.bnb``), and the Clarabel and HiGHS adapters
+  every package solves its convex problems through (``mip.adapters``).
 - ``geometry``: polytopes, ellipsoids, IRIS regions and their seeding (3.2.1), heightmaps and safe
   terrain regions (2.3, 4.1.1).
 - ``contact``: contact models (cart-pole with walls, planar humanoid, 5.2.1), one-step linear

@@ -22,9 +22,6 @@ ALLOWED = {
     "root": set(),
 }
 DOMAIN = ("mip", "geometry", "contact", "footsteps", "uav", "lvis")
-# module pairs importing each other (inside functions) that another change of issue 21 removes:
-# big-M rows live in mip/model.py, bound tightening in mip/presolve.py
-KNOWN_CYCLES = {frozenset({"contactmip.mip.model", "contactmip.mip.presolve"})}
 
 
 def module_name(path: Path) -> str:
@@ -130,7 +127,7 @@ def cycles_in(package: str) -> list[list[str]]:
                 comp.append(w)
                 if w == v:
                     break
-            if len(comp) > 1 and frozenset(comp) not in KNOWN_CYCLES:
+            if len(comp) > 1:
                 out.append(sorted(comp))
 
     for v in nodes:

@@ -102,7 +102,7 @@ def measure(cm, ctrl, x0, options, limit):
             "median_M": float(np.median(std.bigm.M)), "build_cpu_s": build_s,
             "reach_lps": R.lps if R else 0, "root": root.objective, "warm_cost": ws_cost,
             "bound": r.bound, "incumbent": r.objective, "gap": relative_gap(r.objective, r.bound),
-            "status": r.status, "nodes": r.nodes, "check_ok": bool(r.check(tol=1e-4)["ok"])}
+            "status": r.status, "nodes": r.nodes, "check_ok": r.check(tol=1e-4).ok}
 
 
 def summary(rows):

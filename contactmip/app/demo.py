@@ -61,7 +61,7 @@ def mip_section(out: Path, rng: np.random.Generator) -> dict:
            title=f"MIQP path, {3 * 4 * N} binaries, gap {result.gap:.1e}")
     fig.savefig(out / "mip_waypoints.png", dpi=120, bbox_inches="tight")
     plt.close(fig)
-    return {"mip": result.summary(), "mip_check_ok": check["ok"]}
+    return {"mip": result.summary(), "mip_check_ok": check.ok}
 
 
 def cli_section(argv: list[str]):
