@@ -1,6 +1,6 @@
 """Typed errors of the contact layer: each names what is wrong and where."""
 from __future__ import annotations
-from contactmip.errors import ContactMipError
+from contactmip.errors import ContactMipError, InputError
 
 
 class ContactError(ContactMipError, ValueError):
@@ -8,7 +8,16 @@ class ContactError(ContactMipError, ValueError):
 
 
 class URDFError(ContactError):
-    """A model file is missing a part the contact layer needs (plane, surface, point, joint)."""
+    """A URDF is missing, unreadable, or lacks a part the contact layer needs (frame, joint)."""
+
+
+class ModelFileError(ContactError, InputError):
+    """A model file (``contact.spec``) is unusable: ``path`` is the file (or the model name
+    asked for), ``field`` the dotted field name (``None`` for the file as a whole)."""
+
+    def __init__(self, path, field: str | None, problem: str):
+        self.path, self.field, self.problem = str(path), field, problem
+        super().__init__(f"{path}: {field}: {problem}" if field else f"{path}: {problem}")
 
 
 class InvalidStateError(ContactError):

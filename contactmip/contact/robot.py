@@ -1,10 +1,11 @@
 """A planar rigid-body mechanism read from a URDF through Pinocchio.
 
-The URDF holds the mechanism; ``contactmip:*`` elements (ignored by URDF parsers) hold what the
-contact layer adds: the plane of motion (``<contactmip:plane axes="x z"/>``), the environment
-surfaces (half-planes with a point, an outward normal and a friction coefficient) and the named
-contact points (link frames). All configuration coordinates are scalar joints (prismatic or
-revolute), so ``q`` and ``v`` have the same size and ``qdot = v`` (thesis eq. 5.1b with V = I).
+The URDF holds the mechanism; what the contact layer adds comes from the model file (see
+``contact.spec``): the plane of motion (two world axes), the environment surfaces (half-planes
+with a point, an outward normal and a friction coefficient) and the named contact points (a
+frame of the URDF, optionally offset in it). All configuration coordinates are scalar joints
+(prismatic or revolute), so ``q`` and ``v`` have the same size and ``qdot = v`` (thesis eq. 5.1b
+with V = I).
 
 Quantities are those of the manipulator equation ``H(q) vdot + n(q, v) = tau`` (thesis eq. 5.1a
 with ``C = -n``): :meth:`Robot.mass_matrix`, :meth:`Robot.bias`, its derivatives
@@ -12,7 +13,6 @@ with ``C = -n``): :meth:`Robot.mass_matrix`, :meth:`Robot.bias`, its derivatives
 """
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -22,7 +22,6 @@ import pinocchio as pin
 
 from .errors import URDFError
 
-NS = "{https://github.com/contactmip/urdf}"
 AXES = {"x": 0, "y": 1, "z": 2}
 
 
@@ -49,42 +48,54 @@ def urdf_path(name: str) -> Path:
     return path
 
 
-class Robot:
-    """Pinocchio model and data of a planar mechanism, plus its environment from the URDF."""
+def load_urdf(path: str | Path) -> pin.Model:
+    """The Pinocchio model of a URDF of scalar joints (prismatic or revolute)."""
+    path = Path(path)
+    if not path.is_file():
+        raise URDFError(f"URDF file {path} does not exist")
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+    except (ValueError, RuntimeError) as err:  # what Pinocchio raises for a malformed URDF
+        raise URDFError(f"{path}: not a URDF Pinocchio can read ({err})") from None
+    if model.nq != model.nv:
+        raise URDFError(f"{path.name}: only scalar joints are supported (nq={model.nq}, "
+                        f"nv={model.nv}); use prismatic/revolute joints")
+    return model
 
-    def __init__(self, path: str | Path):
-        path = Path(path)
-        if not path.is_file():
-            raise URDFError(f"URDF file {path} does not exist")
-        self.path = path
-        self.model = pin.buildModelFromUrdf(str(path))
-        self.data = self.model.createData()
-        if self.model.nq != self.model.nv:
-            raise URDFError(f"{path.name}: only scalar joints are supported (nq={self.model.nq}, "
-                            f"nv={self.model.nv}); use prismatic/revolute joints")
+
+class Robot:
+    """Pinocchio model and data of a planar mechanism, its environment surfaces and contact
+    points: ``plane`` names two world axes (``("x", "z")``), ``surfaces`` maps names to
+    :class:`Surface`, ``points`` maps names to ``(frame, offset)``; a point named as its frame,
+    without offset, is that frame, any other is added as a frame at ``offset`` (m, in ``frame``)."""
+
+    def __init__(self, path: str | Path, plane, surfaces: dict, points: dict):
+        self.path = Path(path)
+        self.model = load_urdf(path)
         self.n = self.model.nv
         self.joint_names = list(self.model.names)[1:]  # one coordinate per joint, in q order
-        root = ET.parse(path).getroot()
-        plane = root.find(f"{NS}plane")
-        if plane is None:
-            raise URDFError(f"{path.name}: missing <contactmip:plane axes=...>")
-        self.axes = np.array([AXES[a] for a in plane.get("axes").split()])
-        self.surfaces = {s.get("name"): self._surface(s) for s in root.findall(f"{NS}surface")}
-        self.points = {}
-        for p in root.findall(f"{NS}point"):
-            name = p.get("name")
-            if not self.model.existFrame(name):
-                raise URDFError(f"{path.name}: contact point {name!r} is not a frame of the model")
-            self.points[name] = self.model.getFrameId(name)
+        self.axes = np.array([AXES[a] for a in plane])
+        self.surfaces = dict(surfaces)
+        self.points = {name: self._point(name, frame, offset)
+                       for name, (frame, offset) in points.items()}
+        self.data = self.model.createData()
         self.total_mass = float(sum(i.mass for i in self.model.inertias))
         self.gravity = float(np.linalg.norm(self.model.gravity.linear))
 
-    def _surface(self, el) -> Surface:
-        p = np.array(el.get("point").split(), dtype=float)[self.axes]
-        n = np.array(el.get("normal").split(), dtype=float)[self.axes]
-        if np.linalg.norm(n) == 0:
-            raise URDFError(f"surface {el.get('name')!r} has a zero normal in the plane of motion")
-        return Surface(el.get("name"), p, n / np.linalg.norm(n), float(el.get("mu")))
+    def _point(self, name: str, frame: str, offset) -> int:
+        if not self.model.existFrame(frame):
+            raise URDFError(f"{self.path.name}: contact point {name!r}: {frame!r} is not a "
+                            f"frame of the model")
+        offset = np.asarray(offset, dtype=float)
+        if name == frame and not offset.any():
+            return self.model.getFrameId(frame)
+        if self.model.existFrame(name):
+            raise URDFError(f"{self.path.name}: contact point {name!r} is already a frame of "
+                            f"the model; name the offset point differently")
+        parent = self.model.frames[self.model.getFrameId(frame)]
+        placement = parent.placement * pin.SE3(np.eye(3), offset)
+        return self.model.addFrame(pin.Frame(name, parent.parentJoint, self.model.getFrameId(frame),
+                                             placement, pin.FrameType.OP_FRAME))
 
     @property
     def weight(self) -> float:

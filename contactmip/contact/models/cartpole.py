@@ -2,32 +2,32 @@
 
 State ``[x, theta, xdot, thetadot]`` with theta = 0 upright; the only contacts are the pole tip
 against the two walls (x = -+1.5, mu = 0.5); the cart force is the input (|u| <= 20 N).
-Parameters are those of LearningMPC.jl's cart-pole with walls, read from ``cartpole.urdf``.
+Parameters are those of LearningMPC.jl's cart-pole with walls, in the shipped model file
+``contactmip/data/models/cartpole.toml`` (which cites each number) and ``cartpole.urdf``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 
-import numpy as np
-
-from ..model import ContactModel, ContactPair, ForceBounds
-from ..robot import Robot, urdf_path
+from ..errors import ModelFileError
+from ..model import ContactModel, ForceBounds
+from ..robot import urdf_path
+from ..spec import build, model_path, read
 
 
 @dataclass(frozen=True)
 class CartPoleConfig:
-    """Defaults are the original code's numbers; :meth:`thesis` gives the thesis-text variant."""
+    """Changes to the shipped model file; ``None`` keeps the file's value (the original code's
+    numbers); :meth:`thesis` gives the thesis-text cost."""
 
-    urdf: str = "cartpole.urdf"
-    dt: float = 0.025  # s, MPC step of the original
-    horizon: int = 20  # MPC horizon N of the original
-    Q: tuple[float, ...] = (10.0, 100.0, 1.0, 10.0)  # code; the thesis prints (10, 100, 0.1, 0.1)
-    R: tuple[float, ...] = (0.1,)
-    # MIQP velocity bounds [m/s, rad/s] (original 50; ours: about 20 % above the warm starts'
-    # peaks over the evaluation grid, docs/tuning.md; Horizon.assignment reports one beyond them)
-    v_max: tuple[float, float] = (20.0, 25.0)
-    forces: ForceBounds = field(default_factory=ForceBounds)
-    mu: float | None = None  # wall friction; None keeps the URDF's 0.5
+    urdf: str | None = None  # a URDF in contactmip/data/urdf instead of cartpole.urdf
+    dt: float | None = None  # s, MPC step (original 0.025)
+    horizon: int | None = None  # MPC horizon N (original 20)
+    Q: tuple[float, ...] | None = None  # diagonal (x, theta, xdot, thetadot); code (10, 100, 1, 10)
+    R: tuple[float, ...] | None = None  # (0.1,)
+    v_max: tuple[float, float] | None = None  # MIQP velocity bounds [m/s, rad/s], (20, 25)
+    forces: ForceBounds | None = None
+    mu: float | None = None  # friction of both walls (0.5)
 
     @classmethod
     def thesis(cls, **kw) -> "CartPoleConfig":
@@ -41,20 +41,36 @@ class CartPoleConfig:
         return replace(cls(**kw), mu=0.0)
 
 
+JOINTS = ("cart_slide", "pole_pivot")
+
+
 def cartpole(config: CartPoleConfig = CartPoleConfig()) -> ContactModel:
     """The cart-pole with walls as a :class:`ContactModel` (no joint-limit pairs: 7 modes)."""
-    robot = Robot(urdf_path(config.urdf))
-    cart = robot.joint_index("cart_slide")
-    B = np.zeros((robot.n, 1))
-    B[cart, 0] = 1.0
-    effort = np.array(robot.model.effortLimit)[[cart]]
-    walls = [robot.surfaces[s] for s in ("left_wall", "right_wall")]
-    if config.mu is not None:
-        walls = [replace(w, mu=float(config.mu)) for w in walls]
-    contacts = [ContactPair("pole_tip", w) for w in walls]
-    return ContactModel(
-        name="cartpole", robot=robot, contacts=contacts, limited=np.zeros(0, dtype=int), B=B,
-        u_lo=-effort, u_hi=effort, v_max=np.array(config.v_max, float),
-        x_star=np.zeros(2 * robot.n), u_star=np.zeros(1), dt=config.dt, horizon=config.horizon,
-        Q=np.diag(config.Q), R=np.diag(config.R), input_names=["cart force"],
-        forces=config.forces, config=config)
+    path = model_path("cartpole")
+    data = read(path)
+    c = config
+    if c.urdf is not None:
+        data["urdf"] = str(urdf_path(c.urdf))
+    for key in ("dt", "horizon"):
+        if getattr(c, key) is not None:
+            data[key] = getattr(c, key)
+    if c.Q is not None:  # the diagonal as a list: a wrong size is the file's Q error
+        data["Q"] = list(c.Q)
+        for j in JOINTS:
+            data["joints"][j].pop("Q", None)
+    if c.R is not None:
+        data["R"] = list(c.R)
+        for u in data["inputs"]:
+            u.pop("R", None)
+    if c.v_max is not None:
+        if len(c.v_max) != len(JOINTS):
+            raise ModelFileError(path, "joints.*.v_max", f"CartPoleConfig.v_max needs one bound "
+                                                         f"per joint {JOINTS}, not {c.v_max!r}")
+        for j, v in zip(JOINTS, c.v_max):
+            data["joints"][j]["v_max"] = v
+    if c.forces is not None:
+        data["forces"] = asdict(c.forces)
+    if c.mu is not None:
+        for s in data["surfaces"].values():
+            s["mu"] = c.mu
+    return build(data, path, config)
