@@ -300,7 +300,8 @@ class _Builder:
         for i, u in enumerate(s["inputs"]):
             if u["joint"] not in names:
                 self.fail(f"inputs[{i}].joint", f"{u['joint']!r} is not a joint of "
-                                                f"{self.urdf.name} (its joints: {', '.join(names)})")
+                                                f"{self.urdf.name} (its joints: "
+                                                f"{', '.join(names)})")
         for name, p in s["points"].items():
             if not pm.existFrame(p["frame"]):
                 self.fail(f"points.{name}.frame", f"{p['frame']!r} is not a link or frame of "
