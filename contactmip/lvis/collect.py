@@ -23,21 +23,19 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-from contactmip.contact import ContactModel, cartpole, lqr
+from contactmip.contact import ContactModel, load_model, lqr
 from contactmip.errors import InputError
 
 from .sample import Sample, SampleConfig, make_sample
 
-MODELS = {"cartpole": cartpole}
 _CACHE: dict[str, tuple] = {}  # per process: model name -> (ContactModel, LQR); both immutable
 
 
 def model_by_name(name: str) -> tuple[ContactModel, object]:
-    """The contact model and its LQR, built once per process."""
-    if name not in MODELS:
-        raise InputError(f"unknown model {name!r}; choose from {sorted(MODELS)}")
+    """The contact model (a shipped name or a model file, ``contact.load_model``) and its LQR,
+    built once per process."""
     if name not in _CACHE:
-        cm = MODELS[name]()
+        cm = load_model(name)
         _CACHE[name] = (cm, lqr(cm))
     return _CACHE[name]
 

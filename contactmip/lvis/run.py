@@ -31,7 +31,7 @@ import torch
 
 from contactmip.errors import InputError
 
-from .collect import MODELS, model_by_name
+from .collect import model_by_name
 from .dagger import DaggerConfig, Resume, iteration_tasks
 from .dataset import Dataset, training_arrays, usable
 from .errors import DatasetError, RunDirError
@@ -46,7 +46,7 @@ NETS = {"cost": ("interval", 1), "policy": ("mse", None), "upper": ("upper", 1),
 class RunConfig:
     """Everything that defines a run (defaults: the original's cart-pole setup)."""
 
-    model: str = "cartpole"
+    model: str = "cartpole"  # a shipped model name or a model file (contact.load_model)
     seed: int = 0
     sample: SampleConfig = SampleConfig()
     dagger: DaggerConfig = DaggerConfig()
@@ -56,8 +56,7 @@ class RunConfig:
     nets: tuple[str, ...] = ("cost", "policy")  # add "upper", "lower" for the baselines
 
     def __post_init__(self):
-        if self.model not in MODELS:
-            raise InputError(f"unknown model {self.model!r}; choose from {sorted(MODELS)}")
+        model_by_name(self.model)  # a bad name or model file fails here, with its field
         if not (is_int(self.seed) and self.seed >= 0):
             raise InputError(f"seed must be an integer >= 0, not {self.seed!r}")
         t = self.train
