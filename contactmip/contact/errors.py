@@ -12,12 +12,14 @@ class URDFError(ContactError):
 
 
 class ModelFileError(ContactError, InputError):
-    """A model file (``contact.spec``) is unusable: ``path`` is the file (or the model name
-    asked for), ``field`` the dotted field name (``None`` for the file as a whole)."""
+    """A model file (``contact.spec``) is unusable, or a model name is unknown: ``path`` is the
+    file (``None`` for a name), ``field`` the dotted field name (``None`` for the whole file)."""
 
     def __init__(self, path, field: str | None, problem: str):
-        self.path, self.field, self.problem = str(path), field, problem
-        super().__init__(f"{path}: {field}: {problem}" if field else f"{path}: {problem}")
+        self.path = None if path is None else str(path)
+        self.field, self.problem = field, problem
+        where = [w for w in (self.path, field) if w is not None]
+        super().__init__(": ".join([*where, problem]))
 
 
 class InvalidStateError(ContactError):

@@ -42,8 +42,8 @@ def model_path(name_or_path) -> Path:
             raise ModelFileError(path, None, "no such model file")
         return path
     if s not in shipped():
-        raise ModelFileError(s, None, f"not a shipped model (shipped: {', '.join(shipped())}) "
-                                      f"nor a path to a .toml model file")
+        raise ModelFileError(None, None, f"unknown model {s!r}: not a shipped model "
+                                         f"({', '.join(shipped())}) nor a .toml model file")
     return models_dir() / f"{s}.toml"
 
 
