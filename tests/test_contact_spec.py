@@ -46,7 +46,8 @@ def fields(cm, x) -> dict:
 BUILT = {
     "cartpole": lambda: cartpole(), "cartpole-thesis": lambda: cartpole(CartPoleConfig.thesis()),
     "cartpole-frictionless": lambda: cartpole(CartPoleConfig.frictionless()),
-    "humanoid": lambda: humanoid(), "humanoid-all": lambda: humanoid(HumanoidConfig(contacts="all")),
+    "humanoid": lambda: humanoid(),
+    "humanoid-all": lambda: humanoid(HumanoidConfig(contacts="all")),
     "humanoid-nobase": lambda: humanoid(HumanoidConfig(base_limits=False)),
 }
 
