@@ -1,6 +1,6 @@
 """Typed errors of the contact layer: each names what is wrong and where."""
 from __future__ import annotations
-from contactmip.errors import ContactMipError
+from contactmip.errors import ContactMipError, InputError
 
 
 class ContactError(ContactMipError, ValueError):
@@ -8,7 +8,18 @@ class ContactError(ContactMipError, ValueError):
 
 
 class URDFError(ContactError):
-    """A model file is missing a part the contact layer needs (plane, surface, point, joint)."""
+    """A URDF is missing, unreadable, or lacks a part the contact layer needs (frame, joint)."""
+
+
+class ModelFileError(ContactError, InputError):
+    """A model file (``contact.spec``) is unusable, or a model name is unknown: ``path`` is the
+    file (``None`` for a name), ``field`` the dotted field name (``None`` for the whole file)."""
+
+    def __init__(self, path, field: str | None, problem: str):
+        self.path = None if path is None else str(path)
+        self.field, self.problem = field, problem
+        where = [w for w in (self.path, field) if w is not None]
+        super().__init__(": ".join([*where, problem]))
 
 
 class InvalidStateError(ContactError):
