@@ -6,12 +6,8 @@
      Motion is in the world x-z plane; theta = 0 is upright, theta > 0 tips the pole toward +x.
      The pole joint is revolute with limits of +-pi so that Pinocchio keeps one coordinate for it;
      the model declares no joint-limit complementarity for the cart-pole (thesis: 7 modes).
-     The contactmip:* elements describe the environment; URDF parsers ignore them. -->
-<robot name="cartpole" xmlns:contactmip="https://github.com/contactmip/urdf">
-  <contactmip:plane axes="x z"/>
-  <contactmip:surface name="left_wall" point="-1.5 0 0" normal="1 0 0" mu="0.5"/>
-  <contactmip:surface name="right_wall" point="1.5 0 0" normal="-1 0 0" mu="0.5"/>
-  <contactmip:point name="pole_tip"/>
+     The environment (plane, surfaces, contact points) is in contactmip/data/models/*.toml. -->
+<robot name="cartpole">
 
   <link name="world"/>
 

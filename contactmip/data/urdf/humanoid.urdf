@@ -9,15 +9,8 @@
      then prismatic [0.475, 0.95] m (effort 20), foot 0.2 kg with its COM 0.2375 m up the leg.
      Limbs point down at zero rotation; positive rotation swings a limb outward (left = +y).
      Floor z = 0, wall y = +1, mu = 1.0. Motion in the world y-z plane.
-     The contactmip:* elements describe the environment; URDF parsers ignore them. -->
-<robot name="box_atlas" xmlns:contactmip="https://github.com/contactmip/urdf">
-  <contactmip:plane axes="y z"/>
-  <contactmip:surface name="floor" point="0 0 0" normal="0 0 1" mu="1.0"/>
-  <contactmip:surface name="wall" point="0 1 0" normal="0 -1 0" mu="1.0"/>
-  <contactmip:point name="r_hand"/>
-  <contactmip:point name="l_hand"/>
-  <contactmip:point name="r_foot"/>
-  <contactmip:point name="l_foot"/>
+     The environment (plane, surfaces, contact points) is in contactmip/data/models/*.toml. -->
+<robot name="box_atlas">
 
   <link name="world"/>
   <link name="base_y_link"/>
