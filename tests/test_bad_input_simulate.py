@@ -50,7 +50,8 @@ CLI = [
     (["--v0", "inf", "0"], "--v0: 'inf' is not a finite number"),
     (["--v0", "x"], "--v0: 'x' is not a number"),
     (["--model", "humanoid", "--v0", *["1"] * 12], "humanoid has 11 velocities"),
-    (["--model", "walker"], "invalid choice: 'walker'"),
+    (["--model", "walker"], "unknown model 'walker': not a shipped model"),
+    (["--model", "no/such/model.toml"], "no/such/model.toml: no such model file"),
     (["--controller", "mpc"], "invalid choice: 'mpc'"),
     (["--contacts", "all"], "--contacts chooses the humanoid's contact pairs"),
     (["--contacts", "some", "--model", "humanoid"], "invalid choice: 'some'"),
@@ -141,3 +142,21 @@ def test_a_returned_trajectory_holds_every_state_within_the_limit(cp, dt, v):
         return
     assert np.isfinite(traj.x).all()
     assert min(cp.gaps(x).min() for x in traj.x) >= -sim.max_penetration
+
+
+def test_simulate_refuses_a_malformed_model_file(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("dt = -0.1\n[robot\n")
+    code, err, _ = run_cli(["simulate", "--model", str(bad), "--out", str(tmp_path / "out")],
+                           capsys)
+    assert code == 2 and "bad.toml: not valid TOML" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_simulate_runs_a_model_file(tmp_path, capsys):
+    """A robot from a model file (the shipped pendubot's file, by path) runs with no code."""
+    from contactmip.contact.spec import model_path
+    code, err, out = run_cli(["simulate", "--model", str(model_path("pendubot")), "--v0", "0.2",
+                              "--seconds", "0.5", "--fps", "10", "--out", str(tmp_path)], capsys)
+    assert code == 0, err
+    assert '"ok": true' in out and (tmp_path / "simulate_pendubot.gif").exists()

@@ -14,7 +14,8 @@ import numpy as np
 from contactmip.app import argtypes
 from contactmip.errors import InputError
 
-from contactmip.contact import CartPoleConfig, HumanoidConfig, Simulator, cartpole, humanoid, lqr
+from contactmip.contact import HumanoidConfig, Simulator, humanoid, load_model, lqr
+from contactmip.contact.spec import shipped
 
 DEFAULT_V0 = {"cartpole": [4.0, 2.0], "humanoid": [1.0, 0.0, 2.0]}
 MAX_STEPS = 100_000  # about 4 min of LCP steps (2-4 ms each)
@@ -22,14 +23,17 @@ MAX_FRAMES = 1_000  # GIF frames (about 0.2 s each to draw)
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("simulate", help="simulate a contact model (cart-pole, humanoid)",
+    p = subparsers.add_parser("simulate", help="simulate a contact model (shipped or from a model file)",
                               description=__doc__.split("\n\n")[0])
-    p.add_argument("--model", choices=("cartpole", "humanoid"), default="cartpole")
+    p.add_argument("--model", default="cartpole", metavar="NAME|FILE",
+                   help="a shipped model (" + ", ".join(shipped()) + ") or a model file "
+                        "(.toml, docs/model-files.md); default cartpole")
     p.add_argument("--controller", choices=("lqr", "none"), default="lqr",
                    help="lqr: the model's LQR (designed at the model's MPC step); none: zero input")
     p.add_argument("--v0", type=argtypes.finite_float, nargs="*", default=None,
                    help="initial velocities (leading entries; default per model: "
-                        + ", ".join(f"{k} {v}" for k, v in DEFAULT_V0.items()) + ")")
+                        + ", ".join(f"{k} {v}" for k, v in DEFAULT_V0.items())
+                        + "; zero for other models)")
     p.add_argument("--seconds", type=argtypes.positive_float, default=4.0)
     p.add_argument("--dt", type=argtypes.positive_float, default=0.01,
                    help="simulation step [s] (100 Hz as the thesis's evaluation)")
@@ -61,10 +65,10 @@ def run(args) -> int:
     if args.contacts is not None and args.model != "humanoid":
         raise InputError("--contacts chooses the humanoid's contact pairs; the cart-pole has "
                          "only its two walls")
+    model = humanoid(HumanoidConfig(contacts=args.contacts)) if args.contacts else \
+        load_model(args.model)
     out = argtypes.writable_dir(args.out)
-    model = cartpole(CartPoleConfig()) if args.model == "cartpole" else \
-        humanoid(HumanoidConfig(contacts=args.contacts or "original"))
-    v0 = DEFAULT_V0[args.model] if args.v0 is None else args.v0
+    v0 = DEFAULT_V0.get(args.model, []) if args.v0 is None else args.v0
     if len(v0) > model.n:
         raise InputError(f"--v0 has {len(v0)} values, {model.name} has {model.n} velocities "
                          f"({', '.join(model.state_names[model.n:])})")
