@@ -2,8 +2,11 @@
 
 From a state ``x0``: build eq. 5.4 (:func:`~.trajopt.build_trajopt`), warm-start it with the
 cheaper of the LQR and the learned controller simulated ``N`` steps on the optimiser's own
-linear model, solve until the time limit (3 s) or the gap (1 %), and keep ``x0``, the first
-input, ``J_lb`` (proven bound), ``J_ub`` (incumbent), the gap and how it was obtained.
+linear model (:func:`warm_start`), solve until the time limit (3 s) or the gap (1 %), and keep
+``x0``, the first input, ``J_lb`` (proven bound), ``J_ub`` (incumbent), the gap and how it was
+obtained. With ``SampleConfig.restrict`` set, restrictions of the same MIQP first look for a
+cheaper incumbent for a share of the time limit (:mod:`.restrict`); the bound is always the
+full search's.
 
 Every sample is checked (:func:`check_sample`): ``J_lb <= J_ub``, and ``J_ub`` equals the cost
 of the incumbent's inputs re-simulated open loop on the same linear model (Lemke steps, not the
@@ -22,7 +25,10 @@ from contactmip.errors import InputError
 from contactmip.mip import BACKENDS, solve
 
 from .errors import SampleCheckError
+from .restrict import RESTRICTIONS, solve_restricted
 from .trajopt import TrajOpt, build_trajopt
+
+RESTRICT = {"none": (), "far+limits": ("far+limits",), "far": ("far",), "both": RESTRICTIONS}
 
 
 @dataclass(frozen=True)
@@ -39,6 +45,9 @@ class SampleConfig:
     params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
+    restrict: str = "none"  # restrictions tried first (RESTRICT: none, far+limits, far, both)
+    restrict_share: float = 0.25  # share of time_limit the restrictions may use
+    restrict_clearance: float = 0.05  # m; a contact with a larger gap at x0 is "far"
 
     def __post_init__(self):
         if self.clock not in ("wall", "cpu"):
@@ -62,6 +71,13 @@ class SampleConfig:
             raise InputError(f"tighten must be none, propagate or lp, not {self.tighten!r}")
         if not all(is_number(t) and t >= 0 for t in (self.check_rtol, self.check_atol)):
             raise InputError("sample check tolerances must be numbers >= 0")
+        if self.restrict not in RESTRICT:
+            raise InputError(f"restrict must be one of {sorted(RESTRICT)}, not {self.restrict!r}")
+        if not (is_number(self.restrict_share) and 0 < self.restrict_share < 1):
+            raise InputError(f"restrict_share must be in (0, 1), not {self.restrict_share!r}")
+        if not (is_number(self.restrict_clearance) and self.restrict_clearance >= 0):
+            raise InputError(f"restrict_clearance must be a number >= 0 m, not "
+                             f"{self.restrict_clearance!r}")
 
     def settings(self) -> dict:
         params = dict(self.params)
@@ -72,6 +88,9 @@ class SampleConfig:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["params"] = [list(p) for p in self.params]
+        if self.restrict == "none":  # written only when used: runs made before them stay equal
+            for k in ("restrict", "restrict_share", "restrict_clearance"):
+                del d[k]
         return d
 
     @classmethod
@@ -95,7 +114,8 @@ class Sample:
     solve_time: float
     nodes: int
     backend: str
-    warm_start: str  # which simulated controller seeded the solver ("" when none was feasible)
+    warm_start: str  # which rollout seeded the solver ("" when none was feasible); a
+    # restriction's name ("restrict:far") when the incumbent came from one
     ws_lqr: float  # cost of the LQR rollout (inf: infeasible for the horizon's bounds)
     ws_learned: float  # cost of the learned controller's rollout (inf: none / infeasible)
     resim_cost: float  # J_ub re-computed by open-loop re-simulation (the check)
@@ -169,6 +189,27 @@ def _open_loop(U: np.ndarray) -> Callable:
     return lambda x: U[next(k)]
 
 
+def warm_start(to: TrajOpt, controllers: dict[str, Callable]):
+    """The cheapest feasible rollout of ``controllers`` (thesis 5.3.2: LQR and the learned
+    controller): ``TrajOpt.best_warm_start``'s (name, values, cost, costs)."""
+    return to.best_warm_start(controllers)
+
+
+def solve_sample(to: TrajOpt, ws, config: SampleConfig):
+    """The partial solve of eq. 5.4 (module doc): a ``Result`` with the full search's bound."""
+    if config.restrict == "none":
+        return solve(to.model, config.backend, time_limit=config.time_limit, gap=config.gap,
+                     warm_start=ws, threads=config.threads, tighten=config.tighten,
+                     settings=config.settings())
+    res, _ = solve_restricted(to.model.compile(config.tighten), to, config.backend,
+                              config.time_limit, config.gap, warm_start=ws,
+                              settings=config.settings(), threads=config.threads,
+                              restrictions=RESTRICT[config.restrict],
+                              share=config.restrict_share,
+                              clearance=config.restrict_clearance, clock=config.clock)
+    return res
+
+
 def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
                 learned: Callable | None = None, key: str = "") -> Sample:
     """One checked interval sample from ``x0`` (module doc)."""
@@ -176,10 +217,11 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
     ctrls = {"lqr": lqr_ctrl}
     if learned is not None:
         ctrls["learned"] = learned
-    name, ws, _, costs = to.best_warm_start(ctrls)
-    res = solve(to.model, config.backend, time_limit=config.time_limit, gap=config.gap,
-                warm_start=ws, threads=config.threads, tighten=config.tighten,
-                settings=config.settings())
+    name, ws, _, costs = warm_start(to, ctrls)
+    res = solve_sample(to, ws, config)
+    source = res.settings.get("incumbent_from", "search")
+    if source != "search":
+        name = source
     walls, mu = environment(cm)
     has = res.x is not None
     s = Sample(key=key, x0=[float(v) for v in to.x0],
