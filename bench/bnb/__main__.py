@@ -14,12 +14,18 @@ Fig. 5-5 (Gurobi), written to bench/results/bnb-humanoid.json.
 Every part runs on two sets side by side: "tuned" (the fixed seeds bnb's ``Settings`` were
 measured on) and "held-out" (as many instances, or ticks, drawn from a fresh seed printed at
 the start and written to the JSON; ``--heldout-seed S`` reproduces a run).
+
+``--workload [--quick] [--seed S]`` runs only the suite on the workload's own distribution
+(``bench.bnb.workload``: states from LQR / net rollouts after pushes of the evaluation grids, for
+the cart-pole with and without friction and the humanoid), written to
+bench/results/bnb-workload.json.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import secrets
 import time
 from pathlib import Path
 
@@ -29,16 +35,18 @@ from contactmip.mip import BackendUnavailable, backend_available, solve
 from contactmip.mip.result import relative_gap
 
 from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_rng, heldout_seed,
-                          print_table)
+                          print_table, write_json)
 
 from .inplace import INPLACE, changed as changed_entries
+from .workload import COUNTS as WORKLOAD_SUITES, print_workload, workload
 from .instances import (cartpole_frictionless_instance, cartpole_instance, draw_state,
                         humanoid_instance, one_step)
 
 GAP = 0.01
 SOLVERS = ("bnb", "scip", "gurobi")
 QP_KEYS = ("qp_time", "farkas_time", "highs_qp_time")
-HUMANOID_SIZE = {"rows": 2060, "columns": 981, "binaries": 380}  # reference-facts section 4
+# the original's humanoid MIQP (LearningMPC.jl, boxatlas.jl: 38 binaries per step, N = 10)
+HUMANOID_SIZE = {"rows": 2060, "columns": 981, "binaries": 380}
 # Fig. 5-5 (thesis text lines 3721-3733): Gurobi, 3 s, ~33,700 samples; a histogram of gaps in
 # [0, 1] and "an additional 932 samples" with gaps 1.1 .. 106 (10^6, superscript lost?) off the
 # plot, "less than 3%".
@@ -332,6 +340,19 @@ def print_one_step(one_step, heldout):
                   f"(median) {o['changes_per_tick_median']}, answers {o['bnb_statuses']}")
 
 
+def run_workload(args) -> None:
+    seed = secrets.randbits(32) if args.seed is None else args.seed
+    print(f"workload seed {seed} (fresh instances every run; repeat with --seed {seed})", flush=True)
+    counts = {k: args.instances for k in WORKLOAD_SUITES} if args.instances else None
+    env = {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg()}
+    w = workload(seed, args.quick, tuple(args.suites or WORKLOAD_SUITES), counts)
+    env["loadavg_end"] = os.getloadavg()
+    w["env"] = env
+    print_workload(w)
+    print(f"workload seed {seed}")
+    print(f"wrote {write_json('bnb-workload', w)}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m bench.bnb")
     ap.add_argument("--quick", action="store_true")
@@ -339,8 +360,17 @@ def main(argv=None):
     ap.add_argument("--friction", action="store_true", help="also the 160-binary friction class")
     ap.add_argument("--ticks", type=int, default=None, help="one-step controller solves")
     ap.add_argument("--humanoid", action="store_true", help="only the humanoid MIQPs (issue #3)")
+    ap.add_argument("--workload", action="store_true",
+                    help="only the suite on LVIS's own state distribution (bench.bnb.workload)")
+    ap.add_argument("--seed", type=int, default=None, metavar="S",
+                    help="--workload: seed of its instances (default: a fresh one, printed)")
+    ap.add_argument("--suites", nargs="+", choices=list(WORKLOAD_SUITES), default=None,
+                    help="--workload: only these suites")
     add_heldout_arg(ap)
     args = ap.parse_args(argv)
+    if args.workload:
+        run_workload(args)
+        return
     held = heldout_seed(args.heldout_seed)
     out = Path(__file__).resolve().parents[1] / "results" / "bnb.json"
     if args.humanoid:

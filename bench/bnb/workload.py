@@ -1,0 +1,286 @@
+"""``bench.bnb --workload``: the MIQPs LVIS solves, on the states LVIS visits (issue 22).
+
+States are drawn at benchmark time, like DAgger's (thesis 5.3.5): a rollout starts from the
+nominal state pushed by a velocity picked from the thesis' evaluation grid (cart-pole: cart
+``linspace(-8, 8, 11)`` x pole ``linspace(-pi, pi, 11)``; humanoid: base lateral
+``linspace(-1.5, 1.5, 15)`` x angular ``linspace(-pi, pi, 15)``), runs on the re-linearised
+plant at the MPC step under one controller -- LQR, the shipped cart-pole run's LVIS net
+(``contactmip.lvis.shipped``), or a coin flip between the two at each step as DAgger flips
+between expert and net -- until ``steps`` steps, ``|theta| > pi/4`` or a failure, and one of its
+visited states, picked uniformly, is the instance. The humanoid has LQR rollouts only: the
+shipped net is the cart-pole's and the one-step mode enumeration takes one input.
+
+Each instance (eq. 5.4 from that state, ``contactmip.lvis.trajopt``) is solved by every
+available back-end cold and warm (the cheaper of the LQR and net rollouts on the optimiser's own
+model, as ``contactmip.lvis.sample`` does), 3 s, 1 % gap (SCIP on its CPU clock,
+``timing/clocktype`` 1; bnb and Gurobi wall clock), and once more stopped after the root node
+(the root bound). Every incumbent is re-checked (``Result.check``). The seed is fresh every run
+and printed (``--seed S`` repeats one): every run's instances are held out from any tuning.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from contactmip.contact import ContactError, LCPFailure, Simulator
+from contactmip.mip import BackendUnavailable, backend_available, solve
+from contactmip.outcome import relative_gap
+
+GAP = 0.01
+LIMIT = 3.0
+CDF_LEVELS = (0.01, 0.05, 0.10, 0.25, 0.50, 1.0)
+SOLVERS = ("bnb", "scip", "gurobi")
+STARTS = ("cold", "warm")
+# counts per suite: default run (about 10 minutes on 2 loaded cores), --quick (about 3)
+COUNTS = {"cartpole": (10, 3), "cartpole-frictionless": (10, 3), "humanoid": (6, 2)}
+ROOT_SETTINGS = {"bnb": {"node_limit": 1}, "scip": {"params": {"limits/nodes": 1}},
+                 "gurobi": {"NodeLimit": 1}}
+
+
+@dataclass
+class Suite:
+    name: str
+    cm: object
+    lqr: object
+    pushes: np.ndarray  # (k, 2) velocity pushes of the evaluation grid
+    push_index: tuple[int, int]  # velocity coordinates the push sets
+    theta: int  # coordinate of the tilt whose |.| > pi/4 ends a rollout
+    steps: int
+    net: object = None  # the LVIS controller of the shipped net (None: LQR only)
+    controllers: tuple[str, ...] = ("lqr",)
+
+    def warm_controllers(self) -> dict:
+        """What ``lvis.sample`` simulates for its warm start: LQR and the learned controller."""
+        return {"lqr": self.lqr, **({"learned": self.net} if self.net is not None else {})}
+
+
+@dataclass
+class Instance:
+    suite: str
+    x0: np.ndarray
+    meta: dict
+    trajopt: object
+    std: object
+    warm_start: object
+    warm_name: str
+    warm_costs: dict = field(default_factory=dict)
+
+
+@lru_cache(maxsize=1)
+def shipped_nets() -> dict:
+    from contactmip.lvis import shipped
+    from contactmip.lvis.run import RunDir
+    return RunDir(shipped.resolve("cartpole")).nets()
+
+
+def make_suite(name: str) -> Suite:
+    from contactmip.contact import CartPoleConfig, HumanoidConfig, cartpole, humanoid, lqr
+    from contactmip.lvis.controllers import lvis_controller
+
+    if name == "humanoid":
+        cm = humanoid(HumanoidConfig())
+        j = cm.robot.joint_index
+        g = np.array([(a, b) for a in np.linspace(-1.5, 1.5, 15) for b in np.linspace(-np.pi, np.pi, 15)])
+        return Suite(name, cm, lqr(cm), g, (cm.n + j("base_y"), cm.n + j("base_theta")),
+                     j("base_theta"), steps=25)
+    # the cart-pole's friction is its walls' mu: the URDF's 0.5, or 0 (CartPoleConfig.frictionless)
+    cm = cartpole(CartPoleConfig.frictionless() if name == "cartpole-frictionless" else CartPoleConfig())
+    g = np.array([(a, b) for a in np.linspace(-8, 8, 11) for b in np.linspace(-np.pi, np.pi, 11)])
+    return Suite(name, cm, lqr(cm), g, (2, 3), 1, steps=100,
+                 net=lvis_controller(cm, shipped_nets()["cost"]),
+                 controllers=("lqr", "net", "coin"))
+
+
+def rollout_state(suite: Suite, rng: np.random.Generator) -> tuple[np.ndarray, dict]:
+    """One visited state of one rollout (module doc) and how it was reached."""
+    from contactmip.lvis.errors import NoContactModeError
+
+    cm = suite.cm
+    k = int(rng.integers(len(suite.pushes)))
+    x = cm.x_star.copy()
+    x[list(suite.push_index)] += suite.pushes[k]
+    ctrl = suite.controllers[int(rng.integers(len(suite.controllers)))]
+    plant = Simulator(cm, dt=cm.dt, relinearize=True)
+    visited = [x]
+    for _ in range(suite.steps):
+        use_net = ctrl == "net" or (ctrl == "coin" and rng.random() < 0.5)
+        try:
+            u = suite.net(x) if use_net else suite.lqr(x)
+            x = plant.step(x, cm.clip_input(u), check_penetration=False).x_next
+        except (ContactError, LCPFailure, NoContactModeError):
+            break
+        if abs(x[suite.theta]) > np.pi / 4 or (cm.gaps(x) < -cm.penetration_tol).any():
+            break
+        visited.append(x)
+    step = int(rng.integers(len(visited)))
+    return visited[step], {"push": suite.pushes[k].tolist(), "controller": ctrl, "step": step,
+                           "rollout_steps": len(visited) - 1}
+
+
+def draw(suite: Suite, rng: np.random.Generator) -> Instance:
+    """A fresh instance of ``suite``: a rollout state, its MIQP and its warm start."""
+    from contactmip.lvis.sample import warm_start
+    from contactmip.lvis.trajopt import build_trajopt
+
+    while True:
+        x0, meta = rollout_state(suite, rng)
+        try:
+            to = build_trajopt(suite.cm, x0, lqr_ctrl=suite.lqr)
+        except ContactError:  # a state outside the MIQP's own bounds: draw again
+            continue
+        name, ws, _, costs = warm_start(to, suite.warm_controllers())
+        return Instance(suite.name, x0, meta, to, to.model.compile(), ws, name or "",
+                        {k: float(v) for k, v in costs.items()})
+
+
+def settings_for(backend: str, extra: dict | None = None) -> dict:
+    """SCIP on its CPU clock (the machine is shared); others as they are."""
+    s = dict(extra or {})
+    if backend == "scip":
+        s["params"] = {"timing/clocktype": 1, **s.get("params", {})}
+    return s
+
+
+def run(std, backend: str, warm, limit: float = LIMIT, extra: dict | None = None) -> dict:
+    """One solve, summarised: status, gap, bounds, nodes, wall and CPU seconds, bnb's stats."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    try:
+        r = solve(std, backend, gap=GAP, time_limit=limit, warm_start=warm,
+                  settings=settings_for(backend, extra))
+    except BackendUnavailable as err:
+        return {"skipped": str(err)}
+    gap = r.gap
+    if r.time > limit and r.trace:  # overran a wall-clock limit: the anytime trace at the limit
+        before = [(bd, ob) for t, bd, ob in r.trace if t <= limit]
+        gap = relative_gap(*before[-1][::-1]) if before else np.inf
+    out = {"status": r.status, "gap": gap, "gap_at_stop": r.gap, "objective": r.objective, "bound": r.bound,
+           "nodes": r.nodes, "wall": time.perf_counter() - t0, "cpu": time.process_time() - c0,
+           "check_ok": bool(r.check(tol=1e-4)["ok"]), "warm_start": r.warm_start}
+    if backend == "bnb":
+        out["stats"] = {k: v for k, v in r.settings["stats"].items() if not isinstance(v, str)}
+    else:
+        out["build_time"] = r.settings.get("build_time", np.nan)
+    return out
+
+
+def solve_instance(inst: Instance, solvers) -> dict:
+    row = {"x0": inst.x0.tolist(), **inst.meta, "warm_name": inst.warm_name,
+           "warm_costs": inst.warm_costs}
+    for b in solvers:
+        row[b] = {}
+        for start in STARTS:
+            ws = inst.warm_start if start == "warm" else None
+            row[b][start] = run(inst.std, b, ws)
+            if "skipped" in row[b][start]:
+                break
+        if "skipped" not in row[b]["cold"]:
+            row[b]["root"] = run(inst.std, b, None, extra=ROOT_SETTINGS[b])
+    objs = [row[b][s]["objective"] for b in solvers for s in STARTS
+            if s in row[b] and "objective" in row[b][s]]
+    # a simulated rollout is a feasible point too (thesis 5.3.2)
+    row["best_objective"] = float(min([*objs, *inst.warm_costs.values()]))
+    return row
+
+
+def warm_up(solvers, suite: Suite, rng) -> None:
+    """One untimed solve per back-end (compiled kernels, licence, plug-ins load once)."""
+    inst = draw(suite, rng)
+    for b in solvers:
+        run(inst.std, b, inst.warm_start, limit=2.0)
+
+
+def summarise(rows: list[dict], solvers) -> dict:
+    out = {}
+    for b in solvers:
+        for start in STARTS:
+            res = [(r[b][start], r) for r in rows if "gap" in r[b].get(start, {})]
+            if not res:
+                continue
+            gaps = np.array([x["gap"] for x, _ in res])
+            s = {"instances": len(res), "median_gap": float(np.median(gaps)),
+                 **{f"le_{lvl:g}": float(np.mean(gaps <= lvl)) for lvl in CDF_LEVELS},
+                 "no_incumbent": int(sum(not np.isfinite(x["objective"]) for x, _ in res)),
+                 "check_failures": int(sum(not x["check_ok"] for x, _ in res)),
+                 "median_wall": float(np.median([x["wall"] for x, _ in res])),
+                 "median_cpu": float(np.median([x["cpu"] for x, _ in res])),
+                 "nodes_per_s": float(np.median([x["nodes"] / max(x["wall"], 1e-9) for x, _ in res]))}
+            roots = [r[b]["root"]["bound"] / r["best_objective"] for _, r in res
+                     if "root" in r[b] and "bound" in r[b]["root"] and r["best_objective"] > 0
+                     and np.isfinite(r["best_objective"])]
+            s["root_over_best"] = float(np.median(roots)) if roots else np.nan
+            incs = [x["objective"] / r["best_objective"] for x, r in res
+                    if np.isfinite(x["objective"]) and r["best_objective"] > 0]
+            s["inc_over_best"] = float(np.median(incs)) if incs else np.nan
+            if b == "bnb":
+                s.update(time_split([x["stats"] for x, _ in res]))
+            else:
+                s["build_share"] = float(sum(x["build_time"] for x, _ in res)
+                                         / max(sum(x["wall"] for x, _ in res), 1e-9))
+            out[f"{b}/{start}"] = s
+    return out
+
+
+def time_split(stats: list[dict]) -> dict:
+    """Where bnb's time goes, summed over the runs: node QP engine, HiGHS, propagation, rest;
+    the heuristics' share overlaps the first two (their QPs are node QPs)."""
+    tot = {k: sum(s.get(k, 0.0) for s in stats) for k in stats[0]}
+    total = max(tot["total_time"], 1e-12)
+    qp = tot["qp_time"] + tot["farkas_time"] + tot["highs_qp_time"]
+    return {"ms_per_node_qp": 1e3 * tot["qp_time"] / max(tot["qp"], 1),
+            "share_node_qp": tot["qp_time"] / total,
+            "share_highs": (tot["farkas_time"] + tot["highs_qp_time"]) / total,
+            "share_propagate": tot["propagate_time"] / total,
+            "share_heuristic": tot["heuristic_time"] / total,
+            "share_other": max(1.0 - (qp + tot["propagate_time"]) / total, 0.0)}
+
+
+def workload(seed: int, quick: bool, suites=tuple(COUNTS), counts: dict | None = None) -> dict:
+    """Every suite's instances (fresh from ``seed``), solved by every available back-end."""
+    solvers = [b for b in SOLVERS if backend_available(b)]
+    out = {"seed": seed, "quick": quick, "limit": LIMIT, "gap": GAP, "solvers": solvers,
+           "cdf_levels": list(CDF_LEVELS), "suites": {}}
+    for k, name in enumerate(suites):
+        suite = make_suite(name)
+        rng = np.random.default_rng([seed, k])
+        count = (counts or {}).get(name) or COUNTS[name][1 if quick else 0]
+        warm_up(solvers, suite, np.random.default_rng([seed, k, 1]))
+        rows, t0 = [], time.perf_counter()
+        for i in range(count):
+            inst = draw(suite, rng)
+            rows.append(solve_instance(inst, solvers))
+            g = {b: round(rows[-1][b]["warm"].get("gap", np.nan), 3) for b in solvers
+                 if "warm" in rows[-1][b]}
+            print(f"{name} {i}: step {inst.meta['step']} ({inst.meta['controller']}), warm "
+                  f"{inst.warm_name or '-'}, gap after {LIMIT:g} s warm {g}", flush=True)
+        std = inst.std
+        out["suites"][name] = {
+            "size": {"rows": std.m, "columns": std.n, "binaries": int(std.integer.sum())},
+            "seconds": time.perf_counter() - t0, "summary": summarise(rows, solvers), "rows": rows}
+    return out
+
+
+def print_workload(w: dict) -> None:
+    from bench.report import print_table
+    for name, s in w["suites"].items():
+        size = s["size"]
+        table = [{"solver": k, **v} for k, v in s["summary"].items()]
+        cdf = [f"le_{lvl:g}" for lvl in w["cdf_levels"]]
+        print_table(table, ["solver", "instances", *cdf, "median_gap", "root_over_best",
+                            "inc_over_best", "nodes_per_s", "median_wall", "median_cpu",
+                            "no_incumbent", "check_failures"],
+                    f"{name} ({size['rows']} rows, {size['columns']} columns, {size['binaries']} "
+                    f"binaries), gap after {w['limit']:g} s as a CDF (share of instances with gap "
+                    f"<= level; thesis Fig. 5-5), seed {w['seed']}")
+        bnb = [{"solver": k, **v} for k, v in s["summary"].items() if k.startswith("bnb")]
+        if bnb:
+            print_table(bnb, ["solver", "ms_per_node_qp", "share_node_qp", "share_highs",
+                              "share_propagate", "share_heuristic", "share_other"],
+                        f"{name}: where bnb's time goes")
+        other = [{"solver": k, "build_share": v["build_share"]} for k, v in s["summary"].items()
+                 if "build_share" in v]
+        if other:
+            print_table(other, ["solver", "build_share"],
+                        f"{name}: share of the other back-ends' time spent building their model")
