@@ -9,12 +9,18 @@ force and friction pairs (``c_n = beta = 0``, gap free) and ``z = 1`` on its sli
 the surface; a joint-limit pair with ``z = 0`` has no limit force. Restrictions (thesis 5.3.2
 motivates them: most contacts of a short horizon stay open):
 
-- ``far+limits``: every contact whose gap at ``x0`` exceeds ``clearance`` and every joint-limit
-  pair at no force;
+- ``modes``: every binary at the warm start's value (the rollout's contact modes, thesis
+  5.3.2), a convex QP that re-optimises the inputs along that mode sequence;
+- ``far+limits``: every *far* contact and every joint-limit pair at no force; a contact is far
+  when its gap at ``x0`` stays above ``clearance`` after falling freely from rest for the
+  horizon, ``phi0 + (N h)^2 n'g / 2 > clearance`` (a wall's normal is level: its gap alone; a
+  floor under an airborne foot is not far);
 - ``far``: only those contacts.
 
-:func:`solve_restricted` runs them in that order for a ``share`` of the time limit, then the full
-search for the rest with the best point found as its warm start. The bound is the full search's.
+:func:`solve_restricted` runs them in that order for a ``share`` of the time limit (each by
+``heuristic_backend``; bnb's node QPs solve these small restrictions far faster than SCIP), then
+the full search for the rest with the best point found as its warm start. The bound is the full
+search's.
 """
 from __future__ import annotations
 
@@ -28,7 +34,7 @@ from contactmip.outcome import relative_gap
 
 from .trajopt import TrajOpt
 
-RESTRICTIONS = ("far+limits", "far")
+RESTRICTIONS = ("modes", "far+limits", "far")
 CHECK_TOL = 1e-5  # worst row / bound / integrality residual a restriction's point may have
 
 
@@ -62,8 +68,13 @@ def no_force_columns(to: TrajOpt, contacts, limits: bool) -> tuple[np.ndarray, n
 
 
 def far_contacts(to: TrajOpt, clearance: float) -> np.ndarray:
-    """Contacts whose exact gap at ``x0`` exceeds ``clearance`` (m)."""
-    return np.flatnonzero(to.contact_model.gaps(to.x0) > clearance)
+    """Contacts whose gap stays above ``clearance`` (m) after a free fall over the horizon
+    (module doc)."""
+    cm, r = to.contact_model, to.contact_model.robot
+    nrm = np.array([c.surface.normal for c in cm.contacts]).reshape(-1, 2)
+    g = nrm @ np.asarray(r.model.gravity.linear)[r.axes]
+    t = cm.dt * to.horizon.N
+    return np.flatnonzero(cm.gaps(to.x0) + 0.5 * t * t * np.minimum(g, 0.0) > clearance)
 
 
 def restriction(std: StandardForm, cols: np.ndarray, vals: np.ndarray) -> StandardForm:
@@ -79,9 +90,17 @@ def full_cost(std: StandardForm, x: np.ndarray, tol: float = CHECK_TOL) -> float
     return r.objective if r.check(tol)["ok"] else np.inf
 
 
-def columns_for(to: TrajOpt, name: str, clearance: float) -> tuple[np.ndarray, np.ndarray]:
+def columns_for(to: TrajOpt, name: str, clearance: float, warm_start=None):
+    """The binary columns and values restriction ``name`` fixes (None: it does not apply)."""
     if name not in RESTRICTIONS:
         raise ValueError(f"unknown restriction {name!r}; choose from {RESTRICTIONS}")
+    if name == "modes":
+        z = to.horizon.z
+        if isinstance(warm_start, dict) and z in warm_start:
+            return z.idx.reshape(-1), np.asarray(warm_start[z], float).reshape(-1)
+        if isinstance(warm_start, np.ndarray):
+            return z.idx.reshape(-1), np.round(warm_start[z.idx.reshape(-1)])
+        return None
     return no_force_columns(to, far_contacts(to, clearance), limits=name == "far+limits")
 
 
@@ -99,12 +118,14 @@ class _Clock:
 def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: float | None,
                      gap: float, warm_start=None, settings: dict | None = None,
                      threads: int = 1, restrictions=RESTRICTIONS, share: float = 0.25,
-                     clearance: float = 0.05, clock: str = "wall") -> tuple[Result, list[Attempt]]:
+                     clearance: float = 0.05, clock: str = "wall",
+                     heuristic_backend: str = "bnb") -> tuple[Result, list[Attempt]]:
     """The restrictions (module doc) for ``share`` of ``time_limit``, then the full search for
     the rest, warm-started by the cheapest point so far (the given ``warm_start`` included). The
     returned result carries the full search's bound and status, and the cheapest point any
     solve found that passes the full model's check (``settings["incumbent_from"]`` names its
-    source)."""
+    source). A restriction's time limit is the budget left on ``clock``, given to
+    ``heuristic_backend`` as its own limit (bnb's is wall-clock: never more CPU than that)."""
     elapsed, wall = _Clock(clock), _Clock("wall")
     budget = None if time_limit is None else share * time_limit
     best_x, best_cost, source, attempts = None, np.inf, "search", []
@@ -112,11 +133,14 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
         left = None if budget is None else budget - elapsed()
         if left is not None and left <= 0.01 * time_limit:
             break
-        cols, vals = columns_for(to, name, clearance)
+        fixed = columns_for(to, name, clearance, warm_start)
+        if fixed is None:
+            continue
+        cols, vals = fixed
         t0 = elapsed()
-        r = solve(restriction(std, cols, vals), backend, time_limit=left, gap=gap,
+        r = solve(restriction(std, cols, vals), heuristic_backend, time_limit=left, gap=gap,
                   warm_start=warm_start if best_x is None else best_x, threads=threads,
-                  settings=settings)
+                  settings=settings if heuristic_backend == backend else None)
         cost = np.inf if r.x is None else full_cost(std, r.x)
         attempts.append(Attempt(name, int(cols.size), r.status, elapsed() - t0, float(cost)))
         if cost < best_cost:

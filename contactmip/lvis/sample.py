@@ -28,7 +28,7 @@ from .errors import SampleCheckError
 from .restrict import RESTRICTIONS, solve_restricted
 from .trajopt import TrajOpt, build_trajopt
 
-RESTRICT = {"none": (), "far+limits": ("far+limits",), "far": ("far",), "both": RESTRICTIONS}
+RESTRICT = {"none": (), "all": RESTRICTIONS, **{name: (name,) for name in RESTRICTIONS}}
 
 
 @dataclass(frozen=True)
@@ -45,9 +45,10 @@ class SampleConfig:
     params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
-    restrict: str = "none"  # restrictions tried first (RESTRICT: none, far+limits, far, both)
+    restrict: str = "none"  # restrictions tried first: none, all, or one of restrict.RESTRICTIONS
     restrict_share: float = 0.25  # share of time_limit the restrictions may use
     restrict_clearance: float = 0.05  # m; a contact with a larger gap at x0 is "far"
+    restrict_backend: str = "bnb"  # back-end of the restrictions (the bound is backend's)
 
     def __post_init__(self):
         if self.clock not in ("wall", "cpu"):
@@ -71,6 +72,9 @@ class SampleConfig:
             raise InputError(f"tighten must be none, propagate or lp, not {self.tighten!r}")
         if not all(is_number(t) and t >= 0 for t in (self.check_rtol, self.check_atol)):
             raise InputError("sample check tolerances must be numbers >= 0")
+        if self.restrict_backend not in BACKENDS:
+            raise InputError(f"unknown restrict_backend {self.restrict_backend!r}; choose from "
+                             f"{sorted(BACKENDS)}")
         if self.restrict not in RESTRICT:
             raise InputError(f"restrict must be one of {sorted(RESTRICT)}, not {self.restrict!r}")
         if not (is_number(self.restrict_share) and 0 < self.restrict_share < 1):
@@ -89,7 +93,7 @@ class SampleConfig:
         d = asdict(self)
         d["params"] = [list(p) for p in self.params]
         if self.restrict == "none":  # written only when used: runs made before them stay equal
-            for k in ("restrict", "restrict_share", "restrict_clearance"):
+            for k in ("restrict", "restrict_share", "restrict_clearance", "restrict_backend"):
                 del d[k]
         return d
 
@@ -206,7 +210,8 @@ def solve_sample(to: TrajOpt, ws, config: SampleConfig):
                               settings=config.settings(), threads=config.threads,
                               restrictions=RESTRICT[config.restrict],
                               share=config.restrict_share,
-                              clearance=config.restrict_clearance, clock=config.clock)
+                              clearance=config.restrict_clearance, clock=config.clock,
+                              heuristic_backend=config.restrict_backend)
     return res
 
 
