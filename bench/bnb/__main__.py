@@ -38,7 +38,8 @@ from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_rng, heldout_
                           print_table, write_json)
 
 from .inplace import INPLACE, changed as changed_entries
-from .workload import COUNTS as WORKLOAD_SUITES, print_workload, workload
+from .workload import (COUNTS as WORKLOAD_SUITES, heuristics, print_heuristics, print_workload,
+                       workload)
 from .instances import (cartpole_frictionless_instance, cartpole_instance, draw_state,
                         humanoid_instance, one_step)
 
@@ -366,8 +367,24 @@ def main(argv=None):
                     help="--workload: seed of its instances (default: a fresh one, printed)")
     ap.add_argument("--suites", nargs="+", choices=list(WORKLOAD_SUITES), default=None,
                     help="--workload: only these suites")
+    ap.add_argument("--restrict", action="store_true",
+                    help="--workload: only the primal-heuristics study (lvis.restrict)")
     add_heldout_arg(ap)
     args = ap.parse_args(argv)
+    if not args.workload and (args.restrict or args.suites or args.seed is not None):
+        ap.error("--seed, --suites and --restrict belong to --workload")
+    if args.seed is not None and args.seed < 0:
+        ap.error(f"--seed must be an integer >= 0, not {args.seed}")
+    if args.instances is not None and args.instances < 1:
+        ap.error(f"--instances must be >= 1, not {args.instances}")
+    if args.workload and args.restrict:
+        seed = secrets.randbits(32) if args.seed is None else args.seed
+        print(f"workload seed {seed} (repeat with --seed {seed})", flush=True)
+        h = heuristics(seed, count=args.instances or (2 if args.quick else 4),
+                       reference=20.0 if args.quick else 60.0)
+        print_heuristics(h)
+        print(f"wrote {write_json('bnb-restrict', h)}")
+        return
     if args.workload:
         run_workload(args)
         return

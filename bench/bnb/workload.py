@@ -206,7 +206,7 @@ def summarise(rows: list[dict], solvers) -> dict:
                  "check_failures": int(sum(not x["check_ok"] for x, _ in res)),
                  "median_wall": float(np.median([x["wall"] for x, _ in res])),
                  "median_cpu": float(np.median([x["cpu"] for x, _ in res])),
-                 "nodes_per_s": float(np.median([x["nodes"] / max(x["wall"], 1e-9) for x, _ in res]))}
+                 "nodes_per_cpu_s": float(np.median([x["nodes"] / max(x["cpu"], 1e-9) for x, _ in res]))}
             roots = [r[b]["root"]["bound"] / r["best_objective"] for _, r in res
                      if "root" in r[b] and "bound" in r[b]["root"] and r["best_objective"] > 0
                      and np.isfinite(r["best_objective"])]
@@ -269,7 +269,7 @@ def print_workload(w: dict) -> None:
         table = [{"solver": k, **v} for k, v in s["summary"].items()]
         cdf = [f"le_{lvl:g}" for lvl in w["cdf_levels"]]
         print_table(table, ["solver", "instances", *cdf, "median_gap", "root_over_best",
-                            "inc_over_best", "nodes_per_s", "median_wall", "median_cpu",
+                            "inc_over_best", "nodes_per_cpu_s", "median_wall", "median_cpu",
                             "no_incumbent", "check_failures"],
                     f"{name} ({size['rows']} rows, {size['columns']} columns, {size['binaries']} "
                     f"binaries), gap after {w['limit']:g} s as a CDF (share of instances with gap "
@@ -284,3 +284,57 @@ def print_workload(w: dict) -> None:
         if other:
             print_table(other, ["solver", "build_share"],
                         f"{name}: share of the other back-ends' time spent building their model")
+
+
+def heuristics(seed: int, suites=("humanoid", "cartpole"), count: int = 4,
+               reference: float = 60.0) -> dict:
+    """``--restrict``: the sample's solve path (``lvis.sample.solve_sample``, SCIP on its CPU
+    clock) after 3 s without and with the restrictions of ``lvis.restrict``, against the best
+    incumbent of any run, a ``reference``-second one included, on fresh instances."""
+    from contactmip.lvis.sample import SampleConfig, solve_sample
+
+    configs = {"plain": SampleConfig(clock="cpu"),
+               "restrict": SampleConfig(clock="cpu", restrict="all"),
+               f"restrict_{reference:g}s": SampleConfig(clock="cpu", restrict="all",
+                                                        time_limit=reference,
+                                                        restrict_share=0.05)}
+    out = {"seed": seed, "reference": reference, "suites": {}}
+    for k, name in enumerate(suites):
+        suite = make_suite(name)
+        rng = np.random.default_rng([seed, 100 + k])
+        rows = []
+        for i in range(count):
+            inst = draw(suite, rng)
+            row = {"x0": inst.x0.tolist(), **inst.meta, "warm_costs": inst.warm_costs}
+            for label, cfg in configs.items():
+                r = solve_sample(inst.trajopt, inst.warm_start, cfg)
+                row[label] = {"objective": r.objective, "bound": r.bound, "gap": r.gap,
+                              "status": r.status, "time": r.time,
+                              "from": r.settings.get("incumbent_from", "search"),
+                              "restrictions": r.settings.get("restrictions", []),
+                              "check_ok": bool(r.check(tol=1e-4)["ok"])}
+            row["best"] = float(min([row[c]["objective"] for c in configs]
+                                    + list(inst.warm_costs.values())))
+            rows.append(row)
+            print(f"{name} {i}: " + ", ".join(f"{c} {row[c]['objective']:.4g} ({row[c]['from']})"
+                                              for c in configs), flush=True)
+        out["suites"][name] = {"rows": rows, "summary": {
+            c: {"median_inc_over_best": float(np.median([r[c]["objective"] / r["best"] for r in rows
+                                                         if np.isfinite(r["best"])] or [np.nan])),
+                "within_5pct_of_best": float(np.mean([r[c]["objective"] <= 1.05 * r["best"]
+                                                      for r in rows])),
+                "no_incumbent": int(sum(not np.isfinite(r[c]["objective"]) for r in rows)),
+                "check_failures": int(sum(not r[c]["check_ok"] for r in rows)),
+                "median_gap": float(np.median([r[c]["gap"] for r in rows]))}
+            for c in configs}}
+    return out
+
+
+def print_heuristics(h: dict) -> None:
+    from bench.report import print_table
+    for name, s in h["suites"].items():
+        print_table([{"config": c, **v} for c, v in s["summary"].items()],
+                    ["config", "median_inc_over_best", "within_5pct_of_best", "median_gap",
+                     "no_incumbent", "check_failures"],
+                    f"{name}: incumbent / best of any run ({h['reference']:g} s included), "
+                    f"SCIP CPU clock, seed {h['seed']}")

@@ -151,6 +151,9 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
                  settings=settings)
     full.settings["restrictions"] = [a.__dict__ for a in attempts]
     full.settings["incumbent_from"] = "search"
+    kept = full.x is not None and full.objective >= best_cost - 1e-9 * max(1.0, abs(best_cost))
+    if best_x is not None and kept:  # the search found nothing better than the restriction
+        full.settings["incumbent_from"] = source
     if best_x is not None and (full.x is None or best_cost < full.objective):
         status = full.status
         if status in ("time_limit", "error") and full.bound <= best_cost:
