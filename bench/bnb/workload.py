@@ -76,6 +76,11 @@ def shipped_nets() -> dict:
     return RunDir(shipped.resolve("cartpole")).nets()
 
 
+def grid(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-major pairs of the two velocity axes of an evaluation grid."""
+    return np.array([(x, y) for x in a for y in b])
+
+
 def make_suite(name: str) -> Suite:
     from contactmip.contact import CartPoleConfig, HumanoidConfig, cartpole, humanoid, lqr
     from contactmip.lvis.controllers import lvis_controller
@@ -83,12 +88,13 @@ def make_suite(name: str) -> Suite:
     if name == "humanoid":
         cm = humanoid(HumanoidConfig())
         j = cm.robot.joint_index
-        g = np.array([(a, b) for a in np.linspace(-1.5, 1.5, 15) for b in np.linspace(-np.pi, np.pi, 15)])
+        g = grid(np.linspace(-1.5, 1.5, 15), np.linspace(-np.pi, np.pi, 15))
         return Suite(name, cm, lqr(cm), g, (cm.n + j("base_y"), cm.n + j("base_theta")),
                      j("base_theta"), steps=25)
     # the cart-pole's friction is its walls' mu: the URDF's 0.5, or 0 (CartPoleConfig.frictionless)
-    cm = cartpole(CartPoleConfig.frictionless() if name == "cartpole-frictionless" else CartPoleConfig())
-    g = np.array([(a, b) for a in np.linspace(-8, 8, 11) for b in np.linspace(-np.pi, np.pi, 11)])
+    frictionless = name == "cartpole-frictionless"
+    cm = cartpole(CartPoleConfig.frictionless() if frictionless else CartPoleConfig())
+    g = grid(np.linspace(-8, 8, 11), np.linspace(-np.pi, np.pi, 11))
     return Suite(name, cm, lqr(cm), g, (2, 3), 1, steps=100,
                  net=lvis_controller(cm, shipped_nets()["cost"]),
                  controllers=("lqr", "net", "coin"))
@@ -153,10 +159,12 @@ def run(std, backend: str, warm, limit: float = LIMIT, extra: dict | None = None
     except BackendUnavailable as err:
         return {"skipped": str(err)}
     gap = r.gap
-    if r.time > limit and r.trace:  # overran a wall-clock limit: the anytime trace at the limit
+    if backend != "scip" and r.time > limit and r.trace:  # overran its wall-clock limit:
+        # the anytime trace at the limit (SCIP's limit and trace are on its CPU clock)
         before = [(bd, ob) for t, bd, ob in r.trace if t <= limit]
         gap = relative_gap(*before[-1][::-1]) if before else np.inf
-    out = {"status": r.status, "gap": gap, "gap_at_stop": r.gap, "objective": r.objective, "bound": r.bound,
+    out = {"status": r.status, "gap": gap, "gap_at_stop": r.gap, "objective": r.objective,
+           "bound": r.bound,
            "nodes": r.nodes, "wall": time.perf_counter() - t0, "cpu": time.process_time() - c0,
            "check_ok": bool(r.check(tol=1e-4)["ok"]), "warm_start": r.warm_start}
     if backend == "bnb":
@@ -206,7 +214,8 @@ def summarise(rows: list[dict], solvers) -> dict:
                  "check_failures": int(sum(not x["check_ok"] for x, _ in res)),
                  "median_wall": float(np.median([x["wall"] for x, _ in res])),
                  "median_cpu": float(np.median([x["cpu"] for x, _ in res])),
-                 "nodes_per_cpu_s": float(np.median([x["nodes"] / max(x["cpu"], 1e-9) for x, _ in res]))}
+                 "nodes_per_cpu_s": float(np.median([x["nodes"] / max(x["cpu"], 1e-9)
+                                                     for x, _ in res]))}
             roots = [r[b]["root"]["bound"] / r["best_objective"] for _, r in res
                      if "root" in r[b] and "bound" in r[b]["root"] and r["best_objective"] > 0
                      and np.isfinite(r["best_objective"])]

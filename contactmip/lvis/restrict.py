@@ -85,7 +85,8 @@ def restriction(std: StandardForm, cols: np.ndarray, vals: np.ndarray) -> Standa
 
 
 def full_cost(std: StandardForm, x: np.ndarray, tol: float = CHECK_TOL) -> float:
-    """The cost of ``x`` if it is feasible for the full model ``std`` (``Result.check``), else inf."""
+    """The cost of ``x`` if it is feasible for the full model ``std`` (``Result.check``), else
+    inf."""
     r = Result("time_limit", np.asarray(x, float), std.objective(x), -np.inf, 0.0, 0, "check", std)
     return r.objective if r.check(tol)["ok"] else np.inf
 
