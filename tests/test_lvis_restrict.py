@@ -29,6 +29,11 @@ def trajopt(x0, N=3, frictionless=True):
     return to, to.model.compile(), ws
 
 
+def rollout_cost(x0, N=3) -> float:
+    cm, L = model(True)
+    return build_trajopt(cm, np.array(x0, float), N=N, lqr_ctrl=L).best_warm_start({"lqr": L})[2]
+
+
 def feasible(std, x, tol=1e-5) -> bool:
     """Rows, bounds and integrality of the full model, recomputed here from its arrays."""
     Ax = std.A @ x
@@ -63,11 +68,14 @@ def test_restricted_point_is_feasible_for_the_full_model(x0, name):
     rs = restriction(std, cols, vals)
     assert rs.m == std.m and (rs.A != std.A).nnz == 0  # every row kept
     r = solve(rs, "bnb", gap=1e-6, warm_start=ws)
+    assert r.x is not None or name != "modes"  # the rollout is a point of its own modes
     if r.x is None:
         assert r.status == "infeasible"
         return
     assert np.array_equal(r.x[cols], vals)
     assert feasible(std, r.x)
+    if name == "modes":  # the rollout itself is a feasible point of its own mode sequence
+        assert r.objective <= rollout_cost(x0) * (1 + 1e-6) + 1e-9
     assert abs(std.objective(r.x) - r.objective) <= 1e-6 * max(1, abs(r.objective))
 
 
