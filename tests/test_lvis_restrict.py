@@ -90,7 +90,7 @@ def test_bound_comes_from_the_full_search_only(x0):
     assert attempts
     assert res.bound <= opt + 1e-6 * max(1, abs(opt))
     assert res.objective >= opt - 1e-6 * max(1, abs(opt))
-    assert feasible(std, res.x) and res.check(tol=1e-5)["ok"]
+    assert feasible(std, res.x) and res.check(tol=1e-5).ok
     found = [a.objective for a in attempts if np.isfinite(a.objective)]
     if found:
         assert res.objective <= min(found) + 1e-9
@@ -105,7 +105,7 @@ def test_infeasible_restriction_falls_back_to_the_full_search():
     res, attempts = solve_restricted(std, to, "scip", 5.0, 1e-4, warm_start=ws,
                                      restrictions=("far",), clearance=-1.0)
     assert [a.status for a in attempts] == ["infeasible"] and attempts[0].objective == np.inf
-    assert res.settings["incumbent_from"] == "search"
+    assert res.stats["incumbent_from"] == "search"
     assert res.x is not None and feasible(std, res.x)
     assert res.bound <= res.objective + 1e-6 * max(1, abs(res.objective))
 

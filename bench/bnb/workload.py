@@ -166,11 +166,11 @@ def run(std, backend: str, warm, limit: float = LIMIT, extra: dict | None = None
     out = {"status": r.status, "gap": gap, "gap_at_stop": r.gap, "objective": r.objective,
            "bound": r.bound,
            "nodes": r.nodes, "wall": time.perf_counter() - t0, "cpu": time.process_time() - c0,
-           "check_ok": bool(r.check(tol=1e-4)["ok"]), "warm_start": r.warm_start}
+           "check_ok": r.check(tol=1e-4).ok, "warm_start": r.warm_start}
     if backend == "bnb":
-        out["stats"] = {k: v for k, v in r.settings["stats"].items() if not isinstance(v, str)}
+        out["stats"] = {k: v for k, v in r.stats.items() if not isinstance(v, str)}
     else:
-        out["build_time"] = r.settings.get("build_time", np.nan)
+        out["build_time"] = r.stats.get("build_time", np.nan)
     return out
 
 
@@ -319,9 +319,9 @@ def heuristics(seed: int, suites=("humanoid", "cartpole"), count: int = 4,
                 r = solve_sample(inst.trajopt, inst.warm_start, cfg)
                 row[label] = {"objective": r.objective, "bound": r.bound, "gap": r.gap,
                               "status": r.status, "time": r.time,
-                              "from": r.settings.get("incumbent_from", "search"),
-                              "restrictions": r.settings.get("restrictions", []),
-                              "check_ok": bool(r.check(tol=1e-4)["ok"])}
+                              "from": r.stats.get("incumbent_from", "search"),
+                              "restrictions": r.stats.get("restrictions", []),
+                              "check_ok": r.check(tol=1e-4).ok}
             row["best"] = float(min([row[c]["objective"] for c in configs]
                                     + list(inst.warm_costs.values())))
             rows.append(row)

@@ -87,8 +87,9 @@ def restriction(std: StandardForm, cols: np.ndarray, vals: np.ndarray) -> Standa
 def full_cost(std: StandardForm, x: np.ndarray, tol: float = CHECK_TOL) -> float:
     """The cost of ``x`` if it is feasible for the full model ``std`` (``Result.check``), else
     inf."""
-    r = Result("time_limit", np.asarray(x, float), std.objective(x), -np.inf, 0.0, 0, "check", std)
-    return r.objective if r.check(tol)["ok"] else np.inf
+    r = Result(status="time_limit", x=np.asarray(x, float), objective=std.objective(x),
+               bound=-np.inf, time=0.0, nodes=0, backend="check", std=std)
+    return r.objective if r.check(tol).ok else np.inf
 
 
 def columns_for(to: TrajOpt, name: str, clearance: float, warm_start=None):
@@ -124,7 +125,7 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
     """The restrictions (module doc) for ``share`` of ``time_limit``, then the full search for
     the rest, warm-started by the cheapest point so far (the given ``warm_start`` included). The
     returned result carries the full search's bound and status, and the cheapest point any
-    solve found that passes the full model's check (``settings["incumbent_from"]`` names its
+    solve found that passes the full model's check (``stats["incumbent_from"]`` names its
     source). A restriction's time limit is the budget left on ``clock``, given to
     ``heuristic_backend`` as its own limit (bnb's is wall-clock: never more CPU than that)."""
     elapsed, wall = _Clock(clock), _Clock("wall")
@@ -150,11 +151,11 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
     full = solve(std, backend, time_limit=left, gap=gap,
                  warm_start=warm_start if best_x is None else best_x, threads=threads,
                  settings=settings)
-    full.settings["restrictions"] = [a.__dict__ for a in attempts]
-    full.settings["incumbent_from"] = "search"
+    full.stats["restrictions"] = [a.__dict__ for a in attempts]
+    full.stats["incumbent_from"] = "search"
     kept = full.x is not None and full.objective >= best_cost - 1e-9 * max(1.0, abs(best_cost))
     if best_x is not None and kept:  # the search found nothing better than the restriction
-        full.settings["incumbent_from"] = source
+        full.stats["incumbent_from"] = source
     if best_x is not None and (full.x is None or best_cost < full.objective):
         status = full.status
         if status in ("time_limit", "error") and full.bound <= best_cost:
@@ -162,6 +163,6 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
         full = replace(full, status=status, x=best_x, objective=best_cost,
                        backend_objective=best_cost, std=std,
                        message=f"{full.message}; incumbent from {source}")
-        full.settings["incumbent_from"] = source
+        full.stats["incumbent_from"] = source
     full.time = wall()
     return full, attempts

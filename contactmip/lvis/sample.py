@@ -224,7 +224,7 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
         ctrls["learned"] = learned
     name, ws, _, costs = warm_start(to, ctrls)
     res = solve_sample(to, ws, config)
-    source = res.settings.get("incumbent_from", "search")
+    source = res.stats.get("incumbent_from", "search")
     if source != "search":
         name = source
     walls, mu = environment(cm)
