@@ -1,13 +1,27 @@
-"""`contactmip uav --scene NAME`: plan in a thesis scene, write a figure and a JSON report with
-the exact verification (thesis 3.3)."""
+"""`contactmip uav --scene NAME | --world FILE.json`: plan in a thesis scene or the user's world;
+write a figure, a JSON report with the exact verification (thesis 3.3), each plan as JSON
+(re-checked by `contactmip.uav.load_plan(FILE).verify()`) and as a sampled CSV, and with
+--html FILE an interactive 3-D view.
+
+FILE.json (contactmip.uav.world; docs/uav-world.md), the IRIS map format plus start and goal:
+    {"lower": [0, 0, 0], "upper": [10, 6, 3],
+     "obstacles": [[[x, y, z], ...], {"lower": [...], "upper": [...]}],  # vertex lists or boxes
+     "start": [1, 1, 1.5],
+     "goal": {"position": [9, 1, 1], "velocity": [0, 0, 0], "acceleration": [0, 0, 0]},
+     "seeds": [[x, y, z], ...],          # optional: IRIS seeds after the start and the goal
+     "regions": [{"A": [[...]], "b": [...]}],  # optional: ready-made regions (A x <= b)
+     "n_regions": 6, "pieces": 6, "radius": 0.3, "name": "my-world"}   # optional
+Every field is checked before any region is grown: an error names the field.
+"""
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 
 import numpy as np
 
-from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir
+from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir, writable_file
 from contactmip.errors import InputError
 
 SCENES = ("simple", "random", "clusters", "forest", "office")
@@ -19,8 +33,12 @@ MAX_OBSTACLES = 1000
 
 
 def register(sub) -> None:
-    p = sub.add_parser("uav", help="mixed-integer UAV trajectories through convex regions (ch. 3)")
-    p.add_argument("--scene", choices=SCENES, default="simple")
+    p = sub.add_parser("uav", help="mixed-integer UAV trajectories through convex regions (ch. 3)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scene", choices=SCENES, default="simple")
+    where.add_argument("--world", metavar="FILE.json", default=None,
+                       help="the user's world (format above) instead of a thesis scene")
     p.add_argument("--degree", type=int, choices=[1, 2, 3, 5], default=3,
                    help="piece degree (5 with --method cuts only)")
     p.add_argument("--method", choices=["cuts", "sos"], default="cuts",
@@ -40,19 +58,24 @@ def register(sub) -> None:
                    help="seconds per mixed-integer solve, 0.001-1e9")
     p.add_argument("--gap", type=gap, default=0.01, help="relative gap to prove, in [0, 1) "
                                                          "(default 1 %%)")
-    p.add_argument("--out", default="out/uav", help="directory for the PNG and JSON files")
+    p.add_argument("--out", default="out/uav", help="directory for the PNG, JSON and CSV files")
+    p.add_argument("--html", metavar="FILE.html", default=None,
+                   help="also write an interactive 3-D view (opens offline in a browser)")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from contactmip.uav import (InfeasiblePlanError, PlannerOptions, UAVError, flat_state, plan,
-                                plan_faces, scenes, smooth)
-    from contactmip.viz import uav as viz
+def load(args):
+    """(scene, boundary conditions, the UAVWorld or None) of --world or --scene."""
+    from contactmip.uav import load_world, scenes
 
-    if args.obstacles is not None and args.scene != "random":
-        raise InputError(f"--obstacles sets the random scene's obstacle count; the {args.scene} "
-                         f"scene has fixed obstacles")
-    out = writable_dir(args.out)
+    if args.world:
+        world = load_world(args.world)
+        if args.regions is not None:
+            if world.regions:
+                raise InputError("--regions sets how many regions IRIS grows; the world file "
+                                 "gives its regions ready-made")
+            world.scene.n_regions = args.regions
+        return world.scene, world.boundary, world
     rng = np.random.default_rng(args.seed)
     kw = {"n_obstacles": 5 if args.obstacles is None else args.obstacles} \
         if args.scene == "random" else {}
@@ -61,15 +84,30 @@ def run(args) -> int:
     scene = scenes.make(args.scene, rng, **kw)
     if args.regions is not None:
         scene.n_regions = args.regions
+    return scene, scene.boundary, None
+
+
+def run(args) -> int:
+    from contactmip.uav import (InfeasiblePlanError, PlannerOptions, UAVError, flat_state, plan,
+                                plan_faces, save_plan, write_samples)
+    from contactmip.viz import uav as viz
+
+    if args.obstacles is not None and (args.world or args.scene != "random"):
+        raise InputError(f"--obstacles sets the random scene's obstacle count; the "
+                         f"{'world file' if args.world else args.scene + ' scene'} has fixed "
+                         f"obstacles")
+    out = writable_dir(args.out)
+    html = writable_file(args.html) if args.html else None
+    scene, boundary, given = load(args)
     opts = PlannerOptions(degree=args.degree, pieces=args.pieces or scene.pieces,
                           radius=scene.radius, gap=args.gap, time_limit=args.time_limit,
                           method=args.method)
-    regions = scene.grow_regions()
+    regions = given.safe_regions() if given else scene.grow_regions()
     stem = f"{scene.name}-deg{args.degree}-seed{args.seed}"
     report = {"scene": scene.name, "seed": args.seed, "regions": len(regions),
               "obstacles": len(scene.obstacles), "iris_time": scene.iris_time}
     try:
-        res = plan(regions, scene.boundary, opts)
+        res = plan(regions, boundary, opts)
     except (UAVError, InfeasiblePlanError) as err:
         report["error"] = f"{type(err).__name__}: {err}"
         (out / f"{stem}.json").write_text(json.dumps(report, indent=1))
@@ -82,7 +120,7 @@ def run(args) -> int:
         results.append(("degree 5 (min snap)", smooth(res)))
     if args.faces:
         results.append((f"faces, degree {args.degree}",
-                        plan_faces(scene.obstacles, scene.lower, scene.upper, scene.boundary, opts)))
+                        plan_faces(scene.obstacles, scene.lower, scene.upper, boundary, opts)))
     report["results"] = {}
     for label, r in results:
         entry = r.summary()
@@ -100,6 +138,16 @@ def run(args) -> int:
         png = viz.plot_3d(out / f"{stem}.png", scene.obstacles, regions, trajs, scene.lower,
                           scene.upper, title)
     files = [str(png)]
+    for (label, r), name in zip(results, ("plan", "snap-plan" if args.smooth else "faces-plan",
+                                          "faces-plan")):
+        if r.trajectory is not None:
+            files += [str(save_plan(r, out / f"{stem}-{name}.json")),
+                      str(write_samples(r, out / f"{stem}-{name}.csv"))]
+    if html:
+        from contactmip.viz.html import uav_page
+        files.append(str(uav_page(html, scene.obstacles, regions,
+                                  [(label, t.sample()[1]) for label, t in trajs], scene.lower,
+                                  scene.upper, boundary.start, boundary.goal, title)))
     if args.smooth and len(trajs) > 1:
         states = [(label, flat_state(t, t.sample(100)[0])) for label, t in trajs[:2]]
         files.append(str(viz.plot_flatness(out / f"{stem}-flatness.png", states)))

@@ -9,7 +9,8 @@ cuts, our addition), ``faces`` (the obstacle-face baseline of 3.2.7, eq. 3.25), 
 ``smooth`` (the assignment fixed: one SDP, and the degree-5 min-snap re-solve of 3.2.5),
 ``trajectory`` (``PiecewisePolynomial`` and ``UAVResult``, an Outcome whose ``verify()`` is
 exact for all time, 3.1.2), ``flatness`` (quadrotor states from the flat outputs, 3.1.1),
-``scenes`` (Figs. 3-4 to 3-8, regions from geometry's IRIS). ``PlannerOptions``, bases and scenes
+``scenes`` (Figs. 3-4 to 3-8, regions from geometry's IRIS), ``world`` (a user's world from a JSON
+file: ``load_world``), ``planfile`` (a plan as JSON and a sampled CSV; ``load_plan`` reads it back). ``PlannerOptions``, bases and scenes
 may change here alone; regions are geometry ``Polytope``s and every solve goes through
 ``contactmip.mip``.
 
@@ -19,17 +20,22 @@ may change here alone; regions are geometry ``Polytope``s and every solve goes t
     result.verify().ok                      # exact: roots of every face polynomial's derivative
     snap = smooth(result)                   # degree 5, assignment fixed, Clarabel SDP
     state = flat_state(snap.trajectory, snap.trajectory.sample()[0])
+    save_plan(result, "plan.json"); load_plan("plan.json").verify().ok   # the same exact check
 """
 from .basis import Basis
 from .convex import solve_fixed
-from .errors import DisconnectedRegionsError, InfeasiblePlanError, StartOutsideRegionsError, UAVError
+from .errors import (DisconnectedRegionsError, InfeasiblePlanError, PlanFileError,
+                     StartOutsideRegionsError, UAVError, WorldFileError)
 from .faces import plan_faces
 from .flatness import FlatState, QuadrotorParams, flat_state
 from .formulation import PlannerOptions, plan
+from .planfile import load_plan, plan_to_dict, save_plan, write_samples
 from .smooth import smooth
 from .trajectory import BoundaryConditions, PiecewisePolynomial, UAVResult
+from .world import UAVWorld, load_world
 
 __all__ = ["Basis", "BoundaryConditions", "DisconnectedRegionsError", "FlatState",
-           "InfeasiblePlanError", "PiecewisePolynomial", "PlannerOptions", "QuadrotorParams",
-           "StartOutsideRegionsError", "UAVError", "UAVResult", "flat_state",
-           "plan", "plan_faces", "smooth", "solve_fixed"]
+           "InfeasiblePlanError", "PiecewisePolynomial", "PlanFileError", "PlannerOptions",
+           "QuadrotorParams", "StartOutsideRegionsError", "UAVError", "UAVResult", "UAVWorld",
+           "WorldFileError", "flat_state", "load_plan", "load_world", "plan", "plan_faces",
+           "plan_to_dict", "save_plan", "smooth", "solve_fixed", "write_samples"]

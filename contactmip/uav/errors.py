@@ -1,5 +1,5 @@
 """Typed errors of the UAV planner: each names what is wrong."""
-from contactmip.errors import ContactMipError
+from contactmip.errors import ContactMipError, InputError
 
 
 class UAVError(ContactMipError, ValueError):
@@ -16,3 +16,12 @@ class DisconnectedRegionsError(UAVError):
 
 class InfeasiblePlanError(ContactMipError, RuntimeError):
     """The solver proved that no trajectory satisfies the constraints, or found none in time."""
+
+
+class WorldFileError(UAVError, InputError):
+    """A world or plan file is unusable (unreadable, malformed JSON, wrong dimensions, NaN, an
+    end point outside the domain or in an obstacle); the message names the field."""
+
+
+class PlanFileError(UAVError, InputError):
+    """A plan file is unreadable or malformed; the message names the field."""
