@@ -4,7 +4,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench install constraints clean
+.PHONY: demo test bench install browser constraints clean
 
 # constraints.txt pins every version installed here (pyproject.toml keeps ranges for users)
 $(STAMP): pyproject.toml constraints.txt
@@ -16,10 +16,16 @@ $(STAMP): pyproject.toml constraints.txt
 
 install: $(STAMP)
 
+# tests/test_html_views.py opens the --html pages in Debian's chromium: install it where apt-get can
+browser:
+	@test -x /usr/bin/chromium || ! command -v apt-get >/dev/null || \
+		{ apt-get update -q && apt-get install -y -q chromium; } || \
+		echo "make: could not install chromium; tests/test_html_views.py will be skipped"
+
 demo: $(STAMP)
 	$(PY) -m contactmip demo --out out
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(PY) -m pytest -q
 
 constraints: $(STAMP)

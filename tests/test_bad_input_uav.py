@@ -1,6 +1,7 @@
 """`contactmip uav` on bad input: refused with exit 2 and a message naming what to fix, before
 the regions are grown; worlds of any size plan; the split enumeration no longer hangs."""
 import itertools
+import json
 
 import numpy as np
 import pytest
@@ -39,6 +40,63 @@ ARGS = [  # (options, message fragment)
 def test_bad_option_is_refused(options, fragment, tmp_path, capsys):
     expect_refusal(["uav", *options, "--out", tmp_path], fragment, capsys)
     assert not list(tmp_path.glob("*.json"))
+
+
+GOOD_WORLD = {"lower": [0, 0], "upper": [10, 10], "obstacles": [[[3, 0], [5, 0], [5, 6], [3, 6]]],
+              "start": [1, 1], "goal": [9, 2]}
+WORLDS = [  # (world file text or changes to GOOD_WORLD, message fragment)
+    ('{"lower": [0, 0], "upper": ', "is not valid JSON"),
+    ("[1, 2, 3]", "holds a JSON object"),
+    ({"goal": None}, "goal must be a list of numbers"),
+    ({"lower": [0, 0, 0, 0], "upper": [1, 1, 1, 1]}, "a UAV world is 2-D or 3-D"),
+    ({"upper": [10, 10, 10]}, "upper has 3 coordinates, lower 2"),
+    ({"upper": [10, 0]}, "the domain is empty: upper[1] = 0"),
+    ({"start": [float("nan"), 1]}, "start holds NaN"),
+    ({"obstacles": [[[3, 0], [5, "x"], [5, 6]]]}, "obstacles[0] must be a list of points"),
+    ({"obstacles": [[[3, 0, 0], [5, 0, 0], [5, 6, 0], [3, 6, 1]]]}, "obstacles[0] has 3-D vertices"),
+    ({"obstacles": [{"lower": [1, 1], "upper": [0, 2]}]}, "obstacles[0]: upper must exceed"),
+    ({"obstacles": [[[3, 0], [5, 0], [4, 0]]]}, "obstacle 0 is flat"),
+    ({"start": [11, 1]}, "start.position [11.0, 1.0] lies outside the domain"),
+    ({"goal": [4, 3]}, "goal.position [4.0, 3.0] lies inside obstacle 0"),
+    ({"goal": [5.1, 3], "radius": 0.2}, "lies within the radius 0.2 of obstacle 0"),
+    ({"start": {"position": [1, 1], "velocity": [1, 2, 3]}}, "start.velocity has 3 coordinates"),
+    ({"start": {"pos": [1, 1]}}, "start has the keys position (required)"),
+    ({"seeds": [[4, 1]]}, "seeds[0] [4.0, 1.0] lies outside the domain or in an obstacle"),
+    ({"regions": [{"A": [[1, 0]], "b": [4]}]}, "regions[0] overlaps obstacle 0"),
+    ({"regions": [{"A": [[1, 0, 0]], "b": [4]}]}, "A needs 2 columns"),
+    ({"regions": [{"A": [[1, 0]], "b": [-1]}]}, "regions[0]"),
+    ({"n_regions": 0}, "n_regions must be an integer in [1, 100]"),
+    ({"pieces": 2.5}, "pieces must be an integer"),
+    ({"radius": -1}, "radius must be a finite number >= 0"),
+    ({"speed": 3}, "unknown key 'speed'"),
+]
+
+
+@pytest.mark.parametrize("world, fragment", WORLDS, ids=[f for _, f in WORLDS])
+def test_bad_world_file_is_refused_before_the_regions(world, fragment, tmp_path, capsys):
+    path = tmp_path / "world.json"
+    path.write_text(world if isinstance(world, str) else json.dumps({**GOOD_WORLD, **world}))
+    expect_refusal(["uav", "--world", path, "--out", tmp_path / "out"], fragment, capsys)
+    assert not (tmp_path / "out").exists() or not list((tmp_path / "out").glob("*"))
+
+
+def test_missing_world_file_and_clashing_options_are_refused(tmp_path, capsys):
+    expect_refusal(["uav", "--world", tmp_path / "none.json", "--out", tmp_path],
+                   "cannot read world file", capsys)
+    path = tmp_path / "w.json"
+    path.write_text(json.dumps(GOOD_WORLD))
+    expect_refusal(["uav", "--world", path, "--scene", "forest"], "not allowed with argument",
+                   capsys)
+    expect_refusal(["uav", "--world", path, "--obstacles", "3", "--out", tmp_path],
+                   "the world file has fixed obstacles", capsys)
+
+
+def test_unwritable_html_is_refused_before_the_regions(tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("x")
+    expect_refusal(["uav", "--out", tmp_path, "--html", blocker / "view.html"], "is not writable",
+                   capsys)
+    expect_refusal(["uav", "--out", tmp_path, "--html", tmp_path], "is a folder", capsys)
 
 
 def test_unwritable_out_is_refused_before_the_regions(tmp_path, capsys):

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir
+from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir, writable_file
 from contactmip.errors import InputError
 
 SCENES = ("random", "pedestal", "gap", "cinderblocks")
@@ -36,6 +36,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", default="out/footsteps", help="output directory")
     p.add_argument("--save-scene", metavar="FILE.json", help="also write the scene as JSON")
     p.add_argument("--no-plot", action="store_true")
+    p.add_argument("--html", metavar="FILE.html", default=None,
+                   help="also write an interactive 3-D view (opens offline in a browser)")
     p.set_defaults(func=run)
 
 
@@ -63,12 +65,40 @@ def load_scene(args):
     return pb.with_(**{k: v for k, v in overrides.items() if v is not None})
 
 
+def html_view(plan, path):
+    """The plan in 3-D: regions on their planes, each step as a sole (a foot's half-length is the
+    scenes' FOOT_MARGIN; the width is for drawing) at its pose."""
+    import numpy as np
+
+    from contactmip.footsteps.scenes import FOOT_MARGIN
+    from contactmip.viz.footsteps import region_outline
+    from contactmip.viz.html import footsteps_page
+
+    polygons = []
+    for r in plan.problem.regions:
+        V = region_outline(r)
+        n, p = r.normal, r.point
+        polygons.append(np.column_stack([V, p[2] - (n[0] * (V[:, 0] - p[0])
+                                                    + n[1] * (V[:, 1] - p[1])) / n[2]]))
+    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * [FOOT_MARGIN, FOOT_MARGIN / 2]
+    soles = []
+    for s in plan.steps:
+        x, y, z, yaw = s.pose
+        R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+        soles.append(np.column_stack([corners @ R.T + [x, y], np.full(4, z + 0.005)]))
+    pb = plan.problem
+    return footsteps_page(path, polygons, plan.poses, [s.foot for s in plan.steps], pb.goal, soles,
+                          f"{pb.name}: {plan.n_moves} steps, cost {plan.objective:.3g}, "
+                          f"gap {plan.gap:.2%}")
+
+
 def run(args) -> int:
     from contactmip.footsteps import plan_footsteps
 
     out = writable_dir(args.out)
     if args.save_scene and Path(args.save_scene).is_dir():
         raise InputError(f"--save-scene {args.save_scene!r} is a folder; give a file name")
+    html = writable_file(args.html) if args.html else None
     problem = load_scene(args)
     if args.save_scene:
         problem.save(args.save_scene)
@@ -78,6 +108,8 @@ def run(args) -> int:
     if not args.no_plot:
         from contactmip.viz.footsteps import plot_plan
         plot_plan(plan, out / "plan.png")
+    if html and plan.steps:
+        html_view(plan, html)
     print(json.dumps({"scene": problem.name, "status": plan.status, "objective": d["objective"],
                       "bound": d["bound"], "gap": d["gap"], "time": round(plan.time, 3),
                       "moves": plan.n_moves, "verify": d["verify"]["ok"], "out": str(out)}))

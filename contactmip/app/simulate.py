@@ -42,7 +42,42 @@ def register(subparsers) -> None:
                    help="GIF frames per simulated second, 1-50 (GIF delays are whole 10 ms and "
                         "viewers slow down shorter ones)")
     p.add_argument("--out", default="out", help="output directory")
+    p.add_argument("--html", metavar="FILE.html", default=None,
+                   help="also write an interactive 3-D animation with the contact forces as "
+                        "arrows (opens offline in a browser), at --fps")
     p.set_defaults(func=run)
+
+
+def html_view(model, traj, path, fps: int):
+    """Frames every 1 / fps s (as the GIF): links, contact points and each contact's force
+    cn n + (beta+ - beta-) t in newtons (the LCS layout of contactmip.contact.lcs): the largest
+    of the steps since the previous frame, so an impact shorter than a frame is still drawn."""
+    from contactmip.viz.html import contact_page
+
+    col = {name: i for i, name in enumerate(traj.pair_names)}
+    W = np.vstack([np.zeros((1, traj.w.shape[1])), traj.w]) * traj.weight   # W[k]: led to x[k]
+    F = np.zeros((W.shape[0], len(model.contacts), 2))
+    for i, c in enumerate(model.contacts):
+        t = W[:, col[f"beta+[{c.name}]"]] - W[:, col[f"beta-[{c.name}]"]] \
+            if f"beta+[{c.name}]" in col else 0.0
+        F[:, i] = np.outer(W[:, col[f"cn[{c.name}]"]], c.surface.normal) \
+            + np.outer(t, c.surface.tangent)
+    frames = np.arange(0, traj.x.shape[0], max(1, round(1.0 / (fps * traj.dt))))
+    names = [c.point for c in model.contacts]
+    links, points, forces = [], [], []
+    for j, k in enumerate(frames):
+        q = traj.x[k][: model.n]
+        links.append(model.robot.skeleton(q))
+        points.append(model.robot.point_positions(q, names))
+        window = F[(frames[j - 1] + 1 if j else 0): k + 1]
+        peak = np.linalg.norm(window, axis=2).argmax(axis=0)
+        forces.append(window[peak, np.arange(len(names))])
+    surfaces = [(s.name, s.point, s.tangent)
+                for s in {c.surface.name: c.surface for c in model.contacts}.values()]
+    axes = tuple("xyz"[a] for a in model.robot.axes)
+    return contact_page(path, traj.t[frames], np.array(links), np.array(points),
+                        np.array(forces), surfaces, axes,
+                        f"{model.name}: {traj.t[-1]:g} s, contact forces as arrows")
 
 
 def run(args) -> int:
@@ -62,6 +97,7 @@ def run(args) -> int:
         raise InputError("--contacts chooses the humanoid's contact pairs; the cart-pole has "
                          "only its two walls")
     out = argtypes.writable_dir(args.out)
+    html = argtypes.writable_file(args.html) if args.html else None
     model = cartpole(CartPoleConfig()) if args.model == "cartpole" else \
         humanoid(HumanoidConfig(contacts=args.contacts or "original"))
     v0 = DEFAULT_V0[args.model] if args.v0 is None else args.v0
@@ -94,7 +130,7 @@ def run(args) -> int:
                                                    traj.x[:-1] - model.x_star)
                                          + np.einsum("ki,ij,kj->", traj.u - model.u_star, model.R,
                                                      traj.u - model.u_star))),
-        "files": [str(gif), str(png)],
+        "files": [str(gif), str(png)] + ([str(html_view(model, traj, html, args.fps))] if html else []),
     }
     (out / f"{stem}.json").write_text(json.dumps(summary, indent=2))
     print(json.dumps({k: summary[k] for k in ("model", "plant", "check", "max_penetration_m",

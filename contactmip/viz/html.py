@@ -62,6 +62,18 @@ def _lift(X: np.ndarray, z: float = 0.0) -> np.ndarray:
     return X if X.shape[1] == 3 else np.column_stack([X, np.full(len(X), z)])
 
 
+def _box(X: np.ndarray, min_height: float) -> dict:
+    """Scene axes fitted to the points X (k, 3), true to scale, the vertical extent at least
+    ``min_height`` (a flat scene would otherwise be stretched), seen orthographically."""
+    lo, hi = X.min(0), X.max(0)
+    mid, half = (lo[2] + hi[2]) / 2, max(hi[2] - lo[2], min_height) / 2
+    lo[2], hi[2] = mid - half, mid + half
+    span = hi - lo
+    return dict(aspectmode="manual", aspectratio=dict(zip("xyz", span / span.max())),
+                camera=dict(eye=dict(x=-0.6, y=-1.0, z=1.2), projection=dict(type="orthographic")),
+                **{f"{a}axis": dict(range=[lo[k], hi[k]]) for k, a in enumerate("xyz")})
+
+
 def uav_page(path, obstacles, regions: list[Polytope], trajectories, lower, upper, start, goal,
              title: str) -> Path:
     """Obstacles (vertex arrays) and safe regions as meshes, each trajectory (label, sampled
@@ -116,7 +128,8 @@ def footsteps_page(path, regions, poses: np.ndarray, feet: list[str], goal: np.n
                                mode="lines+markers", name="goal", marker=dict(size=[8, 2]),
                                line=dict(color="black", width=6)))
     fig = go.Figure(traces)
-    fig.update_layout(scene=dict(aspectmode="data"))
+    fig.update_layout(scene=_box(np.vstack([np.asarray(R, float) for R in regions] + [P[:, :3]]),
+                                 min_height=0.75))
     return write_page(fig, path, title)
 
 
@@ -165,8 +178,8 @@ def contact_page(path, times: np.ndarray, links: np.ndarray, points: np.ndarray,
     def frame_traces(k):
         u, v = _segments(links[k])
         tips = points[k] + scale * forces[k]
-        fu, fv = _segments(np.stack([points[k], tips], axis=1))
         pressed = np.linalg.norm(forces[k], axis=1) > 1e-9
+        fu, fv = _segments(np.stack([points[k], tips], axis=1)[pressed])
         return [go.Scatter3d(x=u, y=[0.0] * len(u), z=v, mode="lines+markers", name="links",
                              line=dict(color=PATHS[0], width=8), marker=dict(size=3)),
                 go.Scatter3d(x=points[k][:, 0], y=np.zeros(len(points[k])), z=points[k][:, 1],
@@ -201,7 +214,7 @@ def contact_page(path, times: np.ndarray, links: np.ndarray, points: np.ndarray,
                    aspectmode="manual",
                    aspectratio=dict(x=1.0, y=4 * depth / (rng["x"][1] - rng["x"][0]),
                                     z=(rng["z"][1] - rng["z"][0]) / (rng["x"][1] - rng["x"][0])),
-                   camera=dict(eye=dict(x=0.3, y=-2.0, z=0.4))),
+                   camera=dict(eye=dict(x=0.2, y=-1.4, z=0.3))),
         updatemenus=[dict(type="buttons", x=0.05, y=0.05, xanchor="left", buttons=[
             dict(label="play", method="animate", args=[None, dict(step, fromcurrent=True)]),
             dict(label="pause", method="animate",
