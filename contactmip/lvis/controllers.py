@@ -14,6 +14,10 @@
   ``contactmip.mip.solve`` on the same MIQP). Per contact the modes are free, stick, slide +t,
   slide -t (the four ways to satisfy its three complementarity pairs up to the value of the
   unused multiplier, which moves nothing).
+- :class:`~.onestep.OneStepMIQP` is the same problem for any number of inputs (and joint-limit
+  pairs), by branch and bound in one Session across ticks; :func:`one_step_solver` picks
+  between the two by model (enumeration for one input without limit pairs, where it is faster)
+  and says which in its ``method``.
 - :func:`lvis_controller`: ``W = Q``, ``g = grad J_hat(x0)`` (the learned cost linearised at the
   current state; eq. of 5.3.4), :func:`mpc_lqr_controller`: ``W = Q + S``, ``g = 0``.
 - :class:`PolicyController`: the policy net's output clipped to the effort limits (5.3.6).
@@ -32,6 +36,7 @@ from contactmip.contact.lqr import LQR
 
 from .errors import NoContactModeError
 from .nets import NumpyMLP
+from .onestep import OneStepMIQP
 
 FREE, STICK, SLIDE_POS, SLIDE_NEG = 0, 1, 2, 3
 
@@ -53,6 +58,8 @@ class OneStep:
     those with no more zero-gap and zero-slip equations than velocities) as selection arrays, so
     a tick solves every mode at once with batched 2x2-style solves and interval reductions.
     """
+
+    method = "enumeration"
 
     def __init__(self, cm: ContactModel, dt: float | None = None, state_bounds: bool = True,
                  tol: float = 1e-9):
@@ -126,9 +133,11 @@ class OneStep:
         Pt = (h * self.W) * Hinv @ Jt.T
         return a, b, Pn, Pt, phi0, Jn, Jt
 
-    def solve(self, x, Wq: np.ndarray, g: np.ndarray, R: float) -> StepSolution:
-        """Minimise ``dx1' Wq dx1 + g' dx1 + R du^2`` over one step from ``x`` (module doc)."""
+    def solve(self, x, Wq: np.ndarray, g: np.ndarray, R) -> StepSolution:
+        """Minimise ``dx1' Wq dx1 + g' dx1 + R du^2`` over one step from ``x`` (module doc);
+        ``R`` a number or the 1x1 input weight."""
         x = np.asarray(x, float)
+        R = float(np.asarray(R, float).reshape(-1)[0])
         cm, h, n, tol = self.cm, self.h, self.n, self.tol
         a, b, Pn, Pt, phi0, Jn, Jt = self.affine_step(x)
         q = x[:n]
@@ -184,14 +193,28 @@ class OneStep:
                             xa[m] + cm.x_star + xb[m] * um)
 
 
+def one_step_solver(cm: ContactModel, dt: float | None = None, method: str = "auto",
+                    **miqp_options) -> OneStep | OneStepMIQP:
+    """The one-step problem's solver for ``cm``: ``"enumeration"`` (:class:`OneStep`; one input,
+    no joint-limit pairs), ``"miqp"`` (:class:`~.onestep.OneStepMIQP`, any model) or ``"auto"``
+    (enumeration where it applies); the solver's ``method`` says which was chosen.
+    ``miqp_options`` go to :class:`~.onestep.OneStepMIQP` (gap, time_limit, settings)."""
+    if method not in ("auto", "enumeration", "miqp"):
+        raise ValueError(f"one-step method must be auto, enumeration or miqp, not {method!r}")
+    enumerable = cm.nu == 1 and cm.limited.size == 0
+    if method == "enumeration" or (method == "auto" and enumerable):
+        return OneStep(cm, dt)
+    return OneStepMIQP(cm, dt, **miqp_options)
+
+
 @dataclass
 class OneStepController:
     """``u(x)`` of the one-step problem with weights ``Wq`` and a linear term from ``grad``
     (``None``: no linear term); records the latency of every tick in seconds."""
 
-    step: OneStep
+    step: OneStep | OneStepMIQP
     Wq: np.ndarray
-    R: float
+    R: np.ndarray  # input weight (nu x nu)
     grad: NumpyMLP | None = None
     relax_state_bounds: bool = True  # if no mode fits the MIQP's velocity bounds, drop them
     latency: list = field(default_factory=list)
@@ -204,7 +227,7 @@ class OneStepController:
         try:
             sol = self.step.solve(x, self.Wq, g, self.R)
         except NoContactModeError:
-            if not (self.relax_state_bounds and self.step.state_bounds):
+            if not (self.relax_state_bounds and getattr(self.step, "state_bounds", False)):
                 raise
             self.step.state_bounds = False
             try:
@@ -215,15 +238,20 @@ class OneStepController:
         return sol.u
 
 
-def lvis_controller(cm: ContactModel, net: NumpyMLP, dt: float | None = None) -> OneStepController:
-    """LVIS (thesis 5.3.4): one step with cost ``x1'Qx1 + u'Ru + grad J_hat(x0) . x1``."""
-    return OneStepController(OneStep(cm, dt), cm.Q, float(cm.R[0, 0]), net, name="LVIS")
+def lvis_controller(cm: ContactModel, net: NumpyMLP, dt: float | None = None,
+                    method: str = "auto", **miqp_options) -> OneStepController:
+    """LVIS (thesis 5.3.4): one step with cost ``x1'Qx1 + u'Ru + grad J_hat(x0) . x1``;
+    ``method`` and ``miqp_options`` as :func:`one_step_solver`."""
+    return OneStepController(one_step_solver(cm, dt, method, **miqp_options), cm.Q,
+                             np.asarray(cm.R, float), net, name="LVIS")
 
 
-def mpc_lqr_controller(cm: ContactModel, lqr: LQR, dt: float | None = None) -> OneStepController:
-    """MPC + LQR (thesis 5.4.1): one step with cost ``x1'Qx1 + u'Ru + x1'S x1``."""
-    return OneStepController(OneStep(cm, dt), cm.Q + lqr.S, float(cm.R[0, 0]), None,
-                             name="MPC + LQR")
+def mpc_lqr_controller(cm: ContactModel, lqr: LQR, dt: float | None = None,
+                       method: str = "auto", **miqp_options) -> OneStepController:
+    """MPC + LQR (thesis 5.4.1): one step with cost ``x1'Qx1 + u'Ru + x1'S x1``; ``method``
+    and ``miqp_options`` as :func:`one_step_solver`."""
+    return OneStepController(one_step_solver(cm, dt, method, **miqp_options), cm.Q + lqr.S,
+                             np.asarray(cm.R, float), None, name="MPC + LQR")
 
 
 @dataclass

@@ -23,3 +23,8 @@ class DatasetError(LVISError):
 class RunDirError(LVISError):
     """A run directory is missing, or was made with a configuration that differs from the one
     asked for."""
+
+
+class OneStepLimitError(NoContactModeError):
+    """A tick of the one-step MIQP reached its time limit without a feasible input, or its
+    answer failed the re-check against the tick's rows (thesis 5.3.4)."""

@@ -1,0 +1,188 @@
+"""The one-step controller MIQP (thesis 5.3.4) for any number of inputs, re-solved each tick in
+one branch-and-bound :class:`~contactmip.mip.bnb.Session`::
+
+    min  dx1' W dx1 + g' dx1 + du' R du
+    s.t. Ex x1 + Fx x0 + Fu u + Fw w = e0            (eq. 5.1, the LCS at the current state)
+         0 <= w  _|_  y = Yx x1 + Yw w + y0 >= 0     (eq. 5.3, one binary per pair, eq. 5.5)
+
+with the bounds of ``contactmip.contact.add_horizon`` for one step (x1's reach from x0 and the
+velocity limits, the effort limits, ``0 <= w <= w_max``). The model is compiled once per weight
+pair (W, R); a tick writes the new linearisation's numbers into the same rows and columns
+(dynamics, gaps, big-M from interval arithmetic over the tick's box, and the row
+``s = g' dx1`` that carries the linear term, so the compiled cost never changes) and re-solves,
+the Session starting from the previous tick's answer (its contact modes).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+import scipy.sparse as sp
+
+from contactmip.contact import ContactModel
+from contactmip.errors import InputError
+from contactmip.mip import Constraint, Model, StandardForm, vstack
+from contactmip.mip.bnb import Session
+
+from .errors import NoContactModeError, OneStepLimitError
+
+
+@dataclass
+class MIQPStep:
+    """One tick's answer of :class:`OneStepMIQP`."""
+
+    u: np.ndarray       # input
+    cost: float         # dx1' W dx1 + g' dx1 + du' R du at the answer
+    bound: float        # proven lower bound of the tick's optimum
+    status: str         # "optimal" (within the gap) or "time_limit" (best incumbent)
+    mode: np.ndarray    # binary per complementarity pair (1: gap zero, force free)
+    w: np.ndarray       # force variables of the step (units of total weight)
+    x1: np.ndarray      # next state of the linearised step
+    nodes: int          # branch-and-bound nodes of the tick
+
+
+def _interval_max(E: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+    """Largest value of each row of ``E x + c`` over the box ``[lb, ub]`` (interval arithmetic)."""
+    return c + np.maximum(E * ub, E * lb).sum(axis=1)
+
+
+class OneStepMIQP:
+    """``solve(x, W, g, R)``: the one-step MIQP at ``x`` (module doc), exact to ``gap``.
+
+    ``time_limit`` (s, None: none) per tick: a tick that reaches it returns its best incumbent,
+    re-checked against the tick's rows, or raises :class:`OneStepLimitError`.
+    """
+
+    method = "miqp"
+
+    def __init__(self, cm: ContactModel, dt: float | None = None, gap: float = 1e-6,
+                 time_limit: float | None = None, settings: dict | None = None,
+                 check_tol: float = 1e-5):
+        self.cm, self.h = cm, float(cm.dt if dt is None else dt)
+        if not (np.isfinite(self.h) and self.h > 0):
+            raise InputError(f"one-step MIQP: time step must be positive and finite, got {dt}")
+        self.gap, self.time_limit, self.settings, self.check_tol = gap, time_limit, settings, check_tol
+        lcs = cm.lcs(cm.x_star, self.h)
+        self.nf, self.slices, self.w_max = lcs.nf, lcs.slices, lcs.w_max
+        nx, nu, nf = cm.nx, cm.nu, self.nf
+        self.cols = {"x1": slice(0, nx), "u": slice(nx, nx + nu),
+                     "w": slice(nx + nu, nx + nu + nf),
+                     "z": slice(nx + nu + nf, nx + nu + 2 * nf)}
+        self.n = nx + nu + 2 * nf + 1  # + s, the linear term's column
+        self._key: bytes | None = None
+        self.session: Session | None = None
+        self.template: StandardForm | None = None
+
+    # -- the compiled model ----------------------------------------------------------------
+    def rows(self, x0: np.ndarray, g: np.ndarray):
+        """The tick's (A, lo, hi, lb, ub) in the compiled layout: columns (x1, u, w, z, s);
+        rows dynamics (nx, equalities), gaps y >= 0 (nf), force big-M w <= w_max z (nf), gap
+        big-M y <= M (1 - z) (nf), and s - g'x1 = -g'x* (1)."""
+        cm, h, nf = self.cm, self.h, self.nf
+        nx, nu, n = cm.nx, cm.nu, self.n
+        lcs = cm.lcs(x0, h)
+        c = self.cols
+        steps = h * cm.v_max
+        q0 = x0[: cm.n]
+        lb, ub = np.empty(n), np.empty(n)
+        lb[c["x1"]] = np.concatenate([np.maximum(cm.q_lo, q0 - steps), -cm.v_max])
+        ub[c["x1"]] = np.concatenate([np.minimum(cm.q_hi, q0 + steps), cm.v_max])
+        lb[c["u"]], ub[c["u"]] = cm.u_lo, cm.u_hi
+        lb[c["w"]], ub[c["w"]] = 0.0, self.w_max
+        lb[c["z"]], ub[c["z"]] = 0.0, 1.0
+        xl, xu = lb[c["x1"]], ub[c["x1"]]
+        gx = g @ np.where(g > 0, xu, xl) - g @ cm.x_star, g @ np.where(g > 0, xl, xu) - g @ cm.x_star
+        lb[-1], ub[-1] = gx[1], gx[0]
+        # y = Yx x1 + Yw w + y0 over the box; M = its largest value (>= 0)
+        Yxw = np.hstack([lcs.Yx, lcs.Yw])
+        M = np.maximum(_interval_max(Yxw, lcs.y0, np.concatenate([xl, lb[c["w"]]]),
+                                     np.concatenate([xu, ub[c["w"]]])), 0.0)
+        m = nx + 3 * nf + 1
+        A = np.zeros((m, n))
+        lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+        r = slice(0, nx)
+        A[r, c["x1"]], A[r, c["u"]], A[r, c["w"]] = lcs.Ex, lcs.Fu, lcs.Fw
+        lo[r] = hi[r] = lcs.e0 - lcs.Fx @ x0
+        r = slice(nx, nx + nf)
+        A[r, c["x1"]], A[r, c["w"]] = lcs.Yx, lcs.Yw
+        lo[r] = -lcs.y0
+        r = slice(nx + nf, nx + 2 * nf)
+        A[r, c["w"]] = np.eye(nf)
+        A[r, c["z"]] = -np.diag(self.w_max)
+        hi[r] = 0.0
+        r = slice(nx + 2 * nf, nx + 3 * nf)
+        A[r, c["x1"]], A[r, c["w"]] = lcs.Yx, lcs.Yw
+        A[r, c["z"]] = np.diag(M)
+        hi[r] = M - lcs.y0
+        A[-1, c["x1"]], A[-1, -1] = -g, 1.0
+        lo[-1] = hi[-1] = -g @ cm.x_star
+        return sp.csr_array(A), lo, hi, lb, ub
+
+    def _compile(self, x0, W, R, g) -> StandardForm:
+        """The template: variables, the rows of ``x0`` and the cost, through ``Model``."""
+        cm, nf = self.cm, self.nf
+        A, lo, hi, lb, ub = self.rows(x0, g)
+        mdl = Model("one-step", problem_class="contact")
+        c = self.cols
+        x1 = mdl.add_vars(cm.nx, lb=lb[c["x1"]], ub=ub[c["x1"]], name="x1")
+        u = mdl.add_vars(cm.nu, lb=lb[c["u"]], ub=ub[c["u"]], name="u")
+        w = mdl.add_vars(nf, lb=lb[c["w"]], ub=ub[c["w"]], name="w")
+        z = mdl.add_vars(nf, kind="binary", name="z")
+        s = mdl.add_vars(1, lb=lb[-1:], ub=ub[-1:], name="s")
+        everything = vstack([x1, u, w, z, s])
+        mdl.add(Constraint(A @ everything, lo, hi), name="one-step")
+        mdl.add_cost_quadform(x1 - cm.x_star, W)
+        mdl.add_cost_quadform(u - cm.u_star, R)
+        mdl.add_cost_linear(s)
+        std = mdl.compile()
+        if std.n != self.n or (std.lb != lb).any() or (std.ub != ub).any():
+            raise AssertionError("one-step MIQP: the compiled layout is not the rows' layout")
+        return std
+
+    def _check(self, x, W, R, g):
+        cm = self.cm
+        x = cm.check_state(x)
+        W, R, g = (np.asarray(a, dtype=float) for a in (W, R, g))
+        R = R.reshape(1, 1) if R.ndim == 0 else R
+        for name, a, shape in (("W", W, (cm.nx, cm.nx)), ("R", R, (cm.nu, cm.nu)),
+                               ("g", g, (cm.nx,))):
+            if a.shape != shape:
+                raise InputError(f"one-step MIQP: {name} has shape {a.shape}, expected {shape}")
+            if not np.isfinite(a).all():
+                raise InputError(f"one-step MIQP: {name} is not finite")
+        return x, W, R, g
+
+    def model(self, x, W, R, g) -> StandardForm:
+        """The tick's compiled model: the template with the rows of ``x`` written in."""
+        x, W, R, g = self._check(x, W, R, g)
+        key = W.tobytes() + R.tobytes()
+        if key != self._key:
+            self.template, self._key, self.session = self._compile(x, W, R, g), key, None
+            return self.template
+        A, lo, hi, lb, ub = self.rows(x, g)
+        return replace(self.template, A=A, lo=lo, hi=hi, lb=lb, ub=ub)
+
+    # -- a tick ----------------------------------------------------------------------------
+    def solve(self, x, W, g, R) -> MIQPStep:
+        """The tick at ``x`` with weights ``W``, ``R`` and linear term ``g`` (module doc)."""
+        std = self.model(x, W, R, g)
+        if self.session is None:
+            self.session = Session(std, self.settings)
+        res = self.session.solve(std=std, gap=self.gap, time_limit=self.time_limit)
+        if res.x is None:
+            if res.status == "infeasible":
+                raise NoContactModeError(f"{self.cm.name}: the one-step MIQP is infeasible at "
+                                         f"x = {np.round(std.lb[self.cols['x1']], 4).tolist()}"
+                                         f"'s successor box ({res.message})")
+            raise OneStepLimitError(f"{self.cm.name}: the one-step MIQP found no feasible input "
+                                    f"within {self.time_limit} s (status {res.status}, "
+                                    f"{res.nodes} nodes)")
+        report = res.check(self.check_tol)
+        if not report["ok"]:
+            raise OneStepLimitError(f"{self.cm.name}: the one-step MIQP's answer failed its "
+                                    f"re-check against the tick's rows: {report}")
+        c, xs = self.cols, res.x
+        return MIQPStep(xs[c["u"]].copy(), res.objective, res.bound, res.status,
+                        np.round(xs[c["z"]]).astype(np.int8), xs[c["w"]].copy(),
+                        xs[c["x1"]].copy(), res.nodes)
+
