@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import time
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -34,11 +36,12 @@ class MIQPStep:
     u: np.ndarray       # input
     cost: float         # dx1' W dx1 + g' dx1 + du' R du at the answer
     bound: float        # proven lower bound of the tick's optimum
-    status: str         # "optimal" (within the gap) or "time_limit" (best incumbent)
+    status: str         # "optimal" (within the gap), else the best incumbent's ("time_limit")
     mode: np.ndarray    # binary per complementarity pair (1: gap zero, force free)
     w: np.ndarray       # force variables of the step (units of total weight)
     x1: np.ndarray      # next state of the linearised step
     nodes: int          # branch-and-bound nodes of the tick
+    times: dict         # seconds per part: linearise, update (rows written), search, check
 
 
 def _interval_max(E: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
@@ -79,8 +82,10 @@ class OneStepMIQP:
         rows dynamics (nx, equalities), gaps y >= 0 (nf), force big-M w <= w_max z (nf), gap
         big-M y <= M (1 - z) (nf), and s - g'x1 = -g'x* (1)."""
         cm, h, nf = self.cm, self.h, self.nf
-        nx, nu, n = cm.nx, cm.nu, self.n
+        nx, n = cm.nx, self.n
+        t0 = time.perf_counter()
         lcs = cm.lcs(x0, h)
+        self._lin_time = time.perf_counter() - t0
         c = self.cols
         steps = h * cm.v_max
         q0 = x0[: cm.n]
@@ -165,10 +170,20 @@ class OneStepMIQP:
     # -- a tick ----------------------------------------------------------------------------
     def solve(self, x, W, g, R) -> MIQPStep:
         """The tick at ``x`` with weights ``W``, ``R`` and linear term ``g`` (module doc)."""
+        t0 = time.perf_counter()
         std = self.model(x, W, R, g)
+        t1 = time.perf_counter()
         if self.session is None:
             self.session = Session(std, self.settings)
         res = self.session.solve(std=std, gap=self.gap, time_limit=self.time_limit)
+        if res.status == "error" and res.x is not None:
+            # the search ended unproven (bnb: "tree exhausted at gap ..."): once more from its
+            # answer, within what is left of the limit
+            left = None if self.time_limit is None else self.time_limit - (time.perf_counter() - t1)
+            if left is None or left > 0:
+                again = self.session.solve(std=std, gap=self.gap, time_limit=left)
+                res = again if again.x is not None and again.objective <= res.objective else res
+        t2 = time.perf_counter()
         if res.x is None:
             if res.status == "infeasible":
                 raise NoContactModeError(f"{self.cm.name}: the one-step MIQP is infeasible at "
@@ -182,7 +197,9 @@ class OneStepMIQP:
             raise OneStepLimitError(f"{self.cm.name}: the one-step MIQP's answer failed its "
                                     f"re-check against the tick's rows: {report}")
         c, xs = self.cols, res.x
+        times = {"linearise": self._lin_time, "update": t1 - t0 - self._lin_time,
+                 "search": t2 - t1, "check": time.perf_counter() - t2}
         return MIQPStep(xs[c["u"]].copy(), res.objective, res.bound, res.status,
                         np.round(xs[c["z"]]).astype(np.int8), xs[c["w"]].copy(),
-                        xs[c["x1"]].copy(), res.nodes)
+                        xs[c["x1"]].copy(), res.nodes, times)
 

@@ -1,0 +1,156 @@
+"""The multi-input one-step controller (thesis 5.3.4, ``lvis.onestep.OneStepMIQP``) against the
+horizon-1 MIQP built fresh by ``contact.add_horizon`` and solved to a 1e-6 gap: same cost on
+sampled ticks of humanoid and cart-pole rollouts, its answer feasible for the fresh MIQP's rows
+(so it is the input of a step of the contact dynamics), and on the cart-pole the same cost as
+the mode enumeration."""
+import numpy as np
+import pytest
+
+from contactmip.contact import (InvalidStateError, Simulator, add_horizon, cartpole, humanoid,
+                                lqr, to_vector)
+from contactmip.errors import InputError
+from contactmip.lvis.controllers import (OneStep, lvis_controller, mpc_lqr_controller,
+                                         one_step_solver)
+from contactmip.lvis.errors import NoContactModeError, OneStepLimitError
+from contactmip.lvis.nets import MLP
+from contactmip.lvis.onestep import OneStepMIQP
+from contactmip.mip import Model, solve
+
+GAP = 1e-6
+
+
+@pytest.fixture(scope="module")
+def hum():
+    cm = humanoid()
+    return cm, lqr(cm)
+
+
+@pytest.fixture(scope="module")
+def cp():
+    cm = cartpole()
+    return cm, lqr(cm)
+
+
+def pushed_rollout(cm, L, push, steps):
+    """States of the LQR driving the pushed model on the re-linearised plant at 100 Hz."""
+    x0 = cm.x_star.copy()
+    x0[cm.n:cm.n + push.size] = push
+    return Simulator(cm, dt=0.01, relinearize=True).rollout(x0, L, steps).x
+
+
+def fresh(cm, x, W, g):
+    """The horizon-1 MIQP from add_horizon, as a compiled model, and its horizon."""
+    m = Model("one-step", problem_class="contact")
+    hz = add_horizon(m, cm.lcs(x), x, 1, contact_model=cm)
+    m.add_cost_quadform(hz.x[1] - cm.x_star, W)
+    m.add_cost_quadform(hz.u - cm.u_star, cm.R)
+    m.add_cost_linear(g @ (hz.x[1] - cm.x_star))
+    return m.compile(), hz
+
+
+def assert_matches_fresh(cm, x, W, g, step, backend="bnb"):
+    std, hz = fresh(cm, x, W, g)
+    ref = solve(std, backend, gap=GAP, time_limit=120)
+    assert ref.status == "optimal" and step.status == "optimal"
+    assert abs(step.cost - ref.objective) <= 1e-5 * max(1.0, abs(ref.objective))
+    # the answer itself, written into the fresh MIQP's columns: its rows hold and its cost is
+    # the one claimed (the input may differ from the reference's where the optimum is not unique)
+    point = to_vector({hz.x: np.vstack([x, step.x1]), hz.u: step.u[None], hz.w: step.w[None],
+                       hz.z: step.mode[None].astype(float)}, std.n)
+    assert max(std.residuals(point).values()) <= 1e-5
+    assert abs(std.objective(point) - step.cost) <= 1e-6 * max(1.0, abs(step.cost))
+
+
+def test_humanoid_ticks_equal_the_fresh_miqp(hum):
+    """Ticks of one pushed rollout through one controller (the Session's in-place path)."""
+    cm, L = hum
+    X = pushed_rollout(cm, L, np.array([0.5, 0.0, 0.9]), 60)
+    ctl = OneStepMIQP(cm)
+    g = np.random.default_rng(3).normal(size=cm.nx) * 5
+    for k, gk in ((20, np.zeros(cm.nx)), (40, g), (60, np.zeros(cm.nx))):
+        W = cm.Q + L.S if not gk.any() else cm.Q
+        step = ctl.solve(X[k], W, gk, cm.R)
+        assert_matches_fresh(cm, X[k], W, gk, step)
+        assert ((step.u >= cm.u_lo - 1e-9) & (step.u <= cm.u_hi + 1e-9)).all()
+
+
+@pytest.mark.parametrize("backend", ["scip", "bnb"])
+def test_cartpole_ticks_equal_the_fresh_miqp_and_the_enumeration(cp, backend):
+    cm, L = cp
+    X = pushed_rollout(cm, L, np.array([3.0, 2.5]), 120)  # reaches the right wall
+    ctl, enum = OneStepMIQP(cm), OneStep(cm)
+    rng = np.random.default_rng(5)
+    for k in range(0, 121, 30):
+        for W, g in ((cm.Q + L.S, np.zeros(4)), (cm.Q, rng.normal(size=4) * 50)):
+            step = ctl.solve(X[k], W, g, cm.R)
+            assert_matches_fresh(cm, X[k], W, g, step, backend)
+            e = enum.solve(X[k], W, g, cm.R)
+            assert abs(step.cost - e.cost) <= 1e-5 * max(1.0, abs(e.cost))
+
+
+def test_factory_picks_by_model(cp, hum):
+    assert one_step_solver(cp[0]).method == "enumeration"
+    assert one_step_solver(hum[0]).method == "miqp"
+    assert one_step_solver(cp[0], method="miqp").method == "miqp"
+    with pytest.raises(NoContactModeError):
+        one_step_solver(hum[0], method="enumeration")
+    with pytest.raises(ValueError):
+        one_step_solver(cp[0], method="fast")
+
+
+def test_bad_inputs_are_typed_errors_before_any_solve(hum):
+    cm, L = hum
+    ctl = OneStepMIQP(cm)
+    W, g, x = cm.Q + L.S, np.zeros(cm.nx), cm.x_star.copy()
+    with pytest.raises(InvalidStateError, match="entries"):
+        ctl.solve(x[:-1], W, g, cm.R)
+    bad = x.copy()
+    bad[3] = np.nan
+    with pytest.raises(InvalidStateError, match="not finite"):
+        ctl.solve(bad, W, g, cm.R)
+    with pytest.raises(InputError, match="g is not finite"):
+        ctl.solve(x, W, np.full(cm.nx, np.nan), cm.R)
+    with pytest.raises(InputError, match="W has shape"):
+        ctl.solve(x, W[:3, :3], g, cm.R)
+    assert ctl.session is None  # nothing was compiled or solved
+    with pytest.raises(InputError, match="time step"):
+        OneStepMIQP(cm, dt=-1.0)
+
+
+def test_a_tick_at_its_limit_returns_a_checked_incumbent_or_a_typed_failure(hum):
+    """Whichever way the clock falls: an answer feasible for the tick's rows and no cheaper
+    than the optimum, or OneStepLimitError."""
+    cm, L = hum
+    X = pushed_rollout(cm, L, np.array([0.5, 0.0, 0.9]), 41)
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    exact = OneStepMIQP(cm).solve(X[41], W, g, cm.R)
+    ctl = OneStepMIQP(cm, time_limit=1e-4)
+    answers = {}
+    for i, x in enumerate((X[40], X[41])):  # the second tick starts from the first one's answer
+        try:
+            step = ctl.solve(x, W, g, cm.R)
+        except OneStepLimitError as err:
+            assert "no feasible input" in str(err)
+            continue
+        std, hz = fresh(cm, x, W, g)
+        point = to_vector({hz.x: np.vstack([x, step.x1]), hz.u: step.u[None],
+                           hz.w: step.w[None], hz.z: step.mode[None].astype(float)}, std.n)
+        assert max(std.residuals(point).values()) <= 1e-5
+        assert step.bound <= step.cost + 1e-9
+        answers[i] = step
+    if 1 in answers:
+        assert answers[1].cost >= exact.cost - 1e-5 * max(1.0, abs(exact.cost))
+
+
+def test_controllers_drive_the_humanoid(hum):
+    """Both controllers on the humanoid, each tick capped (an answer or a typed failure)."""
+    cm, L = hum
+    ctrl = mpc_lqr_controller(cm, L, time_limit=30.0)
+    assert ctrl.step.method == "miqp"
+    x0 = cm.x_star.copy()
+    x0[cm.n] = 0.05
+    traj = Simulator(cm, dt=0.01, relinearize=True).rollout(x0, ctrl, 2)
+    assert len(ctrl.latency) == 2 and np.isfinite(traj.x).all()
+    lv = lvis_controller(cm, MLP(cm.nx).numpy(), time_limit=30.0)
+    u = lv(x0)
+    assert u.shape == (cm.nu,) and lv.step.method == "miqp"
