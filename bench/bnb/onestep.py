@@ -3,8 +3,9 @@ rollouts: ``python -m bench.bnb.onestep [--ticks 300] [--seed S] [--limit 10]``.
 
 States: the humanoid from its nominal posture pushed (base lateral velocity ~ U[-1.5, 1.5] m/s,
 angular velocity ~ U[-pi, pi] rad/s, the box of the thesis' evaluation grid), driven by its LQR
-on the re-linearised plant at 100 Hz; a rollout that fails is replaced by the next push until
-``--ticks`` states are collected. The seed is fresh each run (printed, in the JSON): the
+on the re-linearised plant at 100 Hz; a rollout ends after 1.5 s, where its plant step fails, or
+where the robot falls (base 0.2 m below nominal or tilted beyond 0.5 rad), and the next push
+follows until ``--ticks`` states are collected. The seed is fresh each run (printed, in the JSON): the
 instances are held out from every setting chosen. Every tick is solved (MPC + LQR weights,
 W = Q + S, g = 0) three ways, each with ``--limit`` seconds:
 
@@ -29,19 +30,22 @@ from bench.report import heldout_seed, print_table, write_json
 GAP = 1e-6
 
 
-def rollout_states(cm, L, rng, ticks: int):
+def rollout_states(cm, L, rng, ticks: int, max_ticks: int = 150, fall=(0.2, 0.5)):
     """``ticks`` states of LQR rollouts from pushed starts (module doc), and the pushes."""
     from contactmip.contact import ContactError, Simulator
 
     j = cm.robot.joint_index
     sim = Simulator(cm, dt=0.01, relinearize=True)
+    base = [j("base_z"), j("base_theta")]
+    z0 = cm.x_star[base[0]]
+    standing = lambda x: x[base[0]] >= z0 - fall[0] and abs(x[base[1]]) <= fall[1]  # noqa: E731
     states, pushes = [], []
     while len(states) < ticks:
         x0 = cm.x_star.copy()
         push = (rng.uniform(-1.5, 1.5), rng.uniform(-np.pi, np.pi))
         x0[cm.n + j("base_y")], x0[cm.n + j("base_theta")] = push
         x, steps = x0, 0
-        while len(states) < ticks:
+        while len(states) < ticks and steps < max_ticks and standing(x):
             try:
                 cm.check_state(x)
                 nxt = sim.step(x, cm.clip_input(L(x)), check_penetration=False).x_next
