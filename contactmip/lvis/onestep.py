@@ -9,8 +9,11 @@ with the bounds of ``contactmip.contact.add_horizon`` for one step (x1's reach f
 velocity limits, the effort limits, ``0 <= w <= w_max``). The model is compiled once per weight
 pair (W, R); a tick writes the new linearisation's numbers into the same rows and columns
 (dynamics, gaps, big-M from interval arithmetic over the tick's box, and the row
-``s = g' dx1`` that carries the linear term, so the compiled cost never changes) and re-solves,
-the Session starting from the previous tick's answer (its contact modes).
+``s = g' dx1`` that carries the linear term, so the compiled cost never changes) and re-solves.
+The Session starts each tick from the previous tick carried forward: its input applied at the
+new state, one LCS step (an LCP solution is a feasible point of the tick's rows, so the search
+always has an incumbent), or (``start="previous"``) from the previous answer's contact modes
+completed by the Session.
 """
 from __future__ import annotations
 
@@ -53,14 +56,15 @@ class OneStepMIQP:
     """``solve(x, W, g, R)``: the one-step MIQP at ``x`` (module doc), exact to ``gap``.
 
     ``time_limit`` (s, None: none) per tick: a tick that reaches it returns its best incumbent,
-    re-checked against the tick's rows, or raises :class:`OneStepLimitError`.
+    re-checked against the tick's rows, or raises :class:`OneStepLimitError`. ``start``:
+    ``"simulated"`` or ``"previous"`` (module doc); ``settings`` go to the Session.
     """
 
     method = "miqp"
 
     def __init__(self, cm: ContactModel, dt: float | None = None, gap: float = 1e-6,
                  time_limit: float | None = None, settings: dict | None = None,
-                 check_tol: float = 1e-5):
+                 check_tol: float = 1e-5, start: str = "simulated"):
         self.cm, self.h = cm, float(cm.dt if dt is None else dt)
         if not (np.isfinite(self.h) and self.h > 0):
             raise InputError(f"one-step MIQP: time step must be positive and finite, got {dt}")
@@ -72,6 +76,8 @@ class OneStepMIQP:
                      "w": slice(nx + nu, nx + nu + nf),
                      "z": slice(nx + nu + nf, nx + nu + 2 * nf)}
         self.n = nx + nu + 2 * nf + 1  # + s, the linear term's column
+        self.start = start
+        self._u: np.ndarray | None = None
         self._key: bytes | None = None
         self.session: Session | None = None
         self.template: StandardForm | None = None
@@ -84,7 +90,7 @@ class OneStepMIQP:
         cm, h, nf = self.cm, self.h, self.nf
         nx, n = cm.nx, self.n
         t0 = time.perf_counter()
-        lcs = cm.lcs(x0, h)
+        lcs = self._lcs = cm.lcs(x0, h)
         self._lin_time = time.perf_counter() - t0
         c = self.cols
         steps = h * cm.v_max
@@ -167,15 +173,36 @@ class OneStepMIQP:
         A, lo, hi, lb, ub = self.rows(x, g)
         return replace(self.template, A=A, lo=lo, hi=hi, lb=lb, ub=ub)
 
+    def _simulated_start(self, std: StandardForm, x, g, u) -> np.ndarray | None:
+        """One step of the LCS with input ``u`` (its LCP solution is a point of the tick's
+        rows), or None where it is not one."""
+        from contactmip.contact import ContactError, LCPFailure
+
+        cm, c, lcs = self.cm, self.cols, self._lcs
+        try:
+            x1, w, _ = lcs.solve(x, u)
+        except (LCPFailure, ContactError):
+            return None
+        point = np.empty(self.n)
+        point[c["x1"]], point[c["u"]], point[c["w"]] = x1, u, w
+        point[c["z"]] = lcs.mode(w, lcs.gaps(x1, w))
+        point[-1] = g @ (x1 - cm.x_star)
+        return point if std.satisfied(point, self.check_tol) else None
+
     # -- a tick ----------------------------------------------------------------------------
     def solve(self, x, W, g, R) -> MIQPStep:
         """The tick at ``x`` with weights ``W``, ``R`` and linear term ``g`` (module doc)."""
         t0 = time.perf_counter()
         std = self.model(x, W, R, g)
         t1 = time.perf_counter()
+        start = None
         if self.session is None:
             self.session = Session(std, self.settings)
-        res = self.session.solve(std=std, gap=self.gap, time_limit=self.time_limit)
+            start = self._simulated_start(std, x, g, self.cm.u_star)
+        elif self.start == "simulated" and self._u is not None:
+            start = self._simulated_start(std, x, g, self._u)
+        res = self.session.solve(std=std, gap=self.gap, time_limit=self.time_limit,
+                                 warm_start=start)
         if res.status == "error" and res.x is not None:
             # the search ended unproven (bnb: "tree exhausted at gap ..."): once more from its
             # answer, within what is left of the limit
@@ -197,6 +224,7 @@ class OneStepMIQP:
             raise OneStepLimitError(f"{self.cm.name}: the one-step MIQP's answer failed its "
                                     f"re-check against the tick's rows: {report}")
         c, xs = self.cols, res.x
+        self._u = xs[c["u"]].copy()
         times = {"linearise": self._lin_time, "update": t1 - t0 - self._lin_time,
                  "search": t2 - t1, "check": time.perf_counter() - t2}
         return MIQPStep(xs[c["u"]].copy(), res.objective, res.bound, res.status,
