@@ -154,3 +154,24 @@ def test_controllers_drive_the_humanoid(hum):
     lv = lvis_controller(cm, MLP(cm.nx).numpy(), time_limit=30.0)
     u = lv(x0)
     assert u.shape == (cm.nu,) and lv.step.method == "miqp"
+
+
+def test_no_incumbent_or_a_bad_answer_is_a_typed_failure(cp, monkeypatch):
+    """The wrapper's own decisions, on Session results made to order: none found within the
+    limit, and an answer that violates the tick's rows."""
+    from contactmip.mip import Result
+    from contactmip.mip.bnb import Session
+
+    cm, L = cp
+    x, W, g = np.array([0.1, 0.05, 0.5, 0.2]), cm.Q + L.S, np.zeros(4)
+    ctl = OneStepMIQP(cm, time_limit=1.0)
+    monkeypatch.setattr(ctl, "_simulated_start", lambda *a: None)
+    std = ctl.model(x, W, cm.R, g)
+    answers = [Result("time_limit", None, np.inf, 0.0, 1.0, 3, "bnb", std=std)]
+    monkeypatch.setattr(Session, "solve", lambda self, **kw: answers[0])
+    with pytest.raises(OneStepLimitError, match="no feasible input"):
+        ctl.solve(x, W, g, cm.R)
+    bad = np.zeros(std.n)  # x1 = 0 breaks the dynamics rows from x
+    answers[0] = Result("time_limit", bad, std.objective(bad), 0.0, 1.0, 3, "bnb", std=std)
+    with pytest.raises(OneStepLimitError, match="re-check"):
+        ctl.solve(x, W, g, cm.R)
