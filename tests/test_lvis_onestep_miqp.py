@@ -115,6 +115,8 @@ def test_bad_inputs_are_typed_errors_before_any_solve(hum):
     assert ctl.session is None  # nothing was compiled or solved
     with pytest.raises(InputError, match="time step"):
         OneStepMIQP(cm, dt=-1.0)
+    with pytest.raises(InputError, match="start"):
+        OneStepMIQP(cm, start="lqr")
 
 
 def test_a_tick_at_its_limit_returns_a_checked_incumbent_or_a_typed_failure(hum):

@@ -68,9 +68,11 @@ class OneStepMIQP:
         self.cm, self.h = cm, float(cm.dt if dt is None else dt)
         if not (np.isfinite(self.h) and self.h > 0):
             raise InputError(f"one-step MIQP: time step must be positive and finite, got {dt}")
+        if start not in ("simulated", "previous"):
+            raise InputError(f"one-step MIQP: start must be 'simulated' or 'previous', not {start!r}")
         self.gap, self.time_limit, self.settings, self.check_tol = gap, time_limit, settings, check_tol
         lcs = cm.lcs(cm.x_star, self.h)
-        self.nf, self.slices, self.w_max = lcs.nf, lcs.slices, lcs.w_max
+        self.nf, self.w_max = lcs.nf, lcs.w_max
         nx, nu, nf = cm.nx, cm.nu, self.nf
         self.cols = {"x1": slice(0, nx), "u": slice(nx, nx + nu),
                      "w": slice(nx + nu, nx + nu + nf),
