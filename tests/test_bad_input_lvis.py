@@ -70,7 +70,9 @@ CLI = [
     ([*TRAIN, "--gap", "1"], "--gap: 1 is not a relative gap in [0, 1)"),
     ([*TRAIN, "--gap", "nan"], "--gap: 'nan' is not a finite number"),
     ([*TRAIN, "--backend", "cplex"], "--backend: invalid choice: 'cplex'"),
-    ([*TRAIN, "--model", "humanoid"], "--model: invalid choice: 'humanoid'"),
+    ([*TRAIN, "--model", "walker"], "unknown model 'walker': not a shipped model"),
+    ([*TRAIN, "--model", "no/such.toml"], "no/such.toml: no such model file"),
+    ([*TRAIN, "--model", "pendubot", "--mirror"], "pendubot's model file does not declare mirror"),
     ([*TRAIN, "--out", "/proc/no/run"], "output folder '/proc/no/run' is not writable"),
     ([*TRAIN, "--out", "{file}"], "is not writable"),
     ([*TRAIN, "--out", "{full}"], "is not empty and not a run directory (no config.json)"),
@@ -112,6 +114,9 @@ CLI = [
      "--time-limit: -3 is outside [0.001"),
     (["lvis", "sample", "--x0", "0", "0", "0", "0", "--gap", "-0.1"], "--gap: -0.1 is not"),
     (["lvis", "sample", "--x0", "0", "0", "0", "0", "--backend", "foo"], "invalid choice: 'foo'"),
+    (["lvis", "sample", "--model", "walker", "--x0", "0"], "unknown model 'walker'"),
+    (["lvis", "sample", "--model", "pendubot", "--x0", "0", "0", "0"],
+     "--x0 has 3 values; the pendubot state has 4"),
     (["lvis"], "the following arguments are required: ACTION"),
 ]
 

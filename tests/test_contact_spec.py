@@ -186,6 +186,9 @@ BAD = [
      "'floor' is not one of the surfaces", True),
     ("unknown contact set", _set(["contacts"], "all"), "contacts", "names no contact set", True),
     ("bad bias", _set(["bias"], "sideways"), "bias", "explicit, implicit", True),
+    ("tilt of no joint", _set(["tilt"], "knee"), "tilt", "'knee' is not one of the joints", True),
+    ("tilt not a name", _set(["tilt"], 1), "tilt", "must be", True),
+    ("mirror not a boolean", _set(["mirror"], "yes"), "mirror", "true or false", True),
     ("negative effort", _set(["inputs", 0, "effort"], -1.0), "inputs[0].effort", ">= 0", True),
     ("duplicate input", _two_inputs_one_name, "inputs", "used twice", True),
     ("lqr contact not a point", _set(["lqr_contacts"], ["foot"]), "lqr_contacts",
@@ -318,3 +321,11 @@ def test_pendubot_trains_end_to_end_through_lvis(tmp_path):
     assert nets["policy"](np.zeros(4)).shape[-1] == 1
     with pytest.raises(ModelFileError, match="no such model file"):
         RunConfig(model=str(tmp_path / "none.toml"))
+
+
+def test_tilt_and_mirror_come_from_the_files():
+    """DAgger's tilt joint and the mirror symmetry are declared by each shipped file."""
+    cp, hm, pb = (load_model(n) for n in ("cartpole", "humanoid", "pendubot"))
+    assert (cp.tilt, cp.mirror) == (cp.robot.joint_names.index("pole_pivot"), True)
+    assert (hm.tilt, hm.mirror) == (hm.robot.joint_names.index("base_theta"), False)
+    assert (pb.tilt, pb.mirror) == (pb.robot.joint_names.index("shoulder"), False)

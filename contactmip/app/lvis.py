@@ -8,6 +8,7 @@
 """
 from __future__ import annotations
 
+import argparse
 import json
 import signal
 import sys
@@ -17,6 +18,7 @@ import numpy as np
 
 from contactmip.app import argtypes
 from contactmip.errors import InputError
+from contactmip.contact.spec import shipped
 from contactmip.mip import BACKENDS
 
 MAX_GRID = 101  # grid cells per axis: 10201 runs per controller
@@ -29,7 +31,9 @@ def register(sub) -> None:
 
     t = lsub.add_parser("train", help="DAgger data collection and training into a run directory "
                                       "(resumes when the directory exists)")
-    t.add_argument("--model", default="cartpole", choices=["cartpole"])
+    t.add_argument("--model", default="cartpole", metavar="NAME|FILE",
+                   help="a shipped model (" + ", ".join(shipped()) + ") or a model file "
+                        "(.toml, docs/model-files.md); default cartpole")
     t.add_argument("--minutes", type=argtypes.positive_float, required=True,
                    help="wall-clock budget for collecting; a rollout running at the deadline "
                         "stops before its next step and is kept as a partial rollout, which the "
@@ -50,7 +54,9 @@ def register(sub) -> None:
                    help="training epochs per iteration")
     t.add_argument("--batch-size", type=argtypes.positive_int, default=1,
                    help="1 as in the original; larger is faster")
-    t.add_argument("--no-mirror", action="store_true", help="no (x,u)->(-x,-u) augmentation")
+    t.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
+                   help="(x,u)->(-x,-u) augmentation (default: on when the model file declares "
+                        "mirror = true, as the cart-pole's does)")
     t.add_argument("--baselines", action="store_true",
                    help="also train the upper-bound-only and lower-bound-only nets")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -79,7 +85,9 @@ def register(sub) -> None:
     e.set_defaults(func=run_eval)
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
-    s.add_argument("--model", default="cartpole", choices=["cartpole"])
+    s.add_argument("--model", default="cartpole", metavar="NAME|FILE",
+                   help="a shipped model (" + ", ".join(shipped()) + ") or a model file "
+                        "(.toml, docs/model-files.md); default cartpole")
     s.add_argument("--x0", type=argtypes.finite_float, nargs="+", required=True,
                    metavar="X", help="initial state (cart-pole: x theta xdot thetadot)")
     _sample_options(s)
@@ -98,6 +106,12 @@ def _sample_options(p) -> None:
                    help="what --time-limit counts: wall-clock seconds (default, as the original) "
                         "or the solver's CPU seconds, so samples do not depend on the machine's "
                         "load (scip only)")
+
+
+def _model_arg(model: str) -> str:
+    """A shipped name as given; a model file as an absolute path, so a run resumes anywhere."""
+    return str(Path(model).resolve()) if model not in shipped() and Path(model).is_file() \
+        else model
 
 
 def _sample_config(args):
@@ -135,10 +149,10 @@ def run_train(args) -> int:
     from contactmip.lvis.nets import TrainConfig
     from contactmip.lvis.run import RunConfig, RunDir, train
     nets = ("cost", "policy", "upper", "lower") if args.baselines else ("cost", "policy")
-    cfg = RunConfig(model=args.model, seed=args.seed, sample=_sample_config(args),
+    cfg = RunConfig(model=_model_arg(args.model), seed=args.seed, sample=_sample_config(args),
                     dagger=DaggerConfig(rollouts=args.rollouts, steps=args.steps),
                     train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
-                    mirror=not args.no_mirror, nets=nets)
+                    mirror=args.mirror, nets=nets)
     argtypes.writable_dir(args.out)
     run = RunDir(args.out, cfg)
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops like Ctrl-C: committed data stays

@@ -68,6 +68,8 @@ class ContactModel:
     lqr_contacts: tuple[str, ...] = ()
     penetration_tol: float = 1e-3  # m; a given state deeper than this is rejected
     bias: str = "explicit"  # where the LCS takes the bias term, see contact.lcs
+    tilt: int | None = None  # index in q of the body's tilt (DAgger ends a rollout past pi/4)
+    mirror: bool = False  # the dynamics are symmetric under (x, u) -> (-x, -u) (thesis 5.4.1)
     config: object = None
 
     @property

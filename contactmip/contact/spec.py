@@ -149,7 +149,7 @@ class _Fields:
                                      "points", "surfaces", "contacts"),
                         {"name": self.path.stem, "Q": None, "R": None, "contact_sets": {},
                          "lqr_contacts": [], "forces": {}, "penetration_tol": 1e-3,
-                         "bias": "explicit"})
+                         "bias": "explicit", "tilt": None, "mirror": False})
         top["name"] = self.string(top["name"], "name")
         top["urdf"] = self.string(top["urdf"], "urdf")
         plane = top["plane"]
@@ -163,6 +163,10 @@ class _Fields:
         top["penetration_tol"] = self.number(top["penetration_tol"], "penetration_tol", 0.0,
                                              strict=True)
         top["bias"] = self.string(top["bias"], "bias", BIASES)
+        if top["tilt"] is not None:
+            top["tilt"] = self.string(top["tilt"], "tilt")
+        if not isinstance(top["mirror"], bool):
+            self.fail("mirror", f"must be true or false, not {top['mirror']!r}")
         forces = self.keys(top["forces"], "forces", (), vars(ForceBounds()))
         top["forces"] = ForceBounds(**{k: self.number(v, f"forces.{k}", 0.0, strict=True)
                                        for k, v in forces.items()})
@@ -252,6 +256,8 @@ class _Fields:
                 if s not in surfaces:
                     self.fail(f"{name}[{i}]", f"{s!r} is not one of the surfaces "
                                               f"({', '.join(surfaces)})")
+        if top["tilt"] is not None and top["tilt"] not in joints:
+            self.fail("tilt", f"{top['tilt']!r} is not one of the joints ({', '.join(joints)})")
         lqr = top["lqr_contacts"]
         if not isinstance(lqr, list) or any(p not in points for p in lqr):
             self.fail("lqr_contacts", f"must be a list of point names ({', '.join(points)}), "
@@ -343,7 +349,9 @@ class _Builder:
             u_star=np.array([u["u_star"] for u in s["inputs"]]), dt=s["dt"],
             horizon=s["horizon"], Q=Q, R=R, input_names=[u["name"] for u in s["inputs"]],
             forces=s["forces"], lqr_contacts=tuple(s["lqr_contacts"]),
-            penetration_tol=s["penetration_tol"], bias=s["bias"], config=config)
+            penetration_tol=s["penetration_tol"], bias=s["bias"],
+            tilt=None if s["tilt"] is None else names.index(s["tilt"]),
+            mirror=s["mirror"], config=config)
         gaps = cm.gaps(cm.x_star)
         if (gaps < -cm.penetration_tol).any():
             i = int(np.argmin(gaps))

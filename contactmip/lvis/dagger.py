@@ -5,7 +5,7 @@ Per iteration a few rollouts start from ``q ~ q_sigma N(0, 1)``, ``v ~ sigma N(0
 expert (the MIQP of eq. 5.4) makes one interval sample at the current state, the learned LVIS
 controller proposes its input, one of the two inputs is applied at random, and the re-linearised
 plant advances one MPC step ``h``. A rollout stops after ``steps`` steps, when
-``|theta| > theta_max`` (pi/4), or when the plant or the one-step problem fails.
+the model's tilt joint is more than ``theta_max`` (pi/4) from nominal, or when the plant or the one-step problem fails.
 
 A rollout is a pure function of its task (initial state, seed, net weights, config), up to the
 solver's time limit, so a rollout interrupted before its shard was written is redone on resume.
@@ -118,7 +118,6 @@ class RolloutTask:
         rng = np.random.default_rng(self.seed)
         learned = lvis_controller(cm, self.learned)
         plant = Simulator(cm, dt=cm.dt, relinearize=True)
-        theta = 1  # index of the pole angle in the cart-pole state
         x, out, first = np.array(self.x0, float), [], 0
         if self.resume is not None:
             x, first = np.array(self.resume.x, float), self.resume.step
@@ -152,7 +151,8 @@ class RolloutTask:
                 x = plant.step(x, cm.clip_input(u), check_penetration=False).x_next
             except (ContactError, LCPFailure):
                 break
-            if abs(x[theta]) > self.dagger.theta_max or (cm.gaps(x) < -10 * cm.penetration_tol).any():
+            tilted = cm.tilt is not None and abs(x[cm.tilt] - cm.x_star[cm.tilt]) > self.dagger.theta_max
+            if tilted or (cm.gaps(x) < -10 * cm.penetration_tol).any():
                 break
         return Segment(out)
 

@@ -52,11 +52,16 @@ class RunConfig:
     dagger: DaggerConfig = DaggerConfig()
     train: TrainConfig = TrainConfig()
     hidden: tuple[int, ...] = (24, 24)  # cart-pole 4-24-24-1
-    mirror: bool = True  # (x, u) -> (-x, -u) augmentation (thesis 5.4.1)
+    mirror: bool | None = None  # (x, u) -> (-x, -u) augmentation (5.4.1); None: the model's
     nets: tuple[str, ...] = ("cost", "policy")  # add "upper", "lower" for the baselines
 
     def __post_init__(self):
-        model_by_name(self.model)  # a bad name or model file fails here, with its field
+        cm, _ = model_by_name(self.model)  # a bad name or model file fails here, with its field
+        if self.mirror is None:
+            object.__setattr__(self, "mirror", cm.mirror)
+        elif self.mirror and not cm.mirror:
+            raise InputError(f"mirror augmentation needs a model symmetric under (x, u) -> "
+                             f"(-x, -u); {cm.name}'s model file does not declare mirror = true")
         if not (is_int(self.seed) and self.seed >= 0):
             raise InputError(f"seed must be an integer >= 0, not {self.seed!r}")
         t = self.train
