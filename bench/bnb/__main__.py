@@ -381,7 +381,8 @@ def main(argv=None):
     if args.workload and args.restrict:
         seed = secrets.randbits(32) if args.seed is None else args.seed
         print(f"workload seed {seed} (repeat with --seed {seed})", flush=True)
-        h = heuristics(seed, count=args.instances or (2 if args.quick else 4),
+        h = heuristics(seed, tuple(args.suites or WORKLOAD_SUITES),
+                       count=args.instances or (2 if args.quick else 4),
                        reference=20.0 if args.quick else 60.0)
         print_heuristics(h)
         print(f"wrote {write_json('bnb-restrict', h)}")

@@ -19,6 +19,7 @@ and printed (``--seed S`` repeats one): every run's instances are held out from 
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -295,55 +296,102 @@ def print_workload(w: dict) -> None:
                         f"{name}: share of the other back-ends' time spent building their model")
 
 
-def heuristics(seed: int, suites=("humanoid", "cartpole"), count: int = 4,
-               reference: float = 60.0) -> dict:
-    """``--restrict``: the sample's solve path (``lvis.sample.solve_sample``, SCIP on its CPU
-    clock) after 3 s without and with the restrictions of ``lvis.restrict``, against the best
-    incumbent of any run, a ``reference``-second one included, on fresh instances."""
-    from contactmip.lvis.sample import SampleConfig, solve_sample
+def sample_configs(reference: float) -> dict:
+    """``--restrict``'s configurations of ``lvis.sample.solve_sample``: both back-ends at 3 s with
+    and without the restrictions of ``lvis.restrict`` (three shares of the limit for bnb), and
+    the ``reference``-second run whose incumbent enters "best". All on the wall clock: the
+    process runs prioritised (``bench/README.md``), so wall and CPU seconds agree and bnb, which
+    limits wall-clock time only, and SCIP get the same time."""
+    from contactmip.lvis.sample import SampleConfig
 
-    configs = {"plain": SampleConfig(clock="cpu"),
-               "restrict": SampleConfig(clock="cpu", restrict="all"),
-               f"restrict_{reference:g}s": SampleConfig(clock="cpu", restrict="all",
-                                                        time_limit=reference,
-                                                        restrict_share=0.05)}
-    out = {"seed": seed, "reference": reference, "suites": {}}
+    return {"scip": SampleConfig(), "bnb": SampleConfig(backend="bnb"),
+            "scip+restrict": SampleConfig(restrict="all"),
+            "bnb+restrict": SampleConfig(backend="bnb", restrict="all"),
+            "bnb+restrict/0.1": SampleConfig(backend="bnb", restrict="all", restrict_share=0.1),
+            "bnb+restrict/0.5": SampleConfig(backend="bnb", restrict="all", restrict_share=0.5),
+            f"scip+restrict/{reference:g}s": SampleConfig(restrict="all", time_limit=reference,
+                                                          restrict_share=0.05)}
+
+
+def sample_run(inst: Instance, cfg) -> dict:
+    """One ``solve_sample``, summarised, with its wall and CPU seconds."""
+    from contactmip.lvis.sample import solve_sample
+
+    c0, t0 = time.process_time(), time.perf_counter()
+    r = solve_sample(inst.trajopt, inst.warm_start, cfg)
+    return {"objective": r.objective, "bound": r.bound, "gap": r.gap, "status": r.status,
+            "wall": time.perf_counter() - t0, "cpu": time.process_time() - c0, "nodes": r.nodes,
+            "from": r.stats.get("incumbent_from", "search"),
+            "restrictions": r.stats.get("restrictions", []), "check_ok": r.check(tol=1e-4).ok}
+
+
+def autogroup() -> str:
+    """This process's scheduling group and its nice value (Linux; "" elsewhere)."""
+    try:
+        with open("/proc/self/autogroup") as f:
+            return f.read().strip()
+    except OSError:
+        return ""
+
+
+def heuristics(seed: int, suites=tuple(COUNTS), count: int = 4, reference: float = 60.0) -> dict:
+    """``--restrict``: the sample's solve path (``lvis.sample.solve_sample``) under every
+    configuration of :func:`sample_configs`, on the same fresh instances per suite, against the
+    best incumbent of any run or rollout (the ``reference``-second run included)."""
+    configs = sample_configs(reference)
+    out = {"seed": seed, "reference": reference, "cdf_levels": list(CDF_LEVELS),
+           "env": {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg(),
+                   "autogroup_start": autogroup()}, "suites": {}}
     for k, name in enumerate(suites):
         suite = make_suite(name)
+        warm = draw(suite, np.random.default_rng([seed, 100 + k, 1]))
+        for b in ("scip", "bnb"):  # untimed: compiled kernels and plug-ins load once
+            sample_run(warm, configs[b])
         rng = np.random.default_rng([seed, 100 + k])
         rows = []
         for i in range(count):
             inst = draw(suite, rng)
             row = {"x0": inst.x0.tolist(), **inst.meta, "warm_costs": inst.warm_costs}
             for label, cfg in configs.items():
-                r = solve_sample(inst.trajopt, inst.warm_start, cfg)
-                row[label] = {"objective": r.objective, "bound": r.bound, "gap": r.gap,
-                              "status": r.status, "time": r.time,
-                              "from": r.stats.get("incumbent_from", "search"),
-                              "restrictions": r.stats.get("restrictions", []),
-                              "check_ok": r.check(tol=1e-4).ok}
+                row[label] = sample_run(inst, cfg)
             row["best"] = float(min([row[c]["objective"] for c in configs]
                                     + list(inst.warm_costs.values())))
             rows.append(row)
-            print(f"{name} {i}: " + ", ".join(f"{c} {row[c]['objective']:.4g} ({row[c]['from']})"
-                                              for c in configs), flush=True)
-        out["suites"][name] = {"rows": rows, "summary": {
-            c: {"median_inc_over_best": float(np.median([r[c]["objective"] / r["best"] for r in rows
-                                                         if np.isfinite(r["best"])] or [np.nan])),
-                "within_5pct_of_best": float(np.mean([r[c]["objective"] <= 1.05 * r["best"]
-                                                      for r in rows])),
-                "no_incumbent": int(sum(not np.isfinite(r[c]["objective"]) for r in rows)),
-                "check_failures": int(sum(not r[c]["check_ok"] for r in rows)),
-                "median_gap": float(np.median([r[c]["gap"] for r in rows]))}
-            for c in configs}}
+            print(f"{name} {i}: best {row['best']:.5g}; " + ", ".join(
+                f"{c} {row[c]['objective']:.4g}/{row[c]['bound']:.4g}" for c in configs),
+                flush=True)
+        out["suites"][name] = {"rows": rows,
+                               "summary": {c: sample_summary(rows, c) for c in configs}}
+    out["env"].update(loadavg_end=os.getloadavg(), autogroup_end=autogroup())
     return out
+
+
+def sample_summary(rows: list[dict], c: str) -> dict:
+    """Per configuration: the gap CDF, bound / best and incumbent / best, times, failures."""
+    gaps = np.array([r[c]["gap"] for r in rows])
+    fin = [r for r in rows if np.isfinite(r["best"]) and r["best"] > 0]
+    ratio = lambda key: float(np.median([r[c][key] / r["best"] for r in fin]) if fin else np.nan)
+    return {"instances": len(rows), **{f"le_{lvl:g}": float(np.mean(gaps <= lvl))
+                                       for lvl in CDF_LEVELS},
+            "median_gap": float(np.median(gaps)), "bound_over_best": ratio("bound"),
+            "inc_over_best": ratio("objective"),
+            "within_5pct_of_best": float(np.mean([r[c]["objective"] <= 1.05 * r["best"]
+                                                  for r in rows])),
+            "median_wall": float(np.median([r[c]["wall"] for r in rows])),
+            "cpu_over_wall": float(sum(r[c]["cpu"] for r in rows)
+                                   / max(sum(r[c]["wall"] for r in rows), 1e-9)),
+            "no_incumbent": int(sum(not np.isfinite(r[c]["objective"]) for r in rows)),
+            "check_failures": int(sum(not r[c]["check_ok"] for r in rows))}
 
 
 def print_heuristics(h: dict) -> None:
     from bench.report import print_table
+    cdf = [f"le_{lvl:g}" for lvl in h["cdf_levels"]]
     for name, s in h["suites"].items():
         print_table([{"config": c, **v} for c, v in s["summary"].items()],
-                    ["config", "median_inc_over_best", "within_5pct_of_best", "median_gap",
+                    ["config", "instances", *cdf, "median_gap", "bound_over_best",
+                     "inc_over_best", "within_5pct_of_best", "median_wall", "cpu_over_wall",
                      "no_incumbent", "check_failures"],
-                    f"{name}: incumbent / best of any run ({h['reference']:g} s included), "
-                    f"SCIP CPU clock, seed {h['seed']}")
+                    f"{name}: lvis.sample.solve_sample, gap CDF after 3 s; bound and incumbent "
+                    f"/ best of any run ({h['reference']:g} s included); seed {h['seed']}, "
+                    f"{h['env']['autogroup_start']}")
