@@ -298,7 +298,7 @@ def print_workload(w: dict) -> None:
 
 def sample_configs(reference: float) -> dict:
     """``--restrict``'s configurations of ``lvis.sample.solve_sample``: both back-ends at 3 s with
-    and without the restrictions of ``lvis.restrict`` (three shares of the limit for bnb), and
+    and without the restrictions of ``lvis.restrict`` (two shares of the limit for bnb), and
     the ``reference``-second run whose incumbent enters "best". All on the wall clock: the
     process runs prioritised (``bench/README.md``), so wall and CPU seconds agree and bnb, which
     limits wall-clock time only, and SCIP get the same time."""
@@ -307,7 +307,6 @@ def sample_configs(reference: float) -> dict:
     return {"scip": SampleConfig(), "bnb": SampleConfig(backend="bnb"),
             "scip+restrict": SampleConfig(restrict="all"),
             "bnb+restrict": SampleConfig(backend="bnb", restrict="all"),
-            "bnb+restrict/0.1": SampleConfig(backend="bnb", restrict="all", restrict_share=0.1),
             "bnb+restrict/0.5": SampleConfig(backend="bnb", restrict="all", restrict_share=0.5),
             f"scip+restrict/{reference:g}s": SampleConfig(restrict="all", time_limit=reference,
                                                           restrict_share=0.05)}
@@ -338,6 +337,8 @@ def heuristics(seed: int, suites=tuple(COUNTS), count: int = 4, reference: float
     """``--restrict``: the sample's solve path (``lvis.sample.solve_sample``) under every
     configuration of :func:`sample_configs`, on the same fresh instances per suite, against the
     best incumbent of any run or rollout (the ``reference``-second run included)."""
+    from contactmip.lvis.sample import SampleConfig
+
     configs = sample_configs(reference)
     out = {"seed": seed, "reference": reference, "cdf_levels": list(CDF_LEVELS),
            "env": {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg(),
@@ -360,8 +361,10 @@ def heuristics(seed: int, suites=tuple(COUNTS), count: int = 4, reference: float
             print(f"{name} {i}: best {row['best']:.5g}; " + ", ".join(
                 f"{c} {row[c]['objective']:.4g}/{row[c]['bound']:.4g}" for c in configs),
                 flush=True)
-        out["suites"][name] = {"rows": rows,
-                               "summary": {c: sample_summary(rows, c) for c in configs}}
+        default = SampleConfig.for_model(suite.cm)
+        out["suites"][name] = {"rows": rows, "model_default": next(
+            (c for c, cfg in configs.items() if cfg == default), str(default.to_dict())),
+            "summary": {c: sample_summary(rows, c) for c in configs}}
     out["env"].update(loadavg_end=os.getloadavg(), autogroup_end=autogroup())
     return out
 
@@ -395,3 +398,4 @@ def print_heuristics(h: dict) -> None:
                     f"{name}: lvis.sample.solve_sample, gap CDF after 3 s; bound and incumbent "
                     f"/ best of any run ({h['reference']:g} s included); seed {h['seed']}, "
                     f"{h['env']['autogroup_start']}")
+        print(f"{name}: model default (SampleConfig.for_model) {s['model_default']}")

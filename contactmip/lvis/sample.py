@@ -98,10 +98,32 @@ class SampleConfig:
         return d
 
     @classmethod
+    def for_model(cls, cm: ContactModel, **overrides) -> "SampleConfig":
+        """The measured defaults for ``cm`` (the first row of :data:`MODEL_DEFAULTS` whose test
+        holds; none: the class defaults), then ``overrides``."""
+        row = next((d for _, test, d in MODEL_DEFAULTS if test(cm)), {})
+        return cls(**{**row, **overrides})
+
+    @classmethod
     def from_dict(cls, d: dict) -> "SampleConfig":
         d = dict(d)
         d["params"] = tuple(tuple(p) for p in d.get("params", ()))
         return cls(**d)
+
+
+def frictionless(cm: ContactModel) -> bool:
+    """Every contact surface has mu = 0."""
+    return all(c.surface.mu == 0 for c in cm.contacts)
+
+
+# Sample defaults per contact model, measured with ``bench.bnb --workload --restrict`` (numbers
+# and command in docs/tuning.md, "lvis sample defaults per model"): (name, test, fields); a model
+# no row matches (the cart-pole with friction) keeps the class defaults, SCIP.
+MODEL_DEFAULTS = (
+    ("several inputs (humanoid)", lambda cm: cm.nu > 1,
+     {"backend": "bnb", "restrict": "all", "restrict_share": 0.5}),
+    ("frictionless", frictionless, {"backend": "bnb"}),
+)
 
 
 @dataclass
