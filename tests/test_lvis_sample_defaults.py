@@ -5,6 +5,7 @@ from functools import lru_cache
 import pytest
 
 from contactmip.contact import CartPoleConfig, HumanoidConfig, cartpole, humanoid, load_model, lqr
+from contactmip.errors import InputError
 from contactmip.lvis.sample import MODEL_DEFAULTS, SampleConfig, make_sample
 
 
@@ -34,6 +35,8 @@ def test_overrides_win_over_the_model_defaults():
     cm = model("humanoid")[0]
     cfg = SampleConfig.for_model(cm, time_limit=1.0, restrict="none")
     assert (cfg.backend, cfg.restrict, cfg.time_limit) == ("bnb", "none", 1.0)
+    with pytest.raises(InputError, match="unknown sample config fields"):
+        SampleConfig.for_model(cm, time_limt=1.0)
     # written out and read back, a run's stored config means the same
     assert SampleConfig.from_dict(SampleConfig.for_model(cm).to_dict()) == \
         SampleConfig.for_model(cm)

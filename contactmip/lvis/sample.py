@@ -6,7 +6,8 @@ linear model (:func:`warm_start`), solve until the time limit (3 s) or the gap (
 ``x0``, the first input, ``J_lb`` (proven bound), ``J_ub`` (incumbent), the gap and how it was
 obtained. With ``SampleConfig.restrict`` set, restrictions of the same MIQP first look for a
 cheaper incumbent for a share of the time limit (:mod:`.restrict`); the bound is always the
-full search's.
+full search's. ``SampleConfig.for_model`` gives the back-end and restrictions measured best for a
+contact model (:data:`MODEL_DEFAULTS`); ``SampleConfig()`` stays LearningMPC.jl's.
 
 Every sample is checked (:func:`check_sample`): ``J_lb <= J_ub``, and ``J_ub`` equals the cost
 of the incumbent's inputs re-simulated open loop on the same linear model (Lemke steps, not the
@@ -101,6 +102,9 @@ class SampleConfig:
     def for_model(cls, cm: ContactModel, **overrides) -> "SampleConfig":
         """The measured defaults for ``cm`` (the first row of :data:`MODEL_DEFAULTS` whose test
         holds; none: the class defaults), then ``overrides``."""
+        unknown = sorted(set(overrides) - {f.name for f in fields(cls)})
+        if unknown:
+            raise InputError(f"unknown sample config fields {unknown}")
         row = next((d for _, test, d in MODEL_DEFAULTS if test(cm)), {})
         return cls(**{**row, **overrides})
 
