@@ -373,7 +373,9 @@ def sample_summary(rows: list[dict], c: str) -> dict:
     """Per configuration: the gap CDF, bound / best and incumbent / best, times, failures."""
     gaps = np.array([r[c]["gap"] for r in rows])
     fin = [r for r in rows if np.isfinite(r["best"]) and r["best"] > 0]
-    ratio = lambda key: float(np.median([r[c][key] / r["best"] for r in fin]) if fin else np.nan)
+
+    def ratio(key: str) -> float:
+        return float(np.median([r[c][key] / r["best"] for r in fin])) if fin else np.nan
     return {"instances": len(rows), **{f"le_{lvl:g}": float(np.mean(gaps <= lvl))
                                        for lvl in CDF_LEVELS},
             "median_gap": float(np.median(gaps)), "bound_over_best": ratio("bound"),
