@@ -6,7 +6,8 @@ linear model (:func:`warm_start`), solve until the time limit (3 s) or the gap (
 ``x0``, the first input, ``J_lb`` (proven bound), ``J_ub`` (incumbent), the gap and how it was
 obtained. With ``SampleConfig.restrict`` set, restrictions of the same MIQP first look for a
 cheaper incumbent for a share of the time limit (:mod:`.restrict`); the bound is always the
-full search's.
+full search's. ``SampleConfig.for_model`` gives the back-end and restrictions measured best for a
+contact model (:data:`MODEL_DEFAULTS`); ``SampleConfig()`` stays LearningMPC.jl's.
 
 Every sample is checked (:func:`check_sample`): ``J_lb <= J_ub``, and ``J_ub`` equals the cost
 of the incumbent's inputs re-simulated open loop on the same linear model (Lemke steps, not the
@@ -98,10 +99,35 @@ class SampleConfig:
         return d
 
     @classmethod
+    def for_model(cls, cm: ContactModel, **overrides) -> "SampleConfig":
+        """The measured defaults for ``cm`` (the first row of :data:`MODEL_DEFAULTS` whose test
+        holds; none: the class defaults), then ``overrides``."""
+        unknown = sorted(set(overrides) - {f.name for f in fields(cls)})
+        if unknown:
+            raise InputError(f"unknown sample config fields {unknown}")
+        row = next((d for _, test, d in MODEL_DEFAULTS if test(cm)), {})
+        return cls(**{**row, **overrides})
+
+    @classmethod
     def from_dict(cls, d: dict) -> "SampleConfig":
         d = dict(d)
         d["params"] = tuple(tuple(p) for p in d.get("params", ()))
         return cls(**d)
+
+
+def frictionless(cm: ContactModel) -> bool:
+    """Every contact surface has mu = 0."""
+    return all(c.surface.mu == 0 for c in cm.contacts)
+
+
+# Sample defaults per contact model, measured with ``bench.bnb --workload --restrict`` (numbers
+# and command in docs/tuning.md, "lvis sample defaults per model"): (name, test, fields); a model
+# no row matches (the cart-pole with friction) keeps the class defaults, SCIP.
+MODEL_DEFAULTS = (
+    ("several inputs (humanoid)", lambda cm: cm.nu > 1,
+     {"backend": "bnb", "restrict": "all", "restrict_share": 0.5}),
+    ("frictionless", frictionless, {"backend": "bnb"}),
+)
 
 
 @dataclass
