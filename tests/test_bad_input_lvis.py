@@ -192,3 +192,25 @@ def test_train_and_pools_refuse_bad_budgets(tmp_path):
     for workers in (0, -1, 1.5):
         with pytest.raises(InputError, match="workers must be an integer >= 1"):
             LocalPool(workers)
+
+
+def test_sample_defaults_follow_the_model(capsys):
+    """Without --backend the CLI takes the model's measured defaults; the cart-pole's are SCIP
+    (what the shipped run was trained with), the humanoid's bnb with restrictions."""
+    import argparse
+
+    from contactmip.app.lvis import _sample_config
+    from contactmip.lvis.sample import SampleConfig
+    args = argparse.Namespace(model="cartpole", time_limit=3.0, gap=0.01, clock="wall",
+                              backend=None)
+    assert _sample_config(args) == SampleConfig()
+    args.model = "humanoid"
+    cfg = _sample_config(args)
+    assert (cfg.backend, cfg.restrict) == ("bnb", "all")
+    args.backend = "scip"
+    assert _sample_config(args).backend == "scip"
+    args.clock = "cpu"
+    args.backend = None
+    code, err = run_cli(["lvis", "sample", "--model", "humanoid", "--clock", "cpu", "--x0",
+                         *["0"] * 22], capsys)
+    assert code == 2 and "clock 'cpu' needs the scip back-end" in err

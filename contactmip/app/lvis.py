@@ -99,9 +99,10 @@ def _sample_options(p) -> None:
                    help="seconds per MIQP, 0.001 to 1e9 (default 3)")
     p.add_argument("--gap", type=argtypes.gap, default=0.01,
                    help="relative gap to stop at, in [0, 1) (0.01)")
-    p.add_argument("--backend", choices=sorted(BACKENDS), default="scip",
-                   help="contactmip.mip back-end (default scip, the one LVIS samples were "
-                        "measured with)")
+    p.add_argument("--backend", choices=sorted(BACKENDS), default=None,
+                   help="contactmip.mip back-end (default: the one measured ahead for the model, "
+                        "docs/tuning.md: scip for the cart-pole, bnb with restrictions for "
+                        "models with several inputs such as the humanoid)")
     p.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                    help="what --time-limit counts: wall-clock seconds (default, as the original) "
                         "or the solver's CPU seconds, so samples do not depend on the machine's "
@@ -115,9 +116,12 @@ def _model_arg(model: str) -> str:
 
 
 def _sample_config(args):
+    """The model's measured sample defaults (``SampleConfig.for_model``) with the options given."""
+    from contactmip.lvis.collect import model_by_name
     from contactmip.lvis.sample import SampleConfig
-    return SampleConfig(time_limit=args.time_limit, gap=args.gap, backend=args.backend,
-                        clock=args.clock)
+    given = {"backend": args.backend} if args.backend else {}
+    return SampleConfig.for_model(model_by_name(args.model)[0], time_limit=args.time_limit,
+                                  gap=args.gap, clock=args.clock, **given)
 
 
 def run_sample(args) -> int:
