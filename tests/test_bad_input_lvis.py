@@ -209,8 +209,6 @@ def test_sample_defaults_follow_the_model(capsys):
     assert (cfg.backend, cfg.restrict) == ("bnb", "all")
     args.backend = "scip"
     assert _sample_config(args).backend == "scip"
-    args.clock = "cpu"
-    args.backend = None
     code, err = run_cli(["lvis", "sample", "--model", "humanoid", "--clock", "cpu", "--x0",
                          *["0"] * 22], capsys)
     assert code == 2 and "clock 'cpu' needs the scip back-end" in err
