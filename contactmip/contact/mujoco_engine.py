@@ -21,10 +21,12 @@ import pinocchio as pin
 
 from contactmip.errors import InputError
 
-from .errors import EngineUnavailable, InvalidStateError, URDFError
+from .errors import EngineUnavailable, InvalidStateError, SimulationError, URDFError
 
 INTEGRATORS = ("euler", "implicitfast", "implicit")  # RK4 re-evaluates contacts per stage
 CONES = ("elliptic", "pyramidal")
+# MuJoCo's divergence warnings; on any of them mj_step silently resets the state to qpos0
+DIVERGED = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 
 def _mujoco():
@@ -265,6 +267,7 @@ class MujocoSimulator:
                        for k, c in enumerate(model.contacts)}
         self._normal = np.array([_in_space(robot, c.surface.normal) for c in model.contacts])
         self._tangent = np.array([_in_space(robot, c.surface.tangent) for c in model.contacts])
+        self._diverged = [int(getattr(mj.mjtWarning, w)) for w in DIVERGED]
         self._check_mapping()
 
     def _set(self, x) -> None:
@@ -309,7 +312,8 @@ class MujocoSimulator:
 
     def step(self, x, u, check_penetration: bool = True) -> MujocoStep:
         """One controller period from a checked state and input (the contact package's typed
-        errors for wrong sizes, NaN, effort limits and, unless switched off, penetration)."""
+        errors for wrong sizes, NaN, effort limits and, unless switched off, penetration); a
+        step on which MuJoCo diverges (a :data:`DIVERGED` warning) is a SimulationError."""
         cm, mj, m, d = self.model, self._mj, self.mj_model, self.mj_data
         x, u = self.check_state(x), cm.check_input(u)
         if check_penetration:
@@ -318,8 +322,13 @@ class MujocoSimulator:
         d.ctrl[:] = u[self._act]
         force = np.zeros((len(cm.contacts), 3))
         f6 = np.zeros(6)
-        for _ in range(self.substeps):
+        for k in range(self.substeps):
             mj.mj_step(m, d)  # d.contact / efc_force: what acted during this step
+            bad = [w for w, i in zip(DIVERGED, self._diverged) if d.warning[i].number]
+            if bad:
+                raise SimulationError(f"{cm.name}: MuJoCo diverged ({', '.join(bad)}) in "
+                                      f"timestep {k + 1} of {self.substeps} from the given state; "
+                                      f"use a smaller timestep than {self.options.timestep:g} s")
             for i in range(d.ncon):
                 con = d.contact[i]
                 mj.mj_contactForce(m, d, i, f6)
