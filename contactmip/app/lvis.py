@@ -3,7 +3,7 @@
 
     contactmip lvis train --model cartpole --minutes 20 --workers 2 --out runs/cp
     contactmip lvis fit --run runs/cp --epochs 100
-    contactmip lvis eval --run runs/cp --grid 11 --out out/lvis
+    contactmip lvis eval --run runs/cp --grid 11 --out out/lvis [--engine lcp|mujoco|both]
     contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
 """
 from __future__ import annotations
@@ -21,6 +21,7 @@ from contactmip.mip import BACKENDS
 
 MAX_GRID = 101  # grid cells per axis: 10201 runs per controller
 MAX_SECONDS = 600.0  # one evaluation run: 60000 plant ticks
+EVAL_ENGINES = {"lcp": ("lcp",), "mujoco": ("mujoco",), "both": ("lcp", "mujoco")}
 
 
 def register(sub) -> None:
@@ -76,6 +77,13 @@ def register(sub) -> None:
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--mirror-averaged", action="store_true",
                    help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the net")
+    e.add_argument("--engine", choices=[*EVAL_ENGINES], default="lcp",
+                   help="plant of the grid: the LCP simulator (default), MuJoCo's soft contact, "
+                        "or both side by side")
+    e.add_argument("--mujoco-solref", type=argtypes.finite_float, nargs=2,
+                   metavar=("TIMECONST", "DAMPING"),
+                   help="MuJoCo contact time constant [s] and damping ratio (default: "
+                        "contact.MujocoOptions, 0.005 1)")
     e.set_defaults(func=run_eval)
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
@@ -166,20 +174,48 @@ def _interrupt(signum, frame):
 
 
 def run_eval(args) -> int:
-    from contactmip.lvis.evaluate import evaluate_run, write_report
+    from contactmip.contact import MujocoOptions
+    from contactmip.lvis.evaluate import check_engine, evaluate_run, write_report
     from contactmip.lvis.run import RunDir
     from contactmip.lvis.shipped import resolve
     path = resolve(args.run)
-    if not RunDir(path).checkpoint_path.exists():
+    run = RunDir(path)
+    if not run.checkpoint_path.exists():
         raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
+    engines = EVAL_ENGINES[args.engine]
+    if args.mujoco_solref and "mujoco" not in engines:
+        raise InputError("--mujoco-solref sets MuJoCo's contact; it needs --engine mujoco or both")
+    try:
+        mujoco = MujocoOptions(solref=tuple(args.mujoco_solref or MujocoOptions().solref))
+    except InputError as err:
+        raise InputError(f"--mujoco-solref: {err}") from None
+    for engine in engines:  # MuJoCo not installed: refused before any run
+        check_engine(engine, run.config.model, mujoco)
     argtypes.writable_dir(args.out)
     done = evaluate_run(path, args.out, grid=args.grid, workers=args.workers,
                         seconds=args.seconds, slice_samples=args.slice_samples,
-                        figures=not args.no_figures, mirrored=args.mirror_averaged)
+                        figures=not args.no_figures, mirrored=args.mirror_averaged,
+                        engines=engines, mujoco=mujoco)
     report = done.report
     if done.figures is not None:
         from contactmip.viz.lvis import all_figures
         report["figures"] = all_figures(done.figures, args.out)
         write_report(Path(args.out) / "eval.json", report)
+    print(_engine_table(report["summary"]["engines"]))
     print(json.dumps(report["summary"]))
     return 0
+
+
+def _engine_table(engines: dict) -> str:
+    """Stabilised runs, mean cost and failed runs of each controller, engines side by side."""
+    names = list(next(iter(engines.values()))["controllers"])
+    head = ["controller"] + [f"{e}: {k}" for e in engines for k in ("stabilised", "mean cost",
+                                                                     "failed")]
+    rows = [[c] + [v for e in engines for v in _cells(engines[e]["controllers"][c])]
+            for c in names]
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+    return "\n".join("  ".join(v.ljust(w) for v, w in zip(r, widths)) for r in [head, *rows])
+
+
+def _cells(s: dict) -> list[str]:
+    return [f"{s['stabilised']}/{s['runs']}", f"{s['mean_cost']:.4g}", str(s["failed"])]

@@ -44,8 +44,8 @@ class CostToGoPlane:
 class EvalFigures:
     """Everything the evaluation's figures draw."""
 
-    grid: int  # grid cells per axis of ``runs``
-    runs: dict  # per controller, its runs in grid order (evaluate.evaluate_grid)
+    grid: int  # grid cells per axis of the grids
+    grids: dict  # per engine, per controller its runs in grid order (evaluate.evaluate_grid)
     samples: list  # the run's training samples (Fig. 5-5)
     time_limit: float  # the samples' MIQP time limit [s]
     events: list  # the run's event log (training curve)
@@ -96,12 +96,12 @@ def recovery(cm, controller, x0=(0.0, 0.0, 0.0, 8.0), seconds: float = 1.5,
     return sim.rollout(np.array(x0, float), controller, int(round(seconds / dt)))
 
 
-def figure_data(run, runs: dict, nets: dict, samples: list, events: list, grid: int,
+def figure_data(run, grids: dict, nets: dict, samples: list, events: list, grid: int,
                 slice_count: int, pool) -> EvalFigures:
     """The data of every evaluation figure of ``run``; fresh slice samples run on ``pool``."""
     cm, L = model_by_name(run.config.model)
     fresh = interval_slice(slice_samples(run, slice_count, pool), nets["cost"], L) \
         if slice_count else None
-    return EvalFigures(grid, runs, samples, run.config.sample.time_limit or 0, events, fresh,
+    return EvalFigures(grid, grids, samples, run.config.sample.time_limit or 0, events, fresh,
                        cost_to_go_plane(nets["cost"], L), cm,
                        recovery(cm, lvis_controller(cm, nets["cost"])))

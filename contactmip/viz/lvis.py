@@ -1,6 +1,6 @@
 """Figures of an LVIS run (thesis 5.4.1): Fig. 5-4 intervals and the learned cost along a slice,
-Fig. 5-5 gap histogram, Fig. 5-7 accumulated-cost grids, Fig. 5-8 learned vs LQR cost-to-go, the
-training curve, and the Fig. 5-6 recovery as a GIF (``contactmip.viz.contact.animate``), all from
+Fig. 5-5 gap histogram, Fig. 5-7 accumulated-cost grids (one row per engine), Fig. 5-8 learned vs
+LQR cost-to-go, the training curve, and the Fig. 5-6 recovery as a GIF (``contactmip.viz.contact.animate``), all from
 the data of :mod:`contactmip.lvis.figure_data`."""
 from __future__ import annotations
 
@@ -54,27 +54,36 @@ def gap_histogram(samples, path, time_limit: float):
     return path
 
 
-def cost_grids(runs: dict, grid: int, path):
-    """Fig. 5-7: accumulated cost of each controller over the (cart, pole) velocity grid, one
-    shared logarithmic colour scale; stabilised runs marked with a dot."""
+ENGINE_LABELS = {"lcp": "LCP simulator", "mujoco": "MuJoCo"}
+
+
+def cost_grids(grids: dict, grid: int, path):
+    """Fig. 5-7 (and 5-11): accumulated cost of each controller (columns) over the (cart, pole)
+    velocity grid on each engine (rows, side by side), one shared logarithmic colour scale;
+    stabilised runs marked with a dot."""
     path = Path(path)
-    names = list(runs)
-    C = {c: np.array([r["cost"] for r in runs[c]]).reshape(grid, grid) for c in names}
+    engines = list(grids)
+    names = list(grids[engines[0]])
+    C = {(e, c): np.array([r["cost"] for r in grids[e][c]]).reshape(grid, grid)
+         for e in engines for c in names}
     lo = max(1e-1, min(float(v[v > 0].min(initial=np.inf)) for v in C.values()))
     hi = max(float(v.max()) for v in C.values())
-    C = {c: np.clip(v, lo, hi) for c, v in C.items()}  # a zero cost (x0 at rest) at the floor
-    fig, axs = plt.subplots(1, len(names), figsize=(4.4 * len(names), 4.2), squeeze=False,
+    C = {k: np.clip(v, lo, hi) for k, v in C.items()}  # a zero cost (x0 at rest) at the floor
+    fig, axs = plt.subplots(len(engines), len(names),
+                            figsize=(4.4 * len(names), 4.2 * len(engines)), squeeze=False,
                             constrained_layout=True)
     xd, td = np.linspace(-8, 8, grid), np.linspace(-np.pi, np.pi, grid)
-    for ax, c in zip(axs[0], names):
-        im = ax.imshow(C[c].T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]),
-                       aspect="auto", norm=LogNorm(lo, hi), cmap="viridis")
-        st = np.array([r["stabilised"] for r in runs[c]]).reshape(grid, grid)
-        gx, gt = np.meshgrid(xd, td, indexing="ij")
-        ax.plot(gx[st], gt[st], "w.", ms=3)
-        ax.set(title=f"{c}: {int(st.sum())}/{grid * grid} stabilised",
-               xlabel="initial cart velocity [m/s]", ylabel="initial pole velocity [rad/s]")
-    fig.colorbar(im, ax=axs[0].tolist(), label="accumulated cost")
+    gx, gt = np.meshgrid(xd, td, indexing="ij")
+    for row, e in zip(axs, engines):
+        for ax, c in zip(row, names):
+            im = ax.imshow(C[e, c].T, origin="lower", extent=(xd[0], xd[-1], td[0], td[-1]),
+                           aspect="auto", norm=LogNorm(lo, hi), cmap="viridis")
+            st = np.array([r["stabilised"] for r in grids[e][c]]).reshape(grid, grid)
+            ax.plot(gx[st], gt[st], "w.", ms=3)
+            ax.set(title=f"{c}, {ENGINE_LABELS.get(e, e)}: {int(st.sum())}/{grid * grid} "
+                         f"stabilised",
+                   xlabel="initial cart velocity [m/s]", ylabel="initial pole velocity [rad/s]")
+    fig.colorbar(im, ax=axs.ravel().tolist(), label="accumulated cost")
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
@@ -127,7 +136,7 @@ def all_figures(figs: EvalFigures, out) -> dict:
     if figs.slice is not None:
         paths["fig5_4"] = str(intervals_slice(figs.slice, out / "fig5_4_intervals.png"))
     paths["fig5_5"] = str(gap_histogram(figs.samples, out / "fig5_5_gaps.png", figs.time_limit))
-    paths["fig5_7"] = str(cost_grids(figs.runs, figs.grid, out / "fig5_7_cost_grids.png"))
+    paths["fig5_7"] = str(cost_grids(figs.grids, figs.grid, out / "fig5_7_cost_grids.png"))
     paths["fig5_8"] = str(cost_to_go_slice(figs.cost_to_go, out / "fig5_8_cost_to_go.png"))
     paths["training"] = str(training_curve(figs.events, out / "training_curve.png"))
     paths["fig5_6"] = str(animate(figs.model, figs.recovery, out / "fig5_6_recovery.gif"))
