@@ -101,6 +101,16 @@ CLI = [
      "--workers: 0 must be at least 1"),
     (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--slice-samples", "-1"],
      "--slice-samples: -1 is outside"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--engine", "bullet"],
+     "--engine: invalid choice: 'bullet' (choose from 'lcp', 'mujoco', 'both')"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--mujoco-solref", "0.01", "1"],
+     "--mujoco-solref sets MuJoCo's contact; it needs --engine mujoco or both"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--engine", "both",
+      "--mujoco-solref", "0.001", "1"], "--mujoco-solref: solref time constant 0.001 s is below"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--engine", "mujoco",
+      "--mujoco-solref", "0.01", "-1"], "--mujoco-solref: solref must be (time constant, damping"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--engine", "mujoco",
+      "--mujoco-solref", "0.01", "nan"], "--mujoco-solref: 'nan' is not a finite number"),
     # lvis sample
     (["lvis", "sample", "--x0", "0", "0", "0"], "--x0 has 3 values; the cartpole state has 4"),
     (["lvis", "sample", "--x0", "nan", "0", "0", "0"], "--x0: 'nan' is not a finite number"),
@@ -127,6 +137,19 @@ def test_a_refused_train_leaves_the_folder_as_it_was(places, capsys):
     before = sorted(p.name for p in places["full"].iterdir())
     code, _ = run_cli(["lvis", "train", "--minutes", "1", "--out", str(places["full"])], capsys)
     assert code == 2 and sorted(p.name for p in places["full"].iterdir()) == before
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "both"])
+def test_eval_without_mujoco_installed_is_refused_in_one_line(places, engine, capsys,
+                                                              monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # as if not installed
+    out = places["tmp"] / f"no_mujoco_{engine}"
+    code, err = run_cli(["lvis", "eval", "--run", str(places["trained"]), "--out", str(out),
+                         "--engine", engine], capsys)
+    assert code == 2 and "Traceback" not in err and not out.exists()
+    assert err.strip().splitlines() == [
+        "contactmip lvis: error: the MuJoCo engine needs the 'mujoco' package (pip install "
+        "mujoco): import of mujoco halted; None in sys.modules"]
 
 
 def test_the_entry_point_prints_one_line():
