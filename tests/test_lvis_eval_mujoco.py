@@ -53,11 +53,15 @@ def test_a_small_push_lqr_mpc_stabilises_on_the_lcp_plant_is_stabilised_in_mujoc
             assert ticks == 400 and stabilised(cost, x, failed), (engine, r["x0"], cost, x)
 
 
-def test_a_diverging_mujoco_step_is_a_failure_not_a_reset_to_rest(setup):
+def test_a_diverging_mujoco_step_is_a_failure_not_a_reset_to_rest(setup, tmp_path, capfd,
+                                                                 monkeypatch):
     cm, *_ = setup
+    monkeypatch.chdir(tmp_path)
     x0 = [0.0, 0.0, 0.0, 1e6]  # MuJoCo resets such a state to qpos0 (the upright rest)
-    with pytest.raises(SimulationError, match="MuJoCo diverged"):
+    with pytest.raises(SimulationError, match="MuJoCo diverged .* QACC"):
         MujocoSimulator(cm, dt=0.01).step(x0, [0.0], check_penetration=False)
+    out = capfd.readouterr()  # the warning is in the error, not printed nor logged
+    assert "WARNING" not in out.out + out.err and not list(tmp_path.iterdir())
     cost, x, ticks, failed, _ = episode(cm, lambda x: np.zeros(1), x0, 0.1, engine="mujoco")
     assert ticks == 0 and failed.startswith("plant at tick 0") and "diverged" in failed
     assert not stabilised(cost, x, failed)

@@ -313,7 +313,8 @@ class MujocoSimulator:
     def step(self, x, u, check_penetration: bool = True) -> MujocoStep:
         """One controller period from a checked state and input (the contact package's typed
         errors for wrong sizes, NaN, effort limits and, unless switched off, penetration); a
-        step on which MuJoCo diverges (a :data:`DIVERGED` warning) is a SimulationError."""
+        step on which MuJoCo warns (it diverged, :data:`DIVERGED`, or ran out of room for
+        contacts) is a SimulationError."""
         cm, mj, m, d = self.model, self._mj, self.mj_model, self.mj_data
         x, u = self.check_state(x), cm.check_input(u)
         if check_penetration:
@@ -322,17 +323,26 @@ class MujocoSimulator:
         d.ctrl[:] = u[self._act]
         force = np.zeros((len(cm.contacts), 3))
         f6 = np.zeros(6)
-        for k in range(self.substeps):
-            mj.mj_step(m, d)  # d.contact / efc_force: what acted during this step
-            bad = [w for w, i in zip(DIVERGED, self._diverged) if d.warning[i].number]
-            if bad:
-                raise SimulationError(f"{cm.name}: MuJoCo diverged ({', '.join(bad)}) in "
-                                      f"timestep {k + 1} of {self.substeps} from the given state; "
-                                      f"use a smaller timestep than {self.options.timestep:g} s")
-            for i in range(d.ncon):
-                con = d.contact[i]
-                mj.mj_contactForce(m, d, i, f6)
-                force[self._pairs[(con.geom1, con.geom2)]] += con.frame.reshape(3, 3).T @ f6[:3]
+        said = []  # MuJoCo's warnings, instead of its printing them and writing MUJOCO_LOG.TXT
+        before = mj.get_mju_user_warning()
+        mj.set_mju_user_warning(said.append)
+        try:
+            for k in range(self.substeps):
+                mj.mj_step(m, d)  # d.contact / efc_force: what acted during this step
+                if any(w.number for w in d.warning):
+                    diverged = any(d.warning[i].number for i in self._diverged)
+                    raise SimulationError(
+                        f"{cm.name}: MuJoCo {'diverged' if diverged else 'warned'} in timestep "
+                        f"{k + 1} of {self.substeps} from the given state ({'; '.join(said)})"
+                        + (f"; use a smaller timestep than {self.options.timestep:g} s"
+                           if diverged else ""))
+                for i in range(d.ncon):
+                    con = d.contact[i]
+                    mj.mj_contactForce(m, d, i, f6)
+                    force[self._pairs[(con.geom1, con.geom2)]] += \
+                        con.frame.reshape(3, 3).T @ f6[:3]
+        finally:
+            mj.set_mju_user_warning(before)
         force /= self.substeps
         x_next = np.concatenate([d.qpos[self._qadr], d.qvel[self._vadr]])
         return MujocoStep(x_next, np.einsum("ki,ki->k", force, self._normal),
