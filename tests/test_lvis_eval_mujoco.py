@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from contactmip.contact import MujocoOptions, MujocoSimulator, SimulationError
+from contactmip.contact import MujocoOptions, MujocoSimulator, SimulationError, humanoid
 from contactmip.errors import InputError
 from contactmip.lvis import shipped
 from contactmip.lvis.collect import LocalPool, model_by_name
@@ -115,3 +115,16 @@ def test_engine_both_writes_both_grids(setup, tmp_path, capsys):
     two = cost_grids({"lcp": report["runs"], "mujoco": report["runs_mujoco"]}, 2,
                      tmp_path / "two.png")
     assert imread(two).shape[0] == 2 * imread(one).shape[0]
+
+
+def test_the_engine_path_takes_any_contact_model():
+    """The humanoid (no LVIS run yet) on both plants, holding its nominal input for 0.2 s: the
+    episodes run to the end and accumulate the same cost to a few per cent."""
+    hm = humanoid()
+    costs = {}
+    for engine in ("lcp", "mujoco"):
+        cost, x, ticks, failed, X = episode(hm, lambda x: hm.u_star, hm.x_star, 0.2,
+                                            engine=engine)
+        assert ticks == 20 and not failed and np.isfinite(X).all()
+        costs[engine] = cost
+    assert costs["mujoco"] == pytest.approx(costs["lcp"], rel=0.05) and costs["lcp"] > 0
