@@ -4,8 +4,8 @@ Each controller runs ``seconds`` (4 s) from the centred upright state with initi
 ``linspace(-8, 8, grid)`` x pole velocity ``linspace(-pi, pi, grid)`` (121 runs for grid 11), at
 100 Hz on a plant (``engine``): ``"lcp"``, the re-linearised LCP simulator the optimiser's model
 comes from (the LCS rebuilt at every state), or ``"mujoco"``, MuJoCo's soft contact
-(:class:`~contactmip.contact.MujocoSimulator` with stated :class:`~contactmip.contact.MujocoOptions`,
-its own timesteps inside each controller period), the independent check the thesis makes by
+(:class:`~contactmip.contact.MujocoSimulator` with the stated
+:class:`~contactmip.contact.MujocoOptions`, its own timesteps inside each controller period), the independent check the thesis makes by
 evaluating its humanoid in a simulator other than its training model (5.4.2). The score of a run
 is its accumulated running cost ``sum dt (x'Qx + u'Ru)``; a run is *stabilised* when that cost is
 below 100 (the original's threshold for the cart-pole) and it ends near upright

@@ -1,7 +1,7 @@
 """Figures of an LVIS run (thesis 5.4.1): Fig. 5-4 intervals and the learned cost along a slice,
 Fig. 5-5 gap histogram, Fig. 5-7 accumulated-cost grids (one row per engine), Fig. 5-8 learned vs
-LQR cost-to-go, the training curve, and the Fig. 5-6 recovery as a GIF (``contactmip.viz.contact.animate``), all from
-the data of :mod:`contactmip.lvis.figure_data`."""
+LQR cost-to-go, the training curve, and the Fig. 5-6 recovery as a GIF
+(``contactmip.viz.contact.animate``), all from the data of :mod:`contactmip.lvis.figure_data`."""
 from __future__ import annotations
 
 from pathlib import Path
