@@ -5,13 +5,14 @@ Each controller runs ``seconds`` (4 s) from the centred upright state with initi
 100 Hz on a plant (``engine``): ``"lcp"``, the re-linearised LCP simulator the optimiser's model
 comes from (the LCS rebuilt at every state), or ``"mujoco"``, MuJoCo's soft contact
 (:class:`~contactmip.contact.MujocoSimulator` with the stated
-:class:`~contactmip.contact.MujocoOptions`, its own timesteps inside each controller period), the independent check the thesis makes by
-evaluating its humanoid in a simulator other than its training model (5.4.2). The score of a run
-is its accumulated running cost ``sum dt (x'Qx + u'Ru)``; a run is *stabilised* when that cost is
-below 100 (the original's threshold for the cart-pole) and it ends near upright
-(``|theta| <= 0.1 rad``, ``|thetadot| <= 0.5 rad/s``), on either plant. A run whose plant step or
-controller fails is not stabilised and keeps the cost accumulated until then (``failed`` says
-why); in MuJoCo a produced state that is not finite, a diverged step, or a contact deeper than
+:class:`~contactmip.contact.MujocoOptions`, its own timesteps inside each controller period),
+the independent check the thesis makes by evaluating its humanoid in a simulator other than its
+training model (5.4.2). The score of a run is its accumulated running cost
+``sum dt (x'Qx + u'Ru)``; a run is *stabilised* when that cost is below 100 (the original's
+threshold for the cart-pole) and it ends near upright (``|theta| <= 0.1 rad``,
+``|thetadot| <= 0.5 rad/s``), on either plant. A run whose plant step or controller fails is not
+stabilised and keeps the cost accumulated until then (``failed`` says why); in MuJoCo a produced
+state that is not finite, a step on which MuJoCo warns (it diverged), or a contact deeper than
 the LCP simulator's ``max_penetration`` is such a failure.
 """
 from __future__ import annotations
