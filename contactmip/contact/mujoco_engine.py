@@ -21,10 +21,12 @@ import pinocchio as pin
 
 from contactmip.errors import InputError
 
-from .errors import EngineUnavailable, InvalidStateError, URDFError
+from .errors import EngineUnavailable, InvalidStateError, SimulationError, URDFError
 
 INTEGRATORS = ("euler", "implicitfast", "implicit")  # RK4 re-evaluates contacts per stage
 CONES = ("elliptic", "pyramidal")
+# MuJoCo's divergence warnings; on any of them mj_step silently resets the state to qpos0
+DIVERGED = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
 
 
 def _mujoco():
@@ -265,6 +267,7 @@ class MujocoSimulator:
                        for k, c in enumerate(model.contacts)}
         self._normal = np.array([_in_space(robot, c.surface.normal) for c in model.contacts])
         self._tangent = np.array([_in_space(robot, c.surface.tangent) for c in model.contacts])
+        self._diverged = [int(getattr(mj.mjtWarning, w)) for w in DIVERGED]
         self._check_mapping()
 
     def _set(self, x) -> None:
@@ -309,7 +312,9 @@ class MujocoSimulator:
 
     def step(self, x, u, check_penetration: bool = True) -> MujocoStep:
         """One controller period from a checked state and input (the contact package's typed
-        errors for wrong sizes, NaN, effort limits and, unless switched off, penetration)."""
+        errors for wrong sizes, NaN, effort limits and, unless switched off, penetration); a
+        step on which MuJoCo warns (it diverged, :data:`DIVERGED`, or ran out of room for
+        contacts) is a SimulationError."""
         cm, mj, m, d = self.model, self._mj, self.mj_model, self.mj_data
         x, u = self.check_state(x), cm.check_input(u)
         if check_penetration:
@@ -318,12 +323,26 @@ class MujocoSimulator:
         d.ctrl[:] = u[self._act]
         force = np.zeros((len(cm.contacts), 3))
         f6 = np.zeros(6)
-        for _ in range(self.substeps):
-            mj.mj_step(m, d)  # d.contact / efc_force: what acted during this step
-            for i in range(d.ncon):
-                con = d.contact[i]
-                mj.mj_contactForce(m, d, i, f6)
-                force[self._pairs[(con.geom1, con.geom2)]] += con.frame.reshape(3, 3).T @ f6[:3]
+        said = []  # MuJoCo's warnings, instead of its printing them and writing MUJOCO_LOG.TXT
+        before = mj.get_mju_user_warning()
+        mj.set_mju_user_warning(said.append)
+        try:
+            for k in range(self.substeps):
+                mj.mj_step(m, d)  # d.contact / efc_force: what acted during this step
+                if any(w.number for w in d.warning):
+                    diverged = any(d.warning[i].number for i in self._diverged)
+                    raise SimulationError(
+                        f"{cm.name}: MuJoCo {'diverged' if diverged else 'warned'} in timestep "
+                        f"{k + 1} of {self.substeps} from the given state ({'; '.join(said)})"
+                        + (f"; use a smaller timestep than {self.options.timestep:g} s"
+                           if diverged else ""))
+                for i in range(d.ncon):
+                    con = d.contact[i]
+                    mj.mj_contactForce(m, d, i, f6)
+                    force[self._pairs[(con.geom1, con.geom2)]] += \
+                        con.frame.reshape(3, 3).T @ f6[:3]
+        finally:
+            mj.set_mju_user_warning(before)
         force /= self.substeps
         x_next = np.concatenate([d.qpos[self._qadr], d.qvel[self._vadr]])
         return MujocoStep(x_next, np.einsum("ki,ki->k", force, self._normal),
