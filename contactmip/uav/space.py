@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from contactmip.mip.adapters import psd_squares
+
 from .basis import Basis, derivative_gram, derivative_row
 from .errors import UAVError
 from .trajectory import BoundaryConditions, PiecewisePolynomial
@@ -117,13 +119,11 @@ class TrajectorySpace:
         per (order, weight); the mixed-integer models take the cost in this form)."""
         key = (int(order), float(weight))
         if key not in self._squares:
-            G = weight * self.piece_gram(order)
-            lam, V = np.linalg.eigh(0.5 * (G + G.T))
-            keep = lam > 1e-14 * max(1.0, float(np.abs(lam).max(initial=0.0)))
-            one = np.kron(V[:, keep].T, np.eye(self.n))          # rows (eigenvector, coordinate)
+            R, lam = psd_squares(weight * self.piece_gram(order))
+            one = np.kron(R, np.eye(self.n))          # rows (eigenvector, coordinate)
             F = sp.csr_array(sp.block_diag([one] * self.N))
             F.eliminate_zeros()       # block_diag keeps the dense blocks' zeros; SCIP takes rows
-            self._squares[key] = (sp.coo_array(F), np.tile(np.repeat(lam[keep], self.n), self.N))
+            self._squares[key] = (sp.coo_array(F), np.tile(np.repeat(lam, self.n), self.N))
         return self._squares[key]
 
     def trajectory(self, x: np.ndarray) -> PiecewisePolynomial:
