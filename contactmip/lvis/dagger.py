@@ -1,7 +1,10 @@
 """DAgger rollouts (thesis 5.3.5): the learned controller and the expert take turns at random.
 
-Per iteration a few rollouts start from ``q ~ q_sigma N(0, 1)``, ``v ~ sigma N(0, 1)`` with
-``sigma`` cycling through ``(5, 0.5, 0.05)`` (LearningMPC.jl's cart-pole). At every step the
+Per iteration a few rollouts start from ``q = q* + q_sigma N(0, 1)``, ``v = sigma N(0, 1)``
+(LearningMPC.jl's ``randomize!``) with ``sigma`` cycling through ``v_sigmas`` over the rollouts,
+``(5, 0.5, 0.05)`` for the cart-pole; ``pushed`` limits the velocity noise to some joints and
+``sigma_ramp`` grows it with the iteration (:meth:`DaggerConfig.for_model` gives the humanoid's
+pushes of 5.4.2). At every step the
 expert (the MIQP of eq. 5.4) makes one interval sample at the current state, the learned LVIS
 controller proposes its input, one of the two inputs is applied at random, and the re-linearised
 plant advances one MPC step ``h``. A rollout stops after ``steps`` steps, when
@@ -18,7 +21,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -34,16 +37,65 @@ from .sample import Sample, SampleConfig, is_int, is_number, make_sample
 
 @dataclass(frozen=True)
 class DaggerConfig:
-    """Rollouts per iteration and their initial-state distribution (original's numbers)."""
+    """Rollouts per iteration and their initial-state distribution (defaults: the original's
+    cart-pole, 5.4.1)."""
 
     rollouts: int = 3
     steps: int = 100
     q_sigma: float = 0.5
-    v_sigmas: tuple[float, ...] = (5.0, 0.5, 0.05)
+    v_sigmas: tuple[float, ...] = (5.0, 0.5, 0.05)  # rollout r draws with v_sigmas[r % len]
     expert_prob: float = 0.5
     theta_max: float = np.pi / 4
+    pushed: tuple[str, ...] = ()  # joints whose velocities get the noise; () = every joint
+    sigma_ramp: int = 0  # v_sigmas reached at iteration sigma_ramp - 1, growing linearly; 0: at once
+    onestep_time_limit: float | None = None  # s per tick of the learned one-step MIQP
+
+    @classmethod
+    def for_model(cls, model: str, **changes) -> "DaggerConfig":
+        """The DAgger set-up of a shipped model: the humanoid's velocity pushes of the base
+        (3 rollouts of 25 steps, sigma 0.3 / 0.6 / 0.9, thesis 5.4.2 and LearningMPC.jl), from
+        the nominal posture; any other model gets the cart-pole's defaults."""
+        base = cls()
+        if model == "humanoid":
+            base = cls(rollouts=3, steps=25, q_sigma=0.0, v_sigmas=(0.3, 0.6, 0.9),
+                       pushed=("base_y", "base_z", "base_theta"), sigma_ramp=10,
+                       onestep_time_limit=0.5)
+        return replace(base, **changes)
+
+    def to_dict(self) -> dict:
+        """Fields as JSON values; the pushes' fields only when set, so runs made before them
+        (the shipped cart-pole's provenance) stay equal."""
+        d = asdict(self)
+        for k in ("pushed", "sigma_ramp", "onestep_time_limit"):
+            if d[k] == getattr(DaggerConfig, k):
+                del d[k]
+        return d
+
+    def sigma(self, iteration: int, rollout: int) -> float:
+        """The velocity noise of one rollout."""
+        s = self.v_sigmas[rollout % len(self.v_sigmas)]
+        return s if self.sigma_ramp == 0 else s * min(1.0, (iteration + 1) / self.sigma_ramp)
+
+    def pushed_joints(self, cm) -> np.ndarray:
+        """Indices in ``v`` of the pushed joints (all for ``pushed == ()``)."""
+        names = cm.robot.joint_names
+        bad = [p for p in self.pushed if p not in names]
+        if bad:
+            raise InputError(f"DAgger pushed joints {bad} are not joints of {cm.name} "
+                             f"({', '.join(names)})")
+        return np.array([names.index(p) for p in self.pushed] if self.pushed else range(cm.n))
 
     def __post_init__(self):
+        # JSON gives lists back: store tuples, so a stored config equals the one it came from
+        object.__setattr__(self, "v_sigmas", tuple(self.v_sigmas))
+        object.__setattr__(self, "pushed", tuple(self.pushed))
+        if not all(isinstance(p, str) for p in self.pushed) or len(set(self.pushed)) != len(self.pushed):
+            raise InputError(f"DAgger pushed must name joints, once each, not {self.pushed!r}")
+        if not (is_int(self.sigma_ramp) and self.sigma_ramp >= 0):
+            raise InputError(f"DAgger sigma_ramp must be an integer >= 0, not {self.sigma_ramp!r}")
+        t = self.onestep_time_limit
+        if t is not None and not (is_number(t) and t > 0):
+            raise InputError(f"DAgger onestep_time_limit must be None or a number > 0 s, not {t!r}")
         for name in ("rollouts", "steps"):
             v = getattr(self, name)
             if not (is_int(v) and v >= 1):
@@ -85,10 +137,14 @@ class Segment:
 
 
 def initial_state(cm, rng: np.random.Generator, q_sigma: float, v_sigma: float,
-                  tries: int = 1000) -> np.ndarray:
-    """A random state whose contact points are not inside a surface (redrawn until so)."""
+                  tries: int = 1000, pushed: np.ndarray | None = None) -> np.ndarray:
+    """A random state ``(q* + q_sigma N, v)``, ``v = v_sigma N`` on the ``pushed`` joints (all
+    by default) and 0 elsewhere, whose contact points are not inside a surface (redrawn until
+    so)."""
+    mask = np.ones(cm.n) if pushed is None else np.isin(np.arange(cm.n), pushed).astype(float)
     for _ in range(tries):
-        x = np.concatenate([q_sigma * rng.standard_normal(cm.n), v_sigma * rng.standard_normal(cm.n)])
+        x = np.concatenate([cm.x_star[: cm.n] + q_sigma * rng.standard_normal(cm.n),
+                            mask * v_sigma * rng.standard_normal(cm.n)])
         x[: cm.n] = np.clip(x[: cm.n], cm.q_lo, cm.q_hi)
         if (cm.gaps(x) >= 0).all():
             return x
@@ -116,7 +172,7 @@ class RolloutTask:
         starts."""
         cm, L = model_by_name(self.model)
         rng = np.random.default_rng(self.seed)
-        learned = lvis_controller(cm, self.learned)
+        learned = lvis_controller(cm, self.learned, time_limit=self.dagger.onestep_time_limit)
         plant = Simulator(cm, dt=cm.dt, relinearize=True)
         x, out, first = np.array(self.x0, float), [], 0
         if self.resume is not None:
@@ -174,12 +230,12 @@ def iteration_tasks(iteration: int, seed: int, learned: NumpyMLP, config: Sample
     """The rollouts of one iteration; their initial states and seeds depend only on
     ``(seed, iteration, rollout)``, so a resumed run regenerates the same tasks."""
     cm, _ = model_by_name(model)
+    pushed = dagger.pushed_joints(cm)
     tasks = []
     for r in range(dagger.rollouts):
         ss = np.random.SeedSequence([seed, iteration, r])
         rng = np.random.default_rng(ss)
-        sigma = dagger.v_sigmas[r % len(dagger.v_sigmas)]
-        x0 = initial_state(cm, rng, dagger.q_sigma, sigma)
+        x0 = initial_state(cm, rng, dagger.q_sigma, dagger.sigma(iteration, r), pushed=pushed)
         tasks.append(RolloutTask(f"it{iteration:04d}-r{r:02d}", tuple(float(v) for v in x0),
                                  int(rng.integers(2**31)), learned, config, dagger, model,
                                  iteration, r))

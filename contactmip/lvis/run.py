@@ -38,6 +38,7 @@ from .errors import DatasetError, RunDirError
 from .nets import MLP, TrainConfig, Trainer, load, save
 from .sample import SampleConfig, is_int, is_number
 
+HIDDEN = {"humanoid": (48, 48)}  # hidden layers per model: 22-48-48-1 (thesis 5.4.2)
 NETS = {"cost": ("interval", 1), "policy": ("mse", None), "upper": ("upper", 1),
         "lower": ("lower", 1)}
 
@@ -51,7 +52,7 @@ class RunConfig:
     sample: SampleConfig = SampleConfig()
     dagger: DaggerConfig = DaggerConfig()
     train: TrainConfig = TrainConfig()
-    hidden: tuple[int, ...] = (24, 24)  # cart-pole 4-24-24-1
+    hidden: tuple[int, ...] | None = None  # None: the model's (HIDDEN), else cart-pole 4-24-24-1
     mirror: bool | None = None  # (x, u) -> (-x, -u) augmentation (5.4.1); None: the model's
     nets: tuple[str, ...] = ("cost", "policy")  # add "upper", "lower" for the baselines
 
@@ -59,6 +60,8 @@ class RunConfig:
         cm, _ = model_by_name(self.model)  # a bad name or model file fails here, with its field
         if self.mirror is None:
             object.__setattr__(self, "mirror", cm.mirror)
+        if self.hidden is None:
+            object.__setattr__(self, "hidden", HIDDEN.get(cm.name, (24, 24)))
         elif self.mirror and not cm.mirror:
             raise InputError(f"mirror augmentation needs a model symmetric under (x, u) -> "
                              f"(-x, -u); {cm.name}'s model file does not declare mirror = true")
@@ -81,6 +84,7 @@ class RunConfig:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["sample"] = self.sample.to_dict()
+        d["dagger"] = self.dagger.to_dict()
         return d
 
     @classmethod
