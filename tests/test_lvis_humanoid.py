@@ -71,6 +71,8 @@ def test_humanoid_dagger_setup(cm):
     assert cfg.hidden == (48, 48) and RunConfig().hidden == (24, 24)
     d = DaggerConfig.for_model("humanoid")
     assert DaggerConfig.for_model("cartpole") == DaggerConfig()
+    from contactmip.contact.spec import model_path  # a model file gets its declared name's
+    assert DaggerConfig.for_model(str(model_path("humanoid"))) == d
     assert [d.sigma(0, r) for r in range(3)] == pytest.approx([0.03, 0.06, 0.09])
     assert [d.sigma(20, r) for r in range(3)] == pytest.approx([0.3, 0.6, 0.9])
     assert all(d.sigma(i + 1, 0) >= d.sigma(i, 0) for i in range(30))

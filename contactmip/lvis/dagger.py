@@ -52,11 +52,12 @@ class DaggerConfig:
 
     @classmethod
     def for_model(cls, model: str, **changes) -> "DaggerConfig":
-        """The DAgger set-up of a shipped model: the humanoid's velocity pushes of the base
-        (3 rollouts of 25 steps, sigma 0.3 / 0.6 / 0.9, thesis 5.4.2 and LearningMPC.jl), from
-        the nominal posture; any other model gets the cart-pole's defaults."""
+        """The DAgger set-up of a model (a name or model file, by the name it declares): the
+        humanoid's velocity pushes of the base (3 rollouts of 25 steps, sigma 0.3 / 0.6 / 0.9,
+        thesis 5.4.2 and LearningMPC.jl) from the nominal posture; any other model gets the
+        cart-pole's defaults."""
         base = cls()
-        if model == "humanoid":
+        if model_by_name(model)[0].name == "humanoid":
             base = cls(rollouts=3, steps=25, q_sigma=0.0, v_sigmas=(0.3, 0.6, 0.9),
                        pushed=("base_y", "base_z", "base_theta"), sigma_ramp=10,
                        onestep_time_limit=0.5)
