@@ -60,11 +60,11 @@ class RunConfig:
         cm, _ = model_by_name(self.model)  # a bad name or model file fails here, with its field
         if self.mirror is None:
             object.__setattr__(self, "mirror", cm.mirror)
-        if self.hidden is None:
-            object.__setattr__(self, "hidden", HIDDEN.get(cm.name, (24, 24)))
         elif self.mirror and not cm.mirror:
             raise InputError(f"mirror augmentation needs a model symmetric under (x, u) -> "
                              f"(-x, -u); {cm.name}'s model file does not declare mirror = true")
+        if self.hidden is None:
+            object.__setattr__(self, "hidden", HIDDEN.get(cm.name, (24, 24)))
         if not (is_int(self.seed) and self.seed >= 0):
             raise InputError(f"seed must be an integer >= 0, not {self.seed!r}")
         t = self.train
