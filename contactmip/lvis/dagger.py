@@ -47,7 +47,7 @@ class DaggerConfig:
     expert_prob: float = 0.5
     theta_max: float = np.pi / 4
     pushed: tuple[str, ...] = ()  # joints whose velocities get the noise; () = every joint
-    sigma_ramp: int = 0  # v_sigmas reached at iteration sigma_ramp - 1, growing linearly; 0: at once
+    sigma_ramp: int = 0  # noise grows linearly to v_sigmas at iteration sigma_ramp - 1; 0: at once
     onestep_time_limit: float | None = None  # s per tick of the learned one-step MIQP
 
     @classmethod
@@ -90,7 +90,8 @@ class DaggerConfig:
         # JSON gives lists back: store tuples, so a stored config equals the one it came from
         object.__setattr__(self, "v_sigmas", tuple(self.v_sigmas))
         object.__setattr__(self, "pushed", tuple(self.pushed))
-        if not all(isinstance(p, str) for p in self.pushed) or len(set(self.pushed)) != len(self.pushed):
+        p = self.pushed
+        if not all(isinstance(j, str) for j in p) or len(set(p)) != len(p):
             raise InputError(f"DAgger pushed must name joints, once each, not {self.pushed!r}")
         if not (is_int(self.sigma_ramp) and self.sigma_ramp >= 0):
             raise InputError(f"DAgger sigma_ramp must be an integer >= 0, not {self.sigma_ramp!r}")
