@@ -235,3 +235,22 @@ def test_sample_defaults_follow_the_model(capsys):
     code, err = run_cli(["lvis", "sample", "--model", "humanoid", "--clock", "cpu", "--x0",
                          *["0"] * 22], capsys)
     assert code == 2 and "clock 'cpu' needs the scip back-end" in err
+
+
+def test_train_takes_the_models_dagger_set_up(tmp_path, monkeypatch, capsys):
+    """`lvis train --model humanoid` stores the humanoid's pushes and 48-48 nets; options given
+    on the command line win."""
+    import contactmip.lvis.run as run_module
+    seen = []
+
+    def fake_train(run, minutes, pool, progress, iterations):
+        seen.append(run.config)
+        return {"partial": [], "iteration": 0}
+
+    monkeypatch.setattr(run_module, "train", fake_train)
+    code, err = run_cli(["lvis", "train", "--model", "humanoid", "--minutes", "1", "--steps", "7",
+                         "--workers", "1", "--quiet", "--out", str(tmp_path / "h")], capsys)
+    assert code == 0, err
+    cfg = seen[0]
+    assert cfg.dagger.steps == 7 and cfg.dagger.pushed == ("base_y", "base_z", "base_theta")
+    assert cfg.hidden == (48, 48) and cfg.sample.backend == "bnb" and cfg.mirror is False

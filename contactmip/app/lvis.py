@@ -48,9 +48,11 @@ def register(sub) -> None:
     _sample_options(t)
     t.add_argument("--iterations", type=argtypes.positive_int,
                    help="stop once this many DAgger iterations are done")
-    t.add_argument("--rollouts", type=argtypes.bounded(int, 1, 1000), default=3,
-                   help="rollouts per DAgger iteration, 1-1000")
-    t.add_argument("--steps", type=argtypes.positive_int, default=100, help="max steps per rollout")
+    t.add_argument("--rollouts", type=argtypes.bounded(int, 1, 1000), default=None,
+                   help="rollouts per DAgger iteration, 1-1000 (default: the model's DAgger "
+                        "set-up, DaggerConfig.for_model: 3)")
+    t.add_argument("--steps", type=argtypes.positive_int, default=None,
+                   help="max steps per rollout (default: the model's, cart-pole 100, humanoid 25)")
     t.add_argument("--epochs", type=argtypes.positive_int, default=50,
                    help="training epochs per iteration")
     t.add_argument("--batch-size", type=argtypes.positive_int, default=1,
@@ -161,8 +163,11 @@ def run_train(args) -> int:
     from contactmip.lvis.nets import TrainConfig
     from contactmip.lvis.run import RunConfig, RunDir, train
     nets = ("cost", "policy", "upper", "lower") if args.baselines else ("cost", "policy")
-    cfg = RunConfig(model=_model_arg(args.model), seed=args.seed, sample=_sample_config(args),
-                    dagger=DaggerConfig(rollouts=args.rollouts, steps=args.steps),
+    model = _model_arg(args.model)
+    cfg = RunConfig(model=model, seed=args.seed, sample=_sample_config(args),
+                    dagger=DaggerConfig.for_model(model, **{
+                        k: v for k, v in (("rollouts", args.rollouts), ("steps", args.steps))
+                        if v is not None}),
                     train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
                     mirror=args.mirror, nets=nets)
     argtypes.writable_dir(args.out)
