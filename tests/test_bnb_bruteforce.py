@@ -261,3 +261,35 @@ def test_small_objectives_are_proven(offset):
         r = solve(near, "bnb", gap=0.01)
         assert r.status == "optimal", r.message
         assert_true_bound(r, opt, 0.01)
+
+
+def test_session_offers_a_feasible_start_before_the_root():
+    """A Session given a feasible full start (or only its binaries) keeps it as the incumbent
+    (or something better) however early the search stops -- node limit 0 or 1, a time limit
+    shorter than the root -- on its first tick and on later ones; an infeasible start's
+    binaries are repaired; every bound stays at most the enumerated optimum."""
+    from contactmip.mip.bnb import Session
+
+    rng = np.random.default_rng(53)
+    seen = 0
+    for i in range(10):
+        m, _, z = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        feasible = [t for t in assignments(std) if np.isfinite(t[0])]
+        if not feasible:
+            continue
+        opt = feasible[0][0]
+        cost, bits, point = feasible[-1]          # the worst feasible assignment
+        seen += 1
+        for limits in ({"node_limit": 0}, {"node_limit": 1}, {"time_limit": 1e-6}):
+            ses = Session(std, {"node_limit": limits.get("node_limit")})
+            for start in (point, {z: bits}, point, point + 0.5 * (~std.integer)):
+                r = ses.solve(gap=1e-9, time_limit=limits.get("time_limit"), warm_start=start)
+                assert r.bound <= opt + tol(opt), (i, limits, r.bound, opt)
+                assert all(b <= opt + tol(opt) for _, b, _ in r.trace)
+                if start is point or isinstance(start, dict):
+                    assert r.x is not None, (i, limits, r.status, r.message)
+                    assert r.objective <= cost + tol(cost) and r.check().ok
+                if r.x is not None:
+                    assert r.objective >= opt - tol(opt) and r.check().ok
+    assert seen >= 5

@@ -483,11 +483,11 @@ class Search:
             tree.prune(tree.threshold(gap, self.cfg.abs_gap))
 
     def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None,
-            lb: np.ndarray | None = None, ub: np.ndarray | None = None,
-            start: np.ndarray | None = None) -> SearchOutcome:
+            lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> SearchOutcome:
         """Search; ``lb``/``ub`` replace the model's column bounds for this run (a
-        :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick);
-        ``start``: a point whose integers are repaired into a first incumbent."""
+        :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick); a feasible
+        full ``warm_start`` is the first incumbent, an infeasible one's integers are repaired,
+        a partial one is completed, all before the root."""
         t0 = time.perf_counter()
         deadline = t0 + (time_limit if time_limit is not None else np.inf)
         tree = Tree(t0=t0)
@@ -539,8 +539,6 @@ class Search:
             bound = max(bound, self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub),
                         self._cost_floor())
         self._root_bound = root.bound = bound
-        if start is not None and tree.incumbent is None:
-            self._repair(tree, start, self.lb, self.ub, None)
         self._pending_neighbourhood = True
         if tree.incumbent is not None:
             self._pending_neighbourhood = False

@@ -6,12 +6,14 @@ the propagator's structure, pseudo-costs and the previous solution are kept."""
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from ..errors import ModelError
 from ..standard import StandardForm
 from ..result import Result
+from ..warmstart import prepare
 from .search import Search, Settings
 
 # a tick re-solves from the previous answer: a short presolve and no strong branching, node
@@ -34,8 +36,10 @@ class Session:
     ``Session(std).solve(std=new)``: a model compiled from the same builder at a new state
     (same columns, integers, cost and row shape; rows, sides, bounds and big-M may differ).
 
-    ``warm_start``: a full point (its integers are repaired against the new bounds), or None to
-    re-use the previous call's solution the same way. Pseudo-costs carry over between calls.
+    ``warm_start``: what ``solve(std, "bnb", warm_start=...)`` accepts, handled the same way
+    before the root (a feasible point offered as the incumbent, an infeasible one's integers
+    repaired, a partial one completed), or None to re-use the previous call's solution as a
+    full start. Pseudo-costs carry over between calls.
     """
 
     def __init__(self, std: StandardForm, settings: dict | None = None):
@@ -72,8 +76,10 @@ class Session:
                 (lb < self.std.lb).any() or (ub > self.std.ub).any()):
             raise ModelError("Session.solve: bounds must have the model's size and lie inside the "
                              "compiled bounds (big-M was computed from them)")
-        start = self.previous if warm_start is None else np.asarray(warm_start, dtype=float)
-        out = self.search.run(time_limit, gap, None, lb, ub, start=start)
+        start = self.previous if warm_start is None else warm_start
+        box = self.std if lb is self.std.lb and ub is self.std.ub else replace(self.std, lb=lb, ub=ub)
+        ws = prepare(box, start, complete=False)      # the search completes a partial one
+        out = self.search.run(time_limit, gap, ws, lb, ub)
         if out.x is not None:
             self.previous = out.x
         return Result(status=out.status, x=out.x, objective=out.objective, bound=out.bound,
