@@ -212,3 +212,31 @@ def test_short_uav_moves_are_proven(method):
                      PlannerOptions(degree=1, method=method))
             assert r.status == "optimal", r.message
             assert r.bound <= opt * (1 + 1e-6) and opt * (1 - 1e-6) <= r.objective <= opt * 1.01
+
+
+def test_session_proves_a_humanoid_one_step_tick_with_a_tiny_optimum():
+    """The humanoid's one-step MIQP at a pushed standing state (optimum ~6.6e-4, so the
+    absolute gap floor 1e-6 is what must be proven): a Session started from the simulated step
+    proves it. It used to end "tree exhausted" at a gap of 1e-2 or so, its start repaired only
+    after the root and leaves closed with bounds within the tolerance of an earlier, 55.8
+    incumbent. The bound is at most SCIP's optimum (solved to 1e-9)."""
+    from contactmip.contact import humanoid, lqr
+    from contactmip.lvis.onestep import OneStepMIQP
+    from contactmip.mip.bnb import Session
+
+    cm = humanoid()
+    L = lqr(cm)
+    j = cm.robot.joint_index
+    x = cm.x_star.copy()
+    x[cm.n + j("base_y")], x[cm.n + j("base_theta")] = 0.2932730152675469, 1.1336948935041056
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    ctl = OneStepMIQP(cm)
+    std = ctl.model(x, W, cm.R, g)
+    start = ctl._simulated_start(std, x, g, cm.u_star)
+    assert start is not None
+    r = Session(std).solve(gap=1e-6, warm_start=start)
+    assert r.status == "optimal", r.message
+    assert r.check().ok and r.objective <= std.objective(start) + 1e-12
+    ref = solve(std, "scip", gap=1e-9, time_limit=120)
+    assert ref.status == "optimal"
+    assert r.bound <= ref.objective + 1e-9 and r.objective - ref.objective <= 1e-6 + 1e-9

@@ -23,6 +23,8 @@ from .nodeqp import NodeSolver
 from .root_presolve import presolve
 from .tree import Node, Tree
 
+LEAF_REFINE = 50  # re-centrings of a leaf whose bound is loose (as for a completed warm start)
+
 
 @dataclass
 class Settings:
@@ -104,7 +106,8 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0, "end": "", "end_depth": -1, "open_nodes": 0}
+                      "strong_reductions": 0, "end": "", "end_depth": -1, "open_nodes": 0,
+                      "setup_time": 0.0}  # the node solver's construction (first run only)
 
     # -- set-up ---------------------------------------------------------------------------
     def rebind(self, std: StandardForm) -> bool:
@@ -143,8 +146,10 @@ class Search:
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
         if self.solver is None:
+            t0 = time.perf_counter()
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
+            self.stats["setup_time"] = time.perf_counter() - t0
         return ""
 
     def _tol(self, tree: Tree, gap: float, bound: float) -> float:
@@ -193,7 +198,7 @@ class Search:
         ints = self.std.integer
         lb, ub = self.lb.copy(), self.ub.copy()
         lb[ints] = ub[ints] = np.clip(np.round(x[ints]), self.lb[ints], self.ub[ints])
-        sol = self.solver.solve(lb, ub, None, center=x, tol=self.cfg.abs_gap, refine=50)
+        sol = self.solver.solve(lb, ub, None, center=x, tol=self.cfg.abs_gap, refine=LEAF_REFINE)
         cost = None
         if sol.status == "optimal":
             y = sol.x.copy()
@@ -301,12 +306,27 @@ class Search:
         y[self.ints] = np.round(xi)
         cost = verified(self.std, y)
         left = np.flatnonzero(free)
-        if not left.size and cost is not None and cost - bound > self._tol(tree, gap, bound):
+        # offered first, so the leaf's tolerance is relative to its own cost when that is the
+        # new incumbent: a leaf closed with a bound within the old incumbent's tolerance left
+        # the tree exhausted unproven (a humanoid one-step tick: 1.3e-6 under 6.6e-4)
+        if cost is not None and tree.offer(y, cost):
+            tree.prune(tree.threshold(gap, cfg.abs_gap))
+
+        def loose():
+            return cost is None or cost - bound > self._tol(tree, gap, bound)
+        if not left.size and cost is not None and loose():
             # a loose bound at a leaf is often the multipliers' error on free zero-cost
             # columns times their box width: least-squares multipliers remove it
             lam = self.solver.stationary_multipliers(sol.x, lb, ub)
             bound = max(bound, self.solver.bound(lam, lb, ub))
-        if not left.size and (cost is None or cost - bound > self._tol(tree, gap, bound)):
+        if not left.size and cost is not None and loose():
+            # or the proximal term's pull, which the node solve's few re-centrings left: the
+            # leaf's QP re-centred to convergence
+            again = self.solver.solve(lb, ub, sol.sense, sol.x, self._tol(tree, gap, bound),
+                                      refine=LEAF_REFINE)
+            if again.status == "optimal":
+                bound = max(bound, again.bound)
+        if not left.size and loose():
             # a leaf left unverified or with a loose bound: ask the second method
             alt = self.solver.second_opinion(lb, ub)
             if alt.status == "infeasible" and cost is None:
@@ -318,8 +338,8 @@ class Search:
                 alt_cost = verified(self.std, z)
                 if alt_cost is not None and (cost is None or alt_cost < cost):
                     y, cost = z, alt_cost
-        if cost is not None and tree.offer(y, cost):
-            tree.prune(tree.threshold(gap, cfg.abs_gap))
+                    if tree.offer(y, cost):
+                        tree.prune(tree.threshold(gap, cfg.abs_gap))
         if bound >= tree.threshold(gap, cfg.abs_gap):
             tree.close(bound)
             return [], None
