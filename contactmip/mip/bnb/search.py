@@ -319,9 +319,9 @@ class Search:
             # columns times their box width: least-squares multipliers remove it
             lam = self.solver.stationary_multipliers(sol.x, lb, ub)
             bound = max(bound, self.solver.bound(lam, lb, ub))
-        if not left.size and cost is not None and loose():
+        if not left.size and cost is not None and bound < tree.threshold(gap, cfg.abs_gap):
             # or the proximal term's pull, which the node solve's few re-centrings left: the
-            # leaf's QP re-centred to convergence
+            # leaf's QP re-centred to convergence, where its bound would keep the gap open
             again = self.solver.solve(lb, ub, sol.sense, sol.x, self._tol(tree, gap, bound),
                                       refine=LEAF_REFINE)
             if again.status == "optimal":
