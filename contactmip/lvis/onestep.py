@@ -26,7 +26,7 @@ import scipy.sparse as sp
 
 from contactmip.contact import ContactModel
 from contactmip.errors import InputError
-from contactmip.mip import Constraint, Model, StandardForm, vstack
+from contactmip.mip import Constraint, Model, StandardForm, solve, vstack
 from contactmip.mip.bnb import Session
 
 from .errors import NoContactModeError, OneStepLimitError
@@ -205,6 +205,21 @@ class OneStepMIQP:
             start = self._simulated_start(std, x, g, self._u)
         res = self.session.solve(std=std, gap=self.gap, time_limit=self.time_limit,
                                  warm_start=start)
+        if res.status == "error":
+            # the Session's search ended unproven ("tree exhausted at gap ..."): the tick's
+            # model solved afresh by bnb, from its answer, within what is left of the limit
+            left = None if self.time_limit is None else self.time_limit - (time.perf_counter() - t1)
+            if left is None or left > 0:
+                again = solve(std, "bnb", gap=self.gap, time_limit=left, warm_start=res.x)
+                if again.x is not None and (res.x is None or again.status == "optimal"
+                                            or again.objective < res.objective):
+                    res = again
+        if start is not None and res.status != "infeasible":
+            # the Session repairs a start's integers only after its root: a feasible start
+            # cheaper than the search's incumbent (or where it found none) is the tick's answer
+            cost = std.objective(start)
+            if res.x is None or cost < res.objective:
+                res = replace(res, x=start, objective=cost, backend_objective=cost)
         t2 = time.perf_counter()
         if res.x is None:
             if res.status == "infeasible":
