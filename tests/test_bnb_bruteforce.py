@@ -201,15 +201,23 @@ def test_gap_proven_in_a_dive_keeps_the_node_bound():
     assert in_dive >= 1
 
 
-def test_collapse_onto_the_incumbent_is_not_a_bound():
-    """Warm-started from a worse assignment, the root proves a 30 % gap while it is still in
-    hand: the bound is the root's, not the incumbent's cost."""
-    rng = np.random.default_rng(0)
-    seen = 0
-    for i in range(40):
+def enumerated_miqps(rng, count: int):
+    """``count`` random MIQPs (3 continuous, 5 binaries; every other one with zero-cost
+    columns) with their feasible binary assignments enumerated, cheapest first:
+    ``(i, z, std, feasible)``, skipping those with no feasible assignment."""
+    for i in range(count):
         m, _, z = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
         std = m.compile()
         feasible = [t for t in assignments(std) if np.isfinite(t[0])]
+        if feasible:
+            yield i, z, std, feasible
+
+
+def test_collapse_onto_the_incumbent_is_not_a_bound():
+    """Warm-started from a worse assignment, the root proves a 30 % gap while it is still in
+    hand: the bound is the root's, not the incumbent's cost."""
+    seen = 0
+    for i, z, std, feasible in enumerated_miqps(np.random.default_rng(0), 40):
         if len(feasible) < 2 or feasible[1][0] - feasible[0][0] < 1e-3 * abs(feasible[0][0]):
             continue
         opt = feasible[0][0]
@@ -270,14 +278,8 @@ def test_session_offers_a_feasible_start_before_the_root():
     binaries are repaired; every bound stays at most the enumerated optimum."""
     from contactmip.mip.bnb import Session
 
-    rng = np.random.default_rng(53)
     seen = 0
-    for i in range(10):
-        m, _, z = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
-        std = m.compile()
-        feasible = [t for t in assignments(std) if np.isfinite(t[0])]
-        if not feasible:
-            continue
+    for i, z, std, feasible in enumerated_miqps(np.random.default_rng(53), 10):
         opt = feasible[0][0]
         cost, bits, point = feasible[-1]          # the worst feasible assignment
         seen += 1

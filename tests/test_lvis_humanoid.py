@@ -1,9 +1,6 @@
 """LVIS on the planar humanoid (thesis 5.4.2): the nullspace LQR stands under small pushes, and
 a tiny DAgger run makes checked interval samples and resumes after a kill with nothing lost or
 duplicated."""
-import subprocess
-import sys
-import time
 import warnings
 
 import numpy as np
@@ -14,6 +11,7 @@ from contactmip.lvis.capture import capture
 from contactmip.lvis.dagger import DaggerConfig, iteration_tasks
 from contactmip.lvis.nets import MLP
 from contactmip.lvis.run import RunConfig, RunDir, train
+from run_kill import kill_after_first_shard
 
 CONFIG = """
 from contactmip.lvis.dagger import DaggerConfig
@@ -92,23 +90,8 @@ def test_humanoid_dagger_setup(cm):
 @pytest.mark.slow
 def test_humanoid_run_samples_checked_and_resumes_after_a_kill(tmp_path):
     path = tmp_path / "run"
-    code = CONFIG + f"""
-from contactmip.lvis.collect import LocalPool
-from contactmip.lvis.run import RunDir, train
-train(RunDir({str(path)!r}, cfg), 10.0, LocalPool(1), progress=False)
-"""
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    before = kill_after_first_shard(path, CONFIG, cap=900)
     data = path / "data"
-    try:
-        t0 = time.monotonic()
-        while (not list(data.glob("*.parquet")) and proc.poll() is None
-               and time.monotonic() - t0 < 900):  # a cap for a hung child, not a speed test
-            time.sleep(0.05)
-    finally:
-        proc.kill()
-        proc.wait()
-    before = {p.name: p.read_bytes() for p in data.glob("*.parquet")}
     assert len(before) == 1, "the kill should land inside iteration 0"
     run = RunDir(path, config())
     summary = train(run, 10.0, _pool(), progress=False, iterations=1)

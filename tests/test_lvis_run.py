@@ -1,8 +1,5 @@
 """The run directory: a collection killed mid-iteration resumes with nothing lost or duplicated;
 Ray and the local process pool give the same samples for the same tasks."""
-import subprocess
-import sys
-import time
 import warnings
 
 import numpy as np
@@ -11,6 +8,7 @@ import pytest
 from contactmip.lvis.collect import LocalPool, RayPool, SampleTask
 from contactmip.lvis.run import RunDir, train
 from contactmip.lvis.sample import SampleConfig
+from run_kill import kill_after_first_shard
 
 CONFIG = """
 from contactmip.lvis.dagger import DaggerConfig
@@ -32,23 +30,8 @@ def config():
 
 def test_resume_after_a_killed_collection_loses_and_duplicates_nothing(tmp_path):
     path = tmp_path / "run"
-    code = CONFIG + f"""
-from contactmip.lvis.collect import LocalPool
-from contactmip.lvis.run import RunDir, train
-train(RunDir({str(path)!r}, cfg), 10.0, LocalPool(1), progress=False)
-"""
-    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    before = kill_after_first_shard(path, CONFIG, cap=600)
     data = path / "data"
-    try:
-        t0 = time.monotonic()
-        while (not list(data.glob("*.parquet")) and proc.poll() is None
-               and time.monotonic() - t0 < 600):  # a cap for a hung child, not a speed test
-            time.sleep(0.05)
-    finally:
-        proc.kill()
-        proc.wait()
-    before = {p.name: p.read_bytes() for p in data.glob("*.parquet")}
     assert 1 <= len(before) < 3, "the kill should land inside iteration 0"
     run = RunDir(path, config())
     summary = train(run, 10.0, LocalPool(1), progress=False, iterations=1)
