@@ -114,7 +114,7 @@ def test_infeasible_restriction_falls_back_to_the_full_search():
 def test_sample_with_restrictions_passes_interval_checks(x0):
     cm, L = model(False)
     cfg = SampleConfig(time_limit=2.0, N=5, restrict="all")
-    s = make_sample(cm, np.array(x0), cfg, L, key="t")  # runs check_sample: raises on a bad one
+    s = make_sample(cm, np.array(x0), cfg, L, key="t")  # raises when check_sample fails
     assert s.J_lb <= s.J_ub + 1e-6 * max(1, abs(s.J_ub))
     assert np.isfinite(s.J_ub) and abs(s.resim_cost - s.J_ub) <= 1e-3 + 1e-3 * abs(s.J_ub)
 

@@ -52,12 +52,30 @@ def test_checks_reject_a_wrong_upper_bound_and_a_crossed_interval(cp):
     _, ws, _, _ = to.best_warm_start({"lqr": L})
     res = solve(to.model, "scip", time_limit=2.0, gap=0.01, warm_start=ws)
     good = make_sample(cm, [0.0, 0.0, 0.0, 1.0], CFG, L, key="ok")
+    assert check_sample(to, res, good, CFG).ok
     liar = dataclasses.replace(good, J_ub=res.objective * 0.9, J_lb=res.objective * 0.5)
-    with pytest.raises(SampleCheckError, match="re-simulated"):
-        check_sample(to, res, liar, CFG)
+    report = check_sample(to, res, liar, CFG)
+    assert report.failures == ["resimulated"] and "re-simulated" in report["resimulated"].detail
+    assert report["resimulated"].value == pytest.approx(res.objective, rel=1e-3)
     crossed = dataclasses.replace(good, J_lb=good.J_ub * 1.5)
-    with pytest.raises(SampleCheckError, match="J_lb"):
-        check_sample(to, res, crossed, CFG)
+    assert check_sample(to, res, crossed, CFG).failures == ["interval"]
+
+
+
+def test_a_sample_whose_upper_bound_is_false_is_refused(cp, monkeypatch):
+    """make_sample raises when its check fails: a solve that claims a cost 10 % under what its
+    inputs really cost (the re-simulation catches it)."""
+    import contactmip.lvis.sample as sample_module
+    cm, L = cp
+    honest = sample_module.solve_sample
+
+    def lying(to, ws, config):
+        r = honest(to, ws, config)
+        return dataclasses.replace(r, objective=0.9 * r.objective, bound=0.5 * r.objective)
+
+    monkeypatch.setattr(sample_module, "solve_sample", lying)
+    with pytest.raises(SampleCheckError, match="failed its checks: J_ub .* vs its re-simulated"):
+        make_sample(cm, [0.0, 0.0, 0.0, 1.0], CFG, L, key="liar")
 
 
 def test_sample_cli_prints_one_json_line(capsys):

@@ -55,7 +55,7 @@ def test_samples_under_the_model_defaults_pass_their_checks(name, index, v):
     if isinstance(index, str):
         index = cm.robot.joint_index(index)
     cfg = SampleConfig.for_model(cm, time_limit=1.5)
-    s = make_sample(cm, pushed(cm, index, v), cfg, L, key="t")  # check_sample raises on a lie
+    s = make_sample(cm, pushed(cm, index, v), cfg, L, key="t")  # raises when check_sample fails
     assert s.backend == "bnb" and s.usable
     assert s.J_lb <= s.J_ub + 1e-6 * max(1.0, abs(s.J_ub))
     assert abs(s.resim_cost - s.J_ub) <= cfg.check_atol + cfg.check_rtol * abs(s.resim_cost)

@@ -24,6 +24,7 @@ from contactmip.contact import ContactError, ContactModel, LCPFailure
 from contactmip.contact.lqr import LQR
 from contactmip.errors import InputError
 from contactmip.mip import BACKENDS, solve
+from contactmip.outcome import Check, Report
 
 from .errors import SampleCheckError
 from .restrict import RESTRICTIONS, solve_restricted
@@ -192,26 +193,29 @@ def environment(cm: ContactModel) -> tuple[list[float], list[float]]:
     return walls, [float(c.surface.mu) for c in cm.contacts]
 
 
-def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> float:
-    """The two checks of the module doc; returns the re-simulated cost (NaN without incumbent)."""
+def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> Report:
+    """The two checks of the module doc: ``interval`` (J_lb <= J_ub) and ``resimulated`` (the
+    incumbent's inputs re-simulated on the optimiser's model cost J_ub; its value is that cost,
+    NaN without an incumbent)."""
     tol = 1e-6 * max(1.0, abs(sample.J_ub)) if np.isfinite(sample.J_ub) else 0.0
-    if sample.J_lb > sample.J_ub + tol:
-        raise SampleCheckError(f"sample {sample.key}: J_lb {sample.J_lb:.9g} > J_ub "
-                               f"{sample.J_ub:.9g} (status {sample.status})")
+    checks = [Check("interval", bool(sample.J_lb <= sample.J_ub + tol), sample.J_lb, sample.J_ub,
+                    f"J_lb {sample.J_lb:.9g} vs J_ub {sample.J_ub:.9g} (status {sample.status})")]
     if result.x is None:
-        return float("nan")
+        checks.append(Check("resimulated", True, float("nan"), None, "no incumbent"))
+        return Report(tuple(checks), f"sample {sample.key}")
     # the solver's inputs meet their bounds to its feasibility tolerance (20.0000002 N)
     U = np.clip(result.value(to.horizon.u), to.contact_model.u_lo, to.contact_model.u_hi)
     try:
         traj = to.simulator.rollout(to.x0, _open_loop(U), to.horizon.N)
     except (ContactError, LCPFailure) as err:
-        raise SampleCheckError(f"sample {sample.key}: incumbent inputs cannot be re-simulated: "
-                               f"{err}") from err
+        checks.append(Check("resimulated", False, float("nan"), sample.J_ub,
+                            f"incumbent inputs cannot be re-simulated: {err}"))
+        return Report(tuple(checks), f"sample {sample.key}")
     cost = to.cost(traj.x, traj.u)
-    if abs(cost - sample.J_ub) > config.check_atol + config.check_rtol * abs(cost):
-        raise SampleCheckError(f"sample {sample.key}: J_ub {sample.J_ub:.9g} differs from its "
-                               f"re-simulated cost {cost:.9g}")
-    return cost
+    ok = abs(cost - sample.J_ub) <= config.check_atol + config.check_rtol * abs(cost)
+    checks.append(Check("resimulated", bool(ok), cost, sample.J_ub,
+                        f"J_ub {sample.J_ub:.9g} vs its re-simulated cost {cost:.9g}"))
+    return Report(tuple(checks), f"sample {sample.key}")
 
 
 def _open_loop(U: np.ndarray) -> Callable:
@@ -264,5 +268,9 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
                ws_lqr=float(costs.get("lqr", np.inf)), ws_learned=float(costs.get("learned", np.inf)),
                resim_cost=float("nan"), model=cm.name, dt=float(cm.dt), N=int(to.horizon.N),
                Q=np.diag(cm.Q).tolist(), R=np.diag(cm.R).tolist(), walls=walls, mu=mu)
-    s.resim_cost = check_sample(to, res, s, config)
+    report = check_sample(to, res, s, config)
+    if not report.ok:
+        raise SampleCheckError(f"{report.subject} failed its checks: "
+                               + "; ".join(c.detail for c in report.checks if not c.ok))
+    s.resim_cost = report["resimulated"].value
     return s
