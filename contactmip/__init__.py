@@ -5,7 +5,7 @@ Layers, top to bottom; each package imports only what its arrow lists (the real 
 from the code by tests/test_layers.py, which also forbids module cycles):
 
     app        -> viz, lvis, footsteps, uav, contact, geometry, mip, errors
-    viz        -> lvis, footsteps, geometry
+    viz        -> lvis, footsteps, geometry, errors
     lvis       -> contact, mip, errors, outcome
     footsteps  -> geometry, mip, errors, outcome
     uav        -> geometry, mip, errors, outcome
