@@ -154,3 +154,16 @@ def test_forest_plan_verifies():
     res = plan(regs, scene.boundary, PlannerOptions(pieces=scene.pieces, radius=scene.radius,
                                                     time_limit=600))
     assert res.verify().ok
+
+
+def test_cli_smooth_writes_the_min_snap_plan_verified(tmp_path):
+    """`uav --smooth` (the demo's command) adds the degree-5 min-snap re-solve, verified, and its
+    plan files."""
+    from contactmip.app.cli import main
+    code = main(["uav", "--scene", "simple", "--degree", "3", "--smooth", "--out", str(tmp_path)])
+    assert code == 0
+    report = json.loads((tmp_path / "simple-deg3-seed0.json").read_text())
+    assert set(report["results"]) == {"degree 3", "degree 5 (min snap)"}
+    assert all(e["verify"]["ok"] for e in report["results"].values())
+    assert sorted(p.name for p in tmp_path.glob("*plan.json")) == [
+        "simple-deg3-seed0-plan.json", "simple-deg3-seed0-snap-plan.json"]

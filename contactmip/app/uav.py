@@ -89,7 +89,7 @@ def load(args):
 
 def run(args) -> int:
     from contactmip.uav import (InfeasiblePlanError, PlannerOptions, UAVError, flat_state, plan,
-                                plan_faces, save_plan, write_samples)
+                                plan_faces, save_plan, smooth, write_samples)
     from contactmip.viz import uav as viz
 
     if args.obstacles is not None and (args.world or args.scene != "random"):
