@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
+import json_strategies
 from cli_runner import expect_refusal
 from contactmip.footsteps import (FootstepProblem, FootstepProblemError, FootstepSolveError,
                                   Region, plan_footsteps)
@@ -128,11 +129,7 @@ def test_paths_that_are_not_files_or_writable_folders(tmp_path, capsys):
                    "cannot write the scene", capsys)
 
 
-json_values = st.recursive(st.none() | st.booleans() | st.floats() | st.integers()
-                           | st.text(max_size=4),
-                           lambda inner: st.lists(inner, max_size=5)
-                           | st.dictionaries(st.text(max_size=6), inner, max_size=3),
-                           max_leaves=12)
+json_values = json_strategies.json_values(5, 3)
 
 
 @settings(max_examples=150, deadline=None)

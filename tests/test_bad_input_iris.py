@@ -9,6 +9,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
+import json_strategies
 from cli_runner import expect_refusal, run_cli
 from contactmip.geometry import GeometryError
 from contactmip.geometry.worlds import World, WorldFileError
@@ -144,11 +145,7 @@ def test_any_finite_margin_errs_cleanly_or_verifies_honestly(margin, tmp_path, c
             assert clearance >= margin - 1e-6
 
 
-json_values = st.recursive(st.none() | st.booleans() | st.floats() | st.integers()
-                           | st.text(max_size=4),
-                           lambda inner: st.lists(inner, max_size=4)
-                           | st.dictionaries(st.text(max_size=6), inner, max_size=4),
-                           max_leaves=12)
+json_values = json_strategies.json_values(4, 4)
 
 
 @settings(max_examples=200, deadline=None)
