@@ -149,7 +149,7 @@ class ScipInPlace(_InPlace):
         self.fresh = False
 
     def _optimize(self, std) -> Result:
-        from contactmip.mip.backends.scip import SOPLEX_NOISE, _STATUS
+        from contactmip.mip.backends.scip import SOPLEX_NOISE, _STATUS, best_point
         from contactmip.mip.quiet import filtered_stderr, silenced_stdout
 
         m, x = self.m, self.x
@@ -174,12 +174,8 @@ class ScipInPlace(_InPlace):
         with silenced_stdout(), filtered_stderr(SOPLEX_NOISE):
             m.optimize()
         status = _STATUS.get(m.getStatus(), "error")
-        xs, obj = None, np.inf
-        if m.getNSols() > 0:
-            best = m.getBestSol()
-            xs = np.array([m.getSolVal(best, v) for v in x])
-            xs[std.integer] = np.round(xs[std.integer])
-            obj = std.objective(xs)
+        xs = best_point(m, std, x)
+        obj = np.inf if xs is None else std.objective(xs)
         bound = m.getDualbound()
         bound = np.inf if status == "infeasible" else (-np.inf if abs(bound) >= 1e19 else bound)
         return Result(status=status, x=xs, objective=obj, bound=float(bound),

@@ -113,12 +113,9 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
         m.optimize()
     solve_time = time.perf_counter() - t0
     status = _STATUS.get(m.getStatus(), "error")
-    xs, obj = None, np.inf
-    if m.getNSols() > 0:
-        sol = m.getBestSol()
-        xs = np.array([m.getSolVal(sol, v) for v in x])
-        xs[std.integer] = np.round(xs[std.integer])
-        obj = m.getSolObjVal(sol)  # SCIP's own claim; solve() recomputes the cost at xs
+    xs, obj = best_point(m, std, x), np.inf
+    if xs is not None:
+        obj = m.getSolObjVal(m.getBestSol())  # SCIP's own claim; solve() recomputes it at xs
     if m.getStatus() == "inforunbd":  # tell the two apart by the convex relaxation
         from ..convex import solve_relaxation
         status = "infeasible" if solve_relaxation(std).status == "infeasible" else "unbounded"
@@ -137,6 +134,16 @@ def solve(std: StandardForm, *, time_limit, gap, warm_start, threads, settings, 
                   nodes=int(m.getNNodes()), backend="scip", message=message,
                   settings={**cfg, "heuristics_used": heur},
                   stats={"build_time": build, "solve_time": solve_time}, trace=points)
+
+
+def best_point(m, std: StandardForm, x) -> np.ndarray | None:
+    """SCIP's best solution in the model's columns ``x``, integers rounded; None without one."""
+    if m.getNSols() == 0:
+        return None
+    sol = m.getBestSol()
+    xs = np.array([m.getSolVal(sol, v) for v in x])
+    xs[std.integer] = np.round(xs[std.integer])
+    return xs
 
 
 def _add_columns(m, std):
