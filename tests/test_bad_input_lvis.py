@@ -232,9 +232,9 @@ def test_sample_defaults_follow_the_model(capsys):
     assert (cfg.backend, cfg.restrict) == ("bnb", "all")
     args.backend = "scip"
     assert _sample_config(args).backend == "scip"
-    code, err = run_cli(["lvis", "sample", "--model", "humanoid", "--clock", "cpu", "--x0",
-                         *["0"] * 22], capsys)
-    assert code == 2 and "clock 'cpu' needs the scip back-end" in err
+    code, err = run_cli(["lvis", "sample", "--model", "humanoid", "--backend", "gurobi",
+                         "--clock", "cpu", "--x0", *["0"] * 22], capsys)
+    assert code == 2 and "clock 'cpu' needs the scip or bnb back-end" in err
 
 
 def test_train_takes_the_models_dagger_set_up(tmp_path, monkeypatch, capsys):

@@ -116,7 +116,7 @@ def _sample_options(p) -> None:
     p.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                    help="what --time-limit counts: wall-clock seconds (default, as the original) "
                         "or the solver's CPU seconds, so samples do not depend on the machine's "
-                        "load (scip only)")
+                        "load (scip and bnb)")
 
 
 def _model_arg(model: str) -> str:

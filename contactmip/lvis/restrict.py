@@ -29,7 +29,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from contactmip.mip import Result, StandardForm, solve
+from contactmip.mip import Result, StandardForm, clock_settings, solve
 from contactmip.outcome import relative_gap
 
 from .trajopt import TrajOpt
@@ -127,7 +127,7 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
     returned result carries the full search's bound and status, and the cheapest point any
     solve found that passes the full model's check (``stats["incumbent_from"]`` names its
     source). A restriction's time limit is the budget left on ``clock``, given to
-    ``heuristic_backend`` as its own limit (bnb's is wall-clock: never more CPU than that)."""
+    ``heuristic_backend`` as its own limit on the same clock."""
     elapsed, wall = _Clock(clock), _Clock("wall")
     budget = None if time_limit is None else share * time_limit
     best_x, best_cost, source, attempts = None, np.inf, "search", []
@@ -142,7 +142,8 @@ def solve_restricted(std: StandardForm, to: TrajOpt, backend: str, time_limit: f
         t0 = elapsed()
         r = solve(restriction(std, cols, vals), heuristic_backend, time_limit=left, gap=gap,
                   warm_start=warm_start if best_x is None else best_x, threads=threads,
-                  settings=settings if heuristic_backend == backend else None)
+                  settings=settings if heuristic_backend == backend
+                  else clock_settings(heuristic_backend, clock))
         cost = np.inf if r.x is None else full_cost(std, r.x)
         attempts.append(Attempt(name, int(cols.size), r.status, elapsed() - t0, float(cost)))
         if cost < best_cost:

@@ -23,7 +23,7 @@ import numpy as np
 from contactmip.contact import ContactError, ContactModel, LCPFailure
 from contactmip.contact.lqr import LQR
 from contactmip.errors import InputError
-from contactmip.mip import BACKENDS, solve
+from contactmip.mip import BACKENDS, clock_settings, solve
 from contactmip.outcome import Check, Report
 
 from .errors import SampleCheckError
@@ -38,7 +38,7 @@ class SampleConfig:
     """How one sample is solved; defaults are LearningMPC.jl's (thesis 5.3.2, 5.4.1)."""
 
     time_limit: float | None = 3.0  # s, the original's offline limit
-    clock: str = "wall"  # "cpu": time_limit counts the solver's CPU seconds (SCIP only)
+    clock: str = "wall"  # "cpu": time_limit counts the solver's CPU seconds (SCIP or bnb)
     gap: float = 0.01  # relative MIP gap at which the solve stops (1 %)
     backend: str = "scip"  # any contactmip.mip back-end
     N: int | None = None  # horizon; None: the model's (cart-pole 20)
@@ -55,9 +55,9 @@ class SampleConfig:
     def __post_init__(self):
         if self.clock not in ("wall", "cpu"):
             raise InputError(f"clock must be 'wall' or 'cpu', not {self.clock!r}")
-        if self.clock == "cpu" and self.backend != "scip":
-            raise InputError(f"clock 'cpu' needs the scip back-end (it sets SCIP's "
-                             f"timing/clocktype); {self.backend!r} limits wall-clock time only")
+        if self.clock == "cpu" and self.backend not in ("scip", "bnb"):
+            raise InputError(f"clock 'cpu' needs the scip or bnb back-end; {self.backend!r} "
+                             f"limits wall-clock time only")
         if self.time_limit is not None and not (is_number(self.time_limit) and self.time_limit > 0):
             raise InputError(f"sample time limit must be None or a number > 0 s, not "
                              f"{self.time_limit!r}")
@@ -86,10 +86,9 @@ class SampleConfig:
                              f"{self.restrict_clearance!r}")
 
     def settings(self) -> dict:
-        params = dict(self.params)
-        if self.clock == "cpu":  # SCIP's clock type 1: CPU seconds of this process
-            params.setdefault("timing/clocktype", 1)
-        return {"params": params} if params else {}
+        s = clock_settings(self.backend, self.clock)
+        params = {**s.pop("params", {}), **dict(self.params)}
+        return {**s, "params": params} if params else s
 
     def to_dict(self) -> dict:
         d = asdict(self)

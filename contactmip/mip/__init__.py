@@ -39,8 +39,8 @@ from .expr import Affine, Constraint, Var, vstack
 from .model import Model
 from .standard import StandardForm
 from .result import Result
-from .solve import BACKENDS, backend_available, solve
+from .solve import BACKENDS, backend_available, clock_settings, solve
 
 __all__ = ["Affine", "BACKENDS", "BackendUnavailable", "Constraint", "Model", "ModelError",
-           "Result", "StandardForm", "UnboundedBigMError", "Var", "backend_available", "solve",
-           "vstack"]
+           "Result", "StandardForm", "UnboundedBigMError", "Var", "backend_available",
+           "clock_settings", "solve", "vstack"]

@@ -28,6 +28,21 @@ DEFAULT_BACKEND = "scip"
 TIGHTEN = ("none", "propagate", "lp")
 
 
+def clock_settings(backend: str, clock: str) -> dict:
+    """The ``settings`` that make ``backend``'s time limit count ``clock``: "wall" seconds, or
+    "cpu" seconds of this process (SCIP's timing/clocktype 1, bnb's ``Settings.clock``)."""
+    if clock not in ("wall", "cpu"):
+        raise SolveOptionError(f"clock must be 'wall' or 'cpu', not {clock!r}")
+    if clock == "wall":
+        return {}
+    if backend == "scip":
+        return {"params": {"timing/clocktype": 1}}
+    if backend == "bnb":
+        return {"clock": "cpu"}
+    raise SolveOptionError(f"clock 'cpu' needs the scip or bnb back-end; {backend!r} limits "
+                           f"wall-clock time only")
+
+
 def backend_available(name: str) -> bool:
     try:
         return importlib.import_module(BACKENDS[name]).available()

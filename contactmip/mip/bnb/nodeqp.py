@@ -169,6 +169,7 @@ class NodeSolver:
         self._warm = False  # the engine holds the working set of a successful solve
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
+        self.now = time.perf_counter  # the search's clock (Settings.clock), which the deadline is on
         # slowest engine iteration seen (s), to cap solves by the deadline; the first solve is not
         # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
         self._per_iteration, self._solves = 0.0, 0
@@ -309,11 +310,11 @@ class NodeSolver:
         for it in range(refine + 1):
             if center is not None:
                 centred_cost(self.p, self.Z, self.eps, center, lb, ub, f)
-            t0 = time.perf_counter()
+            t0 = self.now()
             if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
                 self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
             ans = self.engine.solve(f, bl, bu, sense)
-            dt = time.perf_counter() - t0
+            dt = self.now() - t0
             st["qp"] += 1
             st["qp_time"] += dt
             st["qp_iterations"] += ans.iterations
@@ -336,7 +337,7 @@ class NodeSolver:
                 b = last.bound
             last = NodeSolution("optimal", b, x, ActiveSet(ans.lam), "engine")
             if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
-                    or time.perf_counter() >= self.deadline:
+                    or self.now() >= self.deadline:
                 return last
             st["refinements"] += 1
             center = x
@@ -354,22 +355,22 @@ class NodeSolver:
     def second_opinion(self, lb, ub) -> NodeSolution:
         """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound."""
         st = self.stats
-        t0 = time.perf_counter()
+        t0 = self.now()
         if t0 >= self.deadline:  # out of time: unresolved, so the node is kept, never pruned
             st["unresolved"] += 1
             return NodeSolution("unresolved", -np.inf, None, None, "none")
         self.check.limit(self.deadline - t0)
         ray = self.check.farkas(lb, ub)
         st["farkas"] += 1
-        st["farkas_time"] += time.perf_counter() - t0
+        st["farkas_time"] += self.now() - t0
         if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
             st["farkas_certified"] += 1
             return NodeSolution("infeasible", np.inf, None, None, "farkas")
-        t0 = time.perf_counter()
+        t0 = self.now()
         self.check.limit(self.deadline - t0)
         ans = self.check.solve_qp(lb, ub)
         st["highs_qp"] += 1
-        st["highs_qp_time"] += time.perf_counter() - t0
+        st["highs_qp_time"] += self.now() - t0
         if ans.flag == 1 and np.isfinite(ans.x).all():
             x = np.clip(ans.x, lb, ub)
             b = max(self.bound(ans.lam, lb, ub),

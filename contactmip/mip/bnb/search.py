@@ -23,6 +23,8 @@ from .nodeqp import NodeSolver
 from .root_presolve import presolve
 from .tree import Node, Tree
 
+# time_limit counts wall-clock seconds, or this process's CPU seconds (load-independent samples)
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
 LEAF_REFINE = 50  # re-centrings of a leaf whose bound is loose (as for a completed warm start)
 
 
@@ -48,6 +50,11 @@ class Settings:
     int_tol: float = 1e-5
     abs_gap: float = 1e-6
     node_limit: int | None = 1_000_000  # a cap, so a run without a time limit always ends
+    clock: str = "wall"  # what time_limit and the search's times count: "wall" or "cpu" (process)
+
+    def __post_init__(self):
+        if self.clock not in CLOCKS:
+            raise ModelError(f"bnb clock must be one of {sorted(CLOCKS)}, not {self.clock!r}")
 
     @classmethod
     def from_dict(cls, values: dict) -> "Settings":
@@ -90,6 +97,7 @@ class Search:
     def __init__(self, std: StandardForm, settings: Settings | None = None, engine=None):
         self.std = std
         self.cfg = settings or Settings()
+        self.now = CLOCKS[self.cfg.clock]
         self.ints = np.flatnonzero(std.integer)
         self.engine = engine
         self.pc = PseudoCosts(self.ints.size, self.cfg.reliability)
@@ -146,10 +154,10 @@ class Search:
             self.stats["presolve_fixed"], self.stats["dead_fixed"] = pre.fixed_by_bounds, pre.dead
         self.lb, self.ub = lb, ub
         if self.solver is None:
-            t0 = time.perf_counter()
+            t0 = self.now()
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
-            self.stats["setup_time"] = time.perf_counter() - t0
+            self.stats["setup_time"] = self.now() - t0
         return ""
 
     def _tol(self, tree: Tree, gap: float, bound: float) -> float:
@@ -177,9 +185,9 @@ class Search:
 
     # -- heuristics -----------------------------------------------------------------------
     def _repair(self, tree: Tree, x, lb, ub, sense) -> bool:
-        t0 = time.perf_counter()
+        t0 = self.now()
         found = round_and_repair(self.std, self.solver, x, lb, ub, sense)
-        self.stats["heuristic_time"] += time.perf_counter() - t0
+        self.stats["heuristic_time"] += self.now() - t0
         if found is not None and tree.offer(*found):
             self.stats["heuristic_found"] += 1
             return True
@@ -217,13 +225,13 @@ class Search:
         prove it infeasible."""
         if not self.cfg.propagate:
             return lb, ub
-        t0 = time.perf_counter()
+        t0 = self.now()
         try:
             lb, ub = self.prop(lb, ub, self.std.integer, rounds=self.cfg.propagate)
         except InfeasibleBounds:
             lb = ub = None
             self.stats["propagate_pruned"] += 1
-        self.stats["propagate_time"] += time.perf_counter() - t0
+        self.stats["propagate_time"] += self.now() - t0
         return lb, ub
 
     # -- one node -------------------------------------------------------------------------
@@ -266,7 +274,7 @@ class Search:
             if not cand.size:
                 return self._leaf(tree, node, sol, lb, ub, bound, xi, free, gap)
             if (self.nodes == 1 or self.nodes % cfg.heuristic_every == 0) and rnd == 0 and \
-                    time.perf_counter() < self.solver.deadline:
+                    self.now() < self.solver.deadline:
                 if self._repair(tree, sol.x, lb, ub, sol.sense):
                     tree.prune(tree.threshold(gap, cfg.abs_gap))
                     if bound >= tree.threshold(gap, cfg.abs_gap):
@@ -390,13 +398,13 @@ class Search:
             order = np.argsort(-score)
             picks = [i for i in order if unrel[i]][:strong]
             for i in picks:
-                if time.perf_counter() >= self.solver.deadline:
+                if self.now() >= self.solver.deadline:
                     break
                 k = int(cand[i])
                 j = self.ints[k]
                 res = []
                 for up in (False, True):
-                    if up and time.perf_counter() >= self.solver.deadline:
+                    if up and self.now() >= self.solver.deadline:
                         res.append(bound)  # out of time: the up child keeps the parent's bound
                         continue
                     l2, u2 = lb.copy(), ub.copy()
@@ -454,7 +462,7 @@ class Search:
                 if not tree.heap:
                     return stop("exhausted")
                 current = tree.pop()
-            if time.perf_counter() >= deadline:
+            if self.now() >= deadline:
                 return stop("time")
             if node_limit is not None and self.nodes - start >= node_limit:
                 return stop("nodes")
@@ -492,7 +500,7 @@ class Search:
             return
         lbI, ubI = self.lb[self.ints].copy(), self.ub[self.ints].copy()
         lbI[fix] = ubI[fix] = inc[fix]
-        sub = Tree(t0=tree.t0, incumbent=tree.incumbent, objective=tree.objective)
+        sub = Tree(t0=tree.t0, now=self.now, incumbent=tree.incumbent, objective=tree.objective)
         n0 = self.nodes
         self._explore(sub, Node(self._root_bound, 0, lbI, ubI, self._root_sense, None, self._root_x),
                       gap, deadline,
@@ -508,9 +516,9 @@ class Search:
         :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick); a feasible
         full ``warm_start`` is the first incumbent, an infeasible one's integers are repaired,
         a partial one is completed, all before the root."""
-        t0 = time.perf_counter()
+        t0 = self.now()
         deadline = t0 + (time_limit if time_limit is not None else np.inf)
-        tree = Tree(t0=t0)
+        tree = Tree(t0=t0, now=self.now)
         lb = self.std.lb if lb is None else lb
         ub = self.std.ub if ub is None else ub
         if lb is not self.std.lb or ub is not self.std.ub:
@@ -521,7 +529,7 @@ class Search:
             self.stats["end"] = "presolve"
             return SearchOutcome("infeasible", None, np.inf, np.inf, 0, [], f"bnb presolve: {msg}",
                            self._stats(t0))
-        self.solver.deadline = deadline
+        self.solver.deadline, self.solver.now = deadline, self.now
         if warm_start is not None and warm_start.complete:
             x = warm_start.x
             cost = verified(self.std, x) if warm_start.feasible else None
@@ -539,7 +547,7 @@ class Search:
         if sol.status == "infeasible":
             self.nodes = 1
             self.stats["end"] = "root"
-            return SearchOutcome("infeasible", None, np.inf, np.inf, 1, [(time.perf_counter() - t0, np.inf, np.inf)],
+            return SearchOutcome("infeasible", None, np.inf, np.inf, 1, [(self.now() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
         self._root_sense = sol.sense
@@ -586,7 +594,7 @@ class Search:
         return SearchOutcome(status, tree.incumbent, tree.objective, bound, self.nodes, tree.trace, msg, stats)
 
     def _stats(self, t0) -> dict:
-        total = time.perf_counter() - t0
+        total = self.now() - t0
         s = dict(self.stats)
         if self.solver is not None:
             s.update(self.solver.stats)

@@ -32,6 +32,7 @@ class Tree:
     """Best-bound priority queue plus incumbent bookkeeping."""
 
     t0: float = field(default_factory=time.perf_counter)
+    now: object = time.perf_counter  # the clock t0 is on (the search's Settings.clock)
     heap: list = field(default_factory=list)
     closed_min: float = np.inf
     incumbent: np.ndarray | None = None
@@ -84,6 +85,6 @@ class Tree:
 
     def record(self, bound: float) -> None:
         """Append (t, bound, objective) to the anytime trace when either has changed."""
-        t = time.perf_counter() - self.t0
+        t = self.now() - self.t0
         if not self.trace or self.trace[-1][1] != bound or self.trace[-1][2] != self.objective:
             self.trace.append((t, float(bound), float(self.objective)))
