@@ -5,9 +5,9 @@
 
 Each (back-end, workers) cell is a fresh run directory trained for ``M`` minutes of wall clock
 through ``RunConfig`` / ``train`` with the humanoid's DAgger set-up
-(``DaggerConfig.for_model("humanoid")``), 3 s samples: ``scip`` with ``clock="cpu"`` (the limit
-counts SCIP's CPU seconds), ``bnb`` with ``restrict="all"`` (wall-clock limit; bnb has no CPU
-clock). CPU time is this process's plus its reaped worker processes' (user + system), so the
+(``DaggerConfig.for_model("humanoid")``), 3 s samples on the solver's CPU clock: ``scip``, and
+``bnb`` with the humanoid's sample defaults (``SampleConfig.for_model``: restrictions for half
+the limit). CPU time is this process's plus its reaped worker processes' (user + system), so the
 rate is comparable on a loaded machine. The run's seed is fresh (printed first; ``--heldout-seed``
 repeats it). The original: about 940 samples per CPU-hour (33,700 samples in about 36 h).
 
@@ -30,7 +30,8 @@ from contactmip.lvis.run import RunConfig, RunDir, train
 from contactmip.lvis.sample import SampleConfig
 
 SAMPLES = {"scip": SampleConfig(time_limit=3.0, clock="cpu"),
-           "bnb": SampleConfig(time_limit=3.0, backend="bnb", restrict="all")}
+           "bnb": SampleConfig(time_limit=3.0, clock="cpu", backend="bnb", restrict="all",
+                               restrict_share=0.5)}
 
 
 def cpu_seconds() -> float:
