@@ -134,3 +134,23 @@ def test_probing_fixes_and_detects_infeasibility():
     m.add(x[0] + x[1] + z[0] <= 1.5, "cap")
     with pytest.raises(InfeasibleBounds, match="infeasible at 0 and at 1"):
         probe(m.compile())
+
+
+@pytest.mark.parametrize("x0", [CARTPOLE_STATES[0], CARTPOLE_STATES[4]])
+def test_medium_contact_miqp_same_optimum_as_scip(x0):
+    """Cart-pole with friction, horizon 6 (48 binaries): SCIP on the original to a 1e-7 gap;
+    on the probed model bnb (cold and warm from SCIP's point) and SCIP find the same optimum
+    and no bound above it."""
+    cm, _ = model("cartpole")
+    m, _, _ = horizon_model(cm, x0, 6)
+    std = m.compile()
+    ref = solve(std, "scip", gap=1e-7, time_limit=120)
+    assert ref.status == "optimal"
+    probed = probe(std).std
+    assert probed.satisfied(ref.x, 1e-6)
+    tol = 1e-5 * (1 + abs(ref.objective))
+    for backend, ws in (("bnb", None), ("bnb", ref.x), ("scip", None)):
+        r = solve(probed, backend, gap=1e-6, time_limit=120, warm_start=ws)
+        assert r.status == "optimal", (backend, r.status)
+        assert r.bound <= ref.objective + tol, backend
+        assert r.objective == pytest.approx(ref.objective, rel=1e-4, abs=1e-5), backend

@@ -17,8 +17,10 @@ Per variant: the preparation's CPU and wall seconds, binaries fixed, median M, b
 half the limit, then bnb, ``--limit`` s wall clock, rollout warm start): bound, incumbent, gap,
 nodes, CPU / wall. Then, once per instance, the ``box`` model by bnb for ``--long`` s from the
 best incumbent so far (its anytime bound at 1, 3, 10 and 30 s: relaxation or search?), the share
-of the root relaxation's pairs with both sides positive (force where the gap is open), and the
-velocity bound one step of the energy argument gives (module ``energy_velocity``). "best" is
+of the root relaxation's pairs with both sides positive (force where the gap is open), the
+relaxation with the contact or joint-limit binaries fixed to the best point's modes (an upper
+limit on any lever that tightens only that group, ``modes_fixed``), and the velocity bound one
+step of the energy argument gives (``energy_velocity``). "best" is
 the lowest incumbent of any run or rollout. Writes bench/results/reach.json; ``--seed S``
 repeats a run.
 
@@ -102,9 +104,10 @@ def root_bound(std, limit) -> dict:
     return {"root": r.bound, "root_cpu": cpu, "root_wall": wall}
 
 
-def open_pairs(std, to, tol=1e-4) -> dict:
-    """Share of pairs (per force kind) where the root relaxation (Clarabel) has the force and
-    the gap both above ``tol``: force acting where the surface is not touched."""
+def open_pairs(std, to, w_tol=1e-2, y_tol=1e-3) -> dict:
+    """Share of pairs (per force kind) where the root relaxation (Clarabel) has the force above
+    ``w_tol`` (body weights) and the gap above ``y_tol``: force where the surface is not
+    touched (the thresholds keep an interior point's tiny positive values out)."""
     from contactmip.mip.convex import solve_relaxation
 
     rel = solve_relaxation(std)
@@ -120,7 +123,30 @@ def open_pairs(std, to, tol=1e-4) -> dict:
             continue
         y = np.array([lcs.gaps(X[k + 1], U[k])[sl] for k in range(hz.N)])
         w = U[:, sl]
-        out[f"open_{kind}"] = float(np.mean((w > tol) & (y > tol)))
+        out[f"open_{kind}"] = float(np.mean((w > w_tol) & (y > y_tol)))
+    return out
+
+
+GROUPS = {"contacts": ("cn", "beta", "lam"), "limits": ("jlo", "jhi"),
+          "both": ("cn", "beta", "lam", "jlo", "jhi")}
+
+
+def modes_fixed(std, to, x) -> dict:
+    """The relaxation (Clarabel) with one group of binaries fixed to the modes of the feasible
+    point ``x``. Any reformulation that only tightens that group's disjunctions (bounds, M, a
+    hull per contact) keeps every point of this restricted relaxation, so its root is at most
+    this value: an upper limit on what such a lever can give."""
+    from contactmip.mip.convex import solve_relaxation
+
+    hz = to.horizon
+    z = np.round(x[hz.z.idx])
+    out = {}
+    for g, kinds in GROUPS.items():
+        fix = {}
+        for k in kinds:
+            sl = hz.lcs.slices[k]
+            fix.update(zip(hz.z.idx[:, sl].reshape(-1).tolist(), z[:, sl].reshape(-1).tolist()))
+        out[f"fixed_{g}"] = solve_relaxation(std, fix=fix).objective
     return out
 
 
@@ -155,8 +181,8 @@ def long_run(std, best_x, long) -> dict:
     for t in TRACE_AT:
         before = [b for tt, b, _ in r.trace if tt <= t]
         trace[f"bound_{t:g}s"] = before[-1] if before else -np.inf
-    return {**trace, "long_bound": r.bound, "long_nodes": r.nodes, "long_cpu": cpu,
-            "long_wall": wall}
+    return {**trace, "long_bound": r.bound, "long_objective": r.objective, "long_nodes": r.nodes,
+            "long_cpu": cpu, "long_wall": wall}
 
 
 def measure(suite, x0, variants, limit, long) -> dict:
@@ -174,8 +200,11 @@ def measure(suite, x0, variants, limit, long) -> dict:
             row["energy_v_over_vmax"] = energy_velocity(suite.cm, to.horizon.lcs, x0)
         if r.x is not None and r.objective < best:
             best, best_x = r.objective, r.x
+    if base is not None and best_x is not None:
+        row.update(modes_fixed(*base, best_x))
     if long > 0 and base is not None:
         row.update(long_run(base[0], best_x, long))
+        best = min(best, row["long_objective"])
     row["best"] = best
     return row
 
@@ -199,6 +228,24 @@ def summary(rows, variants):
                     "nodes_per_cpu_s": float(np.median([x["nodes"] / max(x["cpu"], 1e-9) for x, _ in rs])),
                     "cpu/wall": float(sum(x["cpu"] for x, _ in rs) / max(sum(x["wall"] for x, _ in rs), 1e-9)),
                     "check_failures": int(sum(not x["check_ok"] for x, _ in rs))})
+    return out
+
+
+def diagnosis(rows) -> list[dict]:
+    """Per instance, over best: the box model's bnb root (presolve and root strong branching
+    included), its bound during the long run, its plain relaxation (Clarabel) and that
+    relaxation with one group of modes fixed (compare these with the plain relaxation)."""
+    out = []
+    for r in rows:
+        b = r["best"]
+        if not (np.isfinite(b) and b > 0):
+            continue
+        out.append({"state": r["state"], "best": b, "root": r["box"]["root"] / b,
+                    **{f"{t:g}s": r.get(f"bound_{t:g}s", np.nan) / b for t in TRACE_AT},
+                    "long_nodes": r.get("long_nodes", 0),
+                    "relaxation": r.get("relaxation", np.nan) / b,
+                    **{f"fixed_{g}": r.get(f"fixed_{g}", np.nan) / b for g in GROUPS},
+                    "open_cn": r.get("open_cn", np.nan), "open_jlo": r.get("open_jlo", np.nan)})
     return out
 
 
@@ -244,6 +291,11 @@ def main(argv=None):
                                           "le_1pct", "nodes_per_cpu_s", "cpu/wall",
                                           "check_failures"],
                 f"humanoid, median per instance; {a.limit:g} s sample solves, seed {seed}")
+    diag = diagnosis(rows)
+    if diag:
+        print_table(diag, list(diag[0]), f"box model, bounds / best: root, bnb's bound at "
+                    f"{a.long:g} s run's times, relaxation with one group of modes fixed to the "
+                    f"best point's")
     print(f"wrote {a.out}")
 
 
@@ -252,7 +304,8 @@ def write(path, seed, a, rows, env):
     RESULTS.mkdir(exist_ok=True)
     with open(path, "w") as f:
         json.dump({"seed": seed, "limit": a.limit, "long": a.long, "machine": machine(),
-                   "env": env, "summary": summary(rows, VARIANTS), "rows": rows}, f, indent=1,
+                   "env": env, "summary": summary(rows, VARIANTS), "diagnosis": diagnosis(rows),
+                   "rows": rows}, f, indent=1,
                   default=float)
 
 
