@@ -20,11 +20,12 @@ best incumbent so far (its anytime bound at 1, 3, 10 and 30 s: relaxation or sea
 of the root relaxation's pairs with both sides positive (force where the gap is open), the
 relaxation with the contact or joint-limit binaries fixed to the best point's modes (an upper
 limit on any lever that tightens only that group, ``modes_fixed``), and the velocity bound one
-step of the energy argument gives (``energy_velocity``). "best" is
-the lowest incumbent of any run or rollout. Writes bench/results/reach.json; ``--seed S``
-repeats a run.
+step of the energy argument gives (``energy_velocity``). "best" is the lowest incumbent of any
+run (``--reference S``: also an S-second sample solve first). Writes bench/results/reach.json;
+``--seed S`` repeats a run.
 
-    python -m bench.bnb.reach [--instances 6] [--limit 3] [--long 30] [--obbt 2] [--seed S]
+    python -m bench.bnb.reach [--instances 6] [--limit 3] [--long 30] [--obbt 2] [--reference 0]
+                              [--variants box probe reach reach+probe] [--seed S]
 """
 from __future__ import annotations
 
@@ -129,13 +130,15 @@ def open_pairs(std, to, w_tol=1e-2, y_tol=1e-3) -> dict:
 
 GROUPS = {"contacts": ("cn", "beta", "lam"), "limits": ("jlo", "jhi"),
           "both": ("cn", "beta", "lam", "jlo", "jhi")}
+PREFIXES = (1, 3, 5)  # steps whose binaries are all fixed (modes_fixed)
 
 
 def modes_fixed(std, to, x) -> dict:
     """The relaxation (Clarabel) with one group of binaries fixed to the modes of the feasible
     point ``x``. Any reformulation that only tightens that group's disjunctions (bounds, M, a
     hull per contact) keeps every point of this restricted relaxation, so its root is at most
-    this value: an upper limit on what such a lever can give."""
+    this value: an upper limit on what such a lever can give. ``steps_k``: every binary of the
+    first k steps fixed instead (what branching on those steps first can reach at most)."""
     from contactmip.mip.convex import solve_relaxation
 
     hz = to.horizon
@@ -147,6 +150,9 @@ def modes_fixed(std, to, x) -> dict:
             sl = hz.lcs.slices[k]
             fix.update(zip(hz.z.idx[:, sl].reshape(-1).tolist(), z[:, sl].reshape(-1).tolist()))
         out[f"fixed_{g}"] = solve_relaxation(std, fix=fix).objective
+    for k in PREFIXES:
+        fix = dict(zip(hz.z.idx[:k].reshape(-1).tolist(), z[:k].reshape(-1).tolist()))
+        out[f"steps_{k}"] = solve_relaxation(std, fix=fix).objective
     return out
 
 
@@ -185,9 +191,14 @@ def long_run(std, best_x, long) -> dict:
             "long_cpu": cpu, "long_wall": wall}
 
 
-def measure(suite, x0, variants, limit, long) -> dict:
+def measure(suite, x0, variants, limit, long, reference=0.0) -> dict:
     row = {}
     best, best_x, base = np.inf, None, None
+    if reference > 0:  # a longer sample solve whose incumbent enters best
+        std, to, ws, *_ = prepare(suite, x0, "box")
+        r, row["reference"] = sample_solve(std, to, ws, reference)
+        if r.x is not None:
+            best, best_x = r.objective, r.x
     for v in variants:
         std, to, ws, cpu, wall, info = prepare(suite, x0, v)
         z = np.flatnonzero(std.integer)
@@ -245,6 +256,7 @@ def diagnosis(rows) -> list[dict]:
                     "long_nodes": r.get("long_nodes", 0),
                     "relaxation": r.get("relaxation", np.nan) / b,
                     **{f"fixed_{g}": r.get(f"fixed_{g}", np.nan) / b for g in GROUPS},
+                    **{f"steps_{k}": r.get(f"steps_{k}", np.nan) / b for k in PREFIXES},
                     "open_cn": r.get("open_cn", np.nan), "open_jlo": r.get("open_jlo", np.nan)})
     return out
 
@@ -257,14 +269,16 @@ def main(argv=None):
     ap.add_argument("--limit", type=float, default=3.0, help="wall seconds per sample solve")
     ap.add_argument("--long", type=float, default=30.0, help="seconds of the long box run (0: none)")
     ap.add_argument("--obbt", type=int, default=0, metavar="K", help="obbt on the first K instances")
+    ap.add_argument("--reference", type=float, default=0.0, metavar="S",
+                    help="a sample solve of S s whose incumbent enters best (0: none)")
     ap.add_argument("--variants", nargs="+", choices=VARIANTS[:-1], default=list(VARIANTS[:-1]))
     ap.add_argument("--seed", type=int, default=None, help="repeat a run (default: fresh)")
     ap.add_argument("--out", default=str(RESULTS / "reach.json"))
     a = ap.parse_args(argv)
     if a.instances < 1:
         ap.error("--instances must be >= 1")
-    if not a.limit > 0 or a.long < 0 or a.obbt < 0:
-        ap.error("--limit must be > 0, --long and --obbt >= 0")
+    if not a.limit > 0 or a.long < 0 or a.obbt < 0 or a.reference < 0:
+        ap.error("--limit must be > 0, --long, --obbt and --reference >= 0")
     seed = secrets.randbits(32) if a.seed is None else a.seed
     print(f"seed {seed} (repeat with --seed {seed})", flush=True)
     suite = make_suite("humanoid")
@@ -277,7 +291,7 @@ def main(argv=None):
         inst = draw(suite, rng)
         variants = list(a.variants) + (["obbt"] if i < a.obbt else [])
         row = {"state": i, "x0": inst.x0.tolist(), **inst.meta,
-               **measure(suite, inst.x0, variants, a.limit, a.long)}
+               **measure(suite, inst.x0, variants, a.limit, a.long, a.reference)}
         rows.append(row)
         write(a.out, seed, a, rows, env)
         print(f"{i}: best {row['best']:.5g}; " + ", ".join(
