@@ -199,7 +199,7 @@ def _api_rows():
         (lambda: a.add_cost_constant("one"), "cost constant must be a number"),
         (lambda: a.add_cost_constant(np.nan), "cost constant must be finite"),
         (lambda: a.implies(x, x <= 0), "must be binary"),
-        (lambda: a.compile("fast"), "tighten must be none, propagate or lp"),
+        (lambda: a.compile("fast"), "tighten must be one of none, propagate, lp, probe"),
     ]
 
 

@@ -154,3 +154,25 @@ def test_medium_contact_miqp_same_optimum_as_scip(x0):
         assert r.status == "optimal", (backend, r.status)
         assert r.bound <= ref.objective + tol, backend
         assert r.objective == pytest.approx(ref.objective, rel=1e-4, abs=1e-5), backend
+
+
+def test_compile_probe_is_propagate_then_probing_and_keeps_the_optimum():
+    """``compile("probe")``: the probed model of a small contact MIQP has the same optimum as
+    the untightened one (bnb to a tight gap on both), boxes no wider than propagation's."""
+    from contactmip.contact import CartPoleConfig, add_horizon, cartpole
+    from contactmip.mip import Model, solve
+
+    cm = cartpole(CartPoleConfig())
+    x0 = cm.x_star.copy()
+    x0[2], x0[3] = 3.0, 1.0
+    m = Model("probe", problem_class="contact")
+    hz = add_horizon(m, cm.lcs(x0), x0, 4, contact_model=cm)
+    for k in range(1, 5):
+        m.add_cost_quadform(hz.x[k] - cm.x_star, cm.Q)
+    prop, probed = m.compile("propagate"), m.compile("probe")
+    assert probed.bigm.tighten == "probe"
+    assert (probed.lb >= prop.lb - 1e-12).all() and (probed.ub <= prop.ub + 1e-12).all()
+    a = solve(m.compile(), "bnb", gap=1e-9)
+    b = solve(probed, "bnb", gap=1e-9)
+    assert a.status == b.status == "optimal"
+    assert abs(a.objective - b.objective) <= 1e-6 * max(1.0, abs(a.objective))

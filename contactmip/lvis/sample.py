@@ -24,6 +24,7 @@ from contactmip.contact import ContactError, ContactModel, LCPFailure
 from contactmip.contact.lqr import LQR
 from contactmip.errors import InputError
 from contactmip.mip import BACKENDS, clock_settings, solve
+from contactmip.mip.model import TIGHTEN
 from contactmip.outcome import Check, Report
 
 from .errors import SampleCheckError
@@ -43,7 +44,7 @@ class SampleConfig:
     backend: str = "scip"  # any contactmip.mip back-end
     N: int | None = None  # horizon; None: the model's (cart-pole 20)
     threads: int = 1  # one thread per sample: samples run in parallel instead
-    tighten: str = "none"  # bound tightening before big-M ("none", "propagate", "lp")
+    tighten: str = "none"  # bound tightening of the model (mip.model.TIGHTEN)
     params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
@@ -70,8 +71,8 @@ class SampleConfig:
             v = getattr(self, name)
             if not (v is None and name == "N") and not (is_int(v) and v >= 1):
                 raise InputError(f"sample {name} must be an integer >= 1, not {v!r}")
-        if self.tighten not in ("none", "propagate", "lp"):
-            raise InputError(f"tighten must be none, propagate or lp, not {self.tighten!r}")
+        if self.tighten not in TIGHTEN:
+            raise InputError(f"tighten must be one of {', '.join(TIGHTEN)}, not {self.tighten!r}")
         if not all(is_number(t) and t >= 0 for t in (self.check_rtol, self.check_atol)):
             raise InputError("sample check tolerances must be numbers >= 0")
         if self.restrict_backend not in BACKENDS:

@@ -7,6 +7,7 @@ writes them as big-M rows (:mod:`.bigm`) after optional bound tightening (:mod:`
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import scipy.sparse as sp
@@ -16,7 +17,10 @@ from .bigm import BigMReport, Implication, bigm_rows, interval_M
 from .errors import ModelError
 from .expr import Affine, Constraint, Var, as_affine, describe, vstack
 from .standard import Cone, StandardForm, VarNames
+from .probing import probe
 from .tighten import InfeasibleBounds, tighten_bounds
+
+TIGHTEN = ("none", "propagate", "lp", "probe")  # compile's bound tightenings
 
 KINDS = {"continuous": 0, "binary": 1, "integer": 2}
 
@@ -242,12 +246,21 @@ class Model:
 
     # -- compile --------------------------------------------------------------------------
     def compile(self, tighten: str = "none") -> StandardForm:
-        """Standard form for the back-ends; ``tighten`` in {"none", "propagate", "lp"}.
+        """Standard form for the back-ends; ``tighten`` in {"none", "propagate", "lp", "probe"}.
 
-        Bound tightening runs before big-M is computed, so M shrinks with the bounds.
+        Bound tightening runs before big-M is computed, so M shrinks with the bounds;
+        "probe" compiles as "propagate", then probes the binaries (:func:`.probing.probe`).
         """
-        if tighten not in ("none", "propagate", "lp"):
-            raise ModelError(f"tighten must be none, propagate or lp, not {tighten!r}")
+        if tighten not in TIGHTEN:
+            raise ModelError(f"tighten must be one of {', '.join(TIGHTEN)}, not {tighten!r}")
+        if tighten == "probe":
+            std = self.compile("propagate")
+            try:
+                probed = probe(std)
+            except InfeasibleBounds as err:  # as for the bounds: solve() reports it
+                return replace(std, bigm=replace(std.bigm, tighten="probe", infeasible=str(err)))
+            return replace(probed.std, bigm=replace(std.bigm, tighten="probe",
+                                                    time=std.bigm.time + probed.time))
         n = self.n
         lb, ub, integer = self.lb, self.ub, self.kind > 0
         A_rows, lo, hi, row_names = self._linear_rows(n)

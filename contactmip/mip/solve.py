@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from .errors import BackendUnavailable, SolveOptionError, UnknownBackendError
-from .model import Model
+from .model import TIGHTEN, Model
 from .standard import StandardForm
 from .result import Result
 from .warmstart import prepare
@@ -25,7 +25,6 @@ AUTO = (None, "auto", "default")  # each means "the default back-end for the mod
 # "mip back-end defaults"); every other class gets DEFAULT_BACKEND
 CLASS_BACKENDS = {"miqp": "bnb"}
 DEFAULT_BACKEND = "scip"
-TIGHTEN = ("none", "propagate", "lp")
 
 
 def clock_settings(backend: str, clock: str) -> dict:
@@ -104,8 +103,8 @@ def solve(model: Model | StandardForm, backend: str | None = None, *,
     ``status`` is "optimal" once the requested gap is proven; a time limit returns the best
     incumbent (``objective``, its cost recomputed from the model) and proven ``bound`` with
     status "time_limit". ``warm_start`` is a full vector, a previous Result, or ``{Var:
-    values}``; ``tighten`` ("none", "propagate", "lp") tightens bounds before big-M is computed
-    (so it needs a Model, not a compiled StandardForm). ``settings`` override the back-end's
+    values}``; ``tighten`` (``TIGHTEN``: "none", "propagate", "lp", "probe") tightens bounds
+    before big-M is computed (so it needs a Model, not a compiled StandardForm). ``settings`` override the back-end's
     preset for the model's problem class. ``backend=None`` (or "auto") is
     ``default_backend``; when that is bnb and bnb refuses the model (e.g. a cost not strictly
     convex where it is quadratic), DEFAULT_BACKEND solves it. Bad options raise
