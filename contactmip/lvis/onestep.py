@@ -6,7 +6,10 @@ one branch-and-bound :class:`~contactmip.mip.bnb.Session`::
          0 <= w  _|_  y = Yx x1 + Yw w + y0 >= 0     (eq. 5.3, one binary per pair, eq. 5.5)
 
 with the bounds of ``contactmip.contact.add_horizon`` for one step (x1's reach from x0 and the
-velocity limits, the effort limits, ``0 <= w <= w_max``). The model is compiled once per weight
+velocity limits, the effort limits, ``0 <= w <= w_max``) and the contact-mode rows of
+``contact.modes`` (per contact separate / stick / slide, per joint at most one limit: binary
+combinations no state or input needs, pruned by the Session's propagation before their node
+QP is solved). The model is compiled once per weight
 pair (W, R); a tick writes the new linearisation's numbers into the same rows and columns
 (dynamics, gaps, big-M from interval arithmetic over the tick's box, and the row
 ``s = g' dx1`` that carries the linear term, so the compiled cost never changes) and re-solves.
@@ -25,11 +28,17 @@ import numpy as np
 import scipy.sparse as sp
 
 from contactmip.contact import ContactModel
+from contactmip.contact.modes import canonical, mode_cuts
 from contactmip.errors import InputError
 from contactmip.mip import Constraint, Model, StandardForm, solve, vstack
 from contactmip.mip.bnb import Session
 
 from .errors import NoContactModeError, OneStepLimitError
+
+
+# the Session's defaults but propagation at every node, which with the mode rows prunes
+# inconsistent contact modes before their QP (docs/tuning.md, "One-step controller: mode rows")
+SETTINGS = {"propagate": 3}
 
 
 @dataclass
@@ -78,6 +87,9 @@ class OneStepMIQP:
                      "w": slice(nx + nu, nx + nu + nf),
                      "z": slice(nx + nu + nf, nx + nu + 2 * nf)}
         self.n = nx + nu + 2 * nf + 1  # + s, the linear term's column
+        C, self._cut_lo, self._cut_hi = mode_cuts(lcs)
+        self._cuts = np.zeros((C.shape[0], self.n))
+        self._cuts[:, self.cols["z"]] = C
         self.start = start
         self._u: np.ndarray | None = None
         self._key: bytes | None = None
@@ -88,7 +100,8 @@ class OneStepMIQP:
     def rows(self, x0: np.ndarray, g: np.ndarray):
         """The tick's (A, lo, hi, lb, ub) in the compiled layout: columns (x1, u, w, z, s);
         rows dynamics (nx, equalities), gaps y >= 0 (nf), force big-M w <= w_max z (nf), gap
-        big-M y <= M (1 - z) (nf), and s - g'x1 = -g'x* (1)."""
+        big-M y <= M (1 - z) (nf), s - g'x1 = -g'x* (1), and the contact-mode rows
+        ``lo <= C z <= hi`` of ``contact.modes.mode_cuts`` (the same for every tick)."""
         cm, h, nf = self.cm, self.h, self.nf
         nx, n = cm.nx, self.n
         t0 = time.perf_counter()
@@ -110,7 +123,7 @@ class OneStepMIQP:
         Yxw = np.hstack([lcs.Yx, lcs.Yw])
         M = np.maximum(_interval_max(Yxw, lcs.y0, np.concatenate([xl, lb[c["w"]]]),
                                      np.concatenate([xu, ub[c["w"]]])), 0.0)
-        m = nx + 3 * nf + 1
+        m = nx + 3 * nf + 1 + self._cuts.shape[0]
         A = np.zeros((m, n))
         lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
         r = slice(0, nx)
@@ -121,14 +134,16 @@ class OneStepMIQP:
         lo[r] = -lcs.y0
         r = slice(nx + nf, nx + 2 * nf)
         A[r, c["w"]] = np.eye(nf)
-        A[r, c["z"]] = -np.diag(self.w_max)
+        A[r, c["z"]] = -np.diag(ub[c["w"]])
         hi[r] = 0.0
         r = slice(nx + 2 * nf, nx + 3 * nf)
         A[r, c["x1"]], A[r, c["w"]] = lcs.Yx, lcs.Yw
         A[r, c["z"]] = np.diag(M)
         hi[r] = M - lcs.y0
-        A[-1, c["x1"]], A[-1, -1] = -g, 1.0
-        lo[-1] = hi[-1] = -g @ cm.x_star
+        r = nx + 3 * nf
+        A[r, c["x1"]], A[r, -1] = -g, 1.0
+        lo[r] = hi[r] = -g @ cm.x_star
+        A[r + 1:], lo[r + 1:], hi[r + 1:] = self._cuts, self._cut_lo, self._cut_hi
         return sp.csr_array(A), lo, hi, lb, ub
 
     def _compile(self, x0, W, R, g) -> StandardForm:
@@ -186,10 +201,11 @@ class OneStepMIQP:
         except (LCPFailure, ContactError):
             return None
         point = np.empty(self.n)
-        point[c["x1"]], point[c["u"]], point[c["w"]] = x1, u, w
-        point[c["z"]] = lcs.mode(w, lcs.gaps(x1, w))
+        point[c["x1"]], point[c["u"]] = x1, u
+        point[c["w"]], point[c["z"]] = canonical(lcs, w, lcs.gaps(x1, w))
         point[-1] = g @ (x1 - cm.x_star)
-        return point if std.satisfied(point, self.check_tol) else None
+        # the re-check's own test (absolute residuals), so a start that becomes the answer passes it
+        return point if max(std.residuals(point).values()) <= self.check_tol else None
 
     # -- a tick ----------------------------------------------------------------------------
     def solve(self, x, W, g, R) -> MIQPStep:
@@ -199,7 +215,7 @@ class OneStepMIQP:
         t1 = time.perf_counter()
         start = None
         if self.session is None:
-            self.session = Session(std, self.settings)
+            self.session = Session(std, {**SETTINGS, **(self.settings or {})})
             start = self._simulated_start(std, x, g, self.cm.u_star)
         elif self.start == "simulated" and self._u is not None:
             start = self._simulated_start(std, x, g, self._u)
