@@ -3,6 +3,8 @@ horizon-1 MIQP built fresh by ``contact.add_horizon`` and solved to a 1e-6 gap: 
 sampled ticks of humanoid and cart-pole rollouts, its answer feasible for the fresh MIQP's rows
 (so it is the input of a step of the contact dynamics), and on the cart-pole the same cost as
 the mode enumeration."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -179,3 +181,31 @@ def test_no_incumbent_or_a_bad_answer_is_a_typed_failure(cp, monkeypatch):
                          time=1.0, nodes=3, backend="bnb", std=std)
     with pytest.raises(OneStepLimitError, match="re-check"):
         ctl.solve(x, W, g, cm.R)
+
+
+def test_an_answer_missing_the_recheck_by_its_rounding_is_polished(hum, monkeypatch):
+    """The search's point with the forces of its z = 0 pairs left at int_tol * w_max (what a
+    rounded node point carries): the tick returns the modes made exact, within the gap of the
+    optimum, and the re-check passes."""
+    from contactmip.mip.bnb import Session
+
+    cm, L = hum
+    X = pushed_rollout(cm, L, np.array([0.5, 0.0, 0.9]), 30)
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    exact = OneStepMIQP(cm).solve(X[30], W, g, cm.R)
+    ctl = OneStepMIQP(cm)
+    monkeypatch.setattr(ctl, "_simulated_start", lambda *a: None)
+    real = Session.solve
+
+    def rounded(self, **kw):
+        res = real(self, **kw)
+        x = res.x.copy()
+        c = ctl.cols
+        off = np.round(x[c["z"]]) == 0
+        x[c["w"]] = np.where(off, 0.5e-5 * ctl.w_max, x[c["w"]])
+        return replace(res, x=x)
+    monkeypatch.setattr(Session, "solve", rounded)
+    step = ctl.solve(X[30], W, g, cm.R)
+    assert step.status == "optimal"
+    assert abs(step.cost - exact.cost) <= 1e-5 * max(1.0, abs(exact.cost))
+    assert_matches_fresh(cm, X[30], W, g, step)

@@ -36,9 +36,10 @@ from contactmip.mip.bnb import Session
 from .errors import NoContactModeError, OneStepLimitError
 
 
-# the Session's defaults but propagation at every node, which with the mode rows prunes
-# inconsistent contact modes before their QP (docs/tuning.md, "One-step controller: mode rows")
-SETTINGS = {"propagate": 3}
+# the Session's defaults but propagation at every node (with the mode rows it prunes
+# inconsistent contact modes before their QP) and the sparse dual engine, whose Farkas rays
+# certify infeasible nodes without HiGHS (docs/tuning.md, "One-step controller: mode rows")
+SETTINGS = {"propagate": 3, "qp_engine": "sparse"}
 
 
 @dataclass
@@ -207,6 +208,37 @@ class OneStepMIQP:
         # the re-check's own test (absolute residuals), so a start that becomes the answer passes it
         return point if max(std.residuals(point).values()) <= self.check_tol else None
 
+    def _polish(self, std: StandardForm, x, g, res):
+        """The answer's contact modes made exact at its input, when the search's point misses
+        the re-check by its rounding (forces of ``z = 0`` pairs left at ``int_tol * w_max``):
+        those forces set to 0 and the active pairs' forces moved by the least-norm change that
+        zeroes their gaps again (the LCP's equations ``y_A = 0``). None unless the new point
+        passes the re-check and keeps the answer's proven gap."""
+        c, lcs, xs = self.cols, self._lcs, res.x
+        # a rounding miss: at most int_tol times the binaries' largest row coefficient
+        miss = self.session.settings.int_tol * abs(std.A[:, c["z"]]).max()
+        if max(std.residuals(xs).values()) > max(miss, self.check_tol):
+            return None
+        u, active = xs[c["u"]], np.round(xs[c["z"]]) == 1
+        Mq, q = lcs.lcp(x, u)
+        w = np.where(active, xs[c["w"]], 0.0)
+        if active.any():
+            r = Mq[active] @ w + q[active]
+            w[active] -= np.linalg.lstsq(Mq[np.ix_(active, active)], r, rcond=None)[0]
+        x1 = lcs.free_state(x, u) + lcs.P @ w
+        point = xs.copy()
+        point[c["x1"]] = x1
+        point[c["w"]], point[c["z"]] = canonical(lcs, w, lcs.gaps(x1, w))
+        point[-1] = g @ (x1 - self.cm.x_star)
+        if max(std.residuals(point).values()) > self.check_tol:
+            return None
+        cost = std.objective(point)
+        slack = max(1e-6, self.gap * abs(cost)) if res.status == "optimal" else \
+            1e-6 * (1.0 + abs(res.objective))
+        if cost - (res.bound if res.status == "optimal" else res.objective) > slack:
+            return None
+        return replace(res, x=point, objective=cost, backend_objective=cost)
+
     # -- a tick ----------------------------------------------------------------------------
     def solve(self, x, W, g, R) -> MIQPStep:
         """The tick at ``x`` with weights ``W``, ``R`` and linear term ``g`` (module doc)."""
@@ -246,6 +278,11 @@ class OneStepMIQP:
                                     f"within {self.time_limit} s (status {res.status}, "
                                     f"{res.nodes} nodes)")
         report = res.check(self.check_tol)
+        if not report.ok:
+            polished = self._polish(std, x, g, res)
+            if polished is not None:
+                res = polished
+                report = res.check(self.check_tol)
         if not report.ok:
             raise OneStepLimitError(f"{self.cm.name}: the one-step MIQP's answer failed its "
                                     f"re-check against the tick's rows: "
