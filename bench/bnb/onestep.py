@@ -14,8 +14,9 @@ W = Q + S, g = 0) three ways, each with ``--limit`` seconds:
 - ``cold``: a fresh ``OneStepMIQP`` per tick (template compiled, new Session);
 - ``scip``: the horizon-1 MIQP built fresh by ``contact.add_horizon`` and solved by SCIP.
 
-Every answer is to a 1e-6 gap; the table gives p50 / p99 per tick, the limit hits, and the
-largest cost difference against SCIP where both proved the gap. JSON: bench/results/onestep.json.
+Every answer is to a 1e-6 gap; the table gives p50 / p99 per tick in wall-clock and in CPU
+seconds of this process (the machine may be shared), the limit hits, and the largest cost
+difference against SCIP where both proved the gap. JSON: bench/results/onestep.json.
 """
 from __future__ import annotations
 
@@ -99,6 +100,7 @@ def main(argv=None):
     OneStepMIQP(cm, time_limit=args.limit).solve(cm.x_star, W, g, cm.R)
     warm = OneStepMIQP(cm, time_limit=args.limit)
     rec = {k: [] for k in ("warm", "cold", "scip")}
+    cpu = {k: [] for k in rec}
     parts = {k: [] for k in ("linearise", "update", "search", "check")}
     status = {k: {} for k in rec}
     nodes, diffs = [], []
@@ -107,7 +109,7 @@ def main(argv=None):
         for name in ("warm", "cold", "scip"):
             if name == "scip" and args.no_scip:
                 continue
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             try:
                 if name == "scip":
                     r = solve(fresh_miqp(cm, x, W), "scip", gap=GAP, time_limit=args.limit)
@@ -123,6 +125,7 @@ def main(argv=None):
             except NoContactModeError as err:
                 st, cost = type(err).__name__, np.nan
             rec[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
             status[name][st] = status[name].get(st, 0) + 1
             costs[name] = (st, cost)
         if "scip" in costs and costs["scip"][0] == costs["warm"][0] == "optimal":
@@ -133,13 +136,15 @@ def main(argv=None):
                       for k, v in costs.items()}, flush=True)
     load1 = os.getloadavg()
     rows = [{"solver": k, "ticks": len(t), "p50_ms": pct(t, 50), "p99_ms": pct(t, 99),
-             "max_ms": 1e3 * max(t) if t else None,
+             "max_ms": 1e3 * max(t) if t else None, "cpu_p50_ms": pct(cpu[k], 50),
+             "cpu_p99_ms": pct(cpu[k], 99), "cpu_total_s": float(np.sum(cpu[k])),
              "statuses": " ".join(f"{s}:{c}" for s, c in sorted(status[k].items()))}
             for k, t in rec.items() if t]
     split = [{"part": k, "p50_ms": pct(v, 50), "p99_ms": pct(v, 99),
               "share": float(np.sum(v) / max(np.sum(rec["warm"]), 1e-12))}
              for k, v in parts.items()]
-    print_table(rows, ["solver", "ticks", "p50_ms", "p99_ms", "max_ms", "statuses"],
+    print_table(rows, ["solver", "ticks", "p50_ms", "p99_ms", "max_ms", "cpu_p50_ms", "cpu_p99_ms",
+                       "cpu_total_s", "statuses"],
                 f"humanoid one-step MIQP per tick (seed {seed}, gap {GAP:g}, limit {args.limit:g} s; "
                 f"load average {load0[0]:.2f} -> {load1[0]:.2f}; target p99 <= 10 ms, stretch 2 ms)")
     print_table(split, ["part", "p50_ms", "p99_ms", "share"], "warm tick: where the time goes")
@@ -150,7 +155,7 @@ def main(argv=None):
                                   "load_avg": [load0, load1], "pushes": pushes, "rows": rows,
                                   "warm_split": split, "warm_nodes": nodes,
                                   "max_rel_cost_diff_vs_scip": max(diffs) if diffs else None,
-                                  "tick_seconds": rec})
+                                  "tick_seconds": rec, "tick_cpu_seconds": cpu})
     print(f"wrote {path}")
 
 
