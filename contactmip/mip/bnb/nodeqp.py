@@ -169,9 +169,12 @@ class NodeSolver:
         self._warm = False  # the engine holds the working set of a successful solve
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
-        # slowest engine iteration seen (s), to cap solves by the deadline; the first solve is not
-        # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
-        self._per_iteration, self._solves = 0.0, 0
+        # mean seconds per engine iteration, to cap solves by the deadline; the first solve is
+        # not counted (it may load or compile the engine's kernels: seconds in a fresh
+        # checkout). A mean, not the slowest iteration seen: one solve stalled by a loaded
+        # machine (9 ms per iteration against ~10 us) had capped every later solve of a
+        # Session's ticks at a few hundred iterations, and ticks ran into their time limit
+        self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
                       "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
@@ -319,7 +322,9 @@ class NodeSolver:
             st["qp_iterations"] += ans.iterations
             self._solves += 1
             if self._solves > 1:
-                self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
+                self._timed[0] += dt
+                self._timed[1] += max(ans.iterations, 1)
+                self._per_iteration = self._timed[0] / self._timed[1]
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None
             if ok:  # the point clipped to the box, the dual bound and the cost, in one call
                 x = np.empty(self.n)
