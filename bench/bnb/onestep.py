@@ -101,9 +101,10 @@ def main(argv=None):
     warm = OneStepMIQP(cm, time_limit=args.limit)
     rec = {k: [] for k in ("warm", "cold", "scip")}
     cpu = {k: [] for k in rec}
+    answers = {k: [] for k in rec}  # (status, cost) per tick
     parts = {k: [] for k in ("linearise", "update", "search", "check")}
     status = {k: {} for k in rec}
-    nodes, diffs = [], []
+    nodes, diffs, signed = [], [], []
     for i, x in enumerate(states):
         costs = {}
         for name in ("warm", "cold", "scip"):
@@ -128,9 +129,11 @@ def main(argv=None):
             cpu[name].append(time.process_time() - c0)
             status[name][st] = status[name].get(st, 0) + 1
             costs[name] = (st, cost)
+            answers[name].append((st, float(cost)))
         if "scip" in costs and costs["scip"][0] == costs["warm"][0] == "optimal":
             ref = costs["scip"][1]
             diffs.append(abs(costs["warm"][1] - ref) / max(1.0, abs(ref)))
+            signed.append((costs["warm"][1] - ref, ref))
         if i % 25 == 0:
             print(i, {k: (v[0], round(float(v[1]), 4), round(1e3 * rec[k][-1], 1))
                       for k, v in costs.items()}, flush=True)
@@ -148,14 +151,17 @@ def main(argv=None):
                 f"humanoid one-step MIQP per tick (seed {seed}, gap {GAP:g}, limit {args.limit:g} s; "
                 f"load average {load0[0]:.2f} -> {load1[0]:.2f}; target p99 <= 10 ms, stretch 2 ms)")
     print_table(split, ["part", "p50_ms", "p99_ms", "share"], "warm tick: where the time goes")
+    worst = signed[int(np.argmax(diffs))] if diffs else (np.nan, np.nan)
     print(f"warm nodes per tick: p50 {np.median(nodes):.0f}, p99 {np.percentile(nodes, 99):.0f}; "
           f"largest relative cost difference warm vs SCIP (both optimal, {len(diffs)} ticks): "
-          f"{max(diffs) if diffs else float('nan'):.2e}")
+          f"{max(diffs) if diffs else float('nan'):.2e} (warm - SCIP = {worst[0]:.2e} at a "
+          f"SCIP cost of {worst[1]:.4g})")
     path = write_json("onestep", {"seed": seed, "gap": GAP, "limit_s": args.limit,
                                   "load_avg": [load0, load1], "pushes": pushes, "rows": rows,
                                   "warm_split": split, "warm_nodes": nodes,
                                   "max_rel_cost_diff_vs_scip": max(diffs) if diffs else None,
-                                  "tick_seconds": rec, "tick_cpu_seconds": cpu})
+                                  "tick_seconds": rec, "tick_cpu_seconds": cpu,
+                                  "tick_answers": answers})
     print(f"wrote {path}")
 
 
