@@ -63,17 +63,25 @@ def assert_matches_fresh(cm, x, W, g, step, backend="bnb"):
     assert abs(std.objective(point) - step.cost) <= 1e-6 * max(1.0, abs(step.cost))
 
 
-def test_humanoid_ticks_equal_the_fresh_miqp(hum):
-    """Ticks of one pushed rollout through one controller (the Session's in-place path)."""
+@pytest.mark.parametrize("push,seed", [(np.array([0.5, 0.0, 0.9]), 3),
+                                       (np.array([-1.2, 0.0, -2.5]), 4)])
+def test_humanoid_ticks_equal_the_fresh_miqp(hum, push, seed):
+    """Ticks of a pushed rollout through one controller (the Session's in-place path, with
+    the mode rows the fresh MIQP does not have), MPC + LQR and LVIS-like linear terms; the
+    answers use contacts (a foot's normal force), so the mode rows are not idle."""
     cm, L = hum
-    X = pushed_rollout(cm, L, np.array([0.5, 0.0, 0.9]), 60)
+    X = pushed_rollout(cm, L, push, 60)
     ctl = OneStepMIQP(cm)
-    g = np.random.default_rng(3).normal(size=cm.nx) * 5
+    g = np.random.default_rng(seed).normal(size=cm.nx) * 5
+    lcs = cm.lcs(cm.x_star)
+    touching = 0
     for k, gk in ((20, np.zeros(cm.nx)), (40, g), (60, np.zeros(cm.nx))):
         W = cm.Q + L.S if not gk.any() else cm.Q
         step = ctl.solve(X[k], W, gk, cm.R)
         assert_matches_fresh(cm, X[k], W, gk, step)
         assert ((step.u >= cm.u_lo - 1e-9) & (step.u <= cm.u_hi + 1e-9)).all()
+        touching += bool(step.mode[lcs.slices["cn"]].any())
+    assert touching >= 1
 
 
 @pytest.mark.parametrize("backend", ["scip", "bnb"])
