@@ -170,9 +170,10 @@ class NodeSolver:
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
         self.now = time.perf_counter  # the search's clock (Settings.clock), which the deadline is on
-        # slowest engine iteration seen (s), to cap solves by the deadline; the first solve is not
-        # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
-        self._per_iteration, self._solves = 0.0, 0
+        # mean seconds per engine iteration, to cap solves by the deadline (not the slowest
+        # one seen: docs/tuning.md, "One-step controller: mode rows"); the first solve is not counted (it may load or
+        # compile the engine's kernels: seconds in a fresh checkout)
+        self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
                       "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
@@ -320,7 +321,9 @@ class NodeSolver:
             st["qp_iterations"] += ans.iterations
             self._solves += 1
             if self._solves > 1:
-                self._per_iteration = max(self._per_iteration, dt / max(ans.iterations, 1))
+                self._timed[0] += dt
+                self._timed[1] += max(ans.iterations, 1)
+                self._per_iteration = self._timed[0] / self._timed[1]
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None
             if ok:  # the point clipped to the box, the dual bound and the cost, in one call
                 x = np.empty(self.n)
