@@ -170,9 +170,9 @@ class NodeSolver:
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
         self.now = time.perf_counter  # the search's clock (Settings.clock), which the deadline is on
-        # mean seconds per engine iteration, to cap solves by the deadline (not the slowest
-        # one seen: docs/tuning.md, "One-step controller: mode rows"); the first solve is not counted (it may load or
-        # compile the engine's kernels: seconds in a fresh checkout)
+        # mean seconds per engine iteration, to cap solves by the deadline (not the slowest one
+        # seen: docs/tuning.md, "One-step controller: mode rows"); the first solve is not
+        # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
         self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
                       "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
