@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import math
 import tomllib
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -63,6 +64,48 @@ def load_model(name_or_path) -> ContactModel:
     """The contact model of a shipped name (``"cartpole"``) or of a model file's path."""
     path = model_path(name_or_path)
     return build(read(path), path)
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    """One axis of an evaluation grid: the initial velocity of ``joint`` over
+    ``linspace(lo, hi, count)``."""
+
+    joint: str
+    lo: float
+    hi: float
+    count: int
+
+    @property
+    def state(self) -> str:
+        """The state coordinate the axis sets (``v[joint]``)."""
+        return f"v[{self.joint}]"
+
+
+@dataclass(frozen=True)
+class EvalProtocol:
+    """A model file's ``[evaluation]`` table (thesis 5.4.1, 5.4.2): a grid of initial
+    velocities from the nominal state, and when a run counts as stabilised (accumulated cost
+    below ``max_cost`` and, at the end, ``|x[s] - x_star[s]| <= tol`` for each ``(s, tol)`` of
+    ``final``)."""
+
+    axes: tuple[GridAxis, GridAxis]
+    max_cost: float
+    final: tuple[tuple[str, float], ...]
+    recovery: tuple[tuple[str, float], ...]  # initial velocities (v[joint], value) of the
+    # animated run (Figs. 5-6, 5-10); empty: none declared
+
+
+def evaluation(name_or_path) -> EvalProtocol:
+    """The evaluation protocol a model file declares; a file without an ``[evaluation]`` table
+    raises :class:`~.errors.ModelFileError`."""
+    path = model_path(name_or_path)
+    spec = _Fields(path).check(copy.deepcopy(read(path)))
+    if spec["evaluation"] is None:
+        raise ModelFileError(path, "evaluation", "the model file declares no [evaluation] table "
+                                                 "(its grid and stabilised rule, "
+                                                 "docs/model-files.md), so it cannot be evaluated")
+    return spec["evaluation"]
 
 
 def build(data: dict, path, config: object = None) -> ContactModel:
@@ -149,7 +192,8 @@ class _Fields:
                                      "points", "surfaces", "contacts"),
                         {"name": self.path.stem, "Q": None, "R": None, "contact_sets": {},
                          "lqr_contacts": [], "forces": {}, "penetration_tol": 1e-3,
-                         "bias": "explicit", "tilt": None, "mirror": False})
+                         "bias": "explicit", "tilt": None, "mirror": False,
+                         "evaluation": None})
         top["name"] = self.string(top["name"], "name")
         top["urdf"] = self.string(top["urdf"], "urdf")
         plane = top["plane"]
@@ -262,7 +306,49 @@ class _Fields:
         if not isinstance(lqr, list) or any(p not in points for p in lqr):
             self.fail("lqr_contacts", f"must be a list of point names ({', '.join(points)}), "
                                       f"not {lqr!r}")
+        if top["evaluation"] is not None:
+            top["evaluation"] = self.evaluation(top["evaluation"], joints)
         return top
+
+    def evaluation(self, table, joints: dict) -> EvalProtocol:
+        """The ``[evaluation]`` table: two velocity axes of different joints, a cost threshold
+        > 0, final-state tolerances > 0 on named state coordinates and the animated run's
+        initial velocities."""
+        t = self.keys(table, "evaluation", ("axes", "max_cost"), {"final": {}, "recovery": {}})
+        axes = t["axes"]
+        if not isinstance(axes, list) or len(axes) != 2:
+            self.fail("evaluation.axes", "must be two [[evaluation.axes]] tables (a 2-D grid)")
+        out = []
+        for i, a in enumerate(axes):
+            f = f"evaluation.axes[{i}]"
+            a = self.keys(a, f, ("velocity", "range", "count"), {})
+            joint = self.string(a["velocity"], f"{f}.velocity", tuple(joints))
+            lo, hi = self.vector(a["range"], f"{f}.range", 2)
+            if not lo < hi:
+                self.fail(f"{f}.range", f"must be [low, high] with low < high, not {a['range']!r}")
+            n = a["count"]
+            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                self.fail(f"{f}.count", f"must be an integer >= 1, not {n!r}")
+            out.append(GridAxis(joint, lo, hi, n))
+        if out[0].joint == out[1].joint:
+            self.fail("evaluation.axes", f"both axes set the velocity of {out[0].joint!r}")
+        names = [f"{c}[{j}]" for c in "qv" for j in joints]
+        final = self.named(t["final"], "evaluation.final")
+        for k, tol in final.items():
+            if k not in names:
+                self.fail(f"evaluation.final.{k}", f"is not a state coordinate (they are "
+                                                   f"{', '.join(names)})")
+            final[k] = self.number(tol, f"evaluation.final.{k}", 0.0, strict=True)
+        recovery = self.named(t["recovery"], "evaluation.recovery")
+        for k, v in recovery.items():
+            f = f"evaluation.recovery.{k}"
+            joint = k[2:-1] if k.startswith("v[") and k.endswith("]") else None
+            if joint not in joints:
+                self.fail(f, f"is not a velocity coordinate (v[joint] of {', '.join(joints)})")
+            recovery[k] = self.number(v, f)
+        return EvalProtocol(tuple(out), self.number(t["max_cost"], "evaluation.max_cost", 0.0,
+                                                  strict=True),
+                            tuple(final.items()), tuple(recovery.items()))
 
 
 class _Builder:
