@@ -12,8 +12,8 @@ from contactmip.contact import MujocoOptions, MujocoSimulator, SimulationError, 
 from contactmip.errors import InputError
 from contactmip.lvis import shipped
 from contactmip.lvis.collect import LocalPool, model_by_name
-from contactmip.lvis.evaluate import (CONTROLLERS, episode, evaluate_grid, grid_states,
-                                      make_controller, stabilised)
+from contactmip.lvis.evaluate import (CONTROLLERS, episode, evaluate_grid, grid_axes,
+                                      grid_states, make_controller, stabilised)
 from contactmip.lvis.run import RunDir
 from contactmip.viz.lvis import cost_grids
 
@@ -111,8 +111,9 @@ def test_engine_both_writes_both_grids(setup, tmp_path, capsys):
                 r["stabilised"] for r in runs)
             assert all(np.isfinite(r["final"]).all() for r in runs)
     # the Fig. 5-7 grid shows the engines side by side: one row of panels each
-    one = cost_grids({"lcp": report["runs"]}, 2, tmp_path / "one.png")
-    two = cost_grids({"lcp": report["runs"], "mujoco": report["runs_mujoco"]}, 2,
+    one = cost_grids({"lcp": report["runs"]}, grid_axes("cartpole", 2), tmp_path / "one.png")
+    two = cost_grids({"lcp": report["runs"], "mujoco": report["runs_mujoco"]},
+                     grid_axes("cartpole", 2),
                      tmp_path / "two.png")
     assert imread(two).shape[0] == 2 * imread(one).shape[0]
 

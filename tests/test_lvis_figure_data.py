@@ -7,6 +7,7 @@ import numpy as np
 
 from contactmip.lvis import shipped
 from contactmip.lvis.collect import model_by_name
+from contactmip.lvis.evaluate import grid_axes
 from contactmip.lvis.figure_data import cost_to_go_plane, interval_slice, recovery
 
 
@@ -29,12 +30,13 @@ def test_interval_slice_keeps_each_sample_and_evaluates_both_costs_on_its_line()
 
 def test_cost_to_go_plane_is_indexed_cart_then_pole():
     _, L = model_by_name("cartpole")
-    data = cost_to_go_plane(lambda x: np.array([x[2] + 10 * x[3]]), L, n=5)
-    assert data.cart_velocity.tolist() == np.linspace(-8, 8, 5).tolist()
-    assert np.allclose(data.pole_velocity, np.linspace(-np.pi, np.pi, 5))
-    assert np.allclose(data.learned, data.cart_velocity[:, None] + 10 * data.pole_velocity[None])
+    data = cost_to_go_plane(lambda x: np.array([x[2] + 10 * x[3]]), L, grid_axes("cartpole"), n=5)
+    assert data.first.tolist() == np.linspace(-8, 8, 5).tolist()
+    assert np.allclose(data.second, np.linspace(-np.pi, np.pi, 5))
+    assert np.allclose(data.learned, data.first[:, None] + 10 * data.second[None])
+    assert data.labels == ("initial v[cart_slide] [m/s]", "initial v[pole_pivot] [rad/s]")
     i, j = 1, 4
-    dx = np.array([0, 0, data.cart_velocity[i], data.pole_velocity[j]]) - L.x_star
+    dx = np.array([0, 0, data.first[i], data.second[j]]) - L.x_star
     assert np.isclose(data.lqr[i, j], dx @ L.S @ dx)
 
 

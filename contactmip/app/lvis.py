@@ -3,7 +3,8 @@
 
     contactmip lvis train --model cartpole --minutes 20 --workers 2 --out runs/cp
     contactmip lvis fit --run runs/cp --epochs 100
-    contactmip lvis eval --run runs/cp --grid 11 --out out/lvis [--engine lcp|mujoco|both]
+    contactmip lvis eval --run runs/cp --out out/lvis [--engine lcp|mujoco|both]
+    contactmip lvis eval --model humanoid --controllers lqr --engine both --out out/h
     contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
 """
 from __future__ import annotations
@@ -24,6 +25,10 @@ from contactmip.mip import BACKENDS
 MAX_GRID = 101  # grid cells per axis: 10201 runs per controller
 MAX_SECONDS = 600.0  # one evaluation run: 60000 plant ticks
 EVAL_ENGINES = {"lcp": ("lcp",), "mujoco": ("mujoco",), "both": ("lcp", "mujoco")}
+EVAL_CONTROLLERS = {"lqr": "LQR", "mpc-lqr": "MPC + LQR", "lvis": "LVIS", "policy": "policy net",
+                    "upper": "upper-bound only", "lower": "lower-bound only",
+                    "lvis-mirrored": "LVIS (mirror-averaged)"}  # --controllers -> display name
+MAX_TICK_SECONDS = 60.0  # --onestep-time-limit
 
 
 def register(sub) -> None:
@@ -71,20 +76,40 @@ def register(sub) -> None:
     f.add_argument("--epochs", type=argtypes.positive_int, required=True)
     f.set_defaults(func=run_fit)
 
-    e = lsub.add_parser("eval", help="the 121-run grid of thesis 5.4.1 and the figures")
-    e.add_argument("--run", required=True,
-                   help="run directory made by 'lvis train', or a shipped run's name (cartpole)")
-    e.add_argument("--grid", type=argtypes.bounded(int, 1, MAX_GRID), default=11,
-                   help=f"grid size per axis, 1-{MAX_GRID} (thesis: 11)")
+    e = lsub.add_parser("eval", help="the grid of thesis 5.4.1 / 5.4.2 (the model file's "
+                                     "[evaluation] table) and the figures")
+    src = e.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run", help="run directory made by 'lvis train', or a shipped run's name "
+                                   "(cartpole)")
+    src.add_argument("--model", metavar="NAME|FILE",
+                     help="no trained run: evaluate controllers that need no net (--controllers "
+                          "lqr mpc-lqr) on a shipped model (" + ", ".join(shipped()) + ") or a "
+                          "model file")
+    e.add_argument("--controllers", nargs="+", choices=[*EVAL_CONTROLLERS], metavar="NAME",
+                   help="controllers to evaluate: " + ", ".join(EVAL_CONTROLLERS) + " (default "
+                        "with --run: lvis mpc-lqr policy and the one-bound nets the run has; "
+                        "required with --model)")
+    e.add_argument("--grid", type=argtypes.bounded(int, 1, MAX_GRID), default=None,
+                   help=f"grid cells per axis, 1-{MAX_GRID} (default: the model file's, cart-pole "
+                        f"11, humanoid 15)")
+    e.add_argument("--cells", type=argtypes.nonnegative_int, nargs="+", metavar="I",
+                   help="run only these cells of the grid (row-major indices; the figures leave "
+                        "the others blank)")
+    e.add_argument("--onestep-time-limit", type=argtypes.bounded(float, 1e-3, MAX_TICK_SECONDS),
+                   default=None, metavar="S",
+                   help="seconds per tick of the one-step MIQP (models with several inputs: the "
+                        "humanoid); an answer found by then is re-checked against the tick's "
+                        "rows, none is a failed run (default: no limit)")
     e.add_argument("--out", required=True, help="output folder for figures and eval.json")
     e.add_argument("--workers", type=argtypes.positive_int, default=2)
     e.add_argument("--seconds", type=argtypes.bounded(float, 0.01, MAX_SECONDS), default=4.0,
                    help=f"length of each run, 0.01-{MAX_SECONDS:g} s (thesis: 4)")
-    e.add_argument("--slice-samples", type=argtypes.bounded(int, 0, MAX_GRID), default=9,
-                   help=f"fresh samples along the Fig. 5-4 slice, 0-{MAX_GRID} (0: none)")
+    e.add_argument("--slice-samples", type=argtypes.bounded(int, 0, MAX_GRID), default=None,
+                   help=f"fresh samples along the Fig. 5-4 slice of a run, 0-{MAX_GRID} "
+                        f"(default 9; 0: none)")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--mirror-averaged", action="store_true",
-                   help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the net")
+                   help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the run's net")
     e.add_argument("--engine", choices=[*EVAL_ENGINES], default="lcp",
                    help="plant of the grid: the LCP simulator (default), MuJoCo's soft contact, "
                         "or both side by side")
@@ -198,13 +223,7 @@ def _interrupt(signum, frame):
 
 def run_eval(args) -> int:
     from contactmip.contact import MujocoOptions
-    from contactmip.lvis.evaluate import check_engine, evaluate_run, write_report
-    from contactmip.lvis.run import RunDir
-    from contactmip.lvis.shipped import resolve
-    path = resolve(args.run)
-    run = RunDir(path)
-    if not run.checkpoint_path.exists():
-        raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
+    from contactmip.lvis.evaluate import check_engine, evaluate_model, evaluate_run, write_report
     engines = EVAL_ENGINES[args.engine]
     if args.mujoco_solref and "mujoco" not in engines:
         raise InputError("--mujoco-solref sets MuJoCo's contact; it needs --engine mujoco or both")
@@ -212,13 +231,43 @@ def run_eval(args) -> int:
         mujoco = MujocoOptions(solref=tuple(args.mujoco_solref or MujocoOptions().solref))
     except InputError as err:
         raise InputError(f"--mujoco-solref: {err}") from None
+    controllers = None if args.controllers is None else [EVAL_CONTROLLERS[c]
+                                                         for c in args.controllers]
+    if args.model is not None:
+        for flag, given in (("--slice-samples", args.slice_samples is not None),
+                            ("--mirror-averaged", args.mirror_averaged)):
+            if given:
+                raise InputError(f"{flag} needs a trained run's net; it applies with --run only")
+        if controllers is None:
+            raise InputError("--model evaluates controllers that need no trained run; name them "
+                             "with --controllers (lqr, mpc-lqr)")
+        model = _model_arg(args.model)
+        from contactmip.lvis.collect import model_by_name
+        model_by_name(model)  # an unknown model or a bad file: refused here
+    else:
+        from contactmip.lvis.run import RunDir
+        from contactmip.lvis.shipped import resolve
+        path = resolve(args.run)
+        run = RunDir(path)
+        if not run.checkpoint_path.exists():
+            raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
+        model = run.config.model
+    from contactmip.lvis.evaluate import protocol
+    protocol(model)  # a model file without an [evaluation] table: refused here
+    if args.onestep_time_limit is not None:
+        _check_onestep_limit(model, controllers)
     for engine in engines:  # MuJoCo not installed: refused before any run
-        check_engine(engine, run.config.model, mujoco)
+        check_engine(engine, model, mujoco)
     argtypes.writable_dir(args.out)
-    done = evaluate_run(path, args.out, grid=args.grid, workers=args.workers,
-                        seconds=args.seconds, slice_samples=args.slice_samples,
-                        figures=not args.no_figures, mirrored=args.mirror_averaged,
-                        engines=engines, mujoco=mujoco)
+    common = dict(grid=args.grid, workers=args.workers, seconds=args.seconds,
+                  figures=not args.no_figures, engines=engines, mujoco=mujoco, cells=args.cells,
+                  onestep_time_limit=args.onestep_time_limit)
+    if args.model is not None:
+        done = evaluate_model(model, args.out, controllers, **common)
+    else:
+        done = evaluate_run(path, args.out, controllers=controllers,
+                            slice_samples=9 if args.slice_samples is None else args.slice_samples,
+                            mirrored=args.mirror_averaged, **common)
     report = done.report
     if done.figures is not None:
         from contactmip.viz.lvis import all_figures
@@ -227,6 +276,21 @@ def run_eval(args) -> int:
     print(_engine_table(report["summary"]["engines"]))
     print(json.dumps(report["summary"]))
     return 0
+
+
+def _check_onestep_limit(model: str, controllers) -> None:
+    """--onestep-time-limit bounds the one-step MIQP; refuse it where no evaluated controller
+    solves one (the LQR alone, or a model whose one step is solved by enumeration)."""
+    from contactmip.lvis.collect import model_by_name
+    from contactmip.lvis.controllers import one_step_solver
+    from contactmip.lvis.evaluate import LQR_POLICY
+    if controllers is not None and all(c == LQR_POLICY for c in controllers):
+        raise InputError("--onestep-time-limit bounds the one-step MIQP of MPC + LQR and LVIS; "
+                         "the LQR policy solves none")
+    cm = model_by_name(model)[0]
+    if one_step_solver(cm).method != "miqp":
+        raise InputError(f"--onestep-time-limit bounds the one-step MIQP; the {cm.name}'s one "
+                         f"step is solved exactly by enumerating its contact modes")
 
 
 def _engine_table(engines: dict) -> str:

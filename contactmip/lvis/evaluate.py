@@ -1,69 +1,165 @@
-"""The evaluation protocol of thesis 5.4.1 and the summary of a run.
+"""The evaluation protocol of thesis 5.4.1 / 5.4.2 and the summary of a run.
 
-Each controller runs ``seconds`` (4 s) from the centred upright state with initial cart velocity
-``linspace(-8, 8, grid)`` x pole velocity ``linspace(-pi, pi, grid)`` (121 runs for grid 11), at
-100 Hz on a plant (``engine``): ``"lcp"``, the re-linearised LCP simulator the optimiser's model
-comes from (the LCS rebuilt at every state), or ``"mujoco"``, MuJoCo's soft contact
+Each controller runs ``seconds`` (4 s) from the nominal state with the initial velocities of the
+model file's ``[evaluation]`` grid (``contact.spec.Evaluation``: the cart-pole's cart velocity
+``linspace(-8, 8, 11)`` x pole velocity ``linspace(-pi, pi, 11)``, the humanoid's base lateral
+velocity ``linspace(-1.5, 1.5, 15)`` x angular velocity ``linspace(-pi, pi, 15)``), at 100 Hz
+on a plant (``engine``): ``"lcp"``, the re-linearised LCP simulator the optimiser's model comes
+from (the LCS rebuilt at every state), or ``"mujoco"``, MuJoCo's soft contact
 (:class:`~contactmip.contact.MujocoSimulator` with the stated
 :class:`~contactmip.contact.MujocoOptions`, its own timesteps inside each controller period),
 the independent check the thesis makes by evaluating its humanoid in a simulator other than its
 training model (5.4.2). The score of a run is its accumulated running cost
-``sum dt (x'Qx + u'Ru)``; a run is *stabilised* when that cost is below 100 (the original's
-threshold for the cart-pole) and it ends near upright (``|theta| <= 0.1 rad``,
-``|thetadot| <= 0.5 rad/s``), on either plant. A run whose plant step or controller fails is not
-stabilised and keeps the cost accumulated until then (``failed`` says why); in MuJoCo a produced
-state that is not finite, a step on which MuJoCo warns (it diverged), or a contact deeper than
-the LCP simulator's ``max_penetration`` is such a failure.
+``sum dt (x'Qx + u'Ru)``; a run is *stabilised* by the model file's rule: that cost below its
+``max_cost`` (the original's thresholds: 100 for the cart-pole, 500 for the humanoid) and the
+final state within its ``final`` tolerances of nominal (the cart-pole near upright, the humanoid
+standing), on either plant. A run whose plant step or controller fails is not stabilised and
+keeps the cost accumulated until then (``failed`` says why); in MuJoCo a produced state that is
+not finite, a step on which MuJoCo warns (it diverged), or a contact deeper than the LCP
+simulator's ``max_penetration`` is such a failure.
+
+The controllers are those of a trained run (:data:`CONTROLLERS`, the one-bound baselines) and
+the two that need no net (:data:`BASELINES_WITHOUT_NETS`): the LQR policy itself
+(``contact.lqr``, the humanoid's designed in the nullspace of its feet) and MPC + LQR.
 """
 from __future__ import annotations
 
+import functools
 import json
-from dataclasses import asdict, dataclass
+import time
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
-from contactmip.contact import (ContactError, LCPFailure, MujocoOptions, MujocoSimulator,
-                                SimulationError, Simulator)
+from contactmip.contact import (ContactError, ContactModel, LCPFailure, MujocoOptions,
+                                MujocoSimulator, SimulationError, Simulator)
+from contactmip.contact.spec import EvalProtocol, evaluation
 from contactmip.errors import InputError
 
 from .collect import LocalPool, model_by_name
 from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
 from .errors import NoContactModeError
-from .figure_data import EvalFigures, figure_data
+from .figure_data import (EvalFigures, GridAxes, capture_counts, capture_overlay, figure_data,
+                          grid_figures)
 from .nets import MirrorAveraged, NumpyMLP
 
-STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
-UPRIGHT = (0.1, 0.5)  # |theta| [rad], |thetadot| [rad/s] at the end of a stabilised run
 CONTROLLERS = ("LVIS", "MPC + LQR", "policy net")
 BASELINES = {"upper-bound only": "upper", "lower-bound only": "lower"}
 MIRRORED = "LVIS (mirror-averaged)"  # LVIS on the even part of the learned cost
+LQR_POLICY = "LQR"  # the LQR policy itself, u = u* - K (x - x*)
+BASELINES_WITHOUT_NETS = (LQR_POLICY, "MPC + LQR")
+NET_OF = {"LVIS": "cost", MIRRORED: "cost", "policy net": "policy", **BASELINES}
 ENGINES = ("lcp", "mujoco")  # the plants of an evaluation (module doc)
 
 
-def grid_states(cm, grid: int = 11) -> np.ndarray:
-    """Initial states of the grid, row-major over (cart velocity, pole velocity)."""
-    xd, td = np.linspace(-8, 8, grid), np.linspace(-np.pi, np.pi, grid)
-    X = np.zeros((grid * grid, cm.nx))
-    X[:, 2] = np.repeat(xd, grid)
-    X[:, 3] = np.tile(td, grid)
+@functools.lru_cache(maxsize=None)
+def _protocol(model: str) -> EvalProtocol:
+    return evaluation(model)
+
+
+def protocol(model) -> EvalProtocol:
+    """The evaluation protocol of ``model``: a shipped name or model file, or a
+    :class:`ContactModel` of a shipped model (by its name); a model file without an
+    ``[evaluation]`` table raises ``ModelFileError``."""
+    return _protocol(model.name if isinstance(model, ContactModel) else str(model))
+
+
+def _model(model) -> ContactModel:
+    return model if isinstance(model, ContactModel) else model_by_name(model)[0]
+
+
+def grid_axes(model, grid: int | None = None) -> GridAxes:
+    """The axes of ``model``'s evaluation grid; ``grid`` cells per axis instead of the model
+    file's counts."""
+    if grid is not None and (isinstance(grid, bool) or not isinstance(grid, (int, np.integer))
+                             or grid < 1):
+        raise InputError(f"grid must be an integer >= 1 (cells per axis), not {grid!r}")
+    cm = _model(model)
+    axes = protocol(model).axes
+    index = tuple(cm.n + cm.robot.joint_index(a.joint) for a in axes)
+    kinds = [cm.robot.model.joints[cm.robot.joint_index(a.joint) + 1].shortname() for a in axes]
+    units = tuple("m/s" if "Prismatic" in k or k.startswith("JointModelP") else "rad/s"
+                  for k in kinds)
+    return GridAxes(names=tuple(a.state for a in axes), index=index,
+                    ranges=tuple((a.lo, a.hi) for a in axes),
+                    counts=tuple(a.count if grid is None else int(grid) for a in axes),
+                    units=units)
+
+
+def grid_states(model, grid: int | None = None) -> np.ndarray:
+    """Initial states of the grid (module doc), row-major over (first axis, second axis): the
+    nominal state with the two axes' velocities set."""
+    cm = _model(model)
+    ax = grid_axes(model, grid)
+    a, b = ax.values
+    X = np.tile(np.asarray(cm.x_star, float), (a.size * b.size, 1))
+    X[:, ax.index[0]] = np.repeat(a, b.size)
+    X[:, ax.index[1]] = np.tile(b, a.size)
     return X
 
 
-def make_controller(name: str, cm, L, nets: dict[str, NumpyMLP]):
-    """A controller of the evaluation by its display name."""
+def stabilised(cost: float, x, failed: str, model="cartpole") -> bool:
+    """The model file's rule (module doc) for a run of accumulated ``cost`` ending at ``x``."""
+    rule = protocol(model)
+    cm = _model(model)
+    names = cm.state_names
+    x = np.asarray(x, float)
+    return bool(not failed and cost < rule.max_cost
+                and all(abs(x[names.index(s)] - cm.x_star[names.index(s)]) <= tol
+                        for s, tol in rule.final))
+
+
+@dataclass
+class TimedPolicy:
+    """A controller ``u = policy(x)`` that records each tick's latency (s)."""
+
+    policy: Callable
+    name: str
+    latency: list = field(default_factory=list)
+
+    def __call__(self, x) -> np.ndarray:
+        t0 = time.perf_counter()
+        u = self.policy(np.asarray(x, float))
+        self.latency.append(time.perf_counter() - t0)
+        return u
+
+
+def check_controllers(controllers, nets: dict) -> None:
+    """Refuse an unknown controller name, or one whose net ``nets`` lacks, before any run."""
+    known = (*CONTROLLERS, *BASELINES, MIRRORED, LQR_POLICY)
+    for c in controllers:
+        if c not in known:
+            raise InputError(f"unknown controller {c!r}; the controllers are {', '.join(known)}")
+        if c in NET_OF and NET_OF[c] not in nets:
+            raise InputError(f"controller {c!r} needs a trained {NET_OF[c]!r} net (a run with "
+                             f"it); without a run only {', '.join(BASELINES_WITHOUT_NETS)} can "
+                             f"be evaluated")
+    if not controllers:
+        raise InputError("no controller to evaluate")
+
+
+def make_controller(name: str, cm, L, nets: dict[str, NumpyMLP],
+                    onestep_time_limit: float | None = None):
+    """A controller of the evaluation by its display name; ``onestep_time_limit`` (s per tick)
+    bounds the one-step MIQP where a model needs it (several inputs: the humanoid), whose
+    answers are re-checked against the tick's rows (``lvis.onestep``)."""
+    limit = {"time_limit": onestep_time_limit}
+    if name == LQR_POLICY:
+        return TimedPolicy(L, LQR_POLICY)
     if name == "LVIS":
-        return lvis_controller(cm, nets["cost"])
+        return lvis_controller(cm, nets["cost"], **limit)
     if name == "MPC + LQR":
-        return mpc_lqr_controller(cm, L)
+        return mpc_lqr_controller(cm, L, **limit)
     if name == "policy net":
         return PolicyController(cm, nets["policy"])
     if name == MIRRORED:
-        c = lvis_controller(cm, MirrorAveraged(nets["cost"]))
+        c = lvis_controller(cm, MirrorAveraged(nets["cost"]), **limit)
         c.name = name
         return c
     if name in BASELINES:
-        c = lvis_controller(cm, nets[BASELINES[name]])
+        c = lvis_controller(cm, nets[BASELINES[name]], **limit)
         c.name = name
         return c
     raise ValueError(f"unknown controller {name!r}")
@@ -119,11 +215,6 @@ def episode(cm, controller, x0, seconds: float = 4.0, dt: float = 0.01, engine: 
     return cost, x, len(X) - 1, failed, np.array(X)
 
 
-def stabilised(cost: float, x, failed: str) -> bool:
-    return bool(not failed and cost < STABLE_COST and abs(x[1]) <= UPRIGHT[0]
-                and abs(x[3]) <= UPRIGHT[1])
-
-
 @dataclass(frozen=True)
 class EvalTask:
     """Runs of one controller from some grid states."""
@@ -137,20 +228,24 @@ class EvalTask:
     model: str = "cartpole"
     engine: str = "lcp"
     mujoco: MujocoOptions = MujocoOptions()
+    onestep_time_limit: float | None = None
 
     def run(self) -> list[dict]:
         cm, L = model_by_name(self.model)
         out = []
         for i, x0 in zip(self.index, self.states):
-            ctrl = make_controller(self.controller, cm, L, self.nets)
+            t0, c0 = time.perf_counter(), time.process_time()
+            ctrl = make_controller(self.controller, cm, L, self.nets, self.onestep_time_limit)
             cost, x, ticks, failed, X = episode(cm, ctrl, x0, self.seconds, engine=self.engine,
                                                 mujoco=self.mujoco)
             lat = np.array(ctrl.latency) * 1e3
             out.append({"controller": self.controller, "index": i, "x0": list(x0),
                         "cost": cost, "final": x.tolist(), "ticks": ticks, "failed": failed,
-                        "stabilised": stabilised(cost, x, failed), "depth_m": _depth(cm, X),
+                        "stabilised": stabilised(cost, x, failed, self.model),
+                        "depth_m": _depth(cm, X),
                         "latency_ms_p50": float(np.median(lat)) if lat.size else None,
-                        "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else None})
+                        "latency_ms_p99": float(np.percentile(lat, 99)) if lat.size else None,
+                        "cpu_s": time.process_time() - c0, "wall_s": time.perf_counter() - t0})
         return out
 
 
@@ -166,23 +261,42 @@ def check_engine(engine: str, model: str = "cartpole",
     plant(model_by_name(model)[0], engine, mujoco=mujoco)
 
 
-def evaluate_grid(nets: dict, controllers=CONTROLLERS, grid: int = 11, seconds: float = 4.0,
-                  pool=None, model: str = "cartpole", engine: str = "lcp",
-                  mujoco: MujocoOptions = MujocoOptions()) -> dict[str, list[dict]]:
-    """Every controller on the grid on ``engine``; runs per controller in grid order."""
+def check_cells(cells, size: int) -> tuple[int, ...] | None:
+    """Grid indices (row-major) in increasing order, each once; None stands for every cell."""
+    if cells is None:
+        return None
+    out = []
+    for c in cells:
+        if isinstance(c, bool) or not isinstance(c, (int, np.integer)) or not 0 <= c < size:
+            raise InputError(f"grid cell {c!r} is not an index of the grid's {size} cells "
+                             f"(0 to {size - 1}, row-major)")
+        out.append(int(c))
+    if not out:
+        raise InputError("no grid cell given")
+    return tuple(sorted(set(out)))
+
+
+def evaluate_grid(nets: dict, controllers=CONTROLLERS, grid: int | None = None,
+                  seconds: float = 4.0, pool=None, model: str = "cartpole", engine: str = "lcp",
+                  mujoco: MujocoOptions = MujocoOptions(), cells=None,
+                  onestep_time_limit: float | None = None) -> dict[str, list[dict]]:
+    """Every controller on the model's grid (``grid`` cells per axis instead of the model
+    file's; only the row-major indices ``cells`` if given) on ``engine``; runs per controller in
+    grid order."""
     check_engine(engine, model, mujoco)
-    cm, _ = model_by_name(model)
-    X = grid_states(cm, grid)
-    chunk = grid
-    tasks = [EvalTask(f"{c}/{s}", c, nets, tuple(tuple(v) for v in X[s:s + chunk]),
-                      tuple(range(s, min(s + chunk, len(X)))), seconds, model, engine, mujoco)
-             for c in controllers for s in range(0, len(X), chunk)]
+    check_controllers(controllers, nets)
+    X = grid_states(model, grid)
+    idx = check_cells(cells, len(X)) or tuple(range(len(X)))
+    chunk = grid_axes(model, grid).counts[1]
+    tasks = [EvalTask(f"{c}/{s}", c, nets, tuple(tuple(X[i]) for i in idx[s:s + chunk]),
+                      idx[s:s + chunk], seconds, model, engine, mujoco, onestep_time_limit)
+             for c in controllers for s in range(0, len(idx), chunk)]
     pool = pool or LocalPool(2)
-    runs = {c: [None] * len(X) for c in controllers}
+    runs = {c: {} for c in controllers}
     for _, res in pool.run(tasks):
         for r in res:
             runs[r["controller"]][r["index"]] = r
-    return runs
+    return {c: [runs[c][i] for i in idx] for c in controllers}
 
 
 def summarise(runs: dict[str, list[dict]]) -> dict:
@@ -195,6 +309,9 @@ def summarise(runs: dict[str, list[dict]]) -> dict:
                   "mean_cost_stabilised": float(costs[stab].mean()) if stab.any() else None,
                   "failed": int(sum(bool(r["failed"]) for r in rs)),
                   "max_depth_m": float(max(r.get("depth_m", 0.0) for r in rs))}
+        if all("cpu_s" in r for r in rs):
+            out[c] |= {"cpu_seconds": float(sum(r["cpu_s"] for r in rs)),
+                       "run_wall_seconds": float(sum(r["wall_s"] for r in rs))}
     return out
 
 
@@ -246,47 +363,130 @@ def _workers(starts) -> int | None:
 
 @dataclass(frozen=True)
 class Evaluation:
-    """What :func:`evaluate_run` wrote to ``eval.json`` and the data of its figures."""
+    """What :func:`evaluate_run` / :func:`evaluate_model` wrote to ``eval.json`` and the data
+    of its figures."""
 
     report: dict  # {"summary": ..., "runs": ...}
     figures: EvalFigures | None  # None when figures were not asked for
 
 
-def evaluate_run(run_path, out, grid: int = 11, workers: int = 2, seconds: float = 4.0,
-                 slice_samples: int = 9, figures: bool = True, mirrored: bool = False,
-                 engines=("lcp",), mujoco: MujocoOptions = MujocoOptions()) -> Evaluation:
-    """Grid evaluation of the nets of the run directory ``run_path`` (a shipped run's is
-    ``shipped.resolve(name)``) on each of ``engines``, its dataset statistics, written to
-    ``out/eval.json``, and the data of its figures. The LCP simulator's grid is the report's
-    ``runs`` and its summary's ``controllers``; another engine's is ``runs_<engine>``; the
-    summary's ``engines`` holds every engine's per-controller summary side by side."""
-    from .run import RunDir
-    engines = tuple(dict.fromkeys(engines))
-    run = RunDir(run_path)
+def recovery_state(model) -> np.ndarray | None:
+    """The start of the model file's animated run (nominal state with its ``recovery``
+    velocities), or None when it declares none."""
+    rule = protocol(model)
+    if not rule.recovery:
+        return None
+    cm = _model(model)
+    x = np.array(cm.x_star, float)
+    for s, v in rule.recovery:
+        x[cm.state_names.index(s)] = v
+    return x
+
+
+def _grids(model: str, nets: dict, controllers, grid, seconds, pool, engines, mujoco, cells,
+           onestep_time_limit) -> tuple[dict, dict]:
+    """Every engine's grid and the summary beside them (module doc, :func:`evaluate_run`)."""
+    axes = grid_axes(model, grid)
+    summary = {"model": model, "axes": list(axes.names), "grid": list(axes.counts),
+               "seconds": seconds, "cells": None if cells is None else len(cells),
+               "onestep_time_limit": onestep_time_limit, "engines": {}}
+    grids = {}
     for e in engines:
-        check_engine(e, run.config.model, mujoco)
+        t0 = time.perf_counter()
+        grids[e] = evaluate_grid(nets, controllers, grid, seconds, pool, model, e, mujoco, cells,
+                                 onestep_time_limit)
+        summary["engines"][e] = {"controllers": summarise(grids[e]),
+                                 "wall_seconds": time.perf_counter() - t0}
+    if "mujoco" in grids:
+        summary["engines"]["mujoco"]["options"] = asdict(mujoco)
+    if "lcp" in grids:
+        summary["controllers"] = summary["engines"]["lcp"]["controllers"]
+    overlay = capture_overlay(_model(model), axes, grids)
+    if overlay is not None:
+        summary["capture"] = capture_counts(overlay, grids)
+    return grids, summary
+
+
+def _prepare(model: str, nets: dict, controllers, engines, mujoco, grid, cells):
+    """Every check of an evaluation's inputs, before any run: engines, controllers, the grid."""
+    engines = tuple(dict.fromkeys(engines))
+    if not engines:
+        raise InputError("no engine to evaluate on")
+    protocol(model)
+    for e in engines:
+        check_engine(e, model, mujoco)
+    check_controllers(controllers, nets)
+    cells = check_cells(cells, grid_axes(model, grid).size)
+    return engines, cells
+
+
+def _animated(model: str, controllers, nets, onestep_time_limit):
+    """The controller of the animated run: LVIS when evaluated, else the first one."""
+    name = "LVIS" if "LVIS" in controllers else controllers[0]
+    cm, L = model_by_name(model)
+    return name, make_controller(name, cm, L, nets, onestep_time_limit)
+
+
+def evaluate_model(model: str, out, controllers=BASELINES_WITHOUT_NETS, grid: int | None = None,
+                   workers: int = 2, seconds: float = 4.0, figures: bool = True,
+                   engines=("lcp",), mujoco: MujocoOptions = MujocoOptions(), cells=None,
+                   onestep_time_limit: float | None = None) -> Evaluation:
+    """The grid evaluation of controllers that need no trained net
+    (:data:`BASELINES_WITHOUT_NETS`) on ``model``, written to ``out/eval.json`` as
+    :func:`evaluate_run` writes it, and the data of its figures."""
+    controllers = list(dict.fromkeys(controllers))
+    engines, cells = _prepare(model, {}, controllers, engines, mujoco, grid, cells)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    nets = run.nets()
-    controllers = (list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
-                   + ([MIRRORED] if mirrored else []))
     pool = LocalPool(workers)
     try:
-        grids = {e: evaluate_grid(nets, controllers, grid, seconds, pool, run.config.model, e,
-                                  mujoco) for e in engines}
+        grids, summary = _grids(model, {}, controllers, grid, seconds, pool, engines, mujoco,
+                                cells, onestep_time_limit)
+    finally:
+        pool.close()
+    report = {"summary": summary} | {runs_key(e): r for e, r in grids.items()}
+    write_report(out / "eval.json", report)
+    data = grid_figures(_model(model), grid_axes(model, grid), grids,
+                        _animated(model, controllers, {}, onestep_time_limit),
+                        recovery_state(model)) if figures else None
+    return Evaluation(report, data)
+
+
+def evaluate_run(run_path, out, grid: int | None = None, workers: int = 2, seconds: float = 4.0,
+                 slice_samples: int = 9, figures: bool = True, mirrored: bool = False,
+                 engines=("lcp",), mujoco: MujocoOptions = MujocoOptions(), controllers=None,
+                 cells=None, onestep_time_limit: float | None = None) -> Evaluation:
+    """Grid evaluation of the nets of the run directory ``run_path`` (a shipped run's is
+    ``shipped.resolve(name)``) on each of ``engines``, its dataset statistics, written to
+    ``out/eval.json``, and the data of its figures. ``controllers`` default to the run's
+    (:data:`CONTROLLERS`, the one-bound baselines it trained, LVIS on the mirror-averaged cost
+    with ``mirrored``). The LCP simulator's grid is the report's ``runs`` and its summary's
+    ``controllers``; another engine's is ``runs_<engine>``; the summary's ``engines`` holds
+    every engine's per-controller summary side by side, and ``capture`` (models with feet)
+    the capture region's share and the stabilised runs inside and outside it."""
+    from .run import RunDir
+    run = RunDir(run_path)
+    model = run.config.model
+    nets = run.nets()
+    if controllers is None:
+        controllers = list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
+    controllers = list(dict.fromkeys([*controllers, *([MIRRORED] if mirrored else [])]))
+    engines, cells = _prepare(model, nets, controllers, engines, mujoco, grid, cells)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    pool = LocalPool(workers)
+    try:
+        grids, summary = _grids(model, nets, controllers, grid, seconds, pool, engines, mujoco,
+                                cells, onestep_time_limit)
         samples = run.dataset.samples()
         events = run.events()
-        summary = {"grid": grid, "seconds": seconds,
-                   "engines": {e: {"controllers": summarise(r)} for e, r in grids.items()}}
-        if "mujoco" in grids:
-            summary["engines"]["mujoco"]["options"] = asdict(mujoco)
-        if "lcp" in grids:
-            summary["controllers"] = summary["engines"]["lcp"]["controllers"]
         summary |= {"dataset": dataset_stats(samples, events), "training": _training(events)}
         report = {"summary": summary} | {runs_key(e): r for e, r in grids.items()}
         write_report(out / "eval.json", report)  # the grid is kept even if a figure fails
-        data = figure_data(run, grids, nets, samples, events, grid, slice_samples, pool) \
-            if figures else None
+        data = figure_data(run, grids, nets, samples, events, grid_axes(model, grid),
+                           slice_samples, pool, _animated(model, controllers, nets,
+                                                          onestep_time_limit),
+                           recovery_state(model)) if figures else None
     finally:
         pool.close()
     return Evaluation(report, data)

@@ -37,9 +37,11 @@ def _boundary(mask: np.ndarray, ye: np.ndarray, xe: np.ndarray):
 
 
 def capture_region(lateral, angular, stabilised: dict, region, path,
-                   title: str = "Zero-step capture region (Fig. 5-12)"):
+                   title: str = "Zero-step capture region (Fig. 5-12)",
+                   labels=("lateral velocity (m/s)", "angular velocity (rad/s)")):
     """One panel per controller in ``stabilised`` (name -> bool ``[len(lateral), len(angular)]``,
-    True = stabilised), each with the boundary of ``region`` (same shape) over it."""
+    True = stabilised), each with the boundary of ``region`` (same shape) over it; lateral
+    velocity along x, angular along y (as the cost grids)."""
     lateral, angular = np.asarray(lateral, float), np.asarray(angular, float)
     region = np.asarray(region, dtype=bool)
     shape = (lateral.size, angular.size)
@@ -51,17 +53,17 @@ def capture_region(lateral, angular, stabilised: dict, region, path,
         if np.shape(g) != shape:
             raise InputError(f"grid of {name!r} has shape {np.shape(g)}, expected {shape}")
     path = Path(path)
-    ye, xe = _edges(lateral), _edges(angular)
-    segs = _boundary(region, ye, xe)
+    xe, ye = _edges(lateral), _edges(angular)
+    segs = _boundary(region.T, ye, xe)
     fig, axes = plt.subplots(1, len(stabilised), figsize=(4.2 * len(stabilised), 4), squeeze=False)
     cmap = ListedColormap(["#d9d9d9", "#2c5aa0"])
     for ax, (name, g) in zip(axes[0], stabilised.items()):
         g = np.asarray(g, dtype=bool)
-        ax.pcolormesh(xe, ye, g.astype(float), cmap=cmap, vmin=0, vmax=1)
+        ax.pcolormesh(xe, ye, g.T.astype(float), cmap=cmap, vmin=0, vmax=1)
         for xs, ys in segs:
             ax.plot(xs, ys, color="#f2c500", lw=2.5)
         ax.set(title=f"{name}: {int(g.sum())} / {g.size} stabilised",
-               xlabel="angular velocity (rad/s)", ylabel="lateral velocity (m/s)")
+               xlabel=labels[0], ylabel=labels[1])
     handles = [Patch(color="#2c5aa0", label="stabilised"), Patch(color="#d9d9d9", label="not"),
                plt.Line2D([], [], color="#f2c500", lw=2.5,
                           label=f"ICP between the feet ({region.mean():.0%} of the grid)")]

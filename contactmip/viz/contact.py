@@ -53,9 +53,25 @@ def _limits(model, traj):
     return lo - pad, hi + pad
 
 
-def animate(model, traj, path, fps: int = 25) -> Path:
-    """GIF of the mechanism (links as segments, contact points as dots; red when pressed) and
-    the surfaces, at ``fps`` frames per second of simulated time."""
+def _bodies(robot, q) -> list[np.ndarray]:
+    """Polygons (k, 2) of the bodies carrying three or more joints (the humanoid's torso: its
+    shoulders and hips), through the origins of those joints in angular order."""
+    robot.skeleton(q)  # forward kinematics into robot.data
+    m, d = robot.model, robot.data
+    out = []
+    for i in range(1, m.njoints):
+        kids = [j for j in range(1, m.njoints) if m.parents[j] == i]
+        if len(kids) >= 3:
+            p = np.array([d.oMi[j].translation[robot.axes] for j in kids])
+            c = p.mean(0)
+            out.append(p[np.argsort(np.arctan2(*(p - c).T[::-1]))])
+    return out
+
+
+def animate(model, traj, path, fps: int = 25, title: str | None = None) -> Path:
+    """GIF of the mechanism (links as segments, bodies carrying three or more joints as
+    polygons, contact points as dots; red when pressed) and the surfaces, at ``fps`` frames per
+    second of simulated time, under ``title``."""
     path = Path(path)
     lo, hi = _limits(model, traj)
     fig, ax = plt.subplots(figsize=(6, 6 * min(2.0, max(0.5, (hi[1] - lo[1]) / (hi[0] - lo[0])))))
@@ -73,6 +89,10 @@ def animate(model, traj, path, fps: int = 25) -> Path:
                 [a[1], b[1], b[1] - 0.1 * s.normal[1], a[1] - 0.1 * s.normal[1]], color="0.8")
     links = [ax.plot([], [], "-o", color="C0", lw=3, ms=4)[0]
              for _ in range(len(model.robot.skeleton(traj.x[0][: model.n])))]
+    bodies = [ax.fill(b[:, 0], b[:, 1], color="C0", alpha=0.35)[0]
+              for b in _bodies(model.robot, traj.x[0][: model.n])]
+    if title:
+        ax.set_title(title)
     dots = ax.scatter(np.zeros(len(model.contacts)), np.zeros(len(model.contacts)), s=40, zorder=5)
     label = ax.text(0.02, 0.95, "", transform=ax.transAxes)
     stride = max(1, int(round(1.0 / (fps * traj.dt))))
@@ -84,10 +104,12 @@ def animate(model, traj, path, fps: int = 25) -> Path:
         q = traj.x[k][: model.n]
         for line, seg in zip(links, model.robot.skeleton(q)):
             line.set_data(seg[:, 0], seg[:, 1])
+        for patch, b in zip(bodies, _bodies(model.robot, q)):
+            patch.set_xy(b)
         dots.set_offsets(model.robot.point_positions(q, names))
         dots.set_color(np.where(fn[k] > 1e-6, "red", "k"))
         label.set_text(f"t = {traj.t[k]:.2f} s")
-        return [*links, dots, label]
+        return [*links, *bodies, dots, label]
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     anim.save(path, writer=PillowWriter(fps=fps))
