@@ -113,6 +113,41 @@ CLI = [
       "--mujoco-solref", "0.01", "-1"], "--mujoco-solref: solref must be (time constant, damping"),
     (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--engine", "mujoco",
       "--mujoco-solref", "0.01", "nan"], "--mujoco-solref: 'nan' is not a finite number"),
+    (["lvis", "eval", "--out", "{tmp}/e"], "one of the arguments --run --model is required"),
+    (["lvis", "eval", "--run", "{trained}", "--model", "humanoid", "--out", "{tmp}/e"],
+     "argument --model: not allowed with argument --run"),
+    (["lvis", "eval", "--model", "humanoid", "--out", "{tmp}/e"],
+     "--model evaluates controllers that need no trained run; name them with --controllers"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "pid", "--out", "{tmp}/e"],
+     "--controllers: invalid choice: 'pid'"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "lvis", "--out", "{tmp}/e"],
+     "controller 'LVIS' needs a trained 'cost' net"),
+    (["lvis", "eval", "--run", "{trained}", "--controllers", "upper", "--out", "{tmp}/e"],
+     "controller 'upper-bound only' needs a trained 'upper' net"),
+    (["lvis", "eval", "--model", "walker", "--controllers", "lqr", "--out", "{tmp}/e"],
+     "unknown model 'walker'"),
+    (["lvis", "eval", "--model", "pendubot", "--controllers", "lqr", "--out", "{tmp}/e"],
+     "pendubot.toml: evaluation: the model file declares no [evaluation] table"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--cells", "225",
+      "--out", "{tmp}/e"], "grid cell 225 is not an index of the grid's 225 cells"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--grid", "3", "--cells",
+      "9", "--out", "{tmp}/e"], "grid cell 9 is not an index of the grid's 9 cells"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--cells", "-1",
+      "--out", "{tmp}/e"], "--cells: -1 must be at least 0"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--onestep-time-limit",
+      "0.1", "--out", "{tmp}/e"], "the LQR policy solves none"),
+    (["lvis", "eval", "--model", "cartpole", "--controllers", "mpc-lqr", "--onestep-time-limit",
+      "0.1", "--out", "{tmp}/e"], "the cartpole's one step is solved exactly by enumerating"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "mpc-lqr", "--onestep-time-limit",
+      "0", "--out", "{tmp}/e"], "--onestep-time-limit: 0 is outside [0.001, 60.0]"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "mpc-lqr", "--onestep-time-limit",
+      "nan", "--out", "{tmp}/e"], "--onestep-time-limit: 'nan' is not a finite number"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--slice-samples", "3",
+      "--out", "{tmp}/e"], "--slice-samples needs a trained run's net; it applies with --run"),
+    (["lvis", "eval", "--model", "cartpole", "--controllers", "lqr", "--mirror-averaged",
+      "--out", "{tmp}/e"], "--mirror-averaged needs a trained run's net"),
+    (["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--out", "/proc/no/e"],
+     "is not writable"),
     # lvis sample
     (["lvis", "sample", "--x0", "0", "0", "0"], "--x0 has 3 values; the cartpole state has 4"),
     (["lvis", "sample", "--x0", "nan", "0", "0", "0"], "--x0: 'nan' is not a finite number"),
@@ -136,6 +171,13 @@ def test_lvis_refuses(argv, fragment, places, capsys):
     argv = [a.format(**places) for a in argv]
     code, err = run_cli(argv, capsys)
     assert code == 2 and fragment in err and "Traceback" not in err
+
+
+def test_a_refused_eval_makes_no_output_folder(places, capsys):
+    out = places["tmp"] / "refused_eval"
+    code, _ = run_cli(["lvis", "eval", "--model", "humanoid", "--controllers", "lqr", "--cells",
+                       "999", "--out", str(out)], capsys)
+    assert code == 2 and not out.exists()
 
 
 def test_a_refused_train_leaves_the_folder_as_it_was(places, capsys):

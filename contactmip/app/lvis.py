@@ -252,8 +252,15 @@ def run_eval(args) -> int:
         if not run.checkpoint_path.exists():
             raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
         model = run.config.model
-    from contactmip.lvis.evaluate import protocol
+    from contactmip.lvis.evaluate import (check_cells, check_controllers, grid_axes, protocol,
+                                          run_controllers)
     protocol(model)  # a model file without an [evaluation] table: refused here
+    check_cells(args.cells, grid_axes(model, args.grid).size)
+    if args.model is not None:
+        check_controllers(controllers, {})
+    else:
+        nets = run.nets()
+        check_controllers(controllers or run_controllers(nets, args.mirror_averaged), nets)
     if args.onestep_time_limit is not None:
         _check_onestep_limit(model, controllers)
     for engine in engines:  # MuJoCo not installed: refused before any run

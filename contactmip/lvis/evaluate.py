@@ -452,6 +452,14 @@ def evaluate_model(model: str, out, controllers=BASELINES_WITHOUT_NETS, grid: in
     return Evaluation(report, data)
 
 
+def run_controllers(nets: dict, mirrored: bool = False, controllers=None) -> list[str]:
+    """The controllers of a run's evaluation: ``controllers``, or :data:`CONTROLLERS` and the
+    one-bound nets ``nets`` holds; LVIS on the mirror-averaged cost added with ``mirrored``."""
+    if controllers is None:
+        controllers = list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
+    return list(dict.fromkeys([*controllers, *([MIRRORED] if mirrored else [])]))
+
+
 def evaluate_run(run_path, out, grid: int | None = None, workers: int = 2, seconds: float = 4.0,
                  slice_samples: int = 9, figures: bool = True, mirrored: bool = False,
                  engines=("lcp",), mujoco: MujocoOptions = MujocoOptions(), controllers=None,
@@ -468,9 +476,7 @@ def evaluate_run(run_path, out, grid: int | None = None, workers: int = 2, secon
     run = RunDir(run_path)
     model = run.config.model
     nets = run.nets()
-    if controllers is None:
-        controllers = list(CONTROLLERS) + [b for b, k in BASELINES.items() if k in nets]
-    controllers = list(dict.fromkeys([*controllers, *([MIRRORED] if mirrored else [])]))
+    controllers = run_controllers(nets, mirrored, controllers)
     engines, cells = _prepare(model, nets, controllers, engines, mujoco, grid, cells)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

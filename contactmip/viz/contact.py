@@ -1,5 +1,6 @@
 """Figures of contact simulations: a plot of states, contact forces and modes, and an animation
-(GIF through matplotlib's PillowWriter) of the mechanism against its surfaces."""
+(a GIF written by Pillow, matplotlib's own image library) of the mechanism against its
+surfaces."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,7 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
+from PIL import Image  # noqa: E402
 
 
 def plot_trajectory(model, traj, path) -> Path:
@@ -71,7 +72,8 @@ def _bodies(robot, q) -> list[np.ndarray]:
 def animate(model, traj, path, fps: int = 25, title: str | None = None) -> Path:
     """GIF of the mechanism (links as segments, bodies carrying three or more joints as
     polygons, contact points as dots; red when pressed) and the surfaces, at ``fps`` frames per
-    second of simulated time, under ``title``."""
+    second of simulated time, under ``title``. The still parts are drawn once; each frame
+    redraws only the moving ones over them (blitting)."""
     path = Path(path)
     lo, hi = _limits(model, traj)
     fig, ax = plt.subplots(figsize=(6, 6 * min(2.0, max(0.5, (hi[1] - lo[1]) / (hi[0] - lo[0])))))
@@ -87,14 +89,15 @@ def animate(model, traj, path, fps: int = 25, title: str | None = None) -> Path:
         ax.plot([a[0], b[0]], [a[1], b[1]], color="0.3", lw=3)
         ax.fill([a[0], b[0], b[0] - 0.1 * s.normal[0], a[0] - 0.1 * s.normal[0]],
                 [a[1], b[1], b[1] - 0.1 * s.normal[1], a[1] - 0.1 * s.normal[1]], color="0.8")
-    links = [ax.plot([], [], "-o", color="C0", lw=3, ms=4)[0]
+    links = [ax.plot([], [], "-o", color="C0", lw=3, ms=4, animated=True)[0]
              for _ in range(len(model.robot.skeleton(traj.x[0][: model.n])))]
-    bodies = [ax.fill(b[:, 0], b[:, 1], color="C0", alpha=0.35)[0]
+    bodies = [ax.fill(b[:, 0], b[:, 1], color="C0", alpha=0.35, animated=True)[0]
               for b in _bodies(model.robot, traj.x[0][: model.n])]
     if title:
         ax.set_title(title)
-    dots = ax.scatter(np.zeros(len(model.contacts)), np.zeros(len(model.contacts)), s=40, zorder=5)
-    label = ax.text(0.02, 0.95, "", transform=ax.transAxes)
+    dots = ax.scatter(np.zeros(len(model.contacts)), np.zeros(len(model.contacts)), s=40, zorder=5,
+                      animated=True)
+    label = ax.text(0.02, 0.95, "", transform=ax.transAxes, animated=True)
     stride = max(1, int(round(1.0 / (fps * traj.dt))))
     frames = np.arange(0, traj.x.shape[0], stride)
     fn = np.vstack([np.zeros((1, len(model.contacts))), traj.normal_forces()])
@@ -111,7 +114,16 @@ def animate(model, traj, path, fps: int = 25, title: str | None = None) -> Path:
         label.set_text(f"t = {traj.t[k]:.2f} s")
         return [*links, *bodies, dots, label]
 
-    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
-    anim.save(path, writer=PillowWriter(fps=fps))
+    canvas = fig.canvas
+    canvas.draw()
+    still = canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for k in frames:
+        canvas.restore_region(still)
+        for artist in draw(k):
+            ax.draw_artist(artist)
+        images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB"))
     plt.close(fig)
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
+                   duration=round(1000 / fps), loop=0)
     return path
