@@ -80,8 +80,7 @@ def grid_axes(model, grid: int | None = None) -> GridAxes:
     axes = protocol(model).axes
     index = tuple(cm.n + cm.robot.joint_index(a.joint) for a in axes)
     kinds = [cm.robot.model.joints[cm.robot.joint_index(a.joint) + 1].shortname() for a in axes]
-    units = tuple("m/s" if "Prismatic" in k or k.startswith("JointModelP") else "rad/s"
-                  for k in kinds)
+    units = tuple("m/s" if k.startswith("JointModelP") else "rad/s" for k in kinds)  # prismatic
     return GridAxes(names=tuple(a.state for a in axes), index=index,
                     ranges=tuple((a.lo, a.hi) for a in axes),
                     counts=tuple(a.count if grid is None else int(grid) for a in axes),
