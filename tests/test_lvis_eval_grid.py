@@ -12,8 +12,8 @@ from contactmip.contact import ModelFileError
 from contactmip.contact.spec import evaluation, models_dir
 from contactmip.errors import InputError
 from contactmip.lvis.collect import model_by_name
-from contactmip.lvis.evaluate import (EvalTask, check_cells, evaluate_model, grid_axes,
-                                      grid_states, recovery_state, stabilised)
+from contactmip.lvis.evaluate import (EvalTask, check_cells, episode, evaluate_model, grid_axes,
+                                      grid_states, make_controller, recovery_state, stabilised)
 from contactmip.lvis.figure_data import capture_counts, capture_overlay
 
 
@@ -124,6 +124,19 @@ def test_mpc_lqr_runs_a_humanoid_cell_with_a_tick_time_limit():
                   onestep_time_limit=0.2).run()
     assert np.isfinite(r["cost"]) and np.isfinite(r["final"]).all()
     assert r["ticks"] == 5 or r["failed"].startswith("controller at tick")
+
+
+def test_a_state_past_a_joint_limit_ends_the_run_as_a_controller_failure():
+    """The one-step MIQP refuses a state the plant pushed past a joint limit (MuJoCo's soft
+    limits allow it): the run fails with the reason, the evaluation goes on."""
+    cm, L = model_by_name("humanoid")
+    x0 = cm.x_star.copy()
+    x0[cm.state_names.index("q[l_leg_extension]")] = 0.4714  # limit 0.475
+    cost, x, ticks, failed, _ = episode(cm, make_controller("MPC + LQR", cm, L, {}, 0.2), x0,
+                                        0.05)
+    assert ticks == 0 and failed.startswith("controller at tick 0: ")
+    assert "q[l_leg_extension] = 0.4714 outside [0.475, 0.95]" in failed
+    assert not stabilised(cost, x, failed, "humanoid")
 
 
 def test_cells_are_checked():

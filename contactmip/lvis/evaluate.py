@@ -14,7 +14,8 @@ training model (5.4.2). The score of a run is its accumulated running cost
 ``max_cost`` (the original's thresholds: 100 for the cart-pole, 500 for the humanoid) and the
 final state within its ``final`` tolerances of nominal (the cart-pole near upright, the humanoid
 standing), on either plant. A run whose plant step or controller fails is not stabilised and
-keeps the cost accumulated until then (``failed`` says why); in MuJoCo a produced state that is
+keeps the cost accumulated until then (``failed`` says why: e.g. a one-step MIQP that refuses a
+state the plant pushed past a joint limit); in MuJoCo a produced state that is
 not finite, a step on which MuJoCo warns (it diverged), or a contact deeper than the LCP
 simulator's ``max_penetration`` is such a failure.
 
@@ -200,7 +201,7 @@ def episode(cm, controller, x0, seconds: float = 4.0, dt: float = 0.01, engine: 
     for k in range(steps):
         try:
             u = cm.clip_input(controller(x))
-        except NoContactModeError as err:
+        except (NoContactModeError, ContactError) as err:  # no mode, or a state it refuses
             failed = f"controller at tick {k}: {err}"
             break
         dx, du = x - xs, u - us
