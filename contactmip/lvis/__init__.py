@@ -6,8 +6,10 @@ solve, 5.3.2), ``dataset`` (an append-only Parquet store of samples), ``nets`` (
 and policy nets and the interval hinge loss, 5.3.3, 5.3.6), ``controllers`` (the one-step
 online controllers, 5.3.4, and the baselines of 5.4.1), ``dagger`` (choosing initial states by
 DAgger, 5.3.5), ``collect`` (parallel tasks), ``run`` (a resumable training run in a
-directory), ``evaluate`` (the grid protocol of 5.4.1), ``shipped`` (trained runs shipped with
-their provenance). ``SampleConfig``, ``TrainConfig``, ``DaggerConfig``, ``RunConfig`` and the
-evaluation grid may change here alone; the models, plant and horizon rows come from
+directory), ``evaluate`` (the grid protocol of 5.4.1 and 5.4.2 on the grid each model file
+declares in its ``[evaluation]`` table), ``figure_data`` (the numbers its figures draw),
+``capture`` (the zero-step capture region, Fig. 5-12), ``shipped`` (trained runs shipped with
+their provenance). ``SampleConfig``, ``TrainConfig``, ``DaggerConfig`` and ``RunConfig`` may
+change here alone; the models, their evaluation grids, plant and horizon rows come from
 ``contactmip.contact``, every solve from ``contactmip.mip``.
 """
