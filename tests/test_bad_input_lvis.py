@@ -296,3 +296,8 @@ def test_train_takes_the_models_dagger_set_up(tmp_path, monkeypatch, capsys):
     cfg = seen[0]
     assert cfg.dagger.steps == 7 and cfg.dagger.pushed == ("base_y", "base_z", "base_theta")
     assert cfg.hidden == (48, 48) and cfg.sample.backend == "bnb" and cfg.mirror is False
+    assert (cfg.train.weight_decay, cfg.train.epochs) == (1e-3, 30)
+    code, err = run_cli(["lvis", "train", "--model", "cartpole", "--minutes", "1", "--epochs",
+                         "5", "--workers", "1", "--quiet", "--out", str(tmp_path / "c")], capsys)
+    assert code == 0, err
+    assert (seen[1].train.weight_decay, seen[1].train.epochs) == (1e-6, 5)

@@ -58,8 +58,9 @@ def register(sub) -> None:
                         "set-up, DaggerConfig.for_model: 3)")
     t.add_argument("--steps", type=argtypes.positive_int, default=None,
                    help="max steps per rollout (default: the model's, cart-pole 100, humanoid 25)")
-    t.add_argument("--epochs", type=argtypes.positive_int, default=50,
-                   help="training epochs per iteration")
+    t.add_argument("--epochs", type=argtypes.positive_int, default=None,
+                   help="training epochs per iteration (default: the model's, TrainConfig."
+                        "for_model: cart-pole 50, humanoid 30)")
     t.add_argument("--batch-size", type=argtypes.positive_int, default=1,
                    help="1 as in the original; larger is faster")
     t.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
@@ -183,7 +184,7 @@ def run_sample(args) -> int:
 
 
 def run_train(args) -> int:
-    from contactmip.lvis.collect import executor
+    from contactmip.lvis.collect import executor, model_by_name
     from contactmip.lvis.dagger import DaggerConfig
     from contactmip.lvis.nets import TrainConfig
     from contactmip.lvis.run import RunConfig, RunDir, train
@@ -193,7 +194,9 @@ def run_train(args) -> int:
                     dagger=DaggerConfig.for_model(model, **{
                         k: v for k, v in (("rollouts", args.rollouts), ("steps", args.steps))
                         if v is not None}),
-                    train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
+                    train=TrainConfig.for_model(model_by_name(model)[0].name,
+                                                batch_size=args.batch_size,
+                                                **({"epochs": args.epochs} if args.epochs else {})),
                     mirror=args.mirror, nets=nets)
     argtypes.writable_dir(args.out)
     run = RunDir(args.out, cfg)

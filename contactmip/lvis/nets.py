@@ -17,7 +17,7 @@ Weights are saved as a plain state dict plus JSON-able metadata and read back wi
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +154,14 @@ class TrainConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def for_model(cls, name: str, **changes) -> "TrainConfig":
+        """The training set-up of a model by its name: the humanoid's L2 1e-3 and 30 epochs per
+        DAgger iteration (LearningMPC.jl's box-atlas set-up, thesis 5.4.2), else the defaults;
+        then ``changes``."""
+        base = cls(epochs=30, weight_decay=1e-3) if name == "humanoid" else cls()
+        return replace(base, **changes)
 
 
 class Trainer:
