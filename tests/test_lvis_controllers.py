@@ -82,3 +82,26 @@ def test_full_miqp_controller_matches_lqr_near_upright(cp):
     u = ctrl(x)  # (it differs by the LCS's Euler step and the linearisation at x vs upright)
     assert np.allclose(u, L(x), rtol=0.05)
     assert len(ctrl.latency) == 1
+
+
+def test_a_state_just_past_a_joint_limit_is_read_at_the_limit():
+    """A soft-limit plant (MuJoCo) leaves a leg joint a few mm past its limit: the one-step
+    controller reads it at the limit (the same input as at the clamped state), and a state
+    further out than ``limit_slack`` is still refused by the model's state check."""
+    from contactmip.contact import HumanoidConfig, StateBoundsError, humanoid
+
+    hm = humanoid(HumanoidConfig())
+    L = lqr(hm)
+    k = hm.robot.joint_index("r_leg_extension")
+    x = hm.x_star.copy()
+    x[k] = hm.q_hi[k] + 0.0036
+    clamped = hm.clamp_to_limits(x, 0.01)
+    assert clamped[k] == hm.q_hi[k] and np.array_equal(np.delete(clamped, k), np.delete(x, k))
+    assert np.array_equal(hm.clamp_to_limits(hm.x_star, 0.01), hm.x_star)
+    u = mpc_lqr_controller(hm, L, time_limit=5)(x)
+    u_at_limit = mpc_lqr_controller(hm, L, time_limit=5)(clamped)
+    assert np.allclose(u, u_at_limit, atol=1e-6)
+    far = x.copy()
+    far[k] = hm.q_hi[k] + 0.05
+    with pytest.raises(StateBoundsError):
+        mpc_lqr_controller(hm, L, time_limit=5)(far)

@@ -122,6 +122,18 @@ class ContactModel:
                                    f"[{self.q_lo[i]:.6g}, {self.q_hi[i]:.6g}]")
         return x
 
+    def clamp_to_limits(self, x, slack: float) -> np.ndarray:
+        """``x`` with each limited joint that is at most ``slack`` (m or rad) past a limit put
+        on it (a soft-limit plant's reading); a state further out is left for
+        :meth:`check_state` to refuse."""
+        x = np.array(x, dtype=float).reshape(-1)
+        j = self.limited
+        q = x[j]
+        near_lo = (q < self.q_lo[j]) & (q >= self.q_lo[j] - slack)
+        near_hi = (q > self.q_hi[j]) & (q <= self.q_hi[j] + slack)
+        x[j] = np.where(near_lo, self.q_lo[j], np.where(near_hi, self.q_hi[j], q))
+        return x
+
     def check_input(self, u) -> np.ndarray:
         """A finite input within the effort limits (to 1e-9 relative)."""
         u = np.asarray(u, dtype=float).reshape(-1)

@@ -217,12 +217,13 @@ class OneStepController:
     R: np.ndarray  # input weight (nu x nu)
     grad: NumpyMLP | None = None
     relax_state_bounds: bool = True  # if no mode fits the MIQP's velocity bounds, drop them
+    limit_slack: float = 0.01  # m or rad past a joint limit a state is read as at the limit
     latency: list = field(default_factory=list)
     name: str = "one-step"
 
     def __call__(self, x) -> np.ndarray:
         t0 = time.perf_counter()
-        x = np.asarray(x, float)
+        x = self.step.cm.clamp_to_limits(x, self.limit_slack)
         g = np.zeros_like(x) if self.grad is None else self.grad.value_and_grad(x)[1]
         try:
             sol = self.step.solve(x, self.Wq, g, self.R)
