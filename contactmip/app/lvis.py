@@ -2,6 +2,7 @@
 (thesis ch. 5).
 
     contactmip lvis train --model cartpole --minutes 20 --workers 2 --out runs/cp
+    contactmip lvis train --model cartpole --vary wall_distance --minutes 20 --out runs/walls
     contactmip lvis fit --run runs/cp --epochs 100
     contactmip lvis eval --run runs/cp --grid 11 --out out/lvis [--engine lcp|mujoco|both]
     contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
@@ -60,6 +61,10 @@ def register(sub) -> None:
     t.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
                    help="(x,u)->(-x,-u) augmentation (default: on when the model file declares "
                         "mirror = true, as the cart-pole's does)")
+    t.add_argument("--vary", nargs="+", metavar="PARAMETER", default=(),
+                   help="environment parameters of the model file ([parameters.NAME], e.g. the "
+                        "cart-pole's wall_distance) drawn uniformly from their range per rollout "
+                        "and given to the nets as inputs (thesis 5.5)")
     t.add_argument("--baselines", action="store_true",
                    help="also train the upper-bound-only and lower-bound-only nets")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -169,7 +174,7 @@ def run_train(args) -> int:
                         k: v for k, v in (("rollouts", args.rollouts), ("steps", args.steps))
                         if v is not None}),
                     train=TrainConfig(epochs=args.epochs, batch_size=args.batch_size),
-                    mirror=args.mirror, nets=nets)
+                    mirror=args.mirror, nets=nets, vary=tuple(args.vary))
     argtypes.writable_dir(args.out)
     run = RunDir(args.out, cfg)
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops like Ctrl-C: committed data stays

@@ -9,13 +9,14 @@ linearised at a state, eqs. 5.1-5.3, 5.3.1), ``lcp`` (Lemke's method), ``simulat
 (Stewart-Trinkle time stepping with one LCP per step; ``Trajectory.verify()``), ``horizon`` (a
 horizon of eq. 5.4 as MIQP rows, complementarity by big-M, eq. 5.5), ``lqr`` (the LQR baselines
 and terminal cost, 5.3.2), ``mujoco_engine`` (MuJoCo as an independent soft-contact plant for
-evaluation), ``env`` (a Gymnasium-style ``reset`` / ``step``). Model parameters, force and
+evaluation), ``env`` (a Gymnasium-style ``reset`` / ``step``), ``params`` (environment
+parameters that move surfaces, 5.5: ``params.at(model, wall_distance=1.0)``). Model parameters, force and
 velocity bounds, ``MujocoOptions`` and the simulator's tolerances may change here alone; the LCS
 layout (``slices``, ``pair_names``) and ``Horizon``'s variables are read by lvis.
 """
 from .errors import (ContactError, EngineUnavailable, InputLimitError, InvalidStateError,
-                     LCPFailure, ModelFileError, PenetrationError, SimulationError,
-                     StateBoundsError, URDFError)
+                     LCPFailure, ModelFileError, ParameterError, PenetrationError,
+                     SimulationError, StateBoundsError, URDFError)
 from .env import Box, ContactEnv
 from .horizon import Horizon, add_horizon, to_vector
 from .lcp import LCPResult, lemke
@@ -24,6 +25,7 @@ from .lqr import LQR, dlqr, lqr, zoh
 from .model import ContactModel, ContactPair, ForceBounds
 from .models import CartPoleConfig, HumanoidConfig, cartpole, humanoid
 from .mujoco_engine import MujocoOptions, MujocoSimulator, mjcf
+from .params import Parameter
 from .simulator import Simulator, Step, Trajectory
 from .spec import load_model
 
@@ -34,5 +36,5 @@ __all__ = [
     "LCPResult", "lemke", "LCS", "linearize", "ContactModel", "ContactPair", "ForceBounds",
     "CartPoleConfig", "HumanoidConfig", "cartpole", "humanoid", "Simulator", "Step",
     "Trajectory", "Box", "ContactEnv", "LQR", "dlqr", "lqr", "zoh", "EngineUnavailable",
-    "MujocoOptions", "MujocoSimulator", "mjcf",
+    "MujocoOptions", "MujocoSimulator", "mjcf", "Parameter", "ParameterError",
 ]

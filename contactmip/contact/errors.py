@@ -50,3 +50,8 @@ class EngineUnavailable(ContactMipError, RuntimeError):
 class SimulationError(ContactMipError, RuntimeError):
     """A simulated step produced a state that cannot be trusted (not finite, or a contact
     deeper inside a surface than the simulator's limit); the message names the step."""
+
+
+class ParameterError(ContactError, InputError):
+    """An environment parameter (``contact.params``) is unknown to the model, or its value is
+    not usable (not finite, not positive, or it puts the nominal posture inside a surface)."""

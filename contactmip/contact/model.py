@@ -71,6 +71,7 @@ class ContactModel:
     tilt: int | None = None  # index in q of the body's tilt (DAgger ends a rollout past pi/4)
     mirror: bool = False  # the dynamics are symmetric under (x, u) -> (-x, -u) (thesis 5.4.1)
     config: object = None
+    parameters: dict = field(default_factory=dict)  # name -> contact.params.Parameter (5.5)
 
     @property
     def n(self) -> int:

@@ -18,6 +18,7 @@ import numpy as np
 
 from .errors import ModelFileError, URDFError
 from .model import ContactModel, ContactPair, ForceBounds
+from .params import Parameter
 from .robot import AXES, Robot, Surface, load_urdf
 
 UNIT_TOL = 1e-6  # a normal within this of unit length is normalised, any other is an error
@@ -149,7 +150,8 @@ class _Fields:
                                      "points", "surfaces", "contacts"),
                         {"name": self.path.stem, "Q": None, "R": None, "contact_sets": {},
                          "lqr_contacts": [], "forces": {}, "penetration_tol": 1e-3,
-                         "bias": "explicit", "tilt": None, "mirror": False})
+                         "bias": "explicit", "tilt": None, "mirror": False,
+                         "parameters": {}})
         top["name"] = self.string(top["name"], "name")
         top["urdf"] = self.string(top["urdf"], "urdf")
         plane = top["plane"]
@@ -258,6 +260,28 @@ class _Fields:
                                               f"({', '.join(surfaces)})")
         if top["tilt"] is not None and top["tilt"] not in joints:
             self.fail("tilt", f"{top['tilt']!r} is not one of the joints ({', '.join(joints)})")
+        params = self.named(top["parameters"], "parameters")
+        for name, p in params.items():
+            f = f"parameters.{name}"
+            p = params[name] = self.keys(p, f, ("surfaces", "range"), {})
+            if not (isinstance(p["surfaces"], list) and p["surfaces"]
+                    and all(isinstance(s, str) for s in p["surfaces"])):
+                self.fail(f"{f}.surfaces", f"must be a non-empty list of surface names, not "
+                                           f"{p['surfaces']!r}")
+            for s in p["surfaces"]:
+                if s not in surfaces:
+                    self.fail(f"{f}.surfaces", f"{s!r} is not one of the surfaces "
+                                               f"({', '.join(surfaces)})")
+            lo, hi = self.vector(p["range"], f"{f}.range", 2)
+            if not 0 < lo < hi:
+                self.fail(f"{f}.range", f"must be [low, high] with 0 < low < high, not "
+                                        f"{p['range']!r}")
+            dist = {s: float(-surfaces[s].normal @ surfaces[s].point) for s in p["surfaces"]}
+            if max(dist.values()) - min(dist.values()) > 1e-9 or min(dist.values()) <= 0:
+                self.fail(f"{f}.surfaces", f"must all lie at one distance > 0 from the origin "
+                                           f"(the parameter's value); they are at {dist}")
+            params[name] = Parameter(name, tuple(p["surfaces"]), lo, hi,
+                                     next(iter(dist.values())))
         lqr = top["lqr_contacts"]
         if not isinstance(lqr, list) or any(p not in points for p in lqr):
             self.fail("lqr_contacts", f"must be a list of point names ({', '.join(points)}), "
@@ -351,7 +375,7 @@ class _Builder:
             forces=s["forces"], lqr_contacts=tuple(s["lqr_contacts"]),
             penetration_tol=s["penetration_tol"], bias=s["bias"],
             tilt=None if s["tilt"] is None else names.index(s["tilt"]),
-            mirror=s["mirror"], config=config)
+            mirror=s["mirror"], config=config, parameters=dict(s["parameters"]))
         gaps = cm.gaps(cm.x_star)
         if (gaps < -cm.penetration_tol).any():
             i = int(np.argmin(gaps))

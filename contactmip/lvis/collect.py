@@ -23,21 +23,27 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
-from contactmip.contact import ContactModel, load_model, lqr
+from contactmip.contact import ContactModel, load_model, lqr, params
 from contactmip.errors import InputError
 
 from .sample import Sample, SampleConfig, make_sample
 
-_CACHE: dict[str, tuple] = {}  # per process: model name -> (ContactModel, LQR); both immutable
+_CACHE: dict[tuple, tuple] = {}  # per process: (name, env) -> (ContactModel, LQR); immutable
 
 
-def model_by_name(name: str) -> tuple[ContactModel, object]:
+def model_by_name(name: str, env: tuple = ()) -> tuple[ContactModel, object]:
     """The contact model (a shipped name or a model file, ``contact.load_model``) and its LQR,
-    built once per process."""
-    if name not in _CACHE:
-        cm = load_model(name)
-        _CACHE[name] = (cm, lqr(cm))
-    return _CACHE[name]
+    built once per process and environment; ``env`` holds ``(parameter, value)`` pairs
+    (``contact.params.at``, thesis 5.5), () for the model file's environment."""
+    key = (name, tuple((str(k), float(v)) for k, v in env))
+    if key not in _CACHE:
+        if env:
+            base = model_by_name(name)[0]
+            cm = params.at(base, **dict(key[1]))
+        else:
+            cm = load_model(name)
+        _CACHE[key] = (cm, lqr(cm))
+    return _CACHE[key]
 
 
 @dataclass(frozen=True)
@@ -48,9 +54,10 @@ class SampleTask:
     states: tuple[tuple[float, ...], ...]
     config: SampleConfig = SampleConfig()
     model: str = "cartpole"
+    env: tuple = ()  # (parameter, value) pairs of the environment (model_by_name)
 
     def run(self) -> list[Sample]:
-        cm, L = model_by_name(self.model)
+        cm, L = model_by_name(self.model, self.env)
         return [make_sample(cm, np.array(x), self.config, L, key=f"{self.name}-s{i:03d}")
                 for i, x in enumerate(self.states)]
 

@@ -25,13 +25,13 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from contactmip.contact import ContactError, LCPFailure, PenetrationError, Simulator
+from contactmip.contact import ContactError, LCPFailure, PenetrationError, Simulator, params
 from contactmip.errors import InputError
 
 from .collect import model_by_name
 from .controllers import lvis_controller
 from .errors import NoContactModeError, SampleCheckError
-from .nets import NumpyMLP
+from .nets import Conditioned, NumpyMLP
 from .sample import Sample, SampleConfig, is_int, is_number, make_sample
 
 
@@ -168,13 +168,15 @@ class RolloutTask:
     iteration: int = 0
     rollout: int = 0
     resume: Resume | None = None
+    env: tuple = ()  # (parameter, value) pairs of this rollout's environment (5.5)
 
     def run(self, deadline: float | None = None) -> Segment:
         """The rollout (module doc); ``deadline`` is a ``time.time()`` after which no new step
         starts."""
-        cm, L = model_by_name(self.model)
+        cm, L = model_by_name(self.model, self.env)
         rng = np.random.default_rng(self.seed)
-        learned = lvis_controller(cm, self.learned, time_limit=self.dagger.onestep_time_limit)
+        net = Conditioned(self.learned, tuple(v for _, v in self.env)) if self.env else self.learned
+        learned = lvis_controller(cm, net, time_limit=self.dagger.onestep_time_limit)
         plant = Simulator(cm, dt=cm.dt, relinearize=True)
         x, out, first = np.array(self.x0, float), [], 0
         if self.resume is not None:
@@ -216,7 +218,7 @@ class RolloutTask:
 
 
 def _failed(cm, x, key, message, task) -> Sample:
-    from .sample import environment
+    from .sample import env_columns, environment
     walls, mu = environment(cm)
     nan = float("nan")
     return Sample(key=key, x0=[float(v) for v in x], u=[nan] * cm.nu, J_lb=nan, J_ub=nan, gap=nan,
@@ -224,21 +226,39 @@ def _failed(cm, x, key, message, task) -> Sample:
                   warm_start=message[:500], ws_lqr=nan, ws_learned=nan, resim_cost=nan,
                   model=cm.name, dt=float(cm.dt), N=int(task.config.N or cm.horizon),
                   Q=np.diag(cm.Q).tolist(), R=np.diag(cm.R).tolist(), walls=walls, mu=mu,
-                  iteration=task.iteration, rollout=task.rollout)
+                  iteration=task.iteration, rollout=task.rollout, **env_columns(cm))
+
+
+def draw_env(cm, vary: tuple[str, ...], seed: int, iteration: int, rollout: int) -> tuple:
+    """The environment of one rollout: each varied parameter uniform in its declared range
+    (thesis 5.5: the wall distance from 0.5 to 2.0 m per DAgger iteration), from a stream of its
+    own so the initial states do not depend on ``vary``."""
+    if not vary:
+        return ()
+    rng = np.random.default_rng(np.random.SeedSequence([seed, iteration, rollout, 1]))
+    out = []
+    for name in vary:
+        p = params.parameter(cm, name)
+        out.append((name, float(rng.uniform(p.low, p.high))))
+    return tuple(out)
 
 
 def iteration_tasks(iteration: int, seed: int, learned: NumpyMLP, config: SampleConfig,
-                    dagger: DaggerConfig, model: str = "cartpole") -> list[RolloutTask]:
-    """The rollouts of one iteration; their initial states and seeds depend only on
-    ``(seed, iteration, rollout)``, so a resumed run regenerates the same tasks."""
-    cm, _ = model_by_name(model)
-    pushed = dagger.pushed_joints(cm)
+                    dagger: DaggerConfig, model: str = "cartpole",
+                    vary: tuple[str, ...] = ()) -> list[RolloutTask]:
+    """The rollouts of one iteration; their initial states, seeds and environments (the
+    parameters in ``vary``, :func:`draw_env`) depend only on ``(seed, iteration, rollout)``, so
+    a resumed run regenerates the same tasks."""
+    base, _ = model_by_name(model)
+    pushed = dagger.pushed_joints(base)
     tasks = []
     for r in range(dagger.rollouts):
+        env = draw_env(base, vary, seed, iteration, r)
+        cm, _ = model_by_name(model, env)
         ss = np.random.SeedSequence([seed, iteration, r])
         rng = np.random.default_rng(ss)
         x0 = initial_state(cm, rng, dagger.q_sigma, dagger.sigma(iteration, r), pushed=pushed)
         tasks.append(RolloutTask(f"it{iteration:04d}-r{r:02d}", tuple(float(v) for v in x0),
                                  int(rng.integers(2**31)), learned, config, dagger, model,
-                                 iteration, r))
+                                 iteration, r, env=env))
     return tasks

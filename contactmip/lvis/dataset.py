@@ -33,7 +33,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .errors import DatasetError
-from .sample import Sample
+from .sample import Sample, env_value
 
 MANIFEST = "manifest.json"
 META_KEY = b"contactmip"  # Parquet key-value metadata: {"complete": bool, "resume": ...}
@@ -194,9 +194,13 @@ def usable(samples: list[Sample]) -> list[Sample]:
     return [s for s in samples if s.usable and np.isfinite(s.u).all()]
 
 
-def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float = 0.2):
+def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float = 0.2,
+                    env: dict[str, float] | None = None):
     """``X (n, nx)``, cost targets ``[J_lb, J_ub]``, inputs ``U`` and the validation mask of the
     usable samples; with ``mirror`` each sample also appears as ``(-x0, -u)`` (same interval).
+    ``env`` (``{parameter: default}``) appends each sample's parameter values to its row of
+    ``X`` (thesis 5.5; the default for a sample without them); mirroring leaves them as they are
+    (the cart-pole's walls are symmetric).
 
     The split (``val_frac`` to validation) is by sample key (a stable hash), so a sample stays on its side across
     DAgger iterations and its mirror image on the same side.
@@ -208,10 +212,12 @@ def training_arrays(samples: list[Sample], mirror: bool = False, val_frac: float
     T = np.array([[s.J_lb, s.J_ub] for s in use], float)
     U = np.array([s.u for s in use], float)
     val = np.array([_bucket(s.key) < val_frac for s in use])
+    E = np.array([[env_value(s, k, d) for k, d in (env or {}).items()] for s in use],
+                 float).reshape(len(use), -1)
     if mirror:
-        X, T, U, val = (np.vstack([X, -X]), np.vstack([T, T]), np.vstack([U, -U]),
-                        np.concatenate([val, val]))
-    return X, T, U, val
+        X, T, U, val, E = (np.vstack([X, -X]), np.vstack([T, T]), np.vstack([U, -U]),
+                           np.concatenate([val, val]), np.vstack([E, E]))
+    return np.hstack([X, E]), T, U, val
 
 
 def _bucket(key: str) -> float:

@@ -31,7 +31,7 @@ from .collect import LocalPool, model_by_name
 from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
 from .errors import NoContactModeError
 from .figure_data import EvalFigures, figure_data
-from .nets import MirrorAveraged, NumpyMLP
+from .nets import MirrorAveraged, NumpyMLP, at_env
 
 STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
 UPRIGHT = (0.1, 0.5)  # |theta| [rad], |thetadot| [rad/s] at the end of a stabilised run
@@ -137,12 +137,14 @@ class EvalTask:
     model: str = "cartpole"
     engine: str = "lcp"
     mujoco: MujocoOptions = MujocoOptions()
+    env: tuple = ()  # (parameter, value) pairs: the environment, also the nets' extra inputs
 
     def run(self) -> list[dict]:
-        cm, L = model_by_name(self.model)
+        cm, L = model_by_name(self.model, self.env)
+        nets = at_env(self.nets, [v for _, v in self.env])
         out = []
         for i, x0 in zip(self.index, self.states):
-            ctrl = make_controller(self.controller, cm, L, self.nets)
+            ctrl = make_controller(self.controller, cm, L, nets)
             cost, x, ticks, failed, X = episode(cm, ctrl, x0, self.seconds, engine=self.engine,
                                                 mujoco=self.mujoco)
             lat = np.array(ctrl.latency) * 1e3
@@ -168,14 +170,16 @@ def check_engine(engine: str, model: str = "cartpole",
 
 def evaluate_grid(nets: dict, controllers=CONTROLLERS, grid: int = 11, seconds: float = 4.0,
                   pool=None, model: str = "cartpole", engine: str = "lcp",
-                  mujoco: MujocoOptions = MujocoOptions()) -> dict[str, list[dict]]:
-    """Every controller on the grid on ``engine``; runs per controller in grid order."""
+                  mujoco: MujocoOptions = MujocoOptions(), env: tuple = ()) -> dict[str, list[dict]]:
+    """Every controller on the grid on ``engine`` in the environment ``env`` (``(parameter,
+    value)`` pairs, :func:`.collect.model_by_name`); runs per controller in grid order."""
     check_engine(engine, model, mujoco)
     cm, _ = model_by_name(model)
     X = grid_states(cm, grid)
     chunk = grid
     tasks = [EvalTask(f"{c}/{s}", c, nets, tuple(tuple(v) for v in X[s:s + chunk]),
-                      tuple(range(s, min(s + chunk, len(X)))), seconds, model, engine, mujoco)
+                      tuple(range(s, min(s + chunk, len(X)))), seconds, model, engine, mujoco,
+                      env)
              for c in controllers for s in range(0, len(X), chunk)]
     pool = pool or LocalPool(2)
     runs = {c: [None] * len(X) for c in controllers}

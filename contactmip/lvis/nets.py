@@ -122,6 +122,33 @@ class MirrorAveraged:
         return 0.5 * (a + b), 0.5 * (ga - gb)
 
 
+@dataclass
+class Conditioned:
+    """A net of ``[x, theta]`` seen as a function of ``x`` alone at fixed environment parameters
+    ``theta`` (thesis 5.5: the parameters are part of the net's input); the gradient is the
+    ``x`` part. Wraps :class:`NumpyMLP` or :class:`MirrorAveraged` alike."""
+
+    net: object
+    theta: tuple[float, ...]
+
+    def _input(self, x) -> np.ndarray:
+        return np.concatenate([np.asarray(x, float), np.asarray(self.theta, float)])
+
+    def __call__(self, x) -> np.ndarray:
+        return self.net(self._input(x))
+
+    def value_and_grad(self, x) -> tuple[float, np.ndarray]:
+        y, g = self.net.value_and_grad(self._input(x))
+        return y, g[: len(g) - len(self.theta)]
+
+
+def at_env(nets: dict, theta) -> dict:
+    """Every net of ``nets`` conditioned on ``theta`` (:class:`Conditioned`); unchanged for
+    nets of the state alone (``theta == ()``)."""
+    theta = tuple(float(t) for t in theta)
+    return {k: Conditioned(v, theta) for k, v in nets.items()} if theta else dict(nets)
+
+
 def hinge_interval(y: torch.Tensor, lb: torch.Tensor, ub: torch.Tensor) -> torch.Tensor:
     """Eq. 5.10 per sample: zero inside ``[lb, ub]``, the L1 distance to it outside."""
     return torch.relu(lb - y) + torch.relu(y - ub)

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from contactmip.contact import params
 from contactmip.errors import InputError
 
 from .collect import model_by_name
@@ -53,11 +54,18 @@ class RunConfig:
     dagger: DaggerConfig = DaggerConfig()
     train: TrainConfig = TrainConfig()
     hidden: tuple[int, ...] | None = None  # None: the model's (HIDDEN), else cart-pole 4-24-24-1
+    # (5-24-24-1 with the wall distance varied)
     mirror: bool | None = None  # (x, u) -> (-x, -u) augmentation (5.4.1); None: the model's
     nets: tuple[str, ...] = ("cost", "policy")  # add "upper", "lower" for the baselines
+    vary: tuple[str, ...] = ()  # environment parameters drawn per rollout, net inputs (5.5)
 
     def __post_init__(self):
         cm, _ = model_by_name(self.model)  # a bad name or model file fails here, with its field
+        object.__setattr__(self, "vary", tuple(self.vary))
+        if len(set(self.vary)) != len(self.vary):
+            raise InputError(f"vary names each environment parameter once, not {self.vary!r}")
+        for name in self.vary:
+            params.parameter(cm, name)  # ParameterError naming the model's parameters
         if self.mirror is None:
             object.__setattr__(self, "mirror", cm.mirror)
         elif self.mirror and not cm.mirror:
@@ -85,6 +93,10 @@ class RunConfig:
         d = asdict(self)
         d["sample"] = self.sample.to_dict()
         d["dagger"] = self.dagger.to_dict()
+        if not self.vary:  # written only when used: runs made before it stay equal
+            del d["vary"]
+        else:
+            d["vary"] = list(self.vary)
         return d
 
     @classmethod
@@ -92,7 +104,12 @@ class RunConfig:
         return cls(model=d["model"], seed=d["seed"], sample=SampleConfig.from_dict(d["sample"]),
                    dagger=DaggerConfig(**{**d["dagger"], "v_sigmas": tuple(d["dagger"]["v_sigmas"])}),
                    train=TrainConfig(**d["train"]), hidden=tuple(d["hidden"]),
-                   mirror=d["mirror"], nets=tuple(d["nets"]))
+                   mirror=d["mirror"], nets=tuple(d["nets"]), vary=tuple(d.get("vary", ())))
+
+    def env_defaults(self) -> dict[str, float]:
+        """``{parameter: nominal value}`` of the varied parameters, in net input order."""
+        cm, _ = model_by_name(self.model)
+        return {n: params.parameter(cm, n).nominal for n in self.vary}
 
 
 class RunDir:
@@ -158,7 +175,8 @@ class RunDir:
         trainers = {}
         for name in cfg.nets:
             loss, n_out = NETS[name]
-            trainers[name] = Trainer(MLP(cm.nx, n_out or cm.nu, cfg.hidden), loss, cfg.train)
+            trainers[name] = Trainer(MLP(cm.nx + len(cfg.vary), n_out or cm.nu, cfg.hidden),
+                                     loss, cfg.train)
         gen = torch.Generator().manual_seed(cfg.seed)
         return {"trainers": trainers, "generator": gen, "iteration": 0, "trained_on": 0}
 
@@ -217,7 +235,8 @@ class Progress:
 def fit_all(run: RunDir, st: dict, samples, epochs: int | None = None, progress=None) -> dict:
     """Train every net of the run on all usable samples (one round of ``epochs``)."""
     cfg = run.config
-    X, T, U, val = training_arrays(samples, mirror=cfg.mirror, val_frac=cfg.train.val_frac)
+    X, T, U, val = training_arrays(samples, mirror=cfg.mirror, val_frac=cfg.train.val_frac,
+                                   env=cfg.env_defaults())
     out = {}
     for name, tr in st["trainers"].items():
         target = U if tr.loss == "mse" else T
@@ -258,7 +277,7 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
             todo = [t if t.name not in partial else
                     replace(t, resume=Resume.from_dict(partial[t.name]))
                     for t in iteration_tasks(it, cfg.seed, learned, cfg.sample, cfg.dagger,
-                                             cfg.model) if t.name not in done]
+                                             cfg.model, cfg.vary) if t.name not in done]
             for task, seg in pool.run(todo, deadline, grace):
                 samples = seg.samples
                 if not samples and seg.resume is not None:
@@ -280,7 +299,7 @@ def train(run: RunDir, minutes: float, pool, progress: bool = True, final_fit: b
                 bar.update(1)
                 bar.set_postfix(prog.postfix())
             if any(t.name not in ds.tasks() for t in iteration_tasks(
-                    it, cfg.seed, learned, cfg.sample, cfg.dagger, cfg.model)):
+                    it, cfg.seed, learned, cfg.sample, cfg.dagger, cfg.model, cfg.vary)):
                 break  # deadline inside the iteration: its missing rollouts wait for a resume
             _train_round(run, st, bar, prog)
             st["iteration"] = it + 1

@@ -15,12 +15,12 @@ solver's values). A failure raises :class:`SampleCheckError`: it is a bug, never
 """
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Callable
 
 import numpy as np
 
-from contactmip.contact import ContactError, ContactModel, LCPFailure
+from contactmip.contact import ContactError, ContactModel, LCPFailure, params
 from contactmip.contact.lqr import LQR
 from contactmip.errors import InputError
 from contactmip.mip import BACKENDS, solve
@@ -161,6 +161,8 @@ class Sample:
     rollout: int = -1
     step: int = -1
     applied: str = ""  # DAgger: which action was applied after this sample ("expert"/"learned")
+    env_names: list[str] = field(default_factory=list)  # the model's environment parameters
+    env: list[float] = field(default_factory=list)  # their values (5.5); [] in older datasets
 
     @property
     def usable(self) -> bool:
@@ -191,6 +193,19 @@ def environment(cm: ContactModel) -> tuple[list[float], list[float]]:
     """Wall offsets ``n . p`` and friction of each contact surface (the environment's numbers)."""
     walls = [float(c.surface.normal @ c.surface.point) for c in cm.contacts]
     return walls, [float(c.surface.mu) for c in cm.contacts]
+
+
+def env_columns(cm: ContactModel) -> dict:
+    """The ``env_names`` and ``env`` fields of a sample of ``cm`` (``contact.params.values``)."""
+    v = params.values(cm)
+    return {"env_names": list(v), "env": [float(x) for x in v.values()]}
+
+
+def env_value(sample: Sample, name: str, default: float) -> float:
+    """A sample's value of the parameter ``name``; ``default`` (the model file's) when the
+    sample predates the ``env`` columns or its model did not declare it."""
+    return sample.env[sample.env_names.index(name)] if name in (sample.env_names or []) \
+        else default
 
 
 def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> Report:
@@ -267,7 +282,8 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
                nodes=int(res.nodes), backend=res.backend, warm_start=name or "",
                ws_lqr=float(costs.get("lqr", np.inf)), ws_learned=float(costs.get("learned", np.inf)),
                resim_cost=float("nan"), model=cm.name, dt=float(cm.dt), N=int(to.horizon.N),
-               Q=np.diag(cm.Q).tolist(), R=np.diag(cm.R).tolist(), walls=walls, mu=mu)
+               Q=np.diag(cm.Q).tolist(), R=np.diag(cm.R).tolist(), walls=walls, mu=mu,
+               **env_columns(cm))
     report = check_sample(to, res, s, config)
     if not report.ok:
         raise SampleCheckError(f"{report.subject} failed its checks: "
