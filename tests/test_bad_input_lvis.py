@@ -29,7 +29,7 @@ def places(tmp_path_factory):
     p = {"tmp": tmp_path, "file": tmp_path / "a_file", "full": tmp_path / "full",
          "empty_run": tmp_path / "empty_run", "other_run": tmp_path / "other_run",
          "bad_config": tmp_path / "bad_config", "bad_ckpt": tmp_path / "bad_ckpt",
-         "trained": tmp_path / "trained"}
+         "trained": tmp_path / "trained", "pendubot": tmp_path / "pendubot"}
     p["file"].write_text("not a folder")
     p["full"].mkdir()
     (p["full"] / "notes.txt").write_text("my files")
@@ -41,6 +41,8 @@ def places(tmp_path_factory):
     run.dataset.append("t", [_sample("t-s000")])
     run.checkpoint_path.write_bytes(b"PK\x03\x04 torn")
     run = RunDir(p["trained"], RunConfig())
+    run.save_state(run.new_state())
+    run = RunDir(p["pendubot"], RunConfig(model="pendubot"))
     run.save_state(run.new_state())
     return p
 
@@ -73,6 +75,12 @@ CLI = [
     ([*TRAIN, "--model", "walker"], "unknown model 'walker': not a shipped model"),
     ([*TRAIN, "--model", "no/such.toml"], "no/such.toml: no such model file"),
     ([*TRAIN, "--model", "pendubot", "--mirror"], "pendubot's model file does not declare mirror"),
+    ([*TRAIN, "--vary", "wall_height"],
+     "cartpole has no environment parameter 'wall_height' (its parameters: wall_distance)"),
+    ([*TRAIN, "--vary", "wall_distance", "wall_distance"], "vary names each environment "
+                                                           "parameter once"),
+    ([*TRAIN, "--model", "pendubot", "--vary", "wall_distance"],
+     "pendubot has no environment parameter 'wall_distance' (its parameters: none)"),
     ([*TRAIN, "--out", "/proc/no/run"], "output folder '/proc/no/run' is not writable"),
     ([*TRAIN, "--out", "{file}"], "is not writable"),
     ([*TRAIN, "--out", "{full}"], "is not empty and not a run directory (no config.json)"),
@@ -113,6 +121,22 @@ CLI = [
       "--mujoco-solref", "0.01", "-1"], "--mujoco-solref: solref must be (time constant, damping"),
     (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--engine", "mujoco",
       "--mujoco-solref", "0.01", "nan"], "--mujoco-solref: 'nan' is not a finite number"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--wall-distance", "0"],
+     "--wall-distance: 0 must be greater than 0"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--wall-distance", "1", "-0.5"],
+     "--wall-distance: -0.5 must be greater than 0"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--wall-distance", "nan"],
+     "--wall-distance: 'nan' is not a finite number"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--wall-distance", "inf"],
+     "--wall-distance: 'inf' is not a finite number"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--wall-distance", "near"],
+     "--wall-distance: 'near' is not a number"),
+    (["lvis", "eval", "--run", "{pendubot}", "--out", "{tmp}/e", "--wall-distance", "1.0"],
+     "pendubot has no environment parameter 'wall_distance' (its parameters: none)"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--wall-distance", "1.0",
+      "--engine", "both"], "--wall-distance evaluates on one engine"),
+    (["lvis", "eval", "--run", "{trained}", "--out", "{tmp}/e", "--fig-samples", "-1"],
+     "--fig-samples: -1 is outside"),
     # lvis sample
     (["lvis", "sample", "--x0", "0", "0", "0"], "--x0 has 3 values; the cartpole state has 4"),
     (["lvis", "sample", "--x0", "nan", "0", "0", "0"], "--x0: 'nan' is not a finite number"),
@@ -194,6 +218,8 @@ def test_the_entry_point_prints_one_line():
     (lambda: RunConfig(nets=("policy",)), "nets must hold 'cost', 'policy'"),
     (lambda: RunConfig(nets=("cost", "upper")), "nets must hold 'cost', 'policy'"),
     (lambda: RunConfig(nets=("cost", "cost")), "once each"),
+    (lambda: RunConfig(vary=("wall_height",)), "no environment parameter 'wall_height'"),
+    (lambda: RunConfig(model="pendubot", vary=("wall_distance",)), "pendubot has no environment"),
 ])
 def test_configurations_refuse(make, fragment):
     with pytest.raises(InputError) as err:

@@ -5,6 +5,7 @@
     contactmip lvis train --model cartpole --vary wall_distance --minutes 20 --out runs/walls
     contactmip lvis fit --run runs/cp --epochs 100
     contactmip lvis eval --run runs/cp --grid 11 --out out/lvis [--engine lcp|mujoco|both]
+    contactmip lvis eval --run runs/walls --wall-distance 0.4 1.0 1.5 2.5 --out out/walls
     contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
 """
 from __future__ import annotations
@@ -97,6 +98,15 @@ def register(sub) -> None:
                    metavar=("TIMECONST", "DAMPING"),
                    help="MuJoCo contact time constant [s] and damping ratio (default: "
                         "contact.MujocoOptions, 0.005 1)")
+    e.add_argument("--wall-distance", type=argtypes.positive_float, nargs="+", metavar="D",
+                   help="evaluate the grid at each wall distance [m] (the model's wall_distance "
+                        "parameter, thesis 5.5), trained and untrained values side by side; a "
+                        "run trained with --vary wall_distance is evaluated this way at 1.5 m "
+                        "when no distance is given")
+    e.add_argument("--fig-samples", type=argtypes.bounded(int, 0, 1000), default=24,
+                   help="fresh MIQP samples on the Fig. 5-14 axes (varied runs), 0-1000")
+    e.add_argument("--fig-seed", type=argtypes.nonnegative_int, default=None,
+                   help="seed of those samples (default: a fresh one, printed)")
     e.set_defaults(func=run_eval)
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
@@ -219,6 +229,8 @@ def run_eval(args) -> int:
         raise InputError(f"--mujoco-solref: {err}") from None
     for engine in engines:  # MuJoCo not installed: refused before any run
         check_engine(engine, run.config.model, mujoco)
+    if args.wall_distance or run.config.vary:
+        return _eval_envs(args, run, engines, mujoco)
     argtypes.writable_dir(args.out)
     done = evaluate_run(path, args.out, grid=args.grid, workers=args.workers,
                         seconds=args.seconds, slice_samples=args.slice_samples,
@@ -230,6 +242,47 @@ def run_eval(args) -> int:
         report["figures"] = all_figures(done.figures, args.out)
         write_report(Path(args.out) / "eval.json", report)
     print(_engine_table(report["summary"]["engines"]))
+    print(json.dumps(report["summary"]))
+    return 0
+
+
+def _eval_envs(args, run, engines, mujoco) -> int:
+    """``lvis eval`` across wall distances (thesis 5.5, :mod:`contactmip.lvis.parametric`) and,
+    for a run that varies the distance, Fig. 5-14 (:mod:`contactmip.lvis.cutoff`)."""
+    from contactmip.lvis import cutoff, parametric
+    from contactmip.lvis.collect import LocalPool
+    name = "wall_distance"
+    if len(engines) != 1:
+        raise InputError("--wall-distance evaluates on one engine: give --engine lcp or mujoco")
+    if run.config.vary and name not in run.config.vary:
+        raise InputError(f"{args.run} varies {', '.join(run.config.vary)}, not {name}")
+    values = args.wall_distance or [run.config.env_defaults()[name]]
+    parametric.check_values(run.config.model, name, values)  # before any run
+    argtypes.writable_dir(args.out)
+    seed = args.fig_seed if args.fig_seed is not None else int(np.random.SeedSequence().entropy
+                                                                % 2**31)
+    nets = run.nets()
+    report = parametric.evaluate_envs(run, nets, name, values, args.grid, args.seconds,
+                                      args.workers, engine=engines[0], mujoco=mujoco)
+    parametric.write(report, args.out)
+    wall = None
+    if name in run.config.vary:
+        print(f"Fig. 5-14 fresh samples: seed {seed}", file=sys.stderr)
+        pool = LocalPool(args.workers)
+        try:
+            wall = cutoff.wall_figure(run, nets, pool, name, samples=args.fig_samples, seed=seed)
+        finally:
+            pool.close()
+        report["summary"]["fig5_14"] = cutoff.summary(wall)
+    if not args.no_figures:
+        from contactmip.viz.walls import env_figures
+        report["figures"] = env_figures(report, args.out, wall)
+    parametric.write(report, args.out)
+    print(parametric.table(report["summary"]))
+    if wall is not None:
+        c = report["summary"]["fig5_14"]
+        print(f"Fig. 5-14 cut-off: d = {c['slope']:.3f} |v| fitted on {c['cutoff_points']} "
+              f"velocities (margin {c['margin']:g}); horizon line d = {c['horizon']:g} |v|")
     print(json.dumps(report["summary"]))
     return 0
 

@@ -31,7 +31,7 @@ from .collect import LocalPool, model_by_name
 from .controllers import PolicyController, lvis_controller, mpc_lqr_controller
 from .errors import NoContactModeError
 from .figure_data import EvalFigures, figure_data
-from .nets import MirrorAveraged, NumpyMLP, at_env
+from .nets import MirrorAveraged, NumpyMLP
 
 STABLE_COST = 100.0  # cart-pole threshold of the original's heatmaps
 UPRIGHT = (0.1, 0.5)  # |theta| [rad], |thetadot| [rad/s] at the end of a stabilised run
@@ -137,14 +137,13 @@ class EvalTask:
     model: str = "cartpole"
     engine: str = "lcp"
     mujoco: MujocoOptions = MujocoOptions()
-    env: tuple = ()  # (parameter, value) pairs: the environment, also the nets' extra inputs
+    env: tuple = ()  # (parameter, value) pairs of the plant's and controllers' environment
 
     def run(self) -> list[dict]:
         cm, L = model_by_name(self.model, self.env)
-        nets = at_env(self.nets, [v for _, v in self.env])
         out = []
         for i, x0 in zip(self.index, self.states):
-            ctrl = make_controller(self.controller, cm, L, nets)
+            ctrl = make_controller(self.controller, cm, L, self.nets)
             cost, x, ticks, failed, X = episode(cm, ctrl, x0, self.seconds, engine=self.engine,
                                                 mujoco=self.mujoco)
             lat = np.array(ctrl.latency) * 1e3
@@ -172,7 +171,8 @@ def evaluate_grid(nets: dict, controllers=CONTROLLERS, grid: int = 11, seconds: 
                   pool=None, model: str = "cartpole", engine: str = "lcp",
                   mujoco: MujocoOptions = MujocoOptions(), env: tuple = ()) -> dict[str, list[dict]]:
     """Every controller on the grid on ``engine`` in the environment ``env`` (``(parameter,
-    value)`` pairs, :func:`.collect.model_by_name`); runs per controller in grid order."""
+    value)`` pairs, :func:`.collect.model_by_name`; nets of a varied run come conditioned on
+    it, ``nets.at_env``); runs per controller in grid order."""
     check_engine(engine, model, mujoco)
     cm, _ = model_by_name(model)
     X = grid_states(cm, grid)
