@@ -270,7 +270,8 @@ def _eval_envs(args, run, engines, mujoco) -> int:
         print(f"Fig. 5-14 fresh samples: seed {seed}", file=sys.stderr)
         pool = LocalPool(args.workers)
         try:
-            wall = cutoff.wall_figure(run, nets, pool, name, samples=args.fig_samples, seed=seed)
+            wall = cutoff.wall_figure(run, nets, pool, name, samples=args.fig_samples, seed=seed,
+                                      fixed_net=_fixed_net(run.config.model))
         finally:
             pool.close()
         report["summary"]["fig5_14"] = cutoff.summary(wall)
@@ -285,6 +286,17 @@ def _eval_envs(args, run, engines, mujoco) -> int:
               f"velocities (margin {c['margin']:g}); horizon line d = {c['horizon']:g} |v|")
     print(json.dumps(report["summary"]))
     return 0
+
+
+def _fixed_net(model: str):
+    """The cost net of the shipped run of ``model`` trained at the nominal environment (the
+    thesis' black line in Fig. 5-14), None when there is none."""
+    from contactmip.lvis import shipped
+    from contactmip.lvis.run import RunDir
+    if model not in shipped.names():
+        return None
+    run = RunDir(shipped.resolve(model))
+    return None if run.config.vary else run.nets()["cost"]
 
 
 def _engine_table(engines: dict) -> str:

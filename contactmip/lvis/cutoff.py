@@ -53,6 +53,8 @@ class WallFigure:
     trained: tuple[float, float]  # the parameter's training range
     samples: dict  # fresh samples: arrays v, d, lower, upper, learned (the net there), seed
     cut: CutOff
+    nominal: float  # the model file's value of the parameter
+    fixed: np.ndarray | None = None  # (n_v,) a fixed-environment run's cost at ``nominal``
 
 
 def cutoff(velocity, distance, J, ref, margin: float = MARGIN,
@@ -94,15 +96,23 @@ def learned_surface(net, cm, parameter: str, vary: tuple[str, ...], defaults: di
     """``J(x, theta)`` at ``x = x* + v e_cart_velocity`` for every (velocity, distance); the
     other varied parameters at their nominal values."""
     J = np.zeros((len(velocity), len(distance)))
-    k = cm.n  # the first velocity coordinate: the cart's
     for j, dj in enumerate(distance):
-        theta = tuple(dj if n == parameter else defaults[n] for n in vary)
-        f = Conditioned(net, theta)
+        f = Conditioned(net, _theta(parameter, dj, vary, defaults))
         for i, vi in enumerate(velocity):
-            x = cm.x_star.copy()
-            x[k] += vi
-            J[i, j] = float(f(x)[0])
+            J[i, j] = float(f(_cart(cm, vi))[0])
     return J
+
+
+def _theta(parameter: str, value: float, vary, defaults: dict) -> tuple[float, ...]:
+    """The nets' extra inputs: ``value`` for ``parameter``, the nominal values for the rest."""
+    return tuple(value if n == parameter else defaults[n] for n in vary)
+
+
+def _cart(cm, v: float) -> np.ndarray:
+    """The nominal state with cart velocity ``v`` (the first velocity coordinate)."""
+    x = cm.x_star.copy()
+    x[cm.n] += v
+    return x
 
 
 def fresh_samples(run, parameter: str, count: int, seed: int, velocity_range, distance_range,
@@ -114,12 +124,9 @@ def fresh_samples(run, parameter: str, count: int, seed: int, velocity_range, di
     v = rng.uniform(*velocity_range, count)
     d = rng.uniform(*distance_range, count)
     cm, _ = model_by_name(run.config.model)
-    tasks = []
-    for i in range(count):
-        x = cm.x_star.copy()
-        x[cm.n] += v[i]
-        tasks.append(SampleTask(f"wall{i:03d}", (tuple(float(a) for a in x),), run.config.sample,
-                                run.config.model, ((parameter, float(d[i])),)))
+    tasks = [SampleTask(f"wall{i:03d}", (tuple(float(a) for a in _cart(cm, v[i])),),
+                        run.config.sample, run.config.model, ((parameter, float(d[i])),))
+             for i in range(count)]
     out = {"v": [], "d": [], "lower": [], "upper": []}
     for task, res in pool.run(tasks):
         for s in res:
@@ -132,11 +139,12 @@ def fresh_samples(run, parameter: str, count: int, seed: int, velocity_range, di
 
 
 def wall_figure(run, nets: dict, pool, parameter: str = "wall_distance", velocity=None,
-                distance=None, samples: int = 24, seed: int = 0,
-                margin: float = MARGIN) -> WallFigure:
+                distance=None, samples: int = 24, seed: int = 0, margin: float = MARGIN,
+                fixed_net=None) -> WallFigure:
     """Fig. 5-14's data for the run (module doc). Default axes: cart velocity in [-6, 6] m/s
     (61 points), the parameter from 0.8x its low to 1.25x its high (43 points); the cut-off is
-    fitted inside the training range only."""
+    fitted inside the training range only. ``fixed_net``: the cost net of a run trained at the
+    nominal value alone (the thesis' black line, 5.4.1's net), drawn along the velocity axis."""
     cfg = run.config
     if parameter not in cfg.vary:
         raise InputError(f"Fig. 5-14 needs a run that varies {parameter}; this one varies "
@@ -150,8 +158,7 @@ def wall_figure(run, nets: dict, pool, parameter: str = "wall_distance", velocit
         else np.asarray(distance, float)
     defaults = cfg.env_defaults()
     J = learned_surface(nets["cost"], cm, parameter, cfg.vary, defaults, velocity, distance)
-    X = np.tile(cm.x_star, (velocity.size, 1))
-    X[:, cm.n] += velocity
+    X = [_cart(cm, v) for v in velocity]
     S = np.array([L.cost_to_go(x) for x in X])
     inside = (distance >= p.low - 1e-12) & (distance <= p.high + 1e-12)
     vs, ds = cutoff(velocity, distance[inside], J[:, inside], S, margin, MIN_VELOCITY)
@@ -161,16 +168,11 @@ def wall_figure(run, nets: dict, pool, parameter: str = "wall_distance", velocit
                           (p.low, p.high), pool) if samples else \
         {k: np.zeros(0) for k in ("v", "d", "lower", "upper")} | {"seed": int(seed)}
     fresh["learned"] = np.array([
-        float(Conditioned(nets["cost"], tuple(dd if n == parameter else defaults[n]
-                                              for n in cfg.vary))(_cart(cm, vv))[0])
+        learned_surface(nets["cost"], cm, parameter, cfg.vary, defaults, [vv], [dd])[0, 0]
         for vv, dd in zip(fresh["v"], fresh["d"])])
-    return WallFigure(parameter, velocity, distance, J, S, (p.low, p.high), fresh, cut)
-
-
-def _cart(cm, v: float) -> np.ndarray:
-    x = cm.x_star.copy()
-    x[cm.n] += v
-    return x
+    fixed = None if fixed_net is None else np.array([float(fixed_net(x)[0]) for x in X])
+    return WallFigure(parameter, velocity, distance, J, S, (p.low, p.high), fresh, cut,
+                      p.nominal, fixed)
 
 
 def summary(fig: WallFigure) -> dict:

@@ -35,10 +35,14 @@ def wall_cost(fig_data: WallFigure, path):
                       label="learned cost-to-go")
     ax.plot_wireframe(V, D, S, rstride=step[0], cstride=f.distance.size, color="C3", lw=0.8,
                       label="LQR cost-to-go")
+    if f.fixed is not None:
+        ax.plot(f.velocity, np.full(f.velocity.size, f.nominal), f.fixed, color="k", lw=2,
+                label=f"fixed-wall net ({f.nominal:g} m, 5.4.1)")
     s = f.samples
     for v, d, lo, hi in zip(s["v"], s["d"], s["lower"], s["upper"]):
-        ax.plot([v, v], [d, d], [lo, hi], "-", color="k", lw=1.2)
-    ax.plot([], [], "-", color="k", label=f"fresh samples [J_lb, J_ub] (seed {s['seed']})")
+        ax.plot([v, v], [d, d], [lo, hi], "-o", color="C2", lw=1.2, ms=2)
+    ax.plot([], [], "-o", color="C2", ms=2,
+            label=f"fresh samples [J_lb, J_ub] (seed {s['seed']})")
     T = f.cut.horizon
     on = RegularGridInterpolator((f.velocity, f.distance), f.learned)
     for sign in (-1, 1):  # the horizon line, drawn on the learned surface
