@@ -87,7 +87,8 @@ def register(sub) -> None:
     e.add_argument("--seconds", type=argtypes.bounded(float, 0.01, MAX_SECONDS), default=4.0,
                    help=f"length of each run, 0.01-{MAX_SECONDS:g} s (thesis: 4)")
     e.add_argument("--slice-samples", type=argtypes.bounded(int, 0, MAX_GRID), default=9,
-                   help=f"fresh samples along the Fig. 5-4 slice, 0-{MAX_GRID} (0: none)")
+                   help=f"fresh samples along the Fig. 5-4 slice, 0-{MAX_GRID} (0: none; the "
+                        f"--wall-distance evaluation draws Fig. 5-14's instead)")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--mirror-averaged", action="store_true",
                    help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the net")
@@ -262,8 +263,10 @@ def _eval_envs(args, run, engines, mujoco) -> int:
     seed = args.fig_seed if args.fig_seed is not None else int(np.random.SeedSequence().entropy
                                                                 % 2**31)
     nets = run.nets()
+    from contactmip.lvis.evaluate import CONTROLLERS, MIRRORED
+    controllers = list(CONTROLLERS) + ([MIRRORED] if args.mirror_averaged else [])
     report = parametric.evaluate_envs(run, nets, name, values, args.grid, args.seconds,
-                                      args.workers, engine=engines[0], mujoco=mujoco)
+                                      args.workers, controllers, engines[0], mujoco)
     parametric.write(report, args.out)
     wall = None
     if name in run.config.vary:
