@@ -17,10 +17,11 @@ D = np.linspace(0.5, 2.0, 61)
 REF = 100.0 * V ** 2
 
 
-def test_a_step_at_the_line_is_found_within_a_grid_step():
+@pytest.mark.parametrize("rule", ["inner", "outer"])
+def test_a_step_at_the_line_is_found_within_a_grid_step(rule):
     a = 0.5
     J = REF[:, None] * (1 - 0.5 * (D[None, :] < a * np.abs(V)[:, None]))
-    v, d = cutoff(V, D, J, REF, margin=0.1, min_velocity=1.0)
+    v, d = cutoff(V, D, J, REF, margin=0.1, min_velocity=1.0, rule=rule)
     assert v.min() >= 1.0 and v.max() <= 4.0  # only where the line crosses the range
     assert np.all(np.abs(d - a * v) <= D[1] - D[0] + 1e-12)
     assert fit_slope(v, d) == pytest.approx(a, rel=0.01)
@@ -34,6 +35,22 @@ def test_a_smooth_departure_gives_the_slope_of_its_margin_crossing():
     shift = w * np.log(3)  # 0.4 s = 0.1 at s = 1/4, where a |v| - d = w ln(1/3)
     np.testing.assert_allclose(d, a * v + shift, atol=1e-3)
     assert fit_slope(v, d) == pytest.approx(a, rel=0.03)
+
+
+def test_the_rules_differ_on_a_far_dip_only():
+    """A dip below the reference at the far end (a net under-estimating there) moves the
+    outer rule's point to it and leaves the inner rule's at the line."""
+    a = 0.5
+    J = REF[:, None] * (1 - 0.5 * (D[None, :] < a * np.abs(V)[:, None]))
+    dip = (np.abs(V) >= 1.0) & (np.abs(V) <= 2.0)
+    J[dip, -3:-1] *= 0.8  # off by 20 % at two far distances, back within at the last
+    vi, di = cutoff(V, D, J, REF, margin=0.1, min_velocity=1.0)
+    vo, do = cutoff(V, D, J, REF, margin=0.1, min_velocity=1.0, rule="outer")
+    assert np.all(np.abs(di - a * vi) <= D[1] - D[0] + 1e-12)
+    far = (vo >= 1.0) & (vo <= 2.0)
+    assert np.all(do[far] > D[-4]) and fit_slope(vi, di) == pytest.approx(a, rel=0.01)
+    with pytest.raises(InputError, match="rule"):
+        cutoff(V, D, J, REF, rule="middle")
 
 
 def test_no_departure_or_departure_everywhere_gives_no_points():

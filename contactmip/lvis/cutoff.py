@@ -6,9 +6,9 @@ cut-off line where the learned cost leaves the LQR cost.
 The thesis explains the cut-off: the pole tip moving at the cart's initial velocity ``v``
 reaches a wall at distance ``d`` within the optimiser's horizon ``T = N h`` (0.5 s) when
 ``d < T |v|``; beyond that line the walls cannot matter and the cost-to-go is LQR's.
-:func:`cutoff` finds, for each velocity, the largest distance at which the learned cost differs
-from the reference (LQR) by more than a relative ``margin``; :func:`fit_slope` fits
-``d = a |v|`` to those points, to be compared with ``a = T``.
+:func:`cutoff` finds, for each velocity, the distance at which the learned cost comes within a
+relative ``margin`` of the reference (LQR), going out from the nearest wall;
+:func:`fit_slope` fits ``d = a |v|`` to those points, to be compared with ``a = T``.
 """
 from __future__ import annotations
 
@@ -35,6 +35,8 @@ class CutOff:
     distance: np.ndarray  # its cut-off distance
     slope: float  # least-squares a of d = a |v| (NaN without points)
     horizon: float  # T = N h of the samples: the thesis' line d = T |v|
+    rule: str = "inner"  # how the points were found (cutoff)
+    other_slope: float = float("nan")  # the slope by the other rule, for comparison
 
     @property
     def relative_error(self) -> float:
@@ -57,14 +59,18 @@ class WallFigure:
     fixed: np.ndarray | None = None  # (n_v,) a fixed-environment run's cost at ``nominal``
 
 
-def cutoff(velocity, distance, J, ref, margin: float = MARGIN,
-           min_velocity: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def cutoff(velocity, distance, J, ref, margin: float = MARGIN, min_velocity: float = 0.0,
+           rule: str = "inner") -> tuple[np.ndarray, np.ndarray]:
     """For each velocity ``v`` with ``|v| >= min_velocity`` and ``ref > 0`` (rows of ``J``, one
-    column per ``distance``, ascending), the largest distance where ``|J - ref| / ref`` reaches
-    ``margin``, linearly interpolated between the grid points either side; velocities whose
-    cost is off already at the largest distance (the wall is in reach everywhere) or nowhere are
-    left out. Returns ``(|v|, d)``."""
+    column per ``distance``, ascending), where the learned cost meets the reference: with
+    ``rule="inner"`` the first distance, going out from the nearest wall, at which
+    ``|J - ref| / ref`` falls below ``margin``; with ``"outer"`` the largest distance at which it
+    is still at least ``margin``; linearly interpolated between the grid points either side.
+    Velocities whose cost is within the margin at the nearest distance, or off at the largest
+    (the wall in reach everywhere), are left out. Returns ``(|v|, d)``."""
     v, d, J = np.asarray(velocity, float), np.asarray(distance, float), np.asarray(J, float)
+    if rule not in ("inner", "outer"):
+        raise InputError(f"cut-off rule must be inner or outer, not {rule!r}")
     if J.shape != (v.size, d.size) or np.any(np.diff(d) <= 0):
         raise InputError(f"cutoff needs J of shape (velocities, distances) = {(v.size, d.size)} "
                          f"over ascending distances, not {J.shape}")
@@ -75,9 +81,10 @@ def cutoff(velocity, distance, J, ref, margin: float = MARGIN,
             continue
         rel = np.abs(J[i] - ref[i]) / ref[i]
         off = rel >= margin
-        if off[-1] or not off.any():
+        if off[-1] or not off[0]:
             continue
-        k = int(np.flatnonzero(off).max())  # last off point; k + 1 is back within the margin
+        # k: an off point with k + 1 back within the margin
+        k = int(np.flatnonzero(~off)[0]) - 1 if rule == "inner" else int(np.flatnonzero(off).max())
         r0, r1 = rel[k], rel[k + 1]
         t = (r0 - margin) / (r0 - r1)
         vs.append(abs(v[i]))
@@ -162,8 +169,9 @@ def wall_figure(run, nets: dict, pool, parameter: str = "wall_distance", velocit
     S = np.array([L.cost_to_go(x) for x in X])
     inside = (distance >= p.low - 1e-12) & (distance <= p.high + 1e-12)
     vs, ds = cutoff(velocity, distance[inside], J[:, inside], S, margin, MIN_VELOCITY)
+    outer = cutoff(velocity, distance[inside], J[:, inside], S, margin, MIN_VELOCITY, "outer")
     horizon = (cfg.sample.N or cm.horizon) * cm.dt
-    cut = CutOff(margin, vs, ds, fit_slope(vs, ds), horizon)
+    cut = CutOff(margin, vs, ds, fit_slope(vs, ds), horizon, "inner", fit_slope(*outer))
     fresh = fresh_samples(run, parameter, samples, seed, (velocity[0], velocity[-1]),
                           (p.low, p.high), pool) if samples else \
         {k: np.zeros(0) for k in ("v", "d", "lower", "upper")} | {"seed": int(seed)}
@@ -183,6 +191,7 @@ def summary(fig: WallFigure) -> dict:
     within = (J >= lo - tol) & (J <= hi + tol)
     below = J < lo - tol
     return {"parameter": fig.parameter, "margin": fig.cut.margin, "slope": fig.cut.slope,
+            "rule": fig.cut.rule, "outer_slope": fig.cut.other_slope,
             "horizon": fig.cut.horizon, "relative_error": fig.cut.relative_error,
             "cutoff_points": int(fig.cut.velocity.size),
             "cutoff": [[float(a), float(b)] for a, b in zip(fig.cut.velocity, fig.cut.distance)],
