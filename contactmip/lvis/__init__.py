@@ -6,7 +6,9 @@ solve, 5.3.2), ``dataset`` (an append-only Parquet store of samples), ``nets`` (
 and policy nets and the interval hinge loss, 5.3.3, 5.3.6), ``controllers`` (the one-step
 online controllers, 5.3.4, and the baselines of 5.4.1), ``dagger`` (choosing initial states by
 DAgger, 5.3.5), ``collect`` (parallel tasks), ``run`` (a resumable training run in a
-directory), ``evaluate`` (the grid protocol of 5.4.1), ``shipped`` (trained runs shipped with
+directory), ``evaluate`` (the grid protocol of 5.4.1), ``parametric`` (that grid at several
+values of an environment parameter, 5.5), ``cutoff`` (Fig. 5-14: the learned cost over cart
+velocity and wall distance, and its cut-off line), ``shipped`` (trained runs shipped with
 their provenance). ``SampleConfig``, ``TrainConfig``, ``DaggerConfig``, ``RunConfig`` and the
 evaluation grid may change here alone; the models, plant and horizon rows come from
 ``contactmip.contact``, every solve from ``contactmip.mip``.
