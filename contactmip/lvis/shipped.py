@@ -25,9 +25,6 @@ from .errors import RunDirError
 
 ROOT = Path(__file__).resolve().parents[1] / "data" / "lvis"
 RUN_FILES = ("config.json", "checkpoint.pt")
-# the evaluation summary's fields kept in the provenance: the grid's, and those of an evaluation
-# across an environment parameter (lvis.parametric, lvis.cutoff)
-EVALUATION = ("grid", "seconds", "controllers", "parameter", "range", "environments", "fig5_14")
 
 
 def names() -> list[str]:
@@ -103,10 +100,10 @@ def package(run_dir, name: str, eval_dir, train_command: str, eval_command: str,
             "dataset": dataset_stats(samples, run.events()),
             "training": report["summary"].get("training"),
             "notes": notes or {},
-            "evaluation": {k: report["summary"][k] for k in EVALUATION
-                           if k in report["summary"]}}
+            "evaluation": {"grid": report["summary"]["grid"],
+                           "seconds": report["summary"]["seconds"],
+                           "controllers": report["summary"]["controllers"]}}
     (dest / "provenance.json").write_text(json.dumps(prov, indent=1))
-    (dest / "eval.json").write_text(json.dumps(
-        {"summary": report["summary"]} | {k: v for k, v in report.items()
-                                          if k == "runs" or k.endswith("_env")}, indent=1))
+    (dest / "eval.json").write_text(json.dumps({"summary": report["summary"],
+                                                "runs": report["runs"]}, indent=1))
     return dest

@@ -65,7 +65,7 @@ def wall_cost(fig_data: WallFigure, path):
     if np.isfinite(f.cut.slope):
         ax2.plot(vv, f.cut.slope * np.abs(vv), "k--", lw=1.5,
                  label=f"fitted: d = {f.cut.slope:.3f} |v| (margin {f.cut.margin:g})")
-        ax2.plot(f.cut.velocity, f.cut.distance, "k.", ms=4)
+        ax2.plot(f.cut.velocity, f.cut.distance, "k.", ms=4, label="cut-off points (at |v|)")
     for b in f.trained:
         ax2.axhline(b, color="0.4", lw=0.8, ls=":")
     ax2.set(xlim=(f.velocity[0], f.velocity[-1]), ylim=(f.distance[0], f.distance[-1]),
