@@ -127,15 +127,16 @@ def test_mpc_lqr_runs_a_humanoid_cell_with_a_tick_time_limit():
 
 
 def test_a_state_past_a_joint_limit_ends_the_run_as_a_controller_failure():
-    """The one-step MIQP refuses a state the plant pushed past a joint limit (MuJoCo's soft
-    limits allow it): the run fails with the reason, the evaluation goes on."""
+    """The one-step MIQP refuses a state the plant pushed further past a joint limit than its
+    controller reads as at the limit (1 cm; MuJoCo's soft limits allow it): the run fails with
+    the reason, the evaluation goes on."""
     cm, L = model_by_name("humanoid")
     x0 = cm.x_star.copy()
-    x0[cm.state_names.index("q[l_leg_extension]")] = 0.4714  # limit 0.475
+    x0[cm.state_names.index("q[l_leg_extension]")] = 0.4614  # limit 0.475
     cost, x, ticks, failed, _ = episode(cm, make_controller("MPC + LQR", cm, L, {}, 0.2), x0,
                                         0.05)
     assert ticks == 0 and failed.startswith("controller at tick 0: ")
-    assert "q[l_leg_extension] = 0.4714 outside [0.475, 0.95]" in failed
+    assert "q[l_leg_extension] = 0.4614 outside [0.475, 0.95]" in failed
     assert not stabilised(cost, x, failed, "humanoid")
 
 

@@ -2,9 +2,11 @@
 (thesis ch. 5).
 
     contactmip lvis train --model cartpole --minutes 20 --workers 2 --out runs/cp
+    contactmip lvis train --model cartpole --vary wall_distance --minutes 20 --out runs/walls
     contactmip lvis fit --run runs/cp --epochs 100
     contactmip lvis eval --run runs/cp --out out/lvis [--engine lcp|mujoco|both]
     contactmip lvis eval --model humanoid --controllers lqr --engine both --out out/h
+    contactmip lvis eval --run runs/walls --wall-distance 0.4 1.0 1.5 2.5 --out out/walls
     contactmip lvis sample --model cartpole --x0 0 0 0 3 --time-limit 3
 """
 from __future__ import annotations
@@ -66,6 +68,10 @@ def register(sub) -> None:
     t.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
                    help="(x,u)->(-x,-u) augmentation (default: on when the model file declares "
                         "mirror = true, as the cart-pole's does)")
+    t.add_argument("--vary", nargs="+", metavar="PARAMETER", default=(),
+                   help="environment parameters of the model file ([parameters.NAME], e.g. the "
+                        "cart-pole's wall_distance) drawn uniformly from their range per rollout "
+                        "and given to the nets as inputs (thesis 5.5)")
     t.add_argument("--baselines", action="store_true",
                    help="also train the upper-bound-only and lower-bound-only nets")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -107,7 +113,8 @@ def register(sub) -> None:
                    help=f"length of each run, 0.01-{MAX_SECONDS:g} s (thesis: 4)")
     e.add_argument("--slice-samples", type=argtypes.bounded(int, 0, MAX_GRID), default=None,
                    help=f"fresh samples along the Fig. 5-4 slice of a run, 0-{MAX_GRID} "
-                        f"(default 9; 0: none)")
+                        f"(default 9; 0: none; the --wall-distance evaluation draws Fig. "
+                        f"5-14's instead)")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--mirror-averaged", action="store_true",
                    help="also evaluate LVIS on the even part (J(x) + J(-x)) / 2 of the run's net")
@@ -118,6 +125,15 @@ def register(sub) -> None:
                    metavar=("TIMECONST", "DAMPING"),
                    help="MuJoCo contact time constant [s] and damping ratio (default: "
                         "contact.MujocoOptions, 0.005 1)")
+    e.add_argument("--wall-distance", type=argtypes.positive_float, nargs="+", metavar="D",
+                   help="evaluate the grid at each wall distance [m] (the model's wall_distance "
+                        "parameter, thesis 5.5), trained and untrained values side by side; a "
+                        "run trained with --vary wall_distance is evaluated this way at 1.5 m "
+                        "when no distance is given")
+    e.add_argument("--fig-samples", type=argtypes.bounded(int, 0, 1000), default=24,
+                   help="fresh MIQP samples on the Fig. 5-14 axes (varied runs), 0-1000")
+    e.add_argument("--fig-seed", type=argtypes.nonnegative_int, default=None,
+                   help="seed of those samples (default: a fresh one, printed)")
     e.set_defaults(func=run_eval)
 
     s = lsub.add_parser("sample", help="one interval sample, printed as one JSON line")
@@ -197,7 +213,7 @@ def run_train(args) -> int:
                     train=TrainConfig.for_model(model_by_name(model)[0].name,
                                                 batch_size=args.batch_size,
                                                 **({"epochs": args.epochs} if args.epochs else {})),
-                    mirror=args.mirror, nets=nets)
+                    mirror=args.mirror, nets=nets, vary=tuple(args.vary))
     argtypes.writable_dir(args.out)
     run = RunDir(args.out, cfg)
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops like Ctrl-C: committed data stays
@@ -255,6 +271,9 @@ def run_eval(args) -> int:
         if not run.checkpoint_path.exists():
             raise InputError(f"{args.run} has no trained nets yet (no checkpoint.pt); train first")
         model = run.config.model
+        if args.wall_distance:  # a model without the parameter: refused before the grid's checks
+            from contactmip.lvis.parametric import check_values
+            check_values(model, "wall_distance", args.wall_distance)
     from contactmip.lvis.evaluate import (check_cells, check_controllers, grid_axes, protocol,
                                           run_controllers)
     protocol(model)  # a model file without an [evaluation] table: refused here
@@ -268,6 +287,11 @@ def run_eval(args) -> int:
         _check_onestep_limit(model, controllers)
     for engine in engines:  # MuJoCo not installed: refused before any run
         check_engine(engine, model, mujoco)
+    if args.model is None and (args.wall_distance or run.config.vary):
+        return _eval_envs(args, run, engines, mujoco)
+    if args.wall_distance:
+        raise InputError("--wall-distance evaluates a trained run's nets; it applies with --run "
+                         "only")
     argtypes.writable_dir(args.out)
     common = dict(grid=args.grid, workers=args.workers, seconds=args.seconds,
                   figures=not args.no_figures, engines=engines, mujoco=mujoco, cells=args.cells,
@@ -301,6 +325,61 @@ def _check_onestep_limit(model: str, controllers) -> None:
     if one_step_solver(cm).method != "miqp":
         raise InputError(f"--onestep-time-limit bounds the one-step MIQP; the {cm.name}'s one "
                          f"step is solved exactly by enumerating its contact modes")
+
+
+def _eval_envs(args, run, engines, mujoco) -> int:
+    """``lvis eval`` across wall distances (thesis 5.5, :mod:`contactmip.lvis.parametric`) and,
+    for a run that varies the distance, Fig. 5-14 (:mod:`contactmip.lvis.cutoff`)."""
+    from contactmip.lvis import cutoff, parametric
+    from contactmip.lvis.collect import LocalPool
+    name = "wall_distance"
+    if len(engines) != 1:
+        raise InputError("--wall-distance evaluates on one engine: give --engine lcp or mujoco")
+    if run.config.vary and name not in run.config.vary:
+        raise InputError(f"{args.run} varies {', '.join(run.config.vary)}, not {name}")
+    values = args.wall_distance or [run.config.env_defaults()[name]]
+    parametric.check_values(run.config.model, name, values)  # before any run
+    argtypes.writable_dir(args.out)
+    seed = args.fig_seed if args.fig_seed is not None else int(np.random.SeedSequence().entropy
+                                                                % 2**31)
+    nets = run.nets()
+    from contactmip.lvis.evaluate import CONTROLLERS, MIRRORED
+    controllers = list(CONTROLLERS) + ([MIRRORED] if args.mirror_averaged else [])
+    report = parametric.evaluate_envs(run, nets, name, values, args.grid, args.seconds,
+                                      args.workers, controllers, engines[0], mujoco)
+    parametric.write(report, args.out)
+    wall = None
+    if name in run.config.vary:
+        print(f"Fig. 5-14 fresh samples: seed {seed}", file=sys.stderr)
+        pool = LocalPool(args.workers)
+        try:
+            wall = cutoff.wall_figure(run, nets, pool, name, samples=args.fig_samples, seed=seed,
+                                      fixed_net=_fixed_net(run.config.model))
+        finally:
+            pool.close()
+        report["summary"]["fig5_14"] = cutoff.summary(wall)
+    if not args.no_figures:
+        from contactmip.viz.walls import env_figures
+        report["figures"] = env_figures(report, args.out, wall)
+    parametric.write(report, args.out)
+    print(parametric.table(report["summary"]))
+    if wall is not None:
+        c = report["summary"]["fig5_14"]
+        print(f"Fig. 5-14 cut-off: d = {c['slope']:.3f} |v| fitted on {c['cutoff_points']} "
+              f"velocities (margin {c['margin']:g}); horizon line d = {c['horizon']:g} |v|")
+    print(json.dumps(report["summary"]))
+    return 0
+
+
+def _fixed_net(model: str):
+    """The cost net of the shipped run of ``model`` trained at the nominal environment (the
+    thesis' black line in Fig. 5-14), None when there is none."""
+    from contactmip.lvis import shipped
+    from contactmip.lvis.run import RunDir
+    if model not in shipped.names():
+        return None
+    run = RunDir(shipped.resolve(model))
+    return None if run.config.vary else run.nets()["cost"]
 
 
 def _engine_table(engines: dict) -> str:

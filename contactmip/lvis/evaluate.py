@@ -229,9 +229,10 @@ class EvalTask:
     engine: str = "lcp"
     mujoco: MujocoOptions = MujocoOptions()
     onestep_time_limit: float | None = None
+    env: tuple = ()  # (parameter, value) pairs of the plant's and controllers' environment
 
     def run(self) -> list[dict]:
-        cm, L = model_by_name(self.model)
+        cm, L = model_by_name(self.model, self.env)
         out = []
         for i, x0 in zip(self.index, self.states):
             t0, c0 = time.perf_counter(), time.process_time()
@@ -279,17 +280,18 @@ def check_cells(cells, size: int) -> tuple[int, ...] | None:
 def evaluate_grid(nets: dict, controllers=CONTROLLERS, grid: int | None = None,
                   seconds: float = 4.0, pool=None, model: str = "cartpole", engine: str = "lcp",
                   mujoco: MujocoOptions = MujocoOptions(), cells=None,
-                  onestep_time_limit: float | None = None) -> dict[str, list[dict]]:
+                  onestep_time_limit: float | None = None, env: tuple = ()) -> dict[str, list[dict]]:
     """Every controller on the model's grid (``grid`` cells per axis instead of the model
-    file's; only the row-major indices ``cells`` if given) on ``engine``; runs per controller in
-    grid order."""
+    file's; only the row-major indices ``cells`` if given) on ``engine`` in the environment
+    ``env`` (``(parameter, value)`` pairs, :func:`.collect.model_by_name`; nets of a varied run
+    come conditioned on it, ``nets.at_env``); runs per controller in grid order."""
     check_engine(engine, model, mujoco)
     check_controllers(controllers, nets)
     X = grid_states(model, grid)
     idx = check_cells(cells, len(X)) or tuple(range(len(X)))
     chunk = grid_axes(model, grid).counts[1]
     tasks = [EvalTask(f"{c}/{s}", c, nets, tuple(tuple(X[i]) for i in idx[s:s + chunk]),
-                      idx[s:s + chunk], seconds, model, engine, mujoco, onestep_time_limit)
+                      idx[s:s + chunk], seconds, model, engine, mujoco, onestep_time_limit, env)
              for c in controllers for s in range(0, len(idx), chunk)]
     pool = pool or LocalPool(2)
     runs = {c: {} for c in controllers}
