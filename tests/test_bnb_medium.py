@@ -141,6 +141,7 @@ def test_no_qp_starts_after_the_deadline(monkeypatch):
     QP may start after the deadline (strong branching, re-centring, heuristics and the HiGHS
     second opinion all check it), and the time-limit answer is a valid [bound, objective]."""
     import contactmip.mip.bnb.nodeqp as nodeqp
+    import contactmip.mip.bnb.search as search
 
     inst = cartpole_frictionless_instance(np.random.default_rng(8))
     std = inst.model.compile()
@@ -154,7 +155,7 @@ def test_no_qp_starts_after_the_deadline(monkeypatch):
         return solve_qp(self, *args)
 
     monkeypatch.setattr(nodeqp.SparseDualEngine, "solve", slow)
-    monkeypatch.setattr(nodeqp.time, "perf_counter", lambda: clock["t"])
+    monkeypatch.setitem(search.CLOCKS, "wall", lambda: clock["t"])  # the search's clock
     r = solve(std, "bnb", gap=1e-6, time_limit=4.5, warm_start=inst.warm_start)
     assert r.status == "time_limit" and r.check().ok
     assert max(starts) < 4.5, starts
