@@ -12,9 +12,10 @@ shipped net is the cart-pole's and the one-step mode enumeration takes one input
 
 Each instance (eq. 5.4 from that state, ``contactmip.lvis.trajopt``) is solved by every
 available back-end cold and warm (the cheaper of the LQR and net rollouts on the optimiser's own
-model, as ``contactmip.lvis.sample`` does), 3 s, 1 % gap (SCIP on its CPU clock,
-``timing/clocktype`` 1; bnb and Gurobi wall clock), and once more stopped after the root node
-(the root bound). Every incumbent is re-checked (``Result.check``). The seed is fresh every run
+model, as ``contactmip.lvis.sample`` does), 3 s, 1 % gap (SCIP and bnb on their CPU clocks,
+``contactmip.mip.clock_settings``; Gurobi wall clock), and once more stopped after the root node
+(the root bound). ``mode_rows`` (``--mode-rows``) builds the MIQPs with ``add_horizon``'s
+contact-mode rows. Every incumbent is re-checked (``Result.check``). The seed is fresh every run
 and printed (``--seed S`` repeats one): every run's instances are held out from any tuning.
 """
 from __future__ import annotations
@@ -27,7 +28,7 @@ from functools import lru_cache
 import numpy as np
 
 from contactmip.contact import ContactError, LCPFailure, Simulator
-from contactmip.mip import BackendUnavailable, backend_available, solve
+from contactmip.mip import BackendUnavailable, backend_available, clock_settings, solve
 from contactmip.outcome import relative_gap
 
 GAP = 0.01
@@ -127,7 +128,7 @@ def rollout_state(suite: Suite, rng: np.random.Generator) -> tuple[np.ndarray, d
                            "rollout_steps": len(visited) - 1}
 
 
-def draw(suite: Suite, rng: np.random.Generator) -> Instance:
+def draw(suite: Suite, rng: np.random.Generator, mode_rows: bool = False) -> Instance:
     """A fresh instance of ``suite``: a rollout state, its MIQP and its warm start."""
     from contactmip.lvis.sample import warm_start
     from contactmip.lvis.trajopt import build_trajopt
@@ -135,7 +136,7 @@ def draw(suite: Suite, rng: np.random.Generator) -> Instance:
     while True:
         x0, meta = rollout_state(suite, rng)
         try:
-            to = build_trajopt(suite.cm, x0, lqr_ctrl=suite.lqr)
+            to = build_trajopt(suite.cm, x0, lqr_ctrl=suite.lqr, mode_rows=mode_rows)
         except ContactError:  # a state outside the MIQP's own bounds: draw again
             continue
         name, ws, _, costs = warm_start(to, suite.warm_controllers())
@@ -144,10 +145,13 @@ def draw(suite: Suite, rng: np.random.Generator) -> Instance:
 
 
 def settings_for(backend: str, extra: dict | None = None) -> dict:
-    """SCIP on its CPU clock (the machine is shared); others as they are."""
+    """SCIP and bnb on their CPU clocks (the machine is shared); others as they are."""
     s = dict(extra or {})
-    if backend == "scip":
-        s["params"] = {"timing/clocktype": 1, **s.get("params", {})}
+    if backend in ("scip", "bnb"):
+        clock = clock_settings(backend, "cpu")
+        s = {**clock, **s, "params": {**clock.get("params", {}), **s.get("params", {})}}
+        if not s["params"]:
+            del s["params"]
     return s
 
 
@@ -194,9 +198,9 @@ def solve_instance(inst: Instance, solvers) -> dict:
     return row
 
 
-def warm_up(solvers, suite: Suite, rng) -> None:
+def warm_up(solvers, suite: Suite, rng, mode_rows: bool = False) -> None:
     """One untimed solve per back-end (compiled kernels, licence, plug-ins load once)."""
-    inst = draw(suite, rng)
+    inst = draw(suite, rng, mode_rows)
     for b in solvers:
         run(inst.std, b, inst.warm_start, limit=2.0)
 
@@ -247,19 +251,20 @@ def time_split(stats: list[dict]) -> dict:
             "share_other": max(1.0 - (qp + tot["propagate_time"]) / total, 0.0)}
 
 
-def workload(seed: int, quick: bool, suites=tuple(COUNTS), counts: dict | None = None) -> dict:
+def workload(seed: int, quick: bool, suites=tuple(COUNTS), counts: dict | None = None,
+             mode_rows: bool = False) -> dict:
     """Every suite's instances (fresh from ``seed``), solved by every available back-end."""
     solvers = [b for b in SOLVERS if backend_available(b)]
     out = {"seed": seed, "quick": quick, "limit": LIMIT, "gap": GAP, "solvers": solvers,
-           "cdf_levels": list(CDF_LEVELS), "suites": {}}
+           "mode_rows": mode_rows, "cdf_levels": list(CDF_LEVELS), "suites": {}}
     for k, name in enumerate(suites):
         suite = make_suite(name)
         rng = np.random.default_rng([seed, k])
         count = (counts or {}).get(name) or COUNTS[name][1 if quick else 0]
-        warm_up(solvers, suite, np.random.default_rng([seed, k, 1]))
+        warm_up(solvers, suite, np.random.default_rng([seed, k, 1]), mode_rows)
         rows, t0 = [], time.perf_counter()
         for i in range(count):
-            inst = draw(suite, rng)
+            inst = draw(suite, rng, mode_rows)
             rows.append(solve_instance(inst, solvers))
             g = {b: round(rows[-1][b]["warm"].get("gap", np.nan), 3) for b in solvers
                  if "warm" in rows[-1][b]}
@@ -283,7 +288,8 @@ def print_workload(w: dict) -> None:
                             "no_incumbent", "check_failures"],
                     f"{name} ({size['rows']} rows, {size['columns']} columns, {size['binaries']} "
                     f"binaries), gap after {w['limit']:g} s as a CDF (share of instances with gap "
-                    f"<= level; thesis Fig. 5-5), seed {w['seed']}")
+                    f"<= level; thesis Fig. 5-5), seed {w['seed']}"
+                    + (", contact-mode rows" if w.get("mode_rows") else ""))
         bnb = [{"solver": k, **v} for k, v in s["summary"].items() if k.startswith("bnb")]
         if bnb:
             print_table(bnb, ["solver", "ms_per_node_qp", "share_node_qp", "share_highs",

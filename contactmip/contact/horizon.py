@@ -19,6 +19,13 @@ With ``bounds="reach"`` these boxes are then tightened step by step from ``x0`` 
 binaries of pairs that cannot switch are fixed; ``gap_vars=True`` also gives every gap its own
 column, bounded by the gap's proven interval, so that big-M is that interval rather than interval
 arithmetic over the state box.
+
+``mode_rows=True`` adds at every step the contact-mode rows of :func:`~.modes.mode_cuts`
+(Stewart-Trinkle's five modes per frictional contact, one active limit per joint). They cut off
+no ``(x, u)`` of the horizon, only binary combinations whose points become points of kept ones
+once their friction weights are reduced (:mod:`.modes`); so they keep the optimum of any cost on
+``x`` and ``u`` alone, as eq. 5.4's is (a cost on the forces would need the argument again).
+Warm starts then carry the reduced forces and :func:`~.modes.canonical` binaries.
 """
 from __future__ import annotations
 
@@ -27,10 +34,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from contactmip.mip.expr import Var
+from contactmip.mip.expr import Constraint, Var
 
 from .errors import InvalidStateError, StateBoundsError
 from .lcs import LCS
+from .modes import canonical, mode_cuts
 from .reach import FREE, Reach, reach as reach_bounds
 
 BOUNDS = ("box", "reach")
@@ -50,6 +58,7 @@ class Horizon:
     bounds: dict  # Var name -> (lb, ub) arrays as given to the model
     gaps: Var | None = None  # (N, nf) gap columns, with ``gap_vars``
     reach: Reach | None = None  # the tightening, with ``bounds="reach"``
+    mode_rows: bool = False  # the contact-mode rows of each step (module doc)
 
     def force(self, kind: str) -> Var:
         """The force variables of one kind (``cn``, ``beta``, ``lam``, ``jlo``, ``jhi``)."""
@@ -58,7 +67,7 @@ class Horizon:
     def binary_assignment(self, traj) -> dict[Var, np.ndarray]:
         """Binaries only, from the contact modes of a simulated trajectory (a partial warm start)."""
         self._check(traj)
-        return {self.z: np.asarray(traj.z[: self.N], dtype=float)}
+        return {self.z: self._modes(traj)[1]}
 
     def assignment(self, traj, tol: float = 1e-7) -> dict[Var, np.ndarray]:
         """Values of every horizon variable from a simulated trajectory (a full warm start).
@@ -68,10 +77,10 @@ class Horizon:
         """
         self._check(traj)
         N = self.N
-        values = {self.x: traj.x[: N + 1], self.u: traj.u[:N], self.w: traj.w[:N],
-                  self.z: np.asarray(traj.z[:N], dtype=float)}
+        w, z, y = self._modes(traj)
+        values = {self.x: traj.x[: N + 1], self.u: traj.u[:N], self.w: w, self.z: z}
         if self.gaps is not None:
-            values[self.gaps] = np.maximum(traj.y[:N], 0.0)
+            values[self.gaps] = np.maximum(y, 0.0)
         for var, val in values.items():
             lb, ub = self.bounds[var.name]
             out = (val < lb - tol) | (val > ub + tol)
@@ -80,6 +89,16 @@ class Horizon:
                 raise StateBoundsError(f"horizon value {var.name}[{k},{i}] = {val[k, i]:.6g} is "
                                        f"outside its bounds [{lb[k, i]:.6g}, {ub[k, i]:.6g}]")
         return values
+
+    def _modes(self, traj) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Forces, binaries and gaps of the first ``N`` steps: the simulator's, or with
+        ``mode_rows`` the reduced forces and canonical binaries (:func:`~.modes.canonical`)."""
+        N = self.N
+        w, y, z = traj.w[:N], traj.y[:N], np.asarray(traj.z[:N], dtype=float)
+        if not self.mode_rows:
+            return w, z, y
+        w, z = (np.array(a) for a in zip(*(canonical(self.lcs, wk, yk) for wk, yk in zip(w, y))))
+        return w, z.astype(float), y + (w - traj.w[:N]) @ self.lcs.Yw.T
 
     def _check(self, traj):
         if len(traj) < self.N:
@@ -103,12 +122,13 @@ def to_vector(assignment: dict[Var, np.ndarray], n: int) -> np.ndarray:
 
 
 def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h",
-                bounds: str = "box", gap_vars: bool = False) -> Horizon:
+                bounds: str = "box", gap_vars: bool = False, mode_rows: bool = False) -> Horizon:
     """Add ``N`` steps of ``lcs`` from ``x0`` to the mixed-integer ``model`` (see module doc).
 
     ``contact_model`` (the :class:`~.model.ContactModel` the LCS came from) supplies the state
     and input bounds; it must be given. ``bounds`` is ``"box"`` or ``"reach"`` (module doc);
-    ``gap_vars`` (with ``"reach"``) adds the bounded gap columns.
+    ``gap_vars`` (with ``"reach"``) adds the bounded gap columns; ``mode_rows`` the
+    contact-mode rows (module doc).
     """
     cm = contact_model
     if cm is None:
@@ -158,7 +178,11 @@ def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h"
         fixed = R.z_fixed != FREE
         z_lb[fixed] = z_ub[fixed] = R.z_fixed[fixed]
         model.set_bounds(z, z_lb, z_ub)
+    C, c_lo, c_hi = mode_cuts(lcs)
+    if mode_rows and C.shape[0]:
+        model.add(Constraint(sp.kron(I, sp.csr_array(C)) @ z.flatten(), np.tile(c_lo, N),
+                             np.tile(c_hi, N)), name=f"{name}.modes")
     box = {x.name: (x_lb, x_ub), u.name: (u_lb, u_ub), w.name: (w_lb, w_ub), z.name: (z_lb, z_ub)}
     if g is not None:
         box[g.name] = (R.gap_lb, R.gap_ub)
-    return Horizon(lcs, N, x, u, w, z, box, g, R)
+    return Horizon(lcs, N, x, u, w, z, box, g, R, bool(mode_rows))

@@ -66,14 +66,15 @@ class TrajOpt:
 
 
 def build_trajopt(cm: ContactModel, x0, N: int | None = None, lqr_ctrl: LQR | None = None,
-                  name: str = "trajopt") -> TrajOpt:
-    """Eq. 5.4 from ``x0`` for contact model ``cm`` (horizon and weights from its config)."""
+                  name: str = "trajopt", mode_rows: bool = False) -> TrajOpt:
+    """Eq. 5.4 from ``x0`` for contact model ``cm`` (horizon and weights from its config);
+    ``mode_rows``: ``add_horizon``'s contact-mode rows (the cost is on x and u only)."""
     N = cm.horizon if N is None else int(N)
     lqr_ctrl = lqr_ctrl or lqr(cm)
     x0 = cm.check_state(x0)
     sim = Simulator(cm, relinearize=False, x_lin=x0)
     m = Model(name, problem_class="contact")
-    hz = add_horizon(m, sim.lcs, x0, N, contact_model=cm)
+    hz = add_horizon(m, sim.lcs, x0, N, contact_model=cm, mode_rows=mode_rows)
     Qd, Rd = np.diag(cm.Q), np.diag(cm.R)
     if np.allclose(cm.Q, np.diag(Qd)):  # separable: one square per entry (SCIP per-term epigraph)
         m.add_cost_squares(hz.x[1:] - cm.x_star, np.tile(Qd, N))
