@@ -65,19 +65,20 @@ def canonical_point(to, x):
 
 
 def test_rows_are_added_per_step(cm):
-    plain = build_trajopt(cm, STATES[0], N=3).model.compile()
+    plain = build_trajopt(cm, STATES[0], N=3, mode_rows=False).model.compile()
     to = build_trajopt(cm, STATES[0], N=3, mode_rows=True)
     std = to.model.compile()
     C, _, _ = mode_cuts(to.horizon.lcs)
     assert C.shape[0] == 2 * len(friction_groups(to.horizon.lcs)) == 4
     assert std.m == plain.m + 3 * C.shape[0] and std.n == plain.n
+    assert build_trajopt(cm, STATES[0], N=3).model.compile().m == std.m  # the cart-pole default
 
 
 @pytest.mark.skipif(not backend_available("scip"), reason="SCIP is the independent optimum")
 @pytest.mark.parametrize("x0", STATES[:2])
 def test_enumeration_over_kept_modes_equals_the_unrestricted_optimum(cm, x0):
     N = 2
-    plain = build_trajopt(cm, x0, N=N)
+    plain = build_trajopt(cm, x0, N=N, mode_rows=False)
     to = build_trajopt(cm, x0, N=N, mode_rows=True)
     std0, std = plain.model.compile(), to.model.compile()
     ref = exact(std0, "scip")
@@ -105,7 +106,7 @@ def test_enumeration_over_kept_modes_equals_the_unrestricted_optimum(cm, x0):
 @pytest.mark.parametrize("x0", STATES)
 @pytest.mark.parametrize("N", (2, 3))
 def test_solvers_reach_the_same_optimum_with_the_rows(cm, ctrl, x0, N):
-    plain = build_trajopt(cm, x0, N=N, lqr_ctrl=ctrl)
+    plain = build_trajopt(cm, x0, N=N, lqr_ctrl=ctrl, mode_rows=False)
     ref = exact(plain.model.compile(), "scip")
     assert ref.status == "optimal"
     to = build_trajopt(cm, x0, N=N, lqr_ctrl=ctrl, mode_rows=True)

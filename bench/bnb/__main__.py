@@ -348,7 +348,7 @@ def run_workload(args) -> None:
     counts = {k: args.instances for k in WORKLOAD_SUITES} if args.instances else None
     env = {"cpus": os.cpu_count(), "loadavg_start": os.getloadavg()}
     w = workload(seed, args.quick, tuple(args.suites or WORKLOAD_SUITES), counts,
-                 mode_rows=args.mode_rows)
+                 mode_rows=None if args.mode_rows is None else args.mode_rows == "on")
     env["loadavg_end"] = os.getloadavg()
     w["env"] = env
     print_workload(w)
@@ -371,14 +371,15 @@ def main(argv=None):
                     help="--workload: only these suites")
     ap.add_argument("--restrict", action="store_true",
                     help="--workload: only the primal-heuristics study (lvis.restrict)")
-    ap.add_argument("--mode-rows", action="store_true",
-                    help="--workload: MIQPs with add_horizon's contact-mode rows")
+    ap.add_argument("--mode-rows", choices=("on", "off"), default=None,
+                    help="--workload: MIQPs with or without add_horizon's contact-mode rows "
+                         "(default: lvis.trajopt.mode_rows_default)")
     add_heldout_arg(ap)
     args = ap.parse_args(argv)
     if not args.workload and (args.restrict or args.suites or args.seed is not None
-                              or args.mode_rows):
+                              or args.mode_rows is not None):
         ap.error("--seed, --suites, --restrict and --mode-rows belong to --workload")
-    if args.restrict and args.mode_rows:
+    if args.restrict and args.mode_rows is not None:
         ap.error("--mode-rows applies to the workload suite, not to --restrict")
     if args.seed is not None and args.seed < 0:
         ap.error(f"--seed must be an integer >= 0, not {args.seed}")

@@ -14,8 +14,9 @@ Each instance (eq. 5.4 from that state, ``contactmip.lvis.trajopt``) is solved b
 available back-end cold and warm (the cheaper of the LQR and net rollouts on the optimiser's own
 model, as ``contactmip.lvis.sample`` does), 3 s, 1 % gap (SCIP and bnb on their CPU clocks,
 ``contactmip.mip.clock_settings``; Gurobi wall clock), and once more stopped after the root node
-(the root bound). ``mode_rows`` (``--mode-rows``) builds the MIQPs with ``add_horizon``'s
-contact-mode rows. Every incumbent is re-checked (``Result.check``). The seed is fresh every run
+(the root bound). ``mode_rows`` (``--mode-rows on|off``) builds the MIQPs with or without
+``add_horizon``'s contact-mode rows (default: ``lvis.trajopt.mode_rows_default``). Every
+incumbent is re-checked (``Result.check``). The seed is fresh every run
 and printed (``--seed S`` repeats one): every run's instances are held out from any tuning.
 """
 from __future__ import annotations
@@ -128,7 +129,7 @@ def rollout_state(suite: Suite, rng: np.random.Generator) -> tuple[np.ndarray, d
                            "rollout_steps": len(visited) - 1}
 
 
-def draw(suite: Suite, rng: np.random.Generator, mode_rows: bool = False) -> Instance:
+def draw(suite: Suite, rng: np.random.Generator, mode_rows: bool | None = None) -> Instance:
     """A fresh instance of ``suite``: a rollout state, its MIQP and its warm start."""
     from contactmip.lvis.sample import warm_start
     from contactmip.lvis.trajopt import build_trajopt
@@ -198,7 +199,7 @@ def solve_instance(inst: Instance, solvers) -> dict:
     return row
 
 
-def warm_up(solvers, suite: Suite, rng, mode_rows: bool = False) -> None:
+def warm_up(solvers, suite: Suite, rng, mode_rows: bool | None = None) -> None:
     """One untimed solve per back-end (compiled kernels, licence, plug-ins load once)."""
     inst = draw(suite, rng, mode_rows)
     for b in solvers:
@@ -252,7 +253,7 @@ def time_split(stats: list[dict]) -> dict:
 
 
 def workload(seed: int, quick: bool, suites=tuple(COUNTS), counts: dict | None = None,
-             mode_rows: bool = False) -> dict:
+             mode_rows: bool | None = None) -> dict:
     """Every suite's instances (fresh from ``seed``), solved by every available back-end."""
     solvers = [b for b in SOLVERS if backend_available(b)]
     out = {"seed": seed, "quick": quick, "limit": LIMIT, "gap": GAP, "solvers": solvers,
@@ -289,7 +290,7 @@ def print_workload(w: dict) -> None:
                     f"{name} ({size['rows']} rows, {size['columns']} columns, {size['binaries']} "
                     f"binaries), gap after {w['limit']:g} s as a CDF (share of instances with gap "
                     f"<= level; thesis Fig. 5-5), seed {w['seed']}"
-                    + (", contact-mode rows" if w.get("mode_rows") else ""))
+                    + {True: ", contact-mode rows", False: ", no contact-mode rows"}.get(w.get("mode_rows"), ""))
         bnb = [{"solver": k, **v} for k, v in s["summary"].items() if k.startswith("bnb")]
         if bnb:
             print_table(bnb, ["solver", "ms_per_node_qp", "share_node_qp", "share_highs",

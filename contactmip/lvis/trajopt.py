@@ -65,10 +65,19 @@ class TrajOpt:
         return best[0], best[1], best[2], costs
 
 
+def mode_rows_default(cm: ContactModel) -> bool:
+    """Mode rows where they were measured to pay (docs/tuning.md, "Horizon MIQP: Stewart-Trinkle
+    mode rows"): one-input models (the cart-pole with friction; without friction it has none);
+    not the humanoid, where they halved no gap and cost bnb 4x in nodes per second."""
+    return cm.nu == 1
+
+
 def build_trajopt(cm: ContactModel, x0, N: int | None = None, lqr_ctrl: LQR | None = None,
-                  name: str = "trajopt", mode_rows: bool = False) -> TrajOpt:
+                  name: str = "trajopt", mode_rows: bool | None = None) -> TrajOpt:
     """Eq. 5.4 from ``x0`` for contact model ``cm`` (horizon and weights from its config);
-    ``mode_rows``: ``add_horizon``'s contact-mode rows (the cost is on x and u only)."""
+    ``mode_rows``: ``add_horizon``'s contact-mode rows (the cost is on x and u only), None:
+    :func:`mode_rows_default`."""
+    mode_rows = mode_rows_default(cm) if mode_rows is None else bool(mode_rows)
     N = cm.horizon if N is None else int(N)
     lqr_ctrl = lqr_ctrl or lqr(cm)
     x0 = cm.check_state(x0)
