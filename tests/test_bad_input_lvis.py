@@ -296,7 +296,7 @@ def test_sample_defaults_follow_the_model(capsys):
     from contactmip.lvis.sample import SampleConfig
     args = argparse.Namespace(model="cartpole", time_limit=3.0, gap=0.01, clock="wall",
                               backend=None)
-    assert _sample_config(args) == SampleConfig()
+    assert _sample_config(args) == SampleConfig(backend="bnb")
     args.model = "humanoid"
     cfg = _sample_config(args)
     assert (cfg.backend, cfg.restrict) == ("bnb", "all")

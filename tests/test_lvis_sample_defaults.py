@@ -23,10 +23,12 @@ def test_each_model_gets_the_defaults_measured_for_it():
     assert SampleConfig.for_model(hum) == SampleConfig(backend="bnb", restrict="all",
                                                        restrict_share=0.5)
     assert SampleConfig.for_model(free) == SampleConfig(backend="bnb")
-    # the cart-pole with friction (the shipped run's model) and an unmeasured model keep SCIP
-    assert SampleConfig.for_model(cp) == SampleConfig()
+    # the cart-pole with friction (measured with its mode rows) and the pendubot, one input
+    assert SampleConfig.for_model(cp) == SampleConfig(backend="bnb")
     assert pend.nu == 1 and any(c.surface.mu > 0 for c in pend.contacts)
-    assert SampleConfig.for_model(pend) == SampleConfig()
+    assert SampleConfig.for_model(pend) == SampleConfig(backend="bnb")
+    # the class defaults, which stored runs' configs mean, stay SCIP
+    assert SampleConfig().backend == "scip"
     # the rows are tried in order: the humanoid has friction and several inputs
     assert [name for name, test, _ in MODEL_DEFAULTS if test(hum)][0].startswith("several")
 

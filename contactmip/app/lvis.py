@@ -153,8 +153,8 @@ def _sample_options(p) -> None:
                    help="relative gap to stop at, in [0, 1) (0.01)")
     p.add_argument("--backend", choices=sorted(BACKENDS), default=None,
                    help="contactmip.mip back-end (default: the one measured ahead for the model, "
-                        "docs/tuning.md: scip for the cart-pole, bnb with restrictions for "
-                        "models with several inputs such as the humanoid)")
+                        "docs/tuning.md: bnb, with restrictions for models with several inputs "
+                        "such as the humanoid)")
     p.add_argument("--clock", choices=["wall", "cpu"], default="wall",
                    help="what --time-limit counts: wall-clock seconds (default, as the original) "
                         "or the solver's CPU seconds, so samples do not depend on the machine's "

@@ -121,13 +121,15 @@ def frictionless(cm: ContactModel) -> bool:
     return all(c.surface.mu == 0 for c in cm.contacts)
 
 
-# Sample defaults per contact model, measured with ``bench.bnb --workload --restrict`` (numbers
-# and command in docs/tuning.md, "lvis sample defaults per model"): (name, test, fields); a model
-# no row matches (the cart-pole with friction) keeps the class defaults, SCIP.
+# Sample defaults per contact model, measured with ``bench.bnb --workload [--restrict]`` (numbers
+# and commands in docs/tuning.md, "lvis sample defaults per model" and "Horizon MIQP:
+# Stewart-Trinkle mode rows"): (name, test, fields); the first row whose test holds applies.
 MODEL_DEFAULTS = (
     ("several inputs (humanoid)", lambda cm: cm.nu > 1,
      {"backend": "bnb", "restrict": "all", "restrict_share": 0.5}),
     ("frictionless", frictionless, {"backend": "bnb"}),
+    ("one input with friction (the cart-pole, with its mode rows)", lambda cm: cm.nu == 1,
+     {"backend": "bnb"}),
 )
 
 
