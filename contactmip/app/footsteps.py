@@ -8,11 +8,11 @@ from pathlib import Path
 
 from contactmip.app.argtypes import bounded, gap, nonnegative_int, writable_dir, writable_file
 from contactmip.errors import InputError
+from contactmip.footsteps.problem import MAX_STEPS
 
 SCENES = ("random", "pedestal", "gap", "cinderblocks")
 # the model has second-order cones: bnb (QP relaxations) cannot take it
 BACKENDS = ("default", "scip", "gurobi")
-MAX_STEPS = 100     # the model grows linearly; thesis plans take 10-30 steps
 
 
 def register(subparsers) -> None:

@@ -33,6 +33,15 @@ SCENE_KEYS = ("name", "regions", "start", "goal", "robot", "weights", "n_steps",
 REGION_KEYS = ("A", "b", "normal", "point")
 
 
+MAX_STEPS = 100  # the model grows linearly in the steps; thesis plans take 10-30
+
+
+def _finite(v) -> bool:
+    """A real number that is finite; a Python int of any size is (np.isfinite refuses ints past
+    int64, which a JSON file may hold)."""
+    return isinstance(v, (int, np.integer)) or bool(np.isfinite(v))
+
+
 def _array(name, value, shape):
     if isinstance(value, (str, dict)) or value is None:
         raise FootstepProblemError(f"{name}: expected numbers, got {value!r}"[:120])
@@ -205,14 +214,14 @@ class FootstepProblem:
             object.__setattr__(self, name, _array(name, getattr(self, name), (4,)))
         n = self.n_steps
         if isinstance(n, bool) or not isinstance(n, (int, float, np.integer, np.floating)) \
-                or not np.isfinite(n) or int(n) != n or n < 2:
-            raise FootstepProblemError(f"n_steps must be an integer >= 2, got {n!r}")
+                or not _finite(n) or int(n) != n or not 2 <= n <= MAX_STEPS:
+            raise FootstepProblemError(f"n_steps must be an integer in [2, {MAX_STEPS}], got {n!r}")
         object.__setattr__(self, "n_steps", int(n))
         if self.first not in FEET:
             raise FootstepProblemError(f"first must be 'right' or 'left', not {self.first!r}")
         tol = self.goal_tolerance
         if tol is not None and (isinstance(tol, bool) or not isinstance(tol, (int, float, np.number))
-                                or not (np.isfinite(tol) and tol > 0)):
+                                or not (_finite(tol) and tol > 0)):
             raise FootstepProblemError(f"goal_tolerance must be a positive number (or None for a "
                                        f"soft goal), got {tol!r}")
         for foot in FEET:
