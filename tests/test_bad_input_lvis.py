@@ -238,6 +238,8 @@ def test_the_entry_point_prints_one_line():
 @pytest.mark.parametrize("make, fragment", [
     (lambda: SampleConfig(time_limit=0), "time limit must be None or a number > 0"),
     (lambda: SampleConfig(time_limit=float("nan")), "time limit"),
+    (lambda: SampleConfig(time_limit=10 ** 400), "time limit"),
+    (lambda: SampleConfig(gap=-10 ** 400), "relative gap"),
     (lambda: SampleConfig(gap=-0.01), "relative gap in [0, 1)"),
     (lambda: SampleConfig(gap=float("nan")), "relative gap"),
     (lambda: SampleConfig(backend="cplex"), "unknown back-end 'cplex'"),

@@ -15,6 +15,7 @@ solver's values). A failure raises :class:`SampleCheckError`: it is a bug, never
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field, fields
 from typing import Callable
 
@@ -181,9 +182,13 @@ class Sample:
 
 
 def is_number(v) -> bool:
-    """A finite real number (not a bool)."""
-    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) \
-        and bool(np.isfinite(v))
+    """A finite real number that fits a float (not a bool; a JSON file may hold ints past it)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
 
 
 def is_int(v) -> bool:
