@@ -5,7 +5,8 @@ Per iteration a few rollouts start from ``q = q* + q_sigma N(0, 1)``, ``v = sigm
 ``(5, 0.5, 0.05)`` for the cart-pole; ``pushed`` limits the velocity noise to some joints and
 ``sigma_ramp`` grows it with the iteration (:meth:`DaggerConfig.for_model` gives the humanoid's
 pushes of 5.4.2). At every step the
-expert (the MIQP of eq. 5.4) makes one interval sample at the current state, the learned LVIS
+expert (the MIQP of eq. 5.4) makes one interval sample at the current state (warm-started
+also from its previous sample's plan one step on, ``sample.ShiftedPlan``), the learned LVIS
 controller proposes its input, one of the two inputs is applied at random, and the re-linearised
 plant advances one MPC step ``h``. A rollout stops after ``steps`` steps, when
 the model's tilt joint is more than ``theta_max`` (pi/4) from nominal, or when the plant or the one-step problem fails.
@@ -32,7 +33,7 @@ from .collect import model_by_name
 from .controllers import lvis_controller
 from .errors import NoContactModeError, SampleCheckError
 from .nets import Conditioned, NumpyMLP
-from .sample import Sample, SampleConfig, is_int, is_number, make_sample
+from .sample import Plan, Sample, SampleConfig, is_int, is_number, make_sample_and_plan
 
 
 @dataclass(frozen=True)
@@ -114,19 +115,25 @@ class DaggerConfig:
 
 @dataclass(frozen=True)
 class Resume:
-    """Where a rollout cut by a deadline goes on: its next step, the state there and the
-    random generator's state (JSON of numpy's bit generator state)."""
+    """Where a rollout cut by a deadline goes on: its next step, the state there, the random
+    generator's state (JSON of numpy's bit generator state) and the last sample's plan (the
+    next sample's shifted warm start; None when it had none)."""
 
     step: int
     x: tuple[float, ...]
     rng: str
+    plan: Plan | None = None
 
     def to_dict(self) -> dict:
-        return {"step": self.step, "x": list(self.x), "rng": self.rng}
+        d = {"step": self.step, "x": list(self.x), "rng": self.rng}
+        if self.plan is not None:
+            d["plan"] = self.plan.to_dict()
+        return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "Resume":
-        return cls(int(d["step"]), tuple(float(v) for v in d["x"]), str(d["rng"]))
+        plan = Plan.from_dict(d["plan"]) if d.get("plan") is not None else None
+        return cls(int(d["step"]), tuple(float(v) for v in d["x"]), str(d["rng"]), plan)
 
 
 @dataclass
@@ -178,17 +185,18 @@ class RolloutTask:
         net = Conditioned(self.learned, tuple(v for _, v in self.env)) if self.env else self.learned
         learned = lvis_controller(cm, net, time_limit=self.dagger.onestep_time_limit)
         plant = Simulator(cm, dt=cm.dt, relinearize=True)
-        x, out, first = np.array(self.x0, float), [], 0
+        x, out, first, plan = np.array(self.x0, float), [], 0, None
         if self.resume is not None:
-            x, first = np.array(self.resume.x, float), self.resume.step
+            x, first, plan = np.array(self.resume.x, float), self.resume.step, self.resume.plan
             rng.bit_generator.state = json.loads(self.resume.rng)
         for k in range(first, self.dagger.steps):
             if deadline is not None and time.time() >= deadline:
                 return Segment(out, Resume(k, tuple(float(v) for v in x),
-                                           json.dumps(rng.bit_generator.state)))
+                                           json.dumps(rng.bit_generator.state), plan))
             key = f"{self.name}-s{k:03d}"
             try:
-                s = make_sample(cm, x, self.config, L, learned=learned, key=key)
+                s, plan = make_sample_and_plan(cm, x, self.config, L, learned=learned, key=key,
+                                               previous=plan)
             except SampleCheckError as err:  # a bug: keep it visible in the data, stop here
                 out.append(_failed(cm, x, key, str(err), self))
                 break

@@ -2,7 +2,8 @@
 
 From a state ``x0``: build eq. 5.4 (:func:`~.trajopt.build_trajopt`), warm-start it with the
 cheaper of the LQR and the learned controller simulated ``N`` steps on the optimiser's own
-linear model (:func:`warm_start`), solve until the time limit (3 s) or the gap (1 %), and keep
+linear model (:func:`warm_start`; in a DAgger rollout also the previous state's plan one step
+on, :class:`ShiftedPlan`), solve until the time limit (3 s) or the gap (1 %), and keep
 ``x0``, the first input, ``J_lb`` (proven bound), ``J_ub`` (incumbent), the gap and how it was
 obtained. With ``SampleConfig.restrict`` set, restrictions of the same MIQP first look for a
 cheaper incumbent for a share of the time limit (:mod:`.restrict`); the bound is always the
@@ -245,9 +246,42 @@ def _open_loop(U: np.ndarray) -> Callable:
     return lambda x: U[next(k)]
 
 
+@dataclass(frozen=True)
+class Plan:
+    """A sample's incumbent: inputs ``u[0..N-1]`` and states ``x[0..N]`` of eq. 5.4."""
+
+    u: np.ndarray
+    x: np.ndarray
+
+    def to_dict(self) -> dict:
+        return {"u": self.u.tolist(), "x": self.x.tolist()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Plan":
+        return cls(np.array(d["u"], float), np.array(d["x"], float))
+
+
+class ShiftedPlan:
+    """The previous DAgger state's plan one step on, for one rollout (5.3.2: any controller
+    simulated on the optimiser's model is a feasible point): at step k, ``u = U[k+1] - K (x -
+    X[k+1])`` clipped to the effort limits (the LQR gain tracks the plan), the LQR once it ends."""
+
+    def __init__(self, plan: Plan, lqr_ctrl: LQR):
+        self.plan, self.lqr, self.k = plan, lqr_ctrl, 1
+
+    def __call__(self, x) -> np.ndarray:
+        k, self.k = self.k, self.k + 1
+        if k >= len(self.plan.u):
+            return self.lqr(x)
+        L = self.lqr
+        return np.clip(self.plan.u[k] - L.K @ (np.asarray(x, float) - self.plan.x[k]),
+                       L.u_lo, L.u_hi)
+
+
 def warm_start(to: TrajOpt, controllers: dict[str, Callable]):
     """The cheapest feasible rollout of ``controllers`` (thesis 5.3.2: LQR and the learned
-    controller): ``TrajOpt.best_warm_start``'s (name, values, cost, costs)."""
+    controller; in DAgger also :class:`ShiftedPlan`): ``TrajOpt.best_warm_start``'s (name,
+    values, cost, costs)."""
     return to.best_warm_start(controllers)
 
 
@@ -270,10 +304,20 @@ def solve_sample(to: TrajOpt, ws, config: SampleConfig):
 def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
                 learned: Callable | None = None, key: str = "") -> Sample:
     """One checked interval sample from ``x0`` (module doc)."""
+    return make_sample_and_plan(cm, x0, config, lqr_ctrl, learned, key)[0]
+
+
+def make_sample_and_plan(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
+                         learned: Callable | None = None, key: str = "",
+                         previous: Plan | None = None) -> tuple[Sample, Plan | None]:
+    """:func:`make_sample` and its incumbent's :class:`Plan` (None without one); ``previous``,
+    the plan of the rollout's previous state, adds :class:`ShiftedPlan` to the warm starts."""
     to = build_trajopt(cm, x0, N=config.N, lqr_ctrl=lqr_ctrl)
     ctrls = {"lqr": lqr_ctrl}
     if learned is not None:
         ctrls["learned"] = learned
+    if previous is not None:
+        ctrls["shifted"] = ShiftedPlan(previous, lqr_ctrl)
     name, ws, _, costs = warm_start(to, ctrls)
     res = solve_sample(to, ws, config)
     source = res.stats.get("incumbent_from", "search")
@@ -296,4 +340,4 @@ def make_sample(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: LQR,
         raise SampleCheckError(f"{report.subject} failed its checks: "
                                + "; ".join(c.detail for c in report.checks if not c.ok))
     s.resim_cost = report["resimulated"].value
-    return s
+    return s, (Plan(res.value(to.horizon.u), res.value(to.horizon.x)) if has else None)

@@ -1,0 +1,59 @@
+"""The previous DAgger state's plan one step on as a warm start (lvis.sample.ShiftedPlan)."""
+import json
+
+import numpy as np
+import pytest
+
+from contactmip.contact import Simulator, cartpole, lqr
+from contactmip.lvis.dagger import Resume
+from contactmip.lvis.sample import Plan, SampleConfig, ShiftedPlan, make_sample_and_plan
+from contactmip.lvis.trajopt import build_trajopt
+
+CFG = SampleConfig(time_limit=None, gap=1e-3, params=(("limits/nodes", 200),))
+
+
+@pytest.fixture(scope="module")
+def cp():
+    cm = cartpole()
+    return cm, lqr(cm)
+
+
+def test_on_the_plan_it_replays_the_plan_then_hands_over_to_the_lqr(cp):
+    cm, L = cp
+    rng = np.random.default_rng(0)
+    N = 5
+    plan = Plan(rng.uniform(-1, 1, (N, cm.nu)), rng.normal(size=(N + 1, cm.nx)))
+    ctrl = ShiftedPlan(plan, L)
+    for k in range(1, N):  # step j of the new rollout is step j + 1 of the plan
+        assert np.allclose(ctrl(plan.x[k]), plan.u[k])
+    off = plan.x[0] + 0.3
+    assert np.allclose(ctrl(off), L(off))
+    tracked = ShiftedPlan(plan, L)
+    dx = np.full(cm.nx, 1e-3)
+    assert np.allclose(tracked(plan.x[1] + dx), np.clip(plan.u[1] - L.K @ dx, L.u_lo, L.u_hi))
+
+
+def test_the_next_state_of_a_rollout_is_warm_started_at_least_as_well_as_the_shifted_plan(cp):
+    """After the expert's input is applied, the next sample's incumbent costs no more than the
+    shifted plan's own rollout on the new MIQP, and the plan is the incumbent's (its first input
+    is the sample's u, its states start at x0)."""
+    cm, L = cp
+    x0 = np.array([0.0, 0.1, 1.5, 0.5])
+    s0, plan = make_sample_and_plan(cm, x0, CFG, L, key="a")
+    assert plan is not None and np.allclose(plan.u[0], s0.u) and np.allclose(plan.x[0], x0)
+    assert plan.u.shape == (cm.horizon, cm.nu) and plan.x.shape == (cm.horizon + 1, cm.nx)
+    x1 = Simulator(cm, dt=cm.dt, relinearize=True).step(x0, np.array(s0.u)).x_next
+    sim = build_trajopt(cm, x1, lqr_ctrl=L).simulate(ShiftedPlan(plan, L))
+    assert sim is not None
+    s1, _ = make_sample_and_plan(cm, x1, CFG, L, key="b", previous=plan)
+    assert s1.J_ub <= sim[2] * (1 + 1e-9) + 1e-9
+    assert s1.J_ub <= s1.ws_lqr * (1 + 1e-9) + 1e-9
+
+
+def test_a_resume_carries_the_plan_through_json():
+    plan = Plan(np.arange(6.0).reshape(3, 2), np.arange(8.0).reshape(4, 2))
+    r = Resume(2, (0.0, 1.0), "{}", plan)
+    back = Resume.from_dict(json.loads(json.dumps(r.to_dict())))
+    assert back.step == 2 and np.array_equal(back.plan.u, plan.u)
+    assert np.array_equal(back.plan.x, plan.x)
+    assert Resume.from_dict(Resume(1, (0.0,), "{}").to_dict()).plan is None
