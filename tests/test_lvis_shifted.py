@@ -57,3 +57,36 @@ def test_a_resume_carries_the_plan_through_json():
     assert back.step == 2 and np.array_equal(back.plan.u, plan.u)
     assert np.array_equal(back.plan.x, plan.x)
     assert Resume.from_dict(Resume(1, (0.0,), "{}").to_dict()).plan is None
+
+
+def test_a_rollout_ends_at_a_state_deeper_than_the_samples_accept(monkeypatch):
+    """The plant may drift a contact a few mm into a wall, but the sample's own rollouts (warm
+    starts, the re-simulation check) refuse a start deeper than the model's tolerance: DAgger
+    ends the rollout there instead of making a sample that fails its check."""
+    from scipy.optimize import brentq
+
+    import contactmip.lvis.dagger as dagger
+    from contactmip.lvis.nets import MLP
+    cm = cartpole()
+
+    def deep(c):  # the cart at c: the deepest contact 2 mm inside its wall
+        x = cm.x_star.copy()
+        x[0] = c
+        return x
+
+    c = brentq(lambda c: cm.gaps(deep(c)).min() + 0.002, 0.0, 3.0)
+    assert -0.0021 < cm.gaps(deep(c)).min() < -0.0019
+
+    class DriftingPlant(Simulator):
+        def step(self, x, u, check_penetration=True):
+            s = super().step(x, u, check_penetration)
+            return type(s)(**{**s.__dict__, "x_next": deep(c)})
+
+    monkeypatch.setattr(dagger, "Simulator", DriftingPlant)
+    cfg = SampleConfig(time_limit=None, gap=1e-3, params=(("limits/nodes", 30),))
+    task = dagger.iteration_tasks(0, 3, MLP(4, 1).numpy(), cfg,
+                                  dagger.DaggerConfig(rollouts=1, steps=4, q_sigma=0.05,
+                                                        v_sigmas=(0.05,)))[0]
+    seg = task.run()
+    assert [s.status for s in seg.samples if s.status == "check_failed"] == []
+    assert len(seg.samples) == 1

@@ -15,7 +15,8 @@ rollout follows the "with" samples, as DAgger does. The learned controller is th
 cart-pole net's LVIS; the humanoid has no shipped net, so there the LQR is both the warm start
 and the non-expert action. Per suite and seed: states, share within 1 %, median gap, median
 J_ub with / without, share of states where the shifted plan seeded the solve and where it
-lowered J_ub by more than 1 %, CPU per sample. Seed 102 is the one the tracking form of the
+lowered J_ub by more than 1 %, CPU per sample, and samples that failed their checks (recorded
+with their state; the rollout ends there, as in DAgger). Seed 102 is the one the tracking form of the
 controller was chosen on (tuned); the held-out seed is fresh every run.
 
 Prints a table and writes bench/results/lvis_shifted.json.
@@ -31,7 +32,7 @@ from bench.bnb.workload import make_suite
 from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_seed, median,
                           print_table, write_json)
 from contactmip.contact import ContactError, LCPFailure, Simulator
-from contactmip.lvis.errors import NoContactModeError
+from contactmip.lvis.errors import NoContactModeError, SampleCheckError
 from contactmip.lvis.sample import SampleConfig, make_sample_and_plan
 
 TUNED_SEED = 102
@@ -47,11 +48,16 @@ def rollout(suite, cfg: SampleConfig, rng, steps: int) -> list[dict]:
     plan, rows = None, []
     for k in range(steps):
         c0 = time.process_time()
-        a, _ = make_sample_and_plan(cm, x, cfg, L, learned=learned, key=f"a{k}")
-        c1 = time.process_time()
-        b, plan_b = make_sample_and_plan(cm, x, cfg, L, learned=learned, key=f"b{k}",
-                                         previous=plan)
-        rows.append({"step": k, "gap_without": a.gap, "gap_with": b.gap, "ub_without": a.J_ub,
+        try:
+            a, _ = make_sample_and_plan(cm, x, cfg, L, learned=learned, key=f"a{k}")
+            c1 = time.process_time()
+            b, plan_b = make_sample_and_plan(cm, x, cfg, L, learned=learned, key=f"b{k}",
+                                             previous=plan)
+        except SampleCheckError as err:  # as DAgger does: recorded, and the rollout ends
+            rows.append({"step": k, "x0": x.tolist(), "has_previous": plan is not None,
+                         "check_failed": str(err)})
+            break
+        rows.append({"step": k, "x0": x.tolist(), "gap_without": a.gap, "gap_with": b.gap, "ub_without": a.J_ub,
                      "ub_with": b.J_ub, "lb_without": a.J_lb, "lb_with": b.J_lb,
                      "seeded_by": b.warm_start, "has_previous": plan is not None,
                      "cpu_without": c1 - c0, "cpu_with": time.process_time() - c1})
@@ -69,13 +75,15 @@ def rollout(suite, cfg: SampleConfig, rng, steps: int) -> list[dict]:
         except (ContactError, LCPFailure):
             break
         if abs(x[suite.theta] - cm.x_star[suite.theta]) > np.pi / 4 \
-                or (cm.gaps(x) < -10 * cm.penetration_tol).any():
+                or (cm.gaps(x) < -cm.penetration_tol).any():
             break
     return rows
 
 
 def summarise(suite: str, part: str, seed: int, rows: list[dict]) -> dict:
-    has = [r for r in rows if r["has_previous"]]  # the first state of a rollout has no plan
+    failed = [r for r in rows if "check_failed" in r]
+    has = [r for r in rows if r["has_previous"] and "check_failed" not in r]  # the first
+    # state of a rollout has no plan
     gw = np.array([r["gap_without"] for r in has])
     gs = np.array([r["gap_with"] for r in has])
     uw = np.array([r["ub_without"] for r in has])
@@ -92,7 +100,8 @@ def summarise(suite: str, part: str, seed: int, rows: list[dict]) -> dict:
             "ub_higher_by_1pct": float(np.mean(us[ok] > 1.01 * uw[ok])) if ok.any() else None,
             "no_incumbent_without": int(np.sum(~np.isfinite(uw))),
             "no_incumbent_with": int(np.sum(~np.isfinite(us))),
-            "cpu_per_sample": median([r["cpu_with"] for r in has])}
+            "cpu_per_sample": median([r["cpu_with"] for r in has]),
+            "check_failed": len(failed)}
 
 
 def parse(argv=None):
@@ -135,7 +144,7 @@ def main(argv=None) -> int:
                             "within_1pct_with", "median_gap_without", "median_gap_with",
                             "median_ub_ratio", "seeded_by_shifted", "ub_lower_by_1pct",
                             "ub_higher_by_1pct", "no_incumbent_without", "no_incumbent_with",
-                            "cpu_per_sample"],
+                            "cpu_per_sample", "check_failed"],
                 "samples without / with the shifted plan (3 s CPU, the sample defaults)")
     print(f"held-out seed {held}")
     write_json("lvis_shifted.json", {"heldout_seed": held,

@@ -9,7 +9,8 @@ expert (the MIQP of eq. 5.4) makes one interval sample at the current state (war
 also from its previous sample's plan one step on, ``sample.ShiftedPlan``), the learned LVIS
 controller proposes its input, one of the two inputs is applied at random, and the re-linearised
 plant advances one MPC step ``h``. A rollout stops after ``steps`` steps, when
-the model's tilt joint is more than ``theta_max`` (pi/4) from nominal, or when the plant or the one-step problem fails.
+the model's tilt joint is more than ``theta_max`` (pi/4) from nominal, when a contact is deeper
+than the model's ``penetration_tol``, or when the plant or the one-step problem fails.
 
 A rollout is a pure function of its task (initial state, seed, net weights, config), up to the
 solver's time limit, so a rollout interrupted before its shard was written is redone on resume.
@@ -220,7 +221,9 @@ class RolloutTask:
             except (ContactError, LCPFailure):
                 break
             tilted = cm.tilt is not None and abs(x[cm.tilt] - cm.x_star[cm.tilt]) > self.dagger.theta_max
-            if tilted or (cm.gaps(x) < -10 * cm.penetration_tol).any():
+            # a start deeper than the model's tolerance is refused by the sample's own rollouts
+            # (warm starts, the re-simulation check): the rollout ends there
+            if tilted or (cm.gaps(x) < -cm.penetration_tol).any():
                 break
         return Segment(out)
 
