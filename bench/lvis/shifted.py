@@ -147,7 +147,7 @@ def main(argv=None) -> int:
                             "cpu_per_sample", "check_failed"],
                 "samples without / with the shifted plan (3 s CPU, the sample defaults)")
     print(f"held-out seed {held}")
-    write_json("lvis_shifted.json", {"heldout_seed": held,
+    write_json("lvis_shifted", {"heldout_seed": held,
                                      "tuned_seed": TUNED_SEED, "summary": summaries,
                                      "rows": data})
     return 0
