@@ -89,3 +89,40 @@ def test_sample_cli_prints_one_json_line(capsys):
         assert k in row
     assert row["J_lb"] <= row["J_ub"]
     assert np.isclose(row["gap"], (row["J_ub"] - row["J_lb"]) / row["J_ub"], atol=1e-9)
+
+
+def test_where_lemke_follows_another_lcp_solution_the_incumbents_own_trajectory_is_checked(
+        cp, monkeypatch):
+    """A step's LCP with friction and several contacts can have more than one solution: an
+    open-loop re-simulation that diverges from an incumbent whose own states, inputs and forces
+    solve every step's LCP still certifies J_ub; with one force changed it does not."""
+    from contactmip.lvis.sample import lcs_trajectory_cost
+    cm, L = cp
+    x0 = [0.0, 0.0, 0.0, 1.0]
+    to = build_trajopt(cm, x0, lqr_ctrl=L)
+    _, ws, _, _ = to.best_warm_start({"lqr": L})
+    res = solve(to.model, "scip", time_limit=2.0, gap=0.01, warm_start=ws)
+    good = make_sample(cm, x0, CFG, L, key="ok")
+    good = dataclasses.replace(good, J_ub=res.objective)
+    assert lcs_trajectory_cost(to, res) == pytest.approx(res.objective, rel=1e-6)
+    honest = to.simulator.rollout
+
+    def other_solution(x, ctrl, steps):  # as if Lemke had picked another solution at step 1
+        traj = honest(x, ctrl, steps)
+        traj.x[2:] += 0.05
+        return traj
+
+    monkeypatch.setattr(to.simulator, "rollout", other_solution)
+    report = check_sample(to, res, good, CFG)
+    assert report.ok and "own trajectory solves every step's LCP" in report["resimulated"].detail
+    assert report["resimulated"].value == pytest.approx(res.objective, rel=1e-6)
+    # the same with one force of the incumbent changed at one step: no longer an LCS trajectory
+    w = to.horizon.w.idx[3][0]
+    x = res.x.copy()
+    x[w] += 0.5
+    bad = dataclasses.replace(res, x=x)
+    assert lcs_trajectory_cost(to, bad) is None
+    assert check_sample(to, bad, good, CFG).failures == ["resimulated"]
+    # and a liar is still a liar: its own trajectory costs what the re-simulation says
+    liar = dataclasses.replace(good, J_ub=res.objective * 0.9, J_lb=res.objective * 0.5)
+    assert check_sample(to, res, liar, CFG).failures == ["resimulated"]

@@ -12,7 +12,9 @@ contact model (:data:`MODEL_DEFAULTS`); ``SampleConfig()`` stays LearningMPC.jl'
 
 Every sample is checked (:func:`check_sample`): ``J_lb <= J_ub``, and ``J_ub`` equals the cost
 of the incumbent's inputs re-simulated open loop on the same linear model (Lemke steps, not the
-solver's values). A failure raises :class:`SampleCheckError`: it is a bug, never data.
+solver's values) or, where a step's LCP has several solutions and Lemke follows another, the
+cost of the incumbent's own trajectory checked step by step against the LCPs
+(:func:`lcs_trajectory_cost`). A failure raises :class:`SampleCheckError`: it is a bug, never data.
 """
 from __future__ import annotations
 
@@ -153,7 +155,7 @@ class Sample:
     # restriction's name ("restrict:far") when the incumbent came from one
     ws_lqr: float  # cost of the LQR rollout (inf: infeasible for the horizon's bounds)
     ws_learned: float  # cost of the learned controller's rollout (inf: none / infeasible)
-    resim_cost: float  # J_ub re-computed by open-loop re-simulation (the check)
+    resim_cost: float  # J_ub re-computed independently (the check; see check_sample)
     model: str
     dt: float
     N: int
@@ -218,27 +220,55 @@ def env_value(sample: Sample, name: str, default: float) -> float:
 
 def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> Report:
     """The two checks of the module doc: ``interval`` (J_lb <= J_ub) and ``resimulated`` (the
-    incumbent's inputs re-simulated on the optimiser's model cost J_ub; its value is that cost,
-    NaN without an incumbent)."""
+    incumbent's inputs re-simulated on the optimiser's model cost J_ub, or its own trajectory
+    solves every step's LCP and does; its value is that cost, NaN without an incumbent)."""
     tol = 1e-6 * max(1.0, abs(sample.J_ub)) if np.isfinite(sample.J_ub) else 0.0
     checks = [Check("interval", bool(sample.J_lb <= sample.J_ub + tol), sample.J_lb, sample.J_ub,
                     f"J_lb {sample.J_lb:.9g} vs J_ub {sample.J_ub:.9g} (status {sample.status})")]
     if result.x is None:
         checks.append(Check("resimulated", True, float("nan"), None, "no incumbent"))
         return Report(tuple(checks), f"sample {sample.key}")
+    def matches(cost):
+        return abs(cost - sample.J_ub) <= config.check_atol + config.check_rtol * abs(cost)
+
     # the solver's inputs meet their bounds to its feasibility tolerance (20.0000002 N)
     U = np.clip(result.value(to.horizon.u), to.contact_model.u_lo, to.contact_model.u_hi)
     try:
         traj = to.simulator.rollout(to.x0, _open_loop(U), to.horizon.N)
+        cost, why = to.cost(traj.x, traj.u), None
     except (ContactError, LCPFailure) as err:
-        checks.append(Check("resimulated", False, float("nan"), sample.J_ub,
-                            f"incumbent inputs cannot be re-simulated: {err}"))
+        cost, why = float("nan"), f"incumbent inputs cannot be re-simulated: {err}"
+    if matches(cost):
+        checks.append(Check("resimulated", True, cost, sample.J_ub, ""))
         return Report(tuple(checks), f"sample {sample.key}")
-    cost = to.cost(traj.x, traj.u)
-    ok = abs(cost - sample.J_ub) <= config.check_atol + config.check_rtol * abs(cost)
-    checks.append(Check("resimulated", bool(ok), cost, sample.J_ub,
-                        f"J_ub {sample.J_ub:.9g} vs its re-simulated cost {cost:.9g}"))
+    why = why or f"J_ub {sample.J_ub:.9g} vs its re-simulated cost {cost:.9g}"
+    own = lcs_trajectory_cost(to, result)  # Lemke may have followed another LCP solution
+    if own is not None and matches(own):
+        checks.append(Check("resimulated", True, own, sample.J_ub,
+                            f"{why}; the incumbent's own trajectory solves every step's LCP "
+                            f"and costs {own:.9g}"))
+    else:
+        checks.append(Check("resimulated", False, cost, sample.J_ub, why))
     return Report(tuple(checks), f"sample {sample.key}")
+
+
+def lcs_trajectory_cost(to: TrajOpt, result, tol: float = 1e-5) -> float | None:
+    """Eq. 5.4's cost of the incumbent's own states, inputs and forces if each step solves that
+    step's LCP on the optimiser's model (eqs. 5.1, 5.3: dynamics rows, ``w >= 0``, ``y >= 0``,
+    ``min(w, y) = 0``, to ``tol`` times the point's size), else None. With friction and several
+    contacts a step's LCP can have more than one solution (Stewart-Trinkle), so an open-loop
+    re-simulation by Lemke's method may follow another one."""
+    hz, cm = to.horizon, to.contact_model
+    X, U, W = (np.asarray(result.value(v), float) for v in (hz.x, hz.u, hz.w))
+    t = tol * max(1.0, float(np.abs(X).max()), float(np.abs(W).max()), float(np.abs(U).max()))
+    if np.abs(X[0] - to.x0).max() > t or (U < cm.u_lo - t).any() or (U > cm.u_hi + t).any():
+        return None
+    for k in range(hz.N):
+        y = hz.lcs.gaps(X[k + 1], W[k])
+        if (np.abs(hz.lcs.dynamics_residual(X[k], U[k], X[k + 1], W[k])).max() > t
+                or W[k].min() < -t or y.min() < -t or np.minimum(W[k], y).max() > t):
+            return None
+    return to.cost(X, U)
 
 
 def _open_loop(U: np.ndarray) -> Callable:
