@@ -217,3 +217,27 @@ def test_an_answer_missing_the_recheck_by_its_rounding_is_polished(hum, monkeypa
     assert step.status == "optimal"
     assert abs(step.cost - exact.cost) <= 1e-5 * max(1.0, abs(exact.cost))
     assert_matches_fresh(cm, X[30], W, g, step)
+
+
+def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
+    """Ticks 4-21 of the benchmark's seed-11 rollout (the tuning ticks, one controller from
+    tick 4): before the divergence exit (``dualqp.ldp_solve``'s ``mu_diverged``) a node QP of
+    ticks 17 and 21 each ran to the sparse engine's 10^4-iteration cap with diverging
+    multipliers (|mu| ~1e13) and went to HiGHS; now every node the engine calls infeasible
+    is certified by its own ray and none fails. Answers checked against the fresh MIQP."""
+    from bench.bnb.onestep import rollout_states
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(11), 22)
+    ctl = OneStepMIQP(cm)
+    fails = infeasible = certified = 0
+    for k in range(4, 22):
+        step = ctl.solve(X[k], W, g, cm.R)
+        st = ctl.session.search.solver.stats
+        fails += st["qp_fail"]
+        infeasible += st["qp_infeasible"]
+        certified += st["qp_ray_certified"]
+        if k in (17, 21):
+            assert_matches_fresh(cm, X[k], W, g, step)
+    assert infeasible > 0 and fails == 0 and certified == infeasible

@@ -136,10 +136,11 @@ def _keep(dl, du, W, side, eqW, mu, nW, L, D, inW, work):
 
 @_jit
 def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, primal_tol,
-              dual_tol, sing_tol, scratch, work, b, mustar, zf, ray, skip):
+              dual_tol, sing_tol, scratch, work, b, mustar, zf, ray, skip, mu_diverged):
     """Iterate from the working set W[:nW]; returns (flag, nW, iterations). flag 1: optimal
-    (w, mu hold the solution), -1: infeasible (ray: a dual ray over all constraints), -4:
-    iteration limit. Equalities (dl == du) are never removed."""
+    (w, mu hold the solution), -1: infeasible (ray: a dual ray over all constraints, or the
+    candidate ``s mu / |mu|`` once some |mu| exceeds ``mu_diverged``), -4: iteration limit.
+    Equalities (dl == du) are never removed."""
     N = dl.size
     it = 0
     valid = 0
@@ -151,9 +152,20 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
             mu[a] = 0.0
     while it < max_iter:
         it += 1
+        big = 0.0
         for a in range(nW):
             i = W[a]
             b[a] = side[a] * (du[i] if side[a] > 0 else dl[i])
+            big = max(big, abs(mu[a]))
+        if big > mu_diverged:
+            # the dual iterates run off to infinity: an infeasible QP whose ray the dependent-
+            # constraint test misses by rounding (a node cycled 10^4 iterations so). Then
+            # M_W' s mu = -w is small beside |mu|, and s mu / |mu| is the candidate ray
+            for i in range(N):
+                ray[i] = 0.0
+            for a in range(nW):
+                ray[W[a]] = side[a] * mu[a] / big
+            return -1, nW, it
         _csp(b, nW, L, D, zf, valid, mustar)
         valid = nW
         # dual feasibility of the step's target
@@ -371,8 +383,11 @@ class SparseDualEngine:
     previous solve; a sense array (DAQP's bits) rebuilds the working set from it."""
 
     def __init__(self, H, f, A, bl, bu, sense, settings: dict | None = None):
+        # mu_diverged: |mu| at which the dual iterates count as diverged (ldp_solve; its ray is
+        # re-checked by the node solver): docs/tuning.md, "One-step controller: tick costs"
         s = {"primal_tol": 1e-6, "dual_tol": 1e-12, "sing_tol": 1e-12, "iter_limit": 10_000,
-             **(settings or {})}
+             "mu_diverged": 1e12, **(settings or {})}
+        self.mu_diverged = float(s["mu_diverged"])
         self.primal_tol, self.dual_tol, self.sing_tol = s["primal_tol"], s["dual_tol"], s["sing_tol"]
         self.default_iterations = self.iterations = int(s["iter_limit"])
         self.n = H.shape[0]
@@ -451,8 +466,11 @@ class SparseDualEngine:
                                       self.eqW, self.mu, self.nW, self.L, self.D, self.inW, self.w,
                                       self.iterations, self.primal_tol, self.dual_tol,
                                       self.sing_tol, self.scratch, self.work, self.b, self.mustar,
-                                      self.zf, self.ray, self.skip)
+                                      self.zf, self.ray, self.skip, self.mu_diverged)
         if flag == -1:  # the ray in x-space row multipliers (the node solver checks it)
+            # the next solve starts from this working set with zero multipliers (always dual
+            # feasible): an infeasible solve leaves them far off (|mu| 1e13 and more)
+            self.mu[:] = 0.0
             return QPAnswer(flag, None, None, it, ray=self.ray[self.n:] / self.norm[self.n:])
         if flag != 1:
             return QPAnswer(flag, None, None, it)
