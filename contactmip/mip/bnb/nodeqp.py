@@ -113,7 +113,7 @@ class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
-                 qp_engine: str = "auto", int_tol: float = 1e-5):
+                 qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -139,6 +139,7 @@ class NodeSolver:
         self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
         self._rows(std.A, std.lo, std.hi)
         self.eps = eps
+        self.ray_cache, self._rays = int(ray_cache), []  # certified rays, latest hit first
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.std = std
         self._cost = (*csr_parts(std.F), std.g, std.w, std.q, float(std.c0))  # for node_values
@@ -175,7 +176,7 @@ class NodeSolver:
         # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
         self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
-                      "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
+                      "qp_ray_certified": 0, "ray_cache_hits": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
     def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, eq=None) -> None:
@@ -267,14 +268,32 @@ class NodeSolver:
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """Certify a dual ray (the engine's or HiGHS's, either sign): inf when the node is proven
-        infeasible."""
+        infeasible. A certified ray is kept (oriented) for :meth:`known_ray`."""
         if ray.size != self.m or not np.isfinite(ray).all():
             return -np.inf
         for y in (ray, -ray):  # min over the box of (A' y).x must exceed the rows' support
-            slack, scale = farkas_margin(*self._csr, y, self.lo, self.hi, lb, ub)
-            if slack > 1e-9 * (1.0 + scale):
+            if self._certifies(y, lb, ub):
+                if self.ray_cache:
+                    self._rays.insert(0, y)
+                    del self._rays[self.ray_cache:]
                 return np.inf
         return -np.inf
+
+    def _certifies(self, y: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> bool:
+        slack, scale = farkas_margin(*self._csr, y, self.lo, self.hi, lb, ub)
+        return slack > 1e-9 * (1.0 + scale)
+
+    def known_ray(self, lb: np.ndarray, ub: np.ndarray) -> bool:
+        """Whether one of the last ``ray_cache`` certified rays proves the box ``[lb, ub]``
+        infeasible for the current rows (each re-checked exactly as :meth:`farkas_bound` does;
+        sibling nodes and the next tick's often share one), before any QP is solved."""
+        for i, y in enumerate(self._rays):
+            if self._certifies(y, lb, ub):
+                if i:
+                    self._rays.insert(0, self._rays.pop(i))
+                self.stats["ray_cache_hits"] += 1
+                return True
+        return False
 
     def _integral(self, x: np.ndarray) -> bool:
         return integral(x, self.ints, self.int_tol)
@@ -300,6 +319,8 @@ class NodeSolver:
         integral (the node may close) or its value reaches ``cutoff`` (it may be pruned). A
         fractional node below the cutoff is branched whatever its bound, so it is not refined."""
         st = self.stats
+        if self._rays and self.known_ray(lb, ub):
+            return NodeSolution("infeasible", np.inf, None, None, "known-ray")
         bl = np.concatenate([lb, self._lo_engine])
         bu = np.concatenate([ub, self._hi_engine])
         # warm start from the engine's own state -- the previous solve's working set, usually a

@@ -47,6 +47,7 @@ class Settings:
     plunge: float = 0.25  # dive while the child's bound is within this share of the gap
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
+    ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
     int_tol: float = 1e-5
     abs_gap: float = 1e-6
     node_limit: int | None = 1_000_000  # a cap, so a run without a time limit always ends
@@ -156,7 +157,8 @@ class Search:
         if self.solver is None:
             t0 = self.now()
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
-                                     qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
+                                     qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol,
+                                     ray_cache=self.cfg.ray_cache)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
