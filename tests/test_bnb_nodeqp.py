@@ -411,3 +411,51 @@ def test_fixed_column_shift_refuses_free_columns_and_new_patterns():
     B = sp.csr_array(np.array([[1.0, 0.0, 5.0], [0.0, 3.0, 4.0]]))  # another pattern
     assert fixed_column_shift(B.indptr, B.indices, B.data, A0.indptr, A0.indices, A0.data,
                               lb, ub, shift, moved) == -1
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_sparse_engine_restored_snapshot_solves_as_a_cold_start(seed):
+    """A snapshot of the working set (factor and multipliers) after one box, restored after
+    solves of other boxes, continues to the same point as a cold solve of the next box; a
+    snapshot taken before ``set_rows`` is refused. The search with restored states (and the
+    ray cache) finds the enumerated optimum of random MIQPs."""
+    rng = np.random.default_rng(60 + seed)
+    compared = 0
+    for _ in range(15):
+        m, _, _ = random_miqp(rng, nx=4, nz=6)
+        std = m.compile()
+        ns = NodeSolver(std, qp_engine="daqp")
+        H = std.qp()[0].toarray()
+        H[ns.Z, ns.Z] += ns.eps
+        bl, bu = np.concatenate([std.lb, ns.lo]), np.concatenate([std.ub, ns.hi])
+        sense = ns._sense(None, std.lb == std.ub)
+        eng = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense)
+        if eng.solve(ns.p, bl, bu, sense).flag != 1:
+            continue
+        snap = eng.snapshot()
+        ints = np.flatnonzero(std.integer)
+        for k in ints[:2]:   # move the engine elsewhere
+            lo, hi = bl.copy(), bu.copy()
+            lo[k] = hi[k] = 1.0
+            eng.solve(ns.p, lo, hi, None)
+        lo, hi = bl.copy(), bu.copy()
+        lo[ints[-1]] = hi[ints[-1]] = 0.0
+        assert eng.restore(snap)
+        a = eng.solve(ns.p, lo, hi, None)
+        b = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense).solve(ns.p, lo, hi, sense)
+        assert a.flag == b.flag
+        if a.flag == 1:
+            assert np.abs(a.x - b.x).max() <= 1e-6 * (1 + np.abs(b.x).max())
+            compared += 1
+        eng.set_rows(ns.A)
+        assert not eng.restore(snap)
+        res = solve(std, "bnb", gap=1e-6, settings={"qp_engine": "sparse", "restore_states": True,
+                                                     "ray_cache": 4})
+        best = enumerate_optimum(std)
+        if np.isfinite(best):
+            assert res.status == "optimal"
+            assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+            assert res.bound <= best + tol(best)
+        else:
+            assert res.status == "infeasible"
+    assert compared >= 8

@@ -39,8 +39,9 @@ from .errors import NoContactModeError, OneStepLimitError
 # the Session's defaults but propagation at every node (with the mode rows it prunes
 # inconsistent contact modes before their QP) and the sparse dual engine, whose Farkas rays
 # certify infeasible nodes without HiGHS (docs/tuning.md, "One-step controller: mode rows");
-# the last 4 certified rays tried on each node first ("One-step controller: tick costs")
-SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4}
+# the last 4 certified rays tried on each node first, and each node's QP started from its
+# parent's saved engine factor ("One-step controller: tick costs")
+SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True}
 
 
 @dataclass

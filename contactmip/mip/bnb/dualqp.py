@@ -419,6 +419,7 @@ class SparseDualEngine:
         self.skip = np.zeros(N, dtype=np.bool_)
         self.v, self.dl, self.du = np.zeros(self.n), np.zeros(N), np.zeros(N)
         self._pending = sense
+        self.generation = 0
 
     def _set_M(self, A) -> None:
         if sp.issparse(A):
@@ -432,6 +433,27 @@ class SparseDualEngine:
     def set_rows(self, A) -> None:
         self._set_M(A)
         self._pending = self._sense_now()
+        self.generation += 1  # snapshots of the old rows' factor no longer apply
+
+    def snapshot(self) -> tuple:
+        """The working set with its LDL' factor and multipliers, for :meth:`restore`."""
+        k = self.nW
+        return (self.generation, k, self.W[:k].copy(), self.side[:k].copy(), self.eqW[:k].copy(),
+                self.mu[:k].copy(), self.L[:k, :k].copy(), self.D[:k].copy())
+
+    def restore(self, snap: tuple) -> bool:
+        """Continue the next solve from a :meth:`snapshot` of the same rows (a node's parent's
+        final working set, without refactorising it); False when the rows changed since."""
+        gen, k, W, side, eqW, mu, L, D = snap
+        if gen != self.generation:
+            return False
+        self.W[:k], self.side[:k], self.eqW[:k], self.mu[:k], self.D[:k] = W, side, eqW, mu, D
+        self.L[:k, :k] = L
+        self.L[k:, :] = 0.0
+        self.inW[:] = False
+        self.inW[W] = True
+        self.nW, self._pending = k, None
+        return True
 
     def limit_iterations(self, k: int) -> None:
         self.iterations = int(min(max(k, 1), self.default_iterations))

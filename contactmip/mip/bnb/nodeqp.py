@@ -96,6 +96,7 @@ class ActiveSet:
     engine's own state cannot be used."""
 
     lam: np.ndarray
+    state: tuple | None = None  # the engine's snapshot of it (engines that have one)
 
 
 @dataclass
@@ -113,7 +114,8 @@ class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
-                 qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0):
+                 qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0,
+                 restore_states: bool = False):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -168,6 +170,10 @@ class NodeSolver:
             engine = engines[qp_engine](H, p, A, bl, bu, sense)
         self.engine = engine
         self._warm = False  # the engine holds the working set of a successful solve
+        # the ActiveSet whose snapshot is the engine's state now; a node whose parent's is
+        # another restores it (engines with snapshot / restore)
+        self._current = None
+        self.restore_states = restore_states and hasattr(self.engine, "restore")
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
         self.now = time.perf_counter  # the search's clock (Settings.clock), which the deadline is on
@@ -326,7 +332,12 @@ class NodeSolver:
         # warm start from the engine's own state -- the previous solve's working set, usually a
         # sibling's or the parent's, a few bounds away -- without refactorising it
         # (docs/tuning.md, "bnb node QP engines")
-        sense = None if active is not None and self._warm else self._sense(active, lb == ub)
+        if active is not None and active is not self._current and active.state is not None \
+                and self.restore_states and self.engine.restore(active.state):
+            sense = None  # the parent's own factor (docs/tuning.md, "One-step controller: tick costs")
+        else:
+            sense = None if active is not None and self._warm else self._sense(active, lb == ub)
+        self._current = None
         f = self.p.copy()
         last = None
         for it in range(refine + 1):
@@ -362,11 +373,14 @@ class NodeSolver:
             last = NodeSolution("optimal", b, x, ActiveSet(ans.lam), "engine")
             if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
                     or self.now() >= self.deadline:
+                if self.restore_states:
+                    last.sense.state = self.engine.snapshot()
+                    self._current = last.sense
                 return last
             st["refinements"] += 1
             center = x
         if last is not None:  # a re-centred solve failed: the previous answer stands
-            return last
+            return last  # (its snapshot, if any, is not the engine's state now)
         if ans.flag == -1:
             st["qp_infeasible"] += 1
             if ans.ray is not None and self.farkas_bound(ans.ray, lb, ub) == np.inf:

@@ -48,6 +48,7 @@ class Settings:
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
     ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
+    restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     int_tol: float = 1e-5
     abs_gap: float = 1e-6
     node_limit: int | None = 1_000_000  # a cap, so a run without a time limit always ends
@@ -158,7 +159,8 @@ class Search:
             t0 = self.now()
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol,
-                                     ray_cache=self.cfg.ray_cache)
+                                     ray_cache=self.cfg.ray_cache,
+                                     restore_states=self.cfg.restore_states)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
