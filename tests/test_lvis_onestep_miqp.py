@@ -241,3 +241,25 @@ def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
         if k in (17, 21):
             assert_matches_fresh(cm, X[k], W, g, step)
     assert infeasible > 0 and fails == 0 and certified >= 0.9 * infeasible
+
+
+def test_humanoid_leaves_off_their_rows_by_the_engine_tolerance_need_no_highs(hum):
+    """Ticks 4-15 of the seed-12 tuning rollout: about one leaf per tick (every integer fixed)
+    had a QP point off its big-M rows by the sparse engine's scaled primal tolerance, failed
+    the incumbent check and went to HiGHS (a Farkas LP and a QP, ~4 ms); re-solved from the
+    same working set at a tight tolerance (``NodeSolver.solve_tight``) they verify, and no
+    HiGHS QP is asked. The answers equal the fresh MIQP's."""
+    from bench.bnb.onestep import rollout_states
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(12), 16)
+    ctl = OneStepMIQP(cm)
+    tight = highs = 0
+    for k in range(4, 16):
+        step = ctl.solve(X[k], W, g, cm.R)
+        tight += ctl.session.search.stats["tight_leaves"]
+        highs += ctl.session.search.solver.stats["highs_qp"]
+        if k in (8, 15):
+            assert_matches_fresh(cm, X[k], W, g, step)
+    assert tight >= 3 and highs == 0

@@ -104,6 +104,17 @@ def farkas_margin(indptr, indices, data, y, lo, hi, lb, ub):
 
 
 @_jit
+def first_certifying_ray(indptr, indices, data, rays, count, lo, hi, lb, ub):
+    """Index of the first of ``rays[:count]`` (row multipliers) whose :func:`farkas_margin`
+    over the box exceeds 1e-9 (1 + scale), i.e. proves it infeasible; -1 when none does."""
+    for k in range(count):
+        slack, scale = farkas_margin(indptr, indices, data, rays[k], lo, hi, lb, ub)
+        if slack > 1e-9 * (1.0 + scale):
+            return k
+    return -1
+
+
+@_jit
 def live_rows_per_column(indptr, indices, data, lo, hi, lb, ub, tol):
     """How many rows through each column are not redundant over the box (interval range inside
     the sides, up to ``tol`` relative to the sides' size)."""

@@ -30,8 +30,8 @@ from ..kernels import csr_parts
 from ..standard import StandardForm
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
-from .kernels import (centred_cost, dual_bound, farkas_margin, fixed_column_shift, integral,
-                      move_multipliers, node_values)
+from .kernels import (centred_cost, dual_bound, farkas_margin, first_certifying_ray,
+                      fixed_column_shift, integral, move_multipliers, node_values)
 
 
 class HighsCheck:
@@ -141,7 +141,9 @@ class NodeSolver:
         self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
         self._rows(std.A, std.lo, std.hi)
         self.eps = eps
-        self.ray_cache, self._rays = int(ray_cache), []  # certified rays, latest hit first
+        # certified rays (row multipliers), the latest hit first
+        self.ray_cache, self._ray_count = int(ray_cache), 0
+        self._rays = np.zeros((max(self.ray_cache, 1), self.m))
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.std = std
         self._cost = (*csr_parts(std.F), std.g, std.w, std.q, float(std.c0))  # for node_values
@@ -169,6 +171,10 @@ class NodeSolver:
             A = self._A_sparse if qp_engine == "sparse" else self.A    # DAQP reads dense rows
             engine = engines[qp_engine](H, p, A, bl, bu, sense)
         self.engine = engine
+        self._bl = self._bu = None  # reused side buffers of the sparse engine (DAQP: new arrays)
+        if isinstance(engine, SparseDualEngine):
+            self._bl, self._bu = np.empty(self.n + self.m), np.empty(self.n + self.m)
+        self._sides_of = None  # the row sides now in _bl / _bu
         self._warm = False  # the engine holds the working set of a successful solve
         # the ActiveSet whose snapshot is the engine's state now; a node whose parent's is
         # another restores it (engines with snapshot / restore)
@@ -278,28 +284,29 @@ class NodeSolver:
         if ray.size != self.m or not np.isfinite(ray).all():
             return -np.inf
         for y in (ray, -ray):  # min over the box of (A' y).x must exceed the rows' support
-            if self._certifies(y, lb, ub):
-                if self.ray_cache:
-                    self._rays.insert(0, y)
-                    del self._rays[self.ray_cache:]
+            slack, scale = farkas_margin(*self._csr, y, self.lo, self.hi, lb, ub)
+            if slack > 1e-9 * (1.0 + scale):
+                if self.ray_cache:  # kept, latest first
+                    k = min(self._ray_count, self.ray_cache - 1)
+                    self._rays[1:k + 1] = self._rays[:k]
+                    self._rays[0] = y
+                    self._ray_count = k + 1
                 return np.inf
         return -np.inf
-
-    def _certifies(self, y: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> bool:
-        slack, scale = farkas_margin(*self._csr, y, self.lo, self.hi, lb, ub)
-        return slack > 1e-9 * (1.0 + scale)
 
     def known_ray(self, lb: np.ndarray, ub: np.ndarray) -> bool:
         """Whether one of the last ``ray_cache`` certified rays proves the box ``[lb, ub]``
         infeasible for the current rows (each re-checked exactly as :meth:`farkas_bound` does;
         sibling nodes and the next tick's often share one), before any QP is solved."""
-        for i, y in enumerate(self._rays):
-            if self._certifies(y, lb, ub):
-                if i:
-                    self._rays.insert(0, self._rays.pop(i))
-                self.stats["ray_cache_hits"] += 1
-                return True
-        return False
+        i = first_certifying_ray(*self._csr, self._rays, self._ray_count, self.lo, self.hi, lb, ub)
+        if i < 0:
+            return False
+        if i:  # the hit goes first
+            y = self._rays[i].copy()
+            self._rays[1:i + 1] = self._rays[:i]
+            self._rays[0] = y
+        self.stats["ray_cache_hits"] += 1
+        return True
 
     def _integral(self, x: np.ndarray) -> bool:
         return integral(x, self.ints, self.int_tol)
@@ -325,10 +332,17 @@ class NodeSolver:
         integral (the node may close) or its value reaches ``cutoff`` (it may be pruned). A
         fractional node below the cutoff is branched whatever its bound, so it is not refined."""
         st = self.stats
-        if self._rays and self.known_ray(lb, ub):
+        if self._ray_count and self.known_ray(lb, ub):
             return NodeSolution("infeasible", np.inf, None, None, "known-ray")
-        bl = np.concatenate([lb, self._lo_engine])
-        bu = np.concatenate([ub, self._hi_engine])
+        if self._bl is None:
+            bl = np.concatenate([lb, self._lo_engine])
+            bu = np.concatenate([ub, self._hi_engine])
+        else:  # the sparse engine reads them within its solve only
+            bl, bu = self._bl, self._bu
+            if self._sides_of is not self._lo_engine:
+                bl[self.n:], bu[self.n:] = self._lo_engine, self._hi_engine
+                self._sides_of = self._lo_engine
+            bl[:self.n], bu[:self.n] = lb, ub
         # warm start from the engine's own state -- the previous solve's working set, usually a
         # sibling's or the parent's, a few bounds away -- without refactorising it
         # (docs/tuning.md, "bnb node QP engines")
@@ -390,20 +404,35 @@ class NodeSolver:
             st["qp_fail"] += 1
         return self.second_opinion(lb, ub)
 
-    def second_opinion(self, lb, ub) -> NodeSolution:
-        """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound."""
+    def solve_tight(self, lb, ub, active, center, tol: float, primal_tol: float = 1e-10):
+        """:meth:`solve` with the engine's primal tolerance at ``primal_tol`` (engines that
+        have one; None otherwise): a point whose rows hold to rounding, not to the engine's
+        scaled tolerance."""
+        eng = self.engine
+        if not hasattr(eng, "primal_tol"):
+            return None
+        old, eng.primal_tol = eng.primal_tol, primal_tol
+        try:
+            return self.solve(lb, ub, active, center, tol)
+        finally:
+            eng.primal_tol = old
+
+    def second_opinion(self, lb, ub, feasible: bool = False) -> NodeSolution:
+        """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound
+        (``feasible``: the caller holds a verified point of the box, so no Farkas LP)."""
         st = self.stats
         t0 = self.now()
         if t0 >= self.deadline:  # out of time: unresolved, so the node is kept, never pruned
             st["unresolved"] += 1
             return NodeSolution("unresolved", -np.inf, None, None, "none")
-        self.check.limit(self.deadline - t0)
-        ray = self.check.farkas(lb, ub)
-        st["farkas"] += 1
-        st["farkas_time"] += self.now() - t0
-        if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
-            st["farkas_certified"] += 1
-            return NodeSolution("infeasible", np.inf, None, None, "farkas")
+        if not feasible:
+            self.check.limit(self.deadline - t0)
+            ray = self.check.farkas(lb, ub)
+            st["farkas"] += 1
+            st["farkas_time"] += self.now() - t0
+            if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
+                st["farkas_certified"] += 1
+                return NodeSolution("infeasible", np.inf, None, None, "farkas")
         t0 = self.now()
         self.check.limit(self.deadline - t0)
         ans = self.check.solve_qp(lb, ub)

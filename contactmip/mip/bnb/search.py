@@ -116,7 +116,7 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0, "end": "", "end_depth": -1, "open_nodes": 0,
+                      "strong_reductions": 0, "tight_leaves": 0, "end": "", "end_depth": -1, "open_nodes": 0,
                       "setup_time": 0.0}  # the node solver's construction (first run only)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -318,6 +318,17 @@ class Search:
         y[self.ints] = np.round(xi)
         cost = verified(self.std, y)
         left = np.flatnonzero(free)
+        if cost is None and not left.size:
+            # every integer fixed, the point off the rows by the engine's tolerance (its primal
+            # tolerance is in the scaled space: big-M rows' residuals reach 1e-3): re-solved
+            # with a tight one from the same working set before HiGHS is asked
+            tight = self.solver.solve_tight(lb, ub, sol.sense, sol.x, self._tol(tree, gap, bound))
+            if tight is not None and tight.status == "optimal":
+                sol, bound = tight, max(bound, tight.bound)
+                y = sol.x.copy()
+                y[self.ints] = np.round(sol.x[self.ints])
+                cost = verified(self.std, y)
+                self.stats["tight_leaves"] += 1
         # offered first, so the leaf's tolerance is relative to its own cost when that is the
         # new incumbent: a leaf closed with a bound within the old incumbent's tolerance left
         # the tree exhausted unproven (a humanoid one-step tick: 1.3e-6 under 6.6e-4)
@@ -338,9 +349,12 @@ class Search:
                                       refine=LEAF_REFINE)
             if again.status == "optimal":
                 bound = max(bound, again.bound)
-        if not left.size and loose():
-            # a leaf left unverified or with a loose bound: ask the second method
-            alt = self.solver.second_opinion(lb, ub)
+        if not left.size and (cost is None or (loose() and bound < tree.threshold(gap, cfg.abs_gap))):
+            # a leaf left unverified, or with a bound that would keep the gap open: ask the
+            # second method (a bound at the cutoff closes the leaf below, whatever its own
+            # cost: later incumbents only lower the cutoff); a verified point proves the leaf
+            # feasible, so no Farkas LP is asked for then
+            alt = self.solver.second_opinion(lb, ub, feasible=cost is not None)
             if alt.status == "infeasible" and cost is None:
                 return [], None
             if alt.status == "optimal":

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -39,6 +40,7 @@ class Tree:
     objective: float = np.inf
     trace: list = field(default_factory=list)
     _count: itertools.count = field(default_factory=itertools.count)
+    _threshold: tuple = ((None, None, None), math.inf)  # (objective, gap, abs_gap), threshold
 
     def push(self, node: Node) -> None:
         heapq.heappush(self.heap, (node.bound, next(self._count), node))
@@ -62,9 +64,12 @@ class Tree:
 
     def threshold(self, gap: float, abs_gap: float) -> float:
         """Nodes with a bound at or above this cannot improve the incumbent by more than the gap."""
-        if not np.isfinite(self.objective):
-            return np.inf
-        return self.objective - max(abs_gap, gap * abs(self.objective))
+        key = (self.objective, gap, abs_gap)
+        if key != self._threshold[0]:  # computed once per incumbent (a node asks several times)
+            obj = self.objective
+            self._threshold = (key, obj - max(abs_gap, gap * abs(obj)) if math.isfinite(obj)
+                               else math.inf)
+        return self._threshold[1]
 
     def offer(self, x: np.ndarray, objective: float) -> bool:
         """A verified feasible point; kept if it improves the incumbent."""
