@@ -417,8 +417,9 @@ def test_fixed_column_shift_refuses_free_columns_and_new_patterns():
 def test_sparse_engine_restored_snapshot_solves_as_a_cold_start(seed):
     """A snapshot of the working set (factor and multipliers) after one box, restored after
     solves of other boxes, continues to the same point as a cold solve of the next box; a
-    snapshot taken before ``set_rows`` is refused. The search with restored states (and the
-    ray cache) finds the enumerated optimum of random MIQPs."""
+    snapshot taken before ``set_rows`` is refused. The search with restored states, the ray
+    cache, width-scaled proximal weights and an absolute incumbent tolerance finds the
+    enumerated optimum of random MIQPs."""
     rng = np.random.default_rng(60 + seed)
     compared = 0
     for _ in range(15):
@@ -450,7 +451,8 @@ def test_sparse_engine_restored_snapshot_solves_as_a_cold_start(seed):
         eng.set_rows(ns.A)
         assert not eng.restore(snap)
         res = solve(std, "bnb", gap=1e-6, settings={"qp_engine": "sparse", "restore_states": True,
-                                                     "ray_cache": 4})
+                                                     "ray_cache": 4, "eps_width": 0.5,
+                                                     "point_tol": 1e-7})
         best = enumerate_optimum(std)
         if np.isfinite(best):
             assert res.status == "optimal"

@@ -39,9 +39,11 @@ from .errors import NoContactModeError, OneStepLimitError
 # the Session's defaults but propagation at every node (with the mode rows it prunes
 # inconsistent contact modes before their QP) and the sparse dual engine, whose Farkas rays
 # certify infeasible nodes without HiGHS (docs/tuning.md, "One-step controller: mode rows");
-# the last 4 certified rays tried on each node first, and each node's QP started from its
-# parent's saved engine factor ("One-step controller: tick costs")
-SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True}
+# the last 4 certified rays tried on each node first, each node's QP started from its
+# parent's saved engine factor, and the proximal weight of the force columns (boxes of
+# 100-200 weights) scaled down by (width / 10)^2 ("One-step controller: tick costs")
+SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True,
+            "eps_width": 10.0}
 
 
 @dataclass
@@ -249,7 +251,10 @@ class OneStepMIQP:
         t1 = time.perf_counter()
         start = None
         if self.session is None:
-            self.session = Session(std, {**SETTINGS, **(self.settings or {})})
+            # incumbents held to the re-check's absolute tolerance (docs/tuning.md, "One-step
+            # controller: tick costs")
+            self.session = Session(std, {**SETTINGS, "point_tol": self.check_tol,
+                                         **(self.settings or {})})
             start = self._simulated_start(std, x, g, self.cm.u_star)
         elif self.start == "simulated" and self._u is not None:
             start = self._simulated_start(std, x, g, self._u)

@@ -11,19 +11,23 @@ from .kernels import verified_cost
 from .nodeqp import NodeSolver
 
 
-def verified(std: StandardForm, x: np.ndarray, tol: float = 1e-6) -> float | None:
-    """Cost of ``x`` if it satisfies the model (independent residual check), else None."""
+def verified(std: StandardForm, x: np.ndarray, tol: float = 1e-6,
+             abs_tol: float = np.inf) -> float | None:
+    """Cost of ``x`` if it satisfies the model (independent residual check: violations at most
+    ``tol`` relative to the point's size and at most ``abs_tol``), else None."""
     if std.cones:
-        return std.objective(x) if std.satisfied(x, tol) else None
+        ok = std.satisfied(x, tol) and (abs_tol == np.inf or
+                                        max(std.residuals(x).values()) <= abs_tol)
+        return std.objective(x) if ok else None
     # the same test, compiled (no cones: every node's case)
     cost = verified_cost(*csr_parts(std.A), std.lo, std.hi, std.lb, std.ub, std.integer,
                          *csr_parts(std.F), std.g, std.w, std.q, float(std.c0),
-                         np.asarray(x, dtype=float), tol)
+                         np.asarray(x, dtype=float), tol, float(abs_tol))
     return None if np.isnan(cost) else float(cost)
 
 
 def round_and_repair(std: StandardForm, solver: NodeSolver, x: np.ndarray, lb: np.ndarray,
-                     ub: np.ndarray, sense: np.ndarray | None):
+                     ub: np.ndarray, sense: np.ndarray | None, abs_tol: float = np.inf):
     """Round the integer columns of ``x``, fix them, re-solve the continuous QP; returns a
     verified (point, cost) or None."""
     ints = std.integer
@@ -35,7 +39,7 @@ def round_and_repair(std: StandardForm, solver: NodeSolver, x: np.ndarray, lb: n
         return None
     y = sol.x.copy()
     y[ints] = xi
-    cost = verified(std, y)
+    cost = verified(std, y, abs_tol=abs_tol)
     return None if cost is None else (y, cost)
 
 

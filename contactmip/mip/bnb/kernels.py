@@ -153,12 +153,13 @@ def node_values(lam, g_index, p, const, indptr, indices, data, Q, Z, lb, ub, lo,
 @_jit
 def centred_cost(p, Z, eps, center, lb, ub, f):
     """The node QP's linear cost with the proximal term eps ||x_Z - c||^2 / 2 centred at the
-    box's nearest point c to ``center``: f = p, then f_Z -= eps c_Z."""
+    box's nearest point c to ``center``: f = p, then f_Z -= eps c_Z (``eps``: one weight per
+    Z column)."""
     for j in range(p.size):
         f[j] = p[j]
     for k in range(Z.size):
         j = Z[k]
-        f[j] -= eps * min(max(center[j], lb[j]), ub[j])
+        f[j] -= eps[k] * min(max(center[j], lb[j]), ub[j])
 
 
 @_jit
@@ -228,14 +229,15 @@ def move_multipliers(lam, n, moved, count):
 
 
 @_jit
-def verified_cost(indptr, indices, data, lo, hi, lb, ub, integer, Fp, Fi, Fx, g, w, q, c0, x, tol):
+def verified_cost(indptr, indices, data, lo, hi, lb, ub, integer, Fp, Fi, Fx, g, w, q, c0, x, tol,
+                  abs_tol):
     """The cost of ``x`` when its worst violation of rows, box and integrality (:func:`violations`)
-    is at most tol (1 + max |x_j|), else NaN."""
+    is at most tol (1 + max |x_j|) and at most ``abs_tol``, else NaN."""
     rows, bounds, ints = violations(indptr, indices, data, lo, hi, lb, ub, integer, x)
     scale = 1.0
     for j in range(x.size):
         scale = max(scale, 1.0 + abs(x[j]))
-    if not max(rows, bounds, ints) <= tol * scale:  # NaN in x fails too
+    if not max(rows, bounds, ints) <= min(tol * scale, abs_tol):  # NaN in x fails too
         return np.nan
     return squares_cost(Fp, Fi, Fx, g, w, q, c0, x)
 

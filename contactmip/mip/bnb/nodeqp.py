@@ -115,7 +115,7 @@ class NodeSolver:
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
                  qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0,
-                 restore_states: bool = False):
+                 restore_states: bool = False, eps_width: float = 0.0):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -153,7 +153,13 @@ class NodeSolver:
                 f"bnb: zero-cost column {std.names(int(bad[0]))} has an infinite bound (the node "
                 "bound needs finite boxes on columns outside the cost); give it bounds or use scip")
         H = Pd.copy()
-        H[self.Z, self.Z] += eps
+        # the proximal weight per Z column: eps, divided by (width / eps_width)^2 where a
+        # column's box is wider than eps_width (0: eps on every column)
+        width = std.ub[self.Z] - std.lb[self.Z]
+        self.eps_Z = np.full(self.Z.size, float(eps))
+        if eps_width > 0:
+            self.eps_Z /= np.maximum(1.0, width / eps_width) ** 2
+        H[self.Z, self.Z] += self.eps_Z
         # the engine's rows: A_engine x in [lo - shift, hi - shift] (set_rows); the entries
         # where A_engine differs from the rows, to correct the engine's multipliers
         self._A_engine, self._lo_engine, self._hi_engine = self._csr, self.lo, self.hi
@@ -356,7 +362,7 @@ class NodeSolver:
         last = None
         for it in range(refine + 1):
             if center is not None:
-                centred_cost(self.p, self.Z, self.eps, center, lb, ub, f)
+                centred_cost(self.p, self.Z, self.eps_Z, center, lb, ub, f)
             t0 = self.now()
             if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
                 self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)

@@ -34,6 +34,7 @@ class Settings:
     search settings")."""
 
     eps: float = 1e-2  # proximal weight on zero-cost columns in the node QP
+    eps_width: float = 0.0  # columns wider than this get eps / (width / eps_width)^2 (0: off)
     qp_engine: str = "auto"  # node QPs: "sparse" (.dualqp), "daqp", "auto" (DAQP below 40 columns)
     presolve: bool = True  # root presolve (.root_presolve)
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
@@ -50,6 +51,7 @@ class Settings:
     ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     int_tol: float = 1e-5
+    point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
     abs_gap: float = 1e-6
     node_limit: int | None = 1_000_000  # a cap, so a run without a time limit always ends
     clock: str = "wall"  # what time_limit and the search's times count: "wall" or "cpu" (process)
@@ -160,7 +162,8 @@ class Search:
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol,
                                      ray_cache=self.cfg.ray_cache,
-                                     restore_states=self.cfg.restore_states)
+                                     restore_states=self.cfg.restore_states,
+                                     eps_width=self.cfg.eps_width)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
@@ -182,6 +185,10 @@ class Search:
         q, lo, hi = std.q[used], self.lb[used], self.ub[used]
         return float(std.c0 + np.minimum(q * lo, q * hi).sum())
 
+    def _verified(self, x: np.ndarray) -> float | None:
+        """heuristics.verified with the settings' absolute ``point_tol``."""
+        return verified(self.std, x, abs_tol=self.cfg.point_tol)
+
     def _box(self, node: Node):
         lb, ub = self.lb.copy(), self.ub.copy()
         lb[self.ints], ub[self.ints] = node.lbI, node.ubI
@@ -190,7 +197,7 @@ class Search:
     # -- heuristics -----------------------------------------------------------------------
     def _repair(self, tree: Tree, x, lb, ub, sense) -> bool:
         t0 = self.now()
-        found = round_and_repair(self.std, self.solver, x, lb, ub, sense)
+        found = round_and_repair(self.std, self.solver, x, lb, ub, sense, self.cfg.point_tol)
         self.stats["heuristic_time"] += self.now() - t0
         if found is not None and tree.offer(*found):
             self.stats["heuristic_found"] += 1
@@ -215,11 +222,11 @@ class Search:
         if sol.status == "optimal":
             y = sol.x.copy()
             y[ints] = lb[ints]
-            cost = verified(self.std, y)
+            cost = self._verified(y)
         if cost is None and sol.status != "infeasible":      # (node infeasibility is certified)
             full = completed(self.std, ws)
             if full.complete and full.feasible:
-                y, cost = full.x, verified(self.std, full.x)
+                y, cost = full.x, self._verified(full.x)
         if cost is not None:
             tree.offer(y, cost)
         self.stats["warm_start_cost"] = np.inf if cost is None else cost
@@ -316,7 +323,7 @@ class Search:
         cfg = self.cfg
         y = sol.x.copy()
         y[self.ints] = np.round(xi)
-        cost = verified(self.std, y)
+        cost = self._verified(y)
         left = np.flatnonzero(free)
         if cost is None and not left.size:
             # every integer fixed, the point off the rows by the engine's tolerance (its primal
@@ -327,7 +334,7 @@ class Search:
                 sol, bound = tight, max(bound, tight.bound)
                 y = sol.x.copy()
                 y[self.ints] = np.round(sol.x[self.ints])
-                cost = verified(self.std, y)
+                cost = self._verified(y)
                 self.stats["tight_leaves"] += 1
         # offered first, so the leaf's tolerance is relative to its own cost when that is the
         # new incumbent: a leaf closed with a bound within the old incumbent's tolerance left
@@ -361,7 +368,7 @@ class Search:
                 bound = max(bound, alt.bound)
                 z = alt.x.copy()
                 z[self.ints] = np.round(z[self.ints])
-                alt_cost = verified(self.std, z)
+                alt_cost = self._verified(z)
                 if alt_cost is not None and (cost is None or alt_cost < cost):
                     y, cost = z, alt_cost
                     if tree.offer(y, cost):
@@ -550,7 +557,7 @@ class Search:
         self.solver.deadline, self.solver.now = deadline, self.now
         if warm_start is not None and warm_start.complete:
             x = warm_start.x
-            cost = verified(self.std, x) if warm_start.feasible else None
+            cost = self._verified(x) if warm_start.feasible else None
             if cost is not None:
                 tree.offer(x, cost)
             else:
@@ -576,7 +583,7 @@ class Search:
             if self.solver._integral(sol.x):  # an integral root is the first incumbent
                 y = sol.x.copy()
                 y[self.ints] = np.round(y[self.ints])
-                cost = verified(self.std, y)
+                cost = self._verified(y)
                 if cost is not None:
                     tree.offer(y, cost)
         if bound < tree.threshold(gap, self.cfg.abs_gap):  # the root does not close the gap
