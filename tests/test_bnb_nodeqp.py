@@ -461,3 +461,31 @@ def test_sparse_engine_restored_snapshot_solves_as_a_cold_start(seed):
         else:
             assert res.status == "infeasible"
     assert compared >= 8
+
+
+def test_session_mode_starts_are_completed_and_never_change_the_optimum():
+    """``Session.solve(mode_starts=...)``: an optimal integer assignment, completed by the node
+    QP, is the incumbent after one node; an arbitrary (maybe infeasible) one is harmless; the
+    proven optimum is the enumerated one either way."""
+    from contactmip.mip.bnb import Session
+
+    rng = np.random.default_rng(81)
+    found = 0
+    for _ in range(12):
+        m, _, _ = random_miqp(rng, nx=4, nz=6)
+        std = m.compile()
+        best = enumerate_optimum(std)
+        if not np.isfinite(best):
+            continue
+        ref = solve(std, "bnb", gap=1e-6)
+        ints = np.flatnonzero(std.integer)
+        wild = rng.integers(0, 2, ints.size).astype(float)
+        s = Session(std, {"propagate": 3, "node_limit": 1})
+        r1 = s.solve(gap=1e-6, mode_starts=[wild, ref.x[ints]])
+        assert r1.x is not None and r1.objective <= best + tol(best)
+        found += s.search.stats["mode_starts_found"] >= 1
+        r = Session(std, {"propagate": 3}).solve(gap=1e-6, mode_starts=[wild])
+        assert r.status == "optimal"
+        assert r.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+        assert r.bound <= best + tol(best)
+    assert found >= 5

@@ -254,7 +254,7 @@ def test_humanoid_leaves_off_their_rows_by_the_engine_tolerance_need_no_highs(hu
     cm, L = hum
     W, g = cm.Q + L.S, np.zeros(cm.nx)
     X, _ = rollout_states(cm, L, np.random.default_rng(12), 16)
-    ctl = OneStepMIQP(cm)
+    ctl = OneStepMIQP(cm, mode_start=False)  # (the previous modes' start skips most such leaves)
     tight = highs = 0
     for k in range(4, 16):
         step = ctl.solve(X[k], W, g, cm.R)

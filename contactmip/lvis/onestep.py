@@ -16,7 +16,9 @@ pair (W, R); a tick writes the new linearisation's numbers into the same rows an
 The Session starts each tick from the previous tick carried forward: its input applied at the
 new state, one LCS step (an LCP solution is a feasible point of the tick's rows, so the search
 always has an incumbent), or (``start="previous"``) from the previous answer's contact modes
-completed by the Session.
+completed by the Session; with ``mode_start`` the previous answer's modes are also completed at
+the new state by one node QP (the optimal mode rarely changes between ticks) and offered as a
+second incumbent.
 """
 from __future__ import annotations
 
@@ -71,14 +73,16 @@ class OneStepMIQP:
 
     ``time_limit`` (s, None: none) per tick: a tick that reaches it returns its best incumbent,
     re-checked against the tick's rows, or raises :class:`OneStepLimitError`. ``start``:
-    ``"simulated"`` or ``"previous"`` (module doc); ``settings`` go to the Session.
+    ``"simulated"`` or ``"previous"`` (module doc); ``mode_start``: the previous answer's
+    contact modes, completed by a node QP at the new tick, as a second start (docs/tuning.md,
+    "One-step controller: tick costs"); ``settings`` go to the Session.
     """
 
     method = "miqp"
 
     def __init__(self, cm: ContactModel, dt: float | None = None, gap: float = 1e-6,
                  time_limit: float | None = None, settings: dict | None = None,
-                 check_tol: float = 1e-5, start: str = "simulated"):
+                 check_tol: float = 1e-5, start: str = "simulated", mode_start: bool = True):
         self.cm, self.h = cm, float(cm.dt if dt is None else dt)
         if not (np.isfinite(self.h) and self.h > 0):
             raise InputError(f"one-step MIQP: time step must be positive and finite, got {dt}")
@@ -97,6 +101,8 @@ class OneStepMIQP:
         self._cuts[:, self.cols["z"]] = C
         self.start = start
         self._u: np.ndarray | None = None
+        self._z: np.ndarray | None = None  # the previous answer's binaries
+        self.mode_start = bool(mode_start)
         self._key: bytes | None = None
         self.session: Session | None = None
         self.template: StandardForm | None = None
@@ -258,8 +264,11 @@ class OneStepMIQP:
             start = self._simulated_start(std, x, g, self.cm.u_star)
         elif self.start == "simulated" and self._u is not None:
             start = self._simulated_start(std, x, g, self._u)
+        modes = None
+        if self.mode_start and self._z is not None:
+            modes = [self._z]  # the previous answer's contact modes, completed at this tick
         res = self.session.solve(std=std, gap=self.gap, time_limit=self.time_limit,
-                                 warm_start=start)
+                                 warm_start=start, mode_starts=modes)
         if res.status == "error":
             # the Session's search ended unproven ("tree exhausted at gap ..."): the tick's
             # model solved afresh by bnb, from its answer, within what is left of the limit
@@ -296,6 +305,7 @@ class OneStepMIQP:
                                     f"{', '.join(report.failures)}")
         c, xs = self.cols, res.x
         self._u = xs[c["u"]].copy()
+        self._z = np.round(xs[c["z"]])
         times = {"linearise": self._lin_time, "update": t1 - t0 - self._lin_time,
                  "search": t2 - t1, "check": time.perf_counter() - t2}
         return MIQPStep(xs[c["u"]].copy(), res.objective, res.bound, res.status,

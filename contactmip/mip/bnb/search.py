@@ -118,7 +118,7 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0, "tight_leaves": 0, "end": "", "end_depth": -1, "open_nodes": 0,
+                      "strong_reductions": 0, "tight_leaves": 0, "mode_starts_found": 0, "end": "", "end_depth": -1, "open_nodes": 0,
                       "setup_time": 0.0}  # the node solver's construction (first run only)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -230,6 +230,32 @@ class Search:
         if cost is not None:
             tree.offer(y, cost)
         self.stats["warm_start_cost"] = np.inf if cost is None else cost
+
+    def _complete_modes(self, tree: Tree, values: np.ndarray, active) -> None:
+        """An extra start that gives only the integers (``values``, one per integer column):
+        those fixed, the continuous rest solved by the node QP from the engine's working set
+        (``active``: the last root's, so the engine continues from its own state) re-centred
+        to convergence, offered as an incumbent if verified."""
+        lb, ub = self.lb.copy(), self.ub.copy()
+        v = np.clip(np.round(values), self.lb[self.ints], self.ub[self.ints])
+        lb[self.ints] = ub[self.ints] = v
+        try:
+            lb, ub = self.prop(lb, ub, self.std.integer, rounds=self.cfg.propagate or 1)
+        except InfeasibleBounds:
+            return
+        sol = self.solver.solve(lb, ub, active, tol=self.cfg.abs_gap, refine=LEAF_REFINE)
+        if sol.status == "optimal":
+            y = sol.x.copy()
+            y[self.ints] = v
+            cost = self._verified(y)
+            if cost is None and self.cfg.point_tol < np.inf:
+                tight = self.solver.solve_tight(lb, ub, sol.sense, sol.x, self.cfg.abs_gap)
+                if tight is not None and tight.status == "optimal":
+                    y = tight.x.copy()
+                    y[self.ints] = v
+                    cost = self._verified(y)
+            if cost is not None and tree.offer(y, cost):
+                self.stats["mode_starts_found"] += 1
 
     def _propagated(self, lb, ub):
         """The box after ``propagate`` rounds of bound propagation; (None, None) when they
@@ -536,7 +562,8 @@ class Search:
             tree.prune(tree.threshold(gap, self.cfg.abs_gap))
 
     def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None,
-            lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> SearchOutcome:
+            lb: np.ndarray | None = None, ub: np.ndarray | None = None,
+            mode_starts: list | None = None) -> SearchOutcome:
         """Search; ``lb``/``ub`` replace the model's column bounds for this run (a
         :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick); a feasible
         full ``warm_start`` is the first incumbent, an infeasible one's integers are repaired,
@@ -564,6 +591,8 @@ class Search:
                 self._repair(tree, x, self.lb, self.ub, None)
         elif warm_start is not None:
             self._complete(tree, warm_start)
+        for values in mode_starts or ():  # integer assignments (e.g. the previous tick's modes)
+            self._complete_modes(tree, values, self._root_sense)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         # a re-run (a Session's next tick) starts from the last root's active set

@@ -65,7 +65,11 @@ class Session:
 
     def solve(self, lb: np.ndarray | None = None, ub: np.ndarray | None = None, *,
               std: StandardForm | None = None, time_limit: float | None = None,
-              gap: float = 1e-4, warm_start: np.ndarray | None = None) -> Result:
+              gap: float = 1e-4, warm_start: np.ndarray | None = None,
+              mode_starts: list | None = None) -> Result:
+        """``mode_starts``: integer assignments (one value per integer column, in column
+        order), each completed by a node QP with them fixed and offered as an incumbent, after
+        ``warm_start``."""
         t0 = time.perf_counter()
         if std is not None:
             self._rebind(std)
@@ -79,7 +83,7 @@ class Session:
         start = self.previous if warm_start is None else warm_start
         box = self.std if lb is self.std.lb and ub is self.std.ub else replace(self.std, lb=lb, ub=ub)
         ws = prepare(box, start, complete=False)      # the search completes a partial one
-        out = self.search.run(time_limit, gap, ws, lb, ub)
+        out = self.search.run(time_limit, gap, ws, lb, ub, mode_starts)
         if out.x is not None:
             self.previous = out.x
         return Result(status=out.status, x=out.x, objective=out.objective, bound=out.bound,
