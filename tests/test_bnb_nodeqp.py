@@ -489,3 +489,31 @@ def test_session_mode_starts_are_completed_and_never_change_the_optimum():
         assert r.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
         assert r.bound <= best + tol(best)
     assert found >= 5
+
+
+def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_optimum():
+    """``NodeSolver.box_bound``: for random boxes (some pinning costed columns far from the
+    cost's centre) it stays below Clarabel's relaxation optimum over the box and, on many,
+    above the dual function at zero multipliers (the box moved the cost's minimum); the
+    search with ``box_bound`` finds the enumerated optimum."""
+    rng = np.random.default_rng(91)
+    raised = checked = 0
+    for std, ref, ns in feasible_relaxations(rng, count=25):
+        for _ in range(6):
+            lb, ub = std.lb.copy(), std.ub.copy()
+            j = rng.choice(ns.Q)
+            v = rng.uniform(max(lb[j], -10), min(ub[j], 10))
+            lb[j] = ub[j] = v
+            rel = solve_relaxation(std, lb=lb, ub=ub)
+            b = ns.box_bound(lb, ub)
+            if rel.status == "optimal":
+                assert b <= rel.objective + 1e-7 * (1 + abs(rel.objective))
+                checked += 1
+                raised += b > ns.bound(np.zeros(std.n + std.m), lb, ub) + 1e-9
+        res = solve(std, "bnb", gap=1e-6, settings={"box_bound": True, "propagate": 3})
+        best = enumerate_optimum(std)
+        if np.isfinite(best):
+            assert res.status == "optimal"
+            assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+            assert res.bound <= best + tol(best)
+    assert checked >= 60 and raised >= 20

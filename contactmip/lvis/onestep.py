@@ -42,10 +42,11 @@ from .errors import NoContactModeError, OneStepLimitError
 # inconsistent contact modes before their QP) and the sparse dual engine, whose Farkas rays
 # certify infeasible nodes without HiGHS (docs/tuning.md, "One-step controller: mode rows");
 # the last 4 certified rays tried on each node first, each node's QP started from its
-# parent's saved engine factor, and the proximal weight of the force columns (boxes of
-# 100-200 weights) scaled down by (width / 10)^2 ("One-step controller: tick costs")
+# parent's saved engine factor, the proximal weight of the force columns (boxes of 100-200
+# weights) scaled down by (width / 10)^2, and a node whose box alone (a joint pinned at its
+# limit) bounds it past the cutoff pruned before its QP ("One-step controller: tick costs")
 SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True,
-            "eps_width": 10.0}
+            "eps_width": 10.0, "box_bound": True}
 
 
 @dataclass

@@ -67,6 +67,51 @@ def dual_bound(y, p, const, indptr, indices, data, Q, Z, lb, ub, lo, hi, PQQ, PQ
 
 
 @_jit
+def box_multipliers(PQQ_inv, p, Q, lb, ub, sweeps, mu):
+    """Multipliers ``mu`` of the Q columns' bounds only (rows none) that raise the dual
+    function: coordinate ascent on the dual of ``min 0.5 x'P x + p'x`` over the Q box, from
+    x = -P^-1 (p_Q + mu) (``sweeps`` passes; each coordinate step is exact for that coordinate,
+    so the dual function never falls). Any ``mu`` gives a valid bound through
+    :func:`dual_bound`; these make it the cost's minimum over the box when few coordinates
+    are cut."""
+    nq = Q.size
+    x = np.empty(nq)
+    for a in range(nq):
+        mu[a] = 0.0
+    for a in range(nq):
+        s = 0.0
+        for b in range(nq):
+            s += PQQ_inv[a, b] * p[Q[b]]
+        x[a] = -s
+    for _ in range(sweeps):
+        moved = False
+        for a in range(nq):
+            j = Q[a]
+            d = PQQ_inv[a, a]
+            if d <= 0.0:
+                continue
+            # mu_a for which x_a lands on the violated side, or relaxes towards 0 inside
+            if x[a] > ub[j]:
+                delta = (x[a] - ub[j]) / d
+            elif x[a] < lb[j]:
+                delta = (x[a] - lb[j]) / d
+            elif mu[a] > 0.0:
+                delta = max(-mu[a], (x[a] - ub[j]) / d)
+            elif mu[a] < 0.0:
+                delta = min(-mu[a], (x[a] - lb[j]) / d)
+            else:
+                continue
+            if delta == 0.0:
+                continue
+            mu[a] += delta
+            moved = True
+            for b in range(nq):
+                x[b] -= PQQ_inv[b, a] * delta
+        if not moved:
+            break
+
+
+@_jit
 def farkas_margin(indptr, indices, data, y, lo, hi, lb, ub):
     """For row multipliers ``y`` (sign-corrected: a side without a finite bound takes none),
     r = A' y; returns min over the box of r.x minus the rows' support sum_i y_i side_i, and the

@@ -30,7 +30,8 @@ from ..kernels import csr_parts
 from ..standard import StandardForm
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
-from .kernels import (centred_cost, dual_bound, farkas_margin, first_certifying_ray,
+from .kernels import (box_multipliers, centred_cost, dual_bound, farkas_margin,
+                      first_certifying_ray,
                       fixed_column_shift, integral, move_multipliers, node_values)
 
 
@@ -139,6 +140,7 @@ class NodeSolver:
             if self.Q.size else np.zeros((0, 0))
         # the dual function's multipliers: the Q columns' bounds, then the rows
         self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
+        self._box_mu, self._box_lam = np.zeros(self.Q.size), np.zeros(self.n + self.m)
         self._rows(std.A, std.lo, std.hi)
         self.eps = eps
         # certified rays (row multipliers), the latest hit first
@@ -283,6 +285,19 @@ class NodeSolver:
         lam[atQ] = y[:atQ.size]
         lam[self.n + rows] = y[atQ.size:]
         return lam
+
+    def box_bound(self, lb: np.ndarray, ub: np.ndarray, sweeps: int = 3) -> float:
+        """A lower bound of the node from its box alone, before any QP: the dual function
+        with multipliers on the cost's (Q) columns' bounds only (``kernels.box_multipliers``),
+        i.e. the cost's minimum over the box as far as a few coordinate sweeps get; certified
+        as :meth:`bound` is. It prunes nodes whose propagated box moved a costed column (a
+        joint pinned at its limit) far from the cost's centre."""
+        mu = self._box_mu
+        box_multipliers(self.PQQ_inv, self.p, self.Q, lb, ub, sweeps, mu)
+        lam = self._box_lam
+        lam[self.Q] = mu
+        return dual_bound(lam[self.g_index], self.p, self.const, *self._csr, self.Q, self.Z, lb,
+                          ub, self.lo, self.hi, self.PQQ, self.PQQ_inv)
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """Certify a dual ray (the engine's or HiGHS's, either sign): inf when the node is proven

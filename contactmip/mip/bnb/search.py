@@ -6,6 +6,7 @@ against the model's residuals, so a time limit returns a valid [bound, objective
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, fields, replace
 
@@ -49,6 +50,7 @@ class Settings:
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
     ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
+    box_bound: bool = False  # a node whose box alone bounds it past the cutoff gets no QP
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     int_tol: float = 1e-5
     point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
@@ -118,7 +120,7 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0, "tight_leaves": 0, "mode_starts_found": 0, "end": "", "end_depth": -1, "open_nodes": 0,
+                      "strong_reductions": 0, "tight_leaves": 0, "mode_starts_found": 0, "box_pruned": 0, "end": "", "end_depth": -1, "open_nodes": 0,
                       "setup_time": 0.0}  # the node solver's construction (first run only)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -284,6 +286,13 @@ class Search:
                 self.nodes += rnd == 0
                 return [], None
             node.lbI, node.ubI = lb[self.ints], ub[self.ints]
+            if cfg.box_bound and rnd == 0 and math.isfinite(tree.threshold(gap, cfg.abs_gap)):
+                b = self.solver.box_bound(lb, ub)
+                if b >= tree.threshold(gap, cfg.abs_gap):  # pruned by its box, before any QP
+                    self.nodes += 1
+                    self.stats["box_pruned"] += 1
+                    tree.close(max(b, node.bound))
+                    return [], None
             sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound),
                                     cutoff=tree.threshold(gap, cfg.abs_gap))
             self.nodes += rnd == 0
