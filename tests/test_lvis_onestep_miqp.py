@@ -220,7 +220,7 @@ def test_an_answer_missing_the_recheck_by_its_rounding_is_polished(hum, monkeypa
 
 
 def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
-    """Ticks 4-21 of the benchmark's seed-11 rollout (the tuning ticks, one controller from
+    """Ticks 4-39 of the benchmark's seed-11 rollout (the tuning ticks, one controller from
     tick 4): before the divergence exit (``dualqp.ldp_solve``'s ``mu_diverged``) a node QP of
     ticks 17 and 21 each ran to the sparse engine's 10^4-iteration cap with diverging
     multipliers (|mu| ~1e13) and went to HiGHS; now none fails, and the engine's own rays
@@ -229,10 +229,10 @@ def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
 
     cm, L = hum
     W, g = cm.Q + L.S, np.zeros(cm.nx)
-    X, _ = rollout_states(cm, L, np.random.default_rng(11), 22)
+    X, _ = rollout_states(cm, L, np.random.default_rng(11), 40)
     ctl = OneStepMIQP(cm)
     fails = infeasible = certified = 0
-    for k in range(4, 22):
+    for k in range(4, 40):
         step = ctl.solve(X[k], W, g, cm.R)
         st = ctl.session.search.solver.stats
         fails += st["qp_fail"]

@@ -262,6 +262,17 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
             nW = _remove(block, W, side, eqW, mu, nW, L, D, work)
             valid = min(valid, block)
             it += 1
+    # out of iterations: where the multipliers have grown far (a cycle of an infeasible QP
+    # below mu_diverged), their direction is offered as the candidate ray all the same
+    big = 0.0
+    for a in range(nW):
+        big = max(big, abs(mu[a]))
+    if big > 1e6:
+        for i in range(N):
+            ray[i] = 0.0
+        for a in range(nW):
+            ray[W[a]] = side[a] * mu[a] / big
+        return -1, nW, it
     return -4, nW, it
 
 

@@ -116,7 +116,8 @@ class NodeSolver:
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
                  qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0,
-                 restore_states: bool = False, eps_width: float = 0.0):
+                 restore_states: bool = False, eps_width: float = 0.0,
+                 engine_iterations: int | None = None):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -177,7 +178,8 @@ class NodeSolver:
             if qp_engine not in engines:
                 raise ModelError(f"bnb: qp_engine must be one of {sorted(engines)}, not {qp_engine!r}")
             A = self._A_sparse if qp_engine == "sparse" else self.A    # DAQP reads dense rows
-            engine = engines[qp_engine](H, p, A, bl, bu, sense)
+            cap = None if engine_iterations is None else {"iter_limit": int(engine_iterations)}
+            engine = engines[qp_engine](H, p, A, bl, bu, sense, cap)
         self.engine = engine
         self._bl = self._bu = None  # reused side buffers of the sparse engine (DAQP: new arrays)
         if isinstance(engine, SparseDualEngine):

@@ -51,6 +51,7 @@ class Settings:
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
     ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
     box_bound: bool = False  # a node whose box alone bounds it past the cutoff gets no QP
+    engine_iterations: int | None = None  # the node QP engine's iteration cap (None: its own)
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     int_tol: float = 1e-5
     point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
@@ -165,7 +166,8 @@ class Search:
                                      qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol,
                                      ray_cache=self.cfg.ray_cache,
                                      restore_states=self.cfg.restore_states,
-                                     eps_width=self.cfg.eps_width)
+                                     eps_width=self.cfg.eps_width,
+                                     engine_iterations=self.cfg.engine_iterations)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
