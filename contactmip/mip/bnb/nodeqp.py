@@ -408,8 +408,10 @@ class NodeSolver:
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
             last = NodeSolution("optimal", b, x, ActiveSet(ans.lam), "engine")
-            if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
-                    or self.now() >= self.deadline:
+            # done: converged, out of re-centrings or time, a fractional point below the cutoff
+            # (it is branched whatever its bound), or a bound already at the cutoff (pruned)
+            if it == refine or value - b <= tol or -np.inf < cutoff <= b or \
+                    (value < cutoff and not self._integral(x)) or self.now() >= self.deadline:
                 if self.restore_states:
                     last.sense.state = self.engine.snapshot()
                     self._current = last.sense

@@ -27,6 +27,7 @@ from .tree import Node, Tree
 # time_limit counts wall-clock seconds, or this process's CPU seconds (load-independent samples)
 CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
 LEAF_REFINE = 50  # re-centrings of a leaf whose bound is loose (as for a completed warm start)
+MODE_REFINE = 3  # re-centrings of a mode start's completion (a point, not a bound, is wanted)
 
 
 @dataclass
@@ -247,7 +248,7 @@ class Search:
             lb, ub = self.prop(lb, ub, self.std.integer, rounds=self.cfg.propagate or 1)
         except InfeasibleBounds:
             return
-        sol = self.solver.solve(lb, ub, active, tol=self.cfg.abs_gap, refine=LEAF_REFINE)
+        sol = self.solver.solve(lb, ub, active, tol=self.cfg.abs_gap, refine=MODE_REFINE)
         if sol.status == "optimal":
             y = sol.x.copy()
             y[self.ints] = v
