@@ -263,3 +263,30 @@ def test_humanoid_leaves_off_their_rows_by_the_engine_tolerance_need_no_highs(hu
         if k in (8, 15):
             assert_matches_fresh(cm, X[k], W, g, step)
     assert tight >= 3 and highs == 0
+
+
+def test_a_start_off_its_rows_within_the_recheck_never_undercuts_the_optimum(hum):
+    """Tick 34 of a benchmark rollout (seed 2769148740, found by a benchmark run, not tuned
+    on): the previous modes' completion had row residuals of 6e-6, inside the 1e-5 re-check,
+    and cost 7.9e-6 (relative) less than the tick's optimum, so the search "proved" it. With
+    incumbents held to ``onestep.POINT_TOL`` the answer is within the gap of the fresh
+    model's optimum, from above."""
+    from bench.bnb.onestep import rollout_states
+    from contactmip.lvis.onestep import POINT_TOL
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(2769148740), 35)
+    ctl = OneStepMIQP(cm, time_limit=2)
+    for k in range(35):
+        step = ctl.solve(X[k], W, g, cm.R)
+    std = ctl.model(X[34], W, cm.R, g)
+    c = ctl.cols
+    point = np.zeros(std.n)
+    point[c["x1"]], point[c["u"]], point[c["w"]], point[c["z"]] = step.x1, step.u, step.w, step.mode
+    point[-1] = g @ (step.x1 - cm.x_star)
+    assert max(std.residuals(point).values()) <= POINT_TOL
+    ref = solve(std, "bnb", gap=1e-9, time_limit=120)
+    assert ref.status == "optimal"
+    assert step.cost >= ref.bound - 1e-6 * abs(ref.bound)
+    assert step.cost - ref.objective <= 1e-6 * abs(ref.objective)

@@ -50,6 +50,12 @@ SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_stat
             "eps_width": 10.0, "box_bound": True, "engine_iterations": 1000}
 
 
+# the largest absolute row residual of an incumbent (bnb's point_tol; the re-check of the answer
+# is check_tol): a mode start's point 6e-6 off its rows had undercut a tick's optimum by 7.9e-6
+# of its cost, past the 1e-6 gap (docs/tuning.md, "One-step controller: tick costs")
+POINT_TOL = 1e-7
+
+
 @dataclass
 class MIQPStep:
     """One tick's answer of :class:`OneStepMIQP`."""
@@ -259,9 +265,7 @@ class OneStepMIQP:
         t1 = time.perf_counter()
         start = None
         if self.session is None:
-            # incumbents held to the re-check's absolute tolerance (docs/tuning.md, "One-step
-            # controller: tick costs")
-            self.session = Session(std, {**SETTINGS, "point_tol": self.check_tol,
+            self.session = Session(std, {**SETTINGS, "point_tol": POINT_TOL,
                                          **(self.settings or {})})
             start = self._simulated_start(std, x, g, self.cm.u_star)
         elif self.start == "simulated" and self._u is not None:
@@ -284,7 +288,8 @@ class OneStepMIQP:
             # the Session repairs a start's integers only after its root: a feasible start
             # cheaper than the search's incumbent (or where it found none) is the tick's answer
             cost = std.objective(start)
-            if res.x is None or cost < res.objective:
+            if res.x is None or (cost < res.objective and
+                                 max(std.residuals(start).values()) <= POINT_TOL):
                 res = replace(res, x=start, objective=cost, backend_objective=cost)
         t2 = time.perf_counter()
         if res.x is None:
