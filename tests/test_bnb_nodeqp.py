@@ -495,9 +495,12 @@ def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_
     """``NodeSolver.box_bound``: for random boxes (some pinning costed columns far from the
     cost's centre) it stays below Clarabel's relaxation optimum over the box and, on many,
     above the dual function at zero multipliers (the box moved the cost's minimum); the
-    search with ``box_bound`` finds the enumerated optimum."""
+    search with ``box_bound``, and with the root probe by box bounds (``probe_box``), finds
+    the enumerated optimum."""
     rng = np.random.default_rng(91)
-    raised = checked = 0
+    from contactmip.mip.bnb import Session
+
+    raised = checked = probed = 0
     for std, ref, ns in feasible_relaxations(rng, count=25):
         for _ in range(6):
             lb, ub = std.lb.copy(), std.ub.copy()
@@ -510,10 +513,16 @@ def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_
                 assert b <= rel.objective + 1e-7 * (1 + abs(rel.objective))
                 checked += 1
                 raised += b > ns.bound(np.zeros(std.n + std.m), lb, ub) + 1e-9
-        res = solve(std, "bnb", gap=1e-6, settings={"box_bound": True, "propagate": 3})
         best = enumerate_optimum(std)
-        if np.isfinite(best):
-            assert res.status == "optimal"
-            assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
-            assert res.bound <= best + tol(best)
-    assert checked >= 60 and raised >= 20
+        ints = np.flatnonzero(std.integer)
+        for settings in ({"box_bound": True, "propagate": 3},
+                         {"box_bound": True, "probe_box": True, "propagate": 3}):
+            # the probe runs once an incumbent is known: a completed assignment gives one
+            s = Session(std, settings)
+            res = s.solve(gap=1e-6, mode_starts=[rng.integers(0, 2, ints.size).astype(float)])
+            if np.isfinite(best):
+                assert res.status == "optimal"
+                assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+                assert res.bound <= best + tol(best)
+            probed += s.search.stats["probe_fixed"]
+    assert checked >= 60 and raised >= 20 and probed >= 1

@@ -44,10 +44,11 @@ from .errors import NoContactModeError, OneStepLimitError
 # the last 4 certified rays tried on each node first, each node's QP started from its
 # parent's saved engine factor, the proximal weight of the force columns (boxes of 100-200
 # weights) scaled down by (width / 10)^2, and a node whose box alone (a joint pinned at its
-# limit) bounds it past the cutoff pruned before its QP, and node QPs capped at 1000 engine
-# iterations (feasible ones take at most ~230) ("One-step controller: tick costs")
+# limit) bounds it past the cutoff pruned before its QP (and each binary's 1 side probed so at
+# the root once the starts gave an incumbent), and node QPs capped at 1000 engine iterations
+# (feasible ones take at most ~230) ("One-step controller: tick costs")
 SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True,
-            "eps_width": 10.0, "box_bound": True, "engine_iterations": 1000}
+            "eps_width": 10.0, "box_bound": True, "probe_box": True, "engine_iterations": 1000}
 
 
 # the largest absolute row residual of an incumbent (bnb's point_tol; the re-check of the answer

@@ -112,6 +112,31 @@ def box_multipliers(PQQ_inv, p, Q, lb, ub, sweeps, mu):
 
 
 @_jit
+def probe_ones(pp, pi, px, plo, phi, lb, ub, integer, rounds, tol, cols, p, const, indptr,
+               indices, data, lo, hi, Q, Z, PQQ, PQQ_inv, sweeps, out):
+    """For each column j of ``cols``: the box with x_j = 1, propagated ``rounds`` times over
+    the rows (pp, pi, px, plo, phi), then bounded as ``NodeSolver.box_bound`` does (multipliers
+    on the Q columns' bounds only, :func:`box_multipliers`, certified by :func:`dual_bound`);
+    ``out[c]`` the bound, inf where propagation proves the side infeasible."""
+    nq = Q.size
+    mu = np.empty(nq)
+    y = np.zeros(nq + lo.size)
+    for c in range(cols.size):
+        j = cols[c]
+        l2 = lb.copy()
+        u2 = ub.copy()
+        l2[j] = 1.0
+        l3, u3, crossed = propagate_rounds(pp, pi, px, plo, phi, l2, u2, integer, rounds, tol)
+        if crossed >= 0:
+            out[c] = np.inf
+            continue
+        box_multipliers(PQQ_inv, p, Q, l3, u3, sweeps, mu)
+        for a in range(nq):
+            y[a] = mu[a]
+        out[c] = dual_bound(y, p, const, indptr, indices, data, Q, Z, l3, u3, lo, hi, PQQ, PQQ_inv)
+
+
+@_jit
 def farkas_margin(indptr, indices, data, y, lo, hi, lb, ub):
     """For row multipliers ``y`` (sign-corrected: a side without a finite bound takes none),
     r = A' y; returns min over the box of r.x minus the rows' support sum_i y_i side_i, and the

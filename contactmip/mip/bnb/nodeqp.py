@@ -31,7 +31,7 @@ from ..standard import StandardForm
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
 from .kernels import (box_multipliers, centred_cost, dual_bound, farkas_margin,
-                      first_certifying_ray,
+                      first_certifying_ray, probe_ones,
                       fixed_column_shift, integral, move_multipliers, node_values)
 
 
@@ -300,6 +300,18 @@ class NodeSolver:
         lam[self.Q] = mu
         return dual_bound(lam[self.g_index], self.p, self.const, *self._csr, self.Q, self.Z, lb,
                           ub, self.lo, self.hi, self.PQQ, self.PQQ_inv)
+
+    def probe_ones(self, prop, cols: np.ndarray, lb: np.ndarray, ub: np.ndarray, integer,
+                   rounds: int, sweeps: int = 3) -> np.ndarray:
+        """:meth:`box_bound` of the box with each of ``cols`` set to 1 and propagated by
+        ``prop`` (a ``tighten.Propagator`` of the same rows), in one compiled loop; inf where
+        propagation proves that side infeasible."""
+        out = np.empty(cols.size)
+        probe_ones(prop.indptr, prop.indices, prop.data, prop.lo, prop.hi, np.asarray(lb, float),
+                   np.asarray(ub, float), np.asarray(integer, bool), int(rounds), 1e-9,
+                   np.asarray(cols, np.int64), self.p, self.const, *self._csr, self.lo, self.hi,
+                   self.Q, self.Z, self.PQQ, self.PQQ_inv, sweeps, out)
+        return out
 
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """Certify a dual ray (the engine's or HiGHS's, either sign): inf when the node is proven

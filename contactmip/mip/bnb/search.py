@@ -52,6 +52,7 @@ class Settings:
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
     ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
     box_bound: bool = False  # a node whose box alone bounds it past the cutoff gets no QP
+    probe_box: bool = False  # root probing of each binary's 1 side by propagation + box bound
     engine_iterations: int | None = None  # the node QP engine's iteration cap (None: its own)
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     int_tol: float = 1e-5
@@ -122,7 +123,7 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0, "tight_leaves": 0, "mode_starts_found": 0, "box_pruned": 0, "end": "", "end_depth": -1, "open_nodes": 0,
+                      "strong_reductions": 0, "tight_leaves": 0, "mode_starts_found": 0, "box_pruned": 0, "probe_fixed": 0, "end": "", "end_depth": -1, "open_nodes": 0,
                       "setup_time": 0.0}  # the node solver's construction (first run only)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -261,6 +262,25 @@ class Search:
                     cost = self._verified(y)
             if cost is not None and tree.offer(y, cost):
                 self.stats["mode_starts_found"] += 1
+
+    def _probe_box(self, tree: Tree, gap: float) -> None:
+        """Root probing by box bounds, once an incumbent is known: each free binary set to 1,
+        the box propagated and bounded by ``NodeSolver.box_bound``; a side that propagation
+        proves infeasible or whose bound reaches the cutoff is removed from the run's box
+        (the integer fixed to 0; the side's bound goes into the tree's closed minimum)."""
+        thr = tree.threshold(gap, self.cfg.abs_gap)
+        cols = self.ints[(self.lb[self.ints] == 0) & (self.ub[self.ints] == 1)]
+        if not cols.size:
+            return
+        b = self.solver.probe_ones(self.prop, cols, self.lb, self.ub, self.std.integer,
+                                   max(self.cfg.propagate, 1))
+        cut = b >= thr
+        if cut.any():
+            ub = self.ub.copy()
+            ub[cols[cut]] = 0.0
+            tree.close(float(b[cut].min()))
+            self.ub = ub
+            self.stats["probe_fixed"] += int(cut.sum())
 
     def _propagated(self, lb, ub):
         """The box after ``propagate`` rounds of bound propagation; (None, None) when they
@@ -605,6 +625,8 @@ class Search:
             self._complete(tree, warm_start)
         for values in mode_starts or ():  # integer assignments (e.g. the previous tick's modes)
             self._complete_modes(tree, values, self._root_sense)
+        if self.cfg.probe_box and math.isfinite(tree.threshold(gap, self.cfg.abs_gap)):
+            self._probe_box(tree, gap)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         # a re-run (a Session's next tick) starts from the last root's active set
