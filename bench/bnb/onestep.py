@@ -16,11 +16,14 @@ W = Q + S, g = 0) three ways, each with ``--limit`` seconds:
 
 Every answer is to a 1e-6 gap; the table gives p50 / p99 per tick in wall-clock and in CPU
 seconds of this process (the machine may be shared), the limit hits, and the largest cost
-difference against SCIP where both proved the gap. JSON: bench/results/onestep.json.
+difference against SCIP where both proved the gap. Python's garbage is collected before each
+timed solve, so no solver pays for another's (a solver's own garbage is still collected within
+its ticks). JSON: bench/results/onestep.json.
 """
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import time
 
@@ -110,6 +113,10 @@ def main(argv=None):
         for name in ("warm", "cold", "scip"):
             if name == "scip" and args.no_scip:
                 continue
+            # the other solvers' garbage is collected outside the timed tick: the cold solve's
+            # reference cycles had cost the next warm tick ~10 ms of collection (docs/tuning.md,
+            # "One-step controller: tick costs")
+            gc.collect()
             t0, c0 = time.perf_counter(), time.process_time()
             try:
                 if name == "scip":
