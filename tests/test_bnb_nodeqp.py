@@ -411,3 +411,118 @@ def test_fixed_column_shift_refuses_free_columns_and_new_patterns():
     B = sp.csr_array(np.array([[1.0, 0.0, 5.0], [0.0, 3.0, 4.0]]))  # another pattern
     assert fixed_column_shift(B.indptr, B.indices, B.data, A0.indptr, A0.indices, A0.data,
                               lb, ub, shift, moved) == -1
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_sparse_engine_restored_snapshot_solves_as_a_cold_start(seed):
+    """A snapshot of the working set (factor and multipliers) after one box, restored after
+    solves of other boxes, continues to the same point as a cold solve of the next box; a
+    snapshot taken before ``set_rows`` is refused. The search with restored states, the ray
+    cache, width-scaled proximal weights and an absolute incumbent tolerance finds the
+    enumerated optimum of random MIQPs."""
+    rng = np.random.default_rng(60 + seed)
+    compared = 0
+    for _ in range(15):
+        m, _, _ = random_miqp(rng, nx=4, nz=6)
+        std = m.compile()
+        ns = NodeSolver(std, qp_engine="daqp")
+        H = std.qp()[0].toarray()
+        H[ns.Z, ns.Z] += ns.eps
+        bl, bu = np.concatenate([std.lb, ns.lo]), np.concatenate([std.ub, ns.hi])
+        sense = ns._sense(None, std.lb == std.ub)
+        eng = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense)
+        if eng.solve(ns.p, bl, bu, sense).flag != 1:
+            continue
+        snap = eng.snapshot()
+        ints = np.flatnonzero(std.integer)
+        for k in ints[:2]:   # move the engine elsewhere
+            lo, hi = bl.copy(), bu.copy()
+            lo[k] = hi[k] = 1.0
+            eng.solve(ns.p, lo, hi, None)
+        lo, hi = bl.copy(), bu.copy()
+        lo[ints[-1]] = hi[ints[-1]] = 0.0
+        assert eng.restore(snap)
+        a = eng.solve(ns.p, lo, hi, None)
+        b = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense).solve(ns.p, lo, hi, sense)
+        assert a.flag == b.flag
+        if a.flag == 1:
+            assert np.abs(a.x - b.x).max() <= 1e-6 * (1 + np.abs(b.x).max())
+            compared += 1
+        eng.set_rows(ns.A)
+        assert not eng.restore(snap)
+        res = solve(std, "bnb", gap=1e-6, settings={"qp_engine": "sparse", "restore_states": True,
+                                                     "ray_cache": 4, "eps_width": 0.5,
+                                                     "point_tol": 1e-7})
+        best = enumerate_optimum(std)
+        if np.isfinite(best):
+            assert res.status == "optimal"
+            assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+            assert res.bound <= best + tol(best)
+        else:
+            assert res.status == "infeasible"
+    assert compared >= 8
+
+
+def test_session_mode_starts_are_completed_and_never_change_the_optimum():
+    """``Session.solve(mode_starts=...)``: an optimal integer assignment, completed by the node
+    QP, is the incumbent after one node; an arbitrary (maybe infeasible) one is harmless; the
+    proven optimum is the enumerated one either way."""
+    from contactmip.mip.bnb import Session
+
+    rng = np.random.default_rng(81)
+    found = 0
+    for _ in range(12):
+        m, _, _ = random_miqp(rng, nx=4, nz=6)
+        std = m.compile()
+        best = enumerate_optimum(std)
+        if not np.isfinite(best):
+            continue
+        ref = solve(std, "bnb", gap=1e-6)
+        ints = np.flatnonzero(std.integer)
+        wild = rng.integers(0, 2, ints.size).astype(float)
+        s = Session(std, {"propagate": 3, "node_limit": 1})
+        r1 = s.solve(gap=1e-6, mode_starts=[wild, ref.x[ints]])
+        assert r1.x is not None and r1.objective <= best + tol(best)
+        found += s.search.stats["mode_starts_found"] >= 1
+        r = Session(std, {"propagate": 3}).solve(gap=1e-6, mode_starts=[wild])
+        assert r.status == "optimal"
+        assert r.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+        assert r.bound <= best + tol(best)
+    assert found >= 5
+
+
+def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_optimum():
+    """``NodeSolver.box_bound``: for random boxes (some pinning costed columns far from the
+    cost's centre) it stays below Clarabel's relaxation optimum over the box and, on many,
+    above the dual function at zero multipliers (the box moved the cost's minimum); the
+    search with ``box_bound``, and with the root probe by box bounds (``probe_box``), finds
+    the enumerated optimum."""
+    rng = np.random.default_rng(91)
+    from contactmip.mip.bnb import Session
+
+    raised = checked = probed = 0
+    for std, ref, ns in feasible_relaxations(rng, count=25):
+        for _ in range(6):
+            lb, ub = std.lb.copy(), std.ub.copy()
+            j = rng.choice(ns.Q)
+            v = rng.uniform(max(lb[j], -10), min(ub[j], 10))
+            lb[j] = ub[j] = v
+            rel = solve_relaxation(std, lb=lb, ub=ub)
+            b = ns.box_bound(lb, ub)
+            if rel.status == "optimal":
+                assert b <= rel.objective + 1e-7 * (1 + abs(rel.objective))
+                checked += 1
+                raised += b > ns.bound(np.zeros(std.n + std.m), lb, ub) + 1e-9
+        best = enumerate_optimum(std)
+        ints = np.flatnonzero(std.integer)
+        for settings in ({"box_bound": True, "propagate": 3},
+                         {"box_bound": True, "probe_box": True, "propagate": 3}):
+            # the probe runs once an incumbent is known: a completed assignment gives one
+            s = Session(std, settings)
+            res = s.solve(gap=1e-6, mode_starts=[rng.integers(0, 2, ints.size).astype(float)])
+            if np.isfinite(best):
+                assert res.status == "optimal"
+                assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+                assert res.bound <= best + tol(best)
+            probed += s.search.stats["probe_fixed"]
+    assert checked >= 60 and raised >= 20 and probed >= 1

@@ -217,3 +217,76 @@ def test_an_answer_missing_the_recheck_by_its_rounding_is_polished(hum, monkeypa
     assert step.status == "optimal"
     assert abs(step.cost - exact.cost) <= 1e-5 * max(1.0, abs(exact.cost))
     assert_matches_fresh(cm, X[30], W, g, step)
+
+
+def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
+    """Ticks 4-39 of the benchmark's seed-11 rollout (the tuning ticks, one controller from
+    tick 4): before the divergence exit (``dualqp.ldp_solve``'s ``mu_diverged``) a node QP of
+    ticks 17 and 21 each ran to the sparse engine's 10^4-iteration cap with diverging
+    multipliers (|mu| ~1e13) and went to HiGHS; now none fails, and the engine's own rays
+    certify (nearly) every node it calls infeasible. Answers checked against the fresh MIQP."""
+    from bench.bnb.onestep import rollout_states
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(11), 40)
+    ctl = OneStepMIQP(cm)
+    fails = infeasible = certified = 0
+    for k in range(4, 40):
+        step = ctl.solve(X[k], W, g, cm.R)
+        st = ctl.session.search.solver.stats
+        fails += st["qp_fail"]
+        infeasible += st["qp_infeasible"]
+        certified += st["qp_ray_certified"]
+        if k in (17, 21):
+            assert_matches_fresh(cm, X[k], W, g, step)
+    assert infeasible > 0 and fails == 0 and certified >= 0.9 * infeasible
+
+
+def test_humanoid_leaves_off_their_rows_by_the_engine_tolerance_need_no_highs(hum):
+    """Ticks 4-15 of the seed-12 tuning rollout: about one leaf per tick (every integer fixed)
+    had a QP point off its big-M rows by the sparse engine's scaled primal tolerance, failed
+    the incumbent check and went to HiGHS (a Farkas LP and a QP, ~4 ms); re-solved from the
+    same working set at a tight tolerance (``NodeSolver.solve_tight``) they verify, and no
+    HiGHS QP is asked. The answers equal the fresh MIQP's."""
+    from bench.bnb.onestep import rollout_states
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(12), 16)
+    ctl = OneStepMIQP(cm, mode_start=False)  # (the previous modes' start skips most such leaves)
+    tight = highs = 0
+    for k in range(4, 16):
+        step = ctl.solve(X[k], W, g, cm.R)
+        tight += ctl.session.search.stats["tight_leaves"]
+        highs += ctl.session.search.solver.stats["highs_qp"]
+        if k in (8, 15):
+            assert_matches_fresh(cm, X[k], W, g, step)
+    assert tight >= 3 and highs == 0
+
+
+def test_a_start_off_its_rows_within_the_recheck_never_undercuts_the_optimum(hum):
+    """Tick 34 of a benchmark rollout (seed 2769148740, found by a benchmark run, not tuned
+    on): the previous modes' completion had row residuals of 6e-6, inside the 1e-5 re-check,
+    and cost 7.9e-6 (relative) less than the tick's optimum, so the search "proved" it. With
+    incumbents held to ``onestep.POINT_TOL`` the answer is within the gap of the fresh
+    model's optimum, from above."""
+    from bench.bnb.onestep import rollout_states
+    from contactmip.lvis.onestep import POINT_TOL
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(2769148740), 35)
+    ctl = OneStepMIQP(cm, time_limit=2)
+    for k in range(35):
+        step = ctl.solve(X[k], W, g, cm.R)
+    std = ctl.model(X[34], W, cm.R, g)
+    c = ctl.cols
+    point = np.zeros(std.n)
+    point[c["x1"]], point[c["u"]], point[c["w"]], point[c["z"]] = step.x1, step.u, step.w, step.mode
+    point[-1] = g @ (step.x1 - cm.x_star)
+    assert max(std.residuals(point).values()) <= POINT_TOL
+    ref = solve(std, "bnb", gap=1e-9, time_limit=120)
+    assert ref.status == "optimal"
+    assert step.cost >= ref.bound - 1e-6 * abs(ref.bound)
+    assert step.cost - ref.objective <= 1e-6 * abs(ref.objective)

@@ -67,6 +67,76 @@ def dual_bound(y, p, const, indptr, indices, data, Q, Z, lb, ub, lo, hi, PQQ, PQ
 
 
 @_jit
+def box_multipliers(PQQ_inv, p, Q, lb, ub, sweeps, mu):
+    """Multipliers ``mu`` of the Q columns' bounds only (rows none) that raise the dual
+    function: coordinate ascent on the dual of ``min 0.5 x'P x + p'x`` over the Q box, from
+    x = -P^-1 (p_Q + mu) (``sweeps`` passes; each coordinate step is exact for that coordinate,
+    so the dual function never falls). Any ``mu`` gives a valid bound through
+    :func:`dual_bound`; these make it the cost's minimum over the box when few coordinates
+    are cut."""
+    nq = Q.size
+    x = np.empty(nq)
+    for a in range(nq):
+        mu[a] = 0.0
+    for a in range(nq):
+        s = 0.0
+        for b in range(nq):
+            s += PQQ_inv[a, b] * p[Q[b]]
+        x[a] = -s
+    for _ in range(sweeps):
+        moved = False
+        for a in range(nq):
+            j = Q[a]
+            d = PQQ_inv[a, a]
+            if d <= 0.0:
+                continue
+            # mu_a for which x_a lands on the violated side, or relaxes towards 0 inside
+            if x[a] > ub[j]:
+                delta = (x[a] - ub[j]) / d
+            elif x[a] < lb[j]:
+                delta = (x[a] - lb[j]) / d
+            elif mu[a] > 0.0:
+                delta = max(-mu[a], (x[a] - ub[j]) / d)
+            elif mu[a] < 0.0:
+                delta = min(-mu[a], (x[a] - lb[j]) / d)
+            else:
+                continue
+            if delta == 0.0:
+                continue
+            mu[a] += delta
+            moved = True
+            for b in range(nq):
+                x[b] -= PQQ_inv[b, a] * delta
+        if not moved:
+            break
+
+
+@_jit
+def probe_ones(pp, pi, px, plo, phi, lb, ub, integer, rounds, tol, cols, p, const, indptr,
+               indices, data, lo, hi, Q, Z, PQQ, PQQ_inv, sweeps, out):
+    """For each column j of ``cols``: the box with x_j = 1, propagated ``rounds`` times over
+    the rows (pp, pi, px, plo, phi), then bounded as ``NodeSolver.box_bound`` does (multipliers
+    on the Q columns' bounds only, :func:`box_multipliers`, certified by :func:`dual_bound`);
+    ``out[c]`` the bound, inf where propagation proves the side infeasible."""
+    nq = Q.size
+    mu = np.empty(nq)
+    y = np.zeros(nq + lo.size)
+    for c in range(cols.size):
+        j = cols[c]
+        l2 = lb.copy()
+        u2 = ub.copy()
+        l2[j] = 1.0
+        l3, u3, crossed = propagate_rounds(pp, pi, px, plo, phi, l2, u2, integer, rounds, tol)
+        if crossed >= 0:
+            out[c] = np.inf
+            continue
+        box_multipliers(PQQ_inv, p, Q, l3, u3, sweeps, mu)
+        for a in range(nq):
+            y[a] = mu[a]
+        out[c] = dual_bound(y, p, const, indptr, indices, data, Q, Z, l3, u3, lo, hi, PQQ, PQQ_inv)
+
+
+@_jit
 def farkas_margin(indptr, indices, data, y, lo, hi, lb, ub):
     """For row multipliers ``y`` (sign-corrected: a side without a finite bound takes none),
     r = A' y; returns min over the box of r.x minus the rows' support sum_i y_i side_i, and the
@@ -101,6 +171,17 @@ def farkas_margin(indptr, indices, data, y, lo, hi, lb, ub):
         box += t
         scale += abs(t)
     return box - support, scale
+
+
+@_jit
+def first_certifying_ray(indptr, indices, data, rays, count, lo, hi, lb, ub):
+    """Index of the first of ``rays[:count]`` (row multipliers) whose :func:`farkas_margin`
+    over the box exceeds 1e-9 (1 + scale), i.e. proves it infeasible; -1 when none does."""
+    for k in range(count):
+        slack, scale = farkas_margin(indptr, indices, data, rays[k], lo, hi, lb, ub)
+        if slack > 1e-9 * (1.0 + scale):
+            return k
+    return -1
 
 
 @_jit
@@ -142,12 +223,13 @@ def node_values(lam, g_index, p, const, indptr, indices, data, Q, Z, lb, ub, lo,
 @_jit
 def centred_cost(p, Z, eps, center, lb, ub, f):
     """The node QP's linear cost with the proximal term eps ||x_Z - c||^2 / 2 centred at the
-    box's nearest point c to ``center``: f = p, then f_Z -= eps c_Z."""
+    box's nearest point c to ``center``: f = p, then f_Z -= eps c_Z (``eps``: one weight per
+    Z column)."""
     for j in range(p.size):
         f[j] = p[j]
     for k in range(Z.size):
         j = Z[k]
-        f[j] -= eps * min(max(center[j], lb[j]), ub[j])
+        f[j] -= eps[k] * min(max(center[j], lb[j]), ub[j])
 
 
 @_jit
@@ -217,14 +299,15 @@ def move_multipliers(lam, n, moved, count):
 
 
 @_jit
-def verified_cost(indptr, indices, data, lo, hi, lb, ub, integer, Fp, Fi, Fx, g, w, q, c0, x, tol):
+def verified_cost(indptr, indices, data, lo, hi, lb, ub, integer, Fp, Fi, Fx, g, w, q, c0, x, tol,
+                  abs_tol):
     """The cost of ``x`` when its worst violation of rows, box and integrality (:func:`violations`)
-    is at most tol (1 + max |x_j|), else NaN."""
+    is at most tol (1 + max |x_j|) and at most ``abs_tol``, else NaN."""
     rows, bounds, ints = violations(indptr, indices, data, lo, hi, lb, ub, integer, x)
     scale = 1.0
     for j in range(x.size):
         scale = max(scale, 1.0 + abs(x[j]))
-    if not max(rows, bounds, ints) <= tol * scale:  # NaN in x fails too
+    if not max(rows, bounds, ints) <= min(tol * scale, abs_tol):  # NaN in x fails too
         return np.nan
     return squares_cost(Fp, Fi, Fx, g, w, q, c0, x)
 

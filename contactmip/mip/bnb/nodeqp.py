@@ -30,8 +30,9 @@ from ..kernels import csr_parts
 from ..standard import StandardForm
 from .dualqp import SparseDualEngine
 from .engine import ACTIVE, EQUALITY, LOWER, DaqpEngine, QPAnswer
-from .kernels import (centred_cost, dual_bound, farkas_margin, fixed_column_shift, integral,
-                      move_multipliers, node_values)
+from .kernels import (box_multipliers, centred_cost, dual_bound, farkas_margin,
+                      first_certifying_ray, probe_ones,
+                      fixed_column_shift, integral, move_multipliers, node_values)
 
 
 class HighsCheck:
@@ -96,6 +97,7 @@ class ActiveSet:
     engine's own state cannot be used."""
 
     lam: np.ndarray
+    state: tuple | None = None  # the engine's snapshot of it (engines that have one)
 
 
 @dataclass
@@ -113,7 +115,9 @@ class NodeSolver:
     """Solves node relaxations of one StandardForm for column boxes [lb, ub]."""
 
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
-                 qp_engine: str = "auto", int_tol: float = 1e-5):
+                 qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0,
+                 restore_states: bool = False, eps_width: float = 0.0,
+                 engine_iterations: int | None = None):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -137,8 +141,12 @@ class NodeSolver:
             if self.Q.size else np.zeros((0, 0))
         # the dual function's multipliers: the Q columns' bounds, then the rows
         self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
+        self._box_mu, self._box_lam = np.zeros(self.Q.size), np.zeros(self.n + self.m)
         self._rows(std.A, std.lo, std.hi)
         self.eps = eps
+        # certified rays (row multipliers), the latest hit first
+        self.ray_cache, self._ray_count = int(ray_cache), 0
+        self._rays = np.zeros((max(self.ray_cache, 1), self.m))
         self.ints, self.int_tol = np.flatnonzero(std.integer), int_tol
         self.std = std
         self._cost = (*csr_parts(std.F), std.g, std.w, std.q, float(std.c0))  # for node_values
@@ -148,7 +156,13 @@ class NodeSolver:
                 f"bnb: zero-cost column {std.names(int(bad[0]))} has an infinite bound (the node "
                 "bound needs finite boxes on columns outside the cost); give it bounds or use scip")
         H = Pd.copy()
-        H[self.Z, self.Z] += eps
+        # the proximal weight per Z column: eps, divided by (width / eps_width)^2 where a
+        # column's box is wider than eps_width (0: eps on every column)
+        width = std.ub[self.Z] - std.lb[self.Z]
+        self.eps_Z = np.full(self.Z.size, float(eps))
+        if eps_width > 0:
+            self.eps_Z /= np.maximum(1.0, width / eps_width) ** 2
+        H[self.Z, self.Z] += self.eps_Z
         # the engine's rows: A_engine x in [lo - shift, hi - shift] (set_rows); the entries
         # where A_engine differs from the rows, to correct the engine's multipliers
         self._A_engine, self._lo_engine, self._hi_engine = self._csr, self.lo, self.hi
@@ -164,9 +178,18 @@ class NodeSolver:
             if qp_engine not in engines:
                 raise ModelError(f"bnb: qp_engine must be one of {sorted(engines)}, not {qp_engine!r}")
             A = self._A_sparse if qp_engine == "sparse" else self.A    # DAQP reads dense rows
-            engine = engines[qp_engine](H, p, A, bl, bu, sense)
+            cap = None if engine_iterations is None else {"iter_limit": int(engine_iterations)}
+            engine = engines[qp_engine](H, p, A, bl, bu, sense, cap)
         self.engine = engine
+        self._bl = self._bu = None  # reused side buffers of the sparse engine (DAQP: new arrays)
+        if isinstance(engine, SparseDualEngine):
+            self._bl, self._bu = np.empty(self.n + self.m), np.empty(self.n + self.m)
+        self._sides_of = None  # the row sides now in _bl / _bu
         self._warm = False  # the engine holds the working set of a successful solve
+        # the ActiveSet whose snapshot is the engine's state now; a node whose parent's is
+        # another restores it (engines with snapshot / restore)
+        self._current = None
+        self.restore_states = restore_states and hasattr(self.engine, "restore")
         # the search's deadline: after it, no re-centring and HiGHS gets only the time left
         self.deadline = np.inf
         self.now = time.perf_counter  # the search's clock (Settings.clock), which the deadline is on
@@ -175,7 +198,7 @@ class NodeSolver:
         # counted (it may load or compile the engine's kernels: seconds in a fresh checkout)
         self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
-                      "qp_ray_certified": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
+                      "qp_ray_certified": 0, "ray_cache_hits": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
                       "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
     def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, eq=None) -> None:
@@ -265,16 +288,60 @@ class NodeSolver:
         lam[self.n + rows] = y[atQ.size:]
         return lam
 
+    def box_bound(self, lb: np.ndarray, ub: np.ndarray, sweeps: int = 3) -> float:
+        """A lower bound of the node from its box alone, before any QP: the dual function
+        with multipliers on the cost's (Q) columns' bounds only (``kernels.box_multipliers``),
+        i.e. the cost's minimum over the box as far as a few coordinate sweeps get; certified
+        as :meth:`bound` is. It prunes nodes whose propagated box moved a costed column (a
+        joint pinned at its limit) far from the cost's centre."""
+        mu = self._box_mu
+        box_multipliers(self.PQQ_inv, self.p, self.Q, lb, ub, sweeps, mu)
+        lam = self._box_lam
+        lam[self.Q] = mu
+        return dual_bound(lam[self.g_index], self.p, self.const, *self._csr, self.Q, self.Z, lb,
+                          ub, self.lo, self.hi, self.PQQ, self.PQQ_inv)
+
+    def probe_ones(self, prop, cols: np.ndarray, lb: np.ndarray, ub: np.ndarray, integer,
+                   rounds: int, sweeps: int = 3) -> np.ndarray:
+        """:meth:`box_bound` of the box with each of ``cols`` set to 1 and propagated by
+        ``prop`` (a ``tighten.Propagator`` of the same rows), in one compiled loop; inf where
+        propagation proves that side infeasible."""
+        out = np.empty(cols.size)
+        probe_ones(prop.indptr, prop.indices, prop.data, prop.lo, prop.hi, np.asarray(lb, float),
+                   np.asarray(ub, float), np.asarray(integer, bool), int(rounds), 1e-9,
+                   np.asarray(cols, np.int64), self.p, self.const, *self._csr, self.lo, self.hi,
+                   self.Q, self.Z, self.PQQ, self.PQQ_inv, sweeps, out)
+        return out
+
     def farkas_bound(self, ray: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> float:
         """Certify a dual ray (the engine's or HiGHS's, either sign): inf when the node is proven
-        infeasible."""
+        infeasible. A certified ray is kept (oriented) for :meth:`known_ray`."""
         if ray.size != self.m or not np.isfinite(ray).all():
             return -np.inf
         for y in (ray, -ray):  # min over the box of (A' y).x must exceed the rows' support
             slack, scale = farkas_margin(*self._csr, y, self.lo, self.hi, lb, ub)
             if slack > 1e-9 * (1.0 + scale):
+                if self.ray_cache:  # kept, latest first
+                    k = min(self._ray_count, self.ray_cache - 1)
+                    self._rays[1:k + 1] = self._rays[:k]
+                    self._rays[0] = y
+                    self._ray_count = k + 1
                 return np.inf
         return -np.inf
+
+    def known_ray(self, lb: np.ndarray, ub: np.ndarray) -> bool:
+        """Whether one of the last ``ray_cache`` certified rays proves the box ``[lb, ub]``
+        infeasible for the current rows (each re-checked exactly as :meth:`farkas_bound` does;
+        sibling nodes and the next tick's often share one), before any QP is solved."""
+        i = first_certifying_ray(*self._csr, self._rays, self._ray_count, self.lo, self.hi, lb, ub)
+        if i < 0:
+            return False
+        if i:  # the hit goes first
+            y = self._rays[i].copy()
+            self._rays[1:i + 1] = self._rays[:i]
+            self._rays[0] = y
+        self.stats["ray_cache_hits"] += 1
+        return True
 
     def _integral(self, x: np.ndarray) -> bool:
         return integral(x, self.ints, self.int_tol)
@@ -300,17 +367,31 @@ class NodeSolver:
         integral (the node may close) or its value reaches ``cutoff`` (it may be pruned). A
         fractional node below the cutoff is branched whatever its bound, so it is not refined."""
         st = self.stats
-        bl = np.concatenate([lb, self._lo_engine])
-        bu = np.concatenate([ub, self._hi_engine])
+        if self._ray_count and self.known_ray(lb, ub):
+            return NodeSolution("infeasible", np.inf, None, None, "known-ray")
+        if self._bl is None:
+            bl = np.concatenate([lb, self._lo_engine])
+            bu = np.concatenate([ub, self._hi_engine])
+        else:  # the sparse engine reads them within its solve only
+            bl, bu = self._bl, self._bu
+            if self._sides_of is not self._lo_engine:
+                bl[self.n:], bu[self.n:] = self._lo_engine, self._hi_engine
+                self._sides_of = self._lo_engine
+            bl[:self.n], bu[:self.n] = lb, ub
         # warm start from the engine's own state -- the previous solve's working set, usually a
         # sibling's or the parent's, a few bounds away -- without refactorising it
         # (docs/tuning.md, "bnb node QP engines")
-        sense = None if active is not None and self._warm else self._sense(active, lb == ub)
+        if active is not None and active is not self._current and active.state is not None \
+                and self.restore_states and self.engine.restore(active.state):
+            sense = None  # the parent's own factor (docs/tuning.md, "One-step controller: tick costs")
+        else:
+            sense = None if active is not None and self._warm else self._sense(active, lb == ub)
+        self._current = None
         f = self.p.copy()
         last = None
         for it in range(refine + 1):
             if center is not None:
-                centred_cost(self.p, self.Z, self.eps, center, lb, ub, f)
+                centred_cost(self.p, self.Z, self.eps_Z, center, lb, ub, f)
             t0 = self.now()
             if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
                 self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
@@ -339,13 +420,18 @@ class NodeSolver:
             if last is not None and last.bound > b:  # keep the better certified bound
                 b = last.bound
             last = NodeSolution("optimal", b, x, ActiveSet(ans.lam), "engine")
-            if it == refine or value - b <= tol or (value < cutoff and not self._integral(x)) \
-                    or self.now() >= self.deadline:
+            # done: converged, out of re-centrings or time, a fractional point below the cutoff
+            # (it is branched whatever its bound), or a bound already at the cutoff (pruned)
+            if it == refine or value - b <= tol or -np.inf < cutoff <= b or \
+                    (value < cutoff and not self._integral(x)) or self.now() >= self.deadline:
+                if self.restore_states:
+                    last.sense.state = self.engine.snapshot()
+                    self._current = last.sense
                 return last
             st["refinements"] += 1
             center = x
         if last is not None:  # a re-centred solve failed: the previous answer stands
-            return last
+            return last  # (its snapshot, if any, is not the engine's state now)
         if ans.flag == -1:
             st["qp_infeasible"] += 1
             if ans.ray is not None and self.farkas_bound(ans.ray, lb, ub) == np.inf:
@@ -355,20 +441,35 @@ class NodeSolver:
             st["qp_fail"] += 1
         return self.second_opinion(lb, ub)
 
-    def second_opinion(self, lb, ub) -> NodeSolution:
-        """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound."""
+    def solve_tight(self, lb, ub, active, center, tol: float, primal_tol: float = 1e-10):
+        """:meth:`solve` with the engine's primal tolerance at ``primal_tol`` (engines that
+        have one; None otherwise): a point whose rows hold to rounding, not to the engine's
+        scaled tolerance."""
+        eng = self.engine
+        if not hasattr(eng, "primal_tol"):
+            return None
+        old, eng.primal_tol = eng.primal_tol, primal_tol
+        try:
+            return self.solve(lb, ub, active, center, tol)
+        finally:
+            eng.primal_tol = old
+
+    def second_opinion(self, lb, ub, feasible: bool = False) -> NodeSolution:
+        """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound
+        (``feasible``: the caller holds a verified point of the box, so no Farkas LP)."""
         st = self.stats
         t0 = self.now()
         if t0 >= self.deadline:  # out of time: unresolved, so the node is kept, never pruned
             st["unresolved"] += 1
             return NodeSolution("unresolved", -np.inf, None, None, "none")
-        self.check.limit(self.deadline - t0)
-        ray = self.check.farkas(lb, ub)
-        st["farkas"] += 1
-        st["farkas_time"] += self.now() - t0
-        if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
-            st["farkas_certified"] += 1
-            return NodeSolution("infeasible", np.inf, None, None, "farkas")
+        if not feasible:
+            self.check.limit(self.deadline - t0)
+            ray = self.check.farkas(lb, ub)
+            st["farkas"] += 1
+            st["farkas_time"] += self.now() - t0
+            if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
+                st["farkas_certified"] += 1
+                return NodeSolution("infeasible", np.inf, None, None, "farkas")
         t0 = self.now()
         self.check.limit(self.deadline - t0)
         ans = self.check.solve_qp(lb, ub)

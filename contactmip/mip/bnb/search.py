@@ -6,6 +6,7 @@ against the model's residuals, so a time limit returns a valid [bound, objective
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, fields, replace
 
@@ -26,6 +27,7 @@ from .tree import Node, Tree
 # time_limit counts wall-clock seconds, or this process's CPU seconds (load-independent samples)
 CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
 LEAF_REFINE = 50  # re-centrings of a leaf whose bound is loose (as for a completed warm start)
+MODE_REFINE = 3  # re-centrings of a mode start's completion (a point, not a bound, is wanted)
 
 
 @dataclass
@@ -34,6 +36,7 @@ class Settings:
     search settings")."""
 
     eps: float = 1e-2  # proximal weight on zero-cost columns in the node QP
+    eps_width: float = 0.0  # columns wider than this get eps / (width / eps_width)^2 (0: off)
     qp_engine: str = "auto"  # node QPs: "sparse" (.dualqp), "daqp", "auto" (DAQP below 40 columns)
     presolve: bool = True  # root presolve (.root_presolve)
     presolve_rounds: int = 20  # propagation rounds at the root (one horizon step each)
@@ -47,7 +50,13 @@ class Settings:
     plunge: float = 0.25  # dive while the child's bound is within this share of the gap
     refine_share: float = 0.1  # node solves are re-centred until their gap is this share of gap
     propagate: int = 3  # rounds of bound propagation at each node (0: off)
+    ray_cache: int = 0  # certified infeasibility rays kept and tried on each node before its QP
+    box_bound: bool = False  # a node whose box alone bounds it past the cutoff gets no QP
+    probe_box: bool = False  # root probing of each binary's 1 side by propagation + box bound
+    engine_iterations: int | None = None  # the node QP engine's iteration cap (None: its own)
+    restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     int_tol: float = 1e-5
+    point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
     abs_gap: float = 1e-6
     node_limit: int | None = 1_000_000  # a cap, so a run without a time limit always ends
     clock: str = "wall"  # what time_limit and the search's times count: "wall" or "cpu" (process)
@@ -114,7 +123,7 @@ class Search:
         self.stats = {"heuristic_time": 0.0, "heuristic_found": 0, "strong_solves": 0,
                       "presolve_fixed": 0, "dead_fixed": 0, "unresolved_leaves": 0,
                       "neighbourhood_nodes": 0, "propagate_time": 0.0, "propagate_pruned": 0,
-                      "strong_reductions": 0, "end": "", "end_depth": -1, "open_nodes": 0,
+                      "strong_reductions": 0, "tight_leaves": 0, "mode_starts_found": 0, "box_pruned": 0, "probe_fixed": 0, "end": "", "end_depth": -1, "open_nodes": 0,
                       "setup_time": 0.0}  # the node solver's construction (first run only)
 
     # -- set-up ---------------------------------------------------------------------------
@@ -156,7 +165,11 @@ class Search:
         if self.solver is None:
             t0 = self.now()
             self.solver = NodeSolver(replace(std, lb=lb, ub=ub), self.cfg.eps, self.engine,
-                                     qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol)
+                                     qp_engine=self.cfg.qp_engine, int_tol=self.cfg.int_tol,
+                                     ray_cache=self.cfg.ray_cache,
+                                     restore_states=self.cfg.restore_states,
+                                     eps_width=self.cfg.eps_width,
+                                     engine_iterations=self.cfg.engine_iterations)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
@@ -178,6 +191,10 @@ class Search:
         q, lo, hi = std.q[used], self.lb[used], self.ub[used]
         return float(std.c0 + np.minimum(q * lo, q * hi).sum())
 
+    def _verified(self, x: np.ndarray) -> float | None:
+        """heuristics.verified with the settings' absolute ``point_tol``."""
+        return verified(self.std, x, abs_tol=self.cfg.point_tol)
+
     def _box(self, node: Node):
         lb, ub = self.lb.copy(), self.ub.copy()
         lb[self.ints], ub[self.ints] = node.lbI, node.ubI
@@ -186,7 +203,7 @@ class Search:
     # -- heuristics -----------------------------------------------------------------------
     def _repair(self, tree: Tree, x, lb, ub, sense) -> bool:
         t0 = self.now()
-        found = round_and_repair(self.std, self.solver, x, lb, ub, sense)
+        found = round_and_repair(self.std, self.solver, x, lb, ub, sense, self.cfg.point_tol)
         self.stats["heuristic_time"] += self.now() - t0
         if found is not None and tree.offer(*found):
             self.stats["heuristic_found"] += 1
@@ -211,14 +228,59 @@ class Search:
         if sol.status == "optimal":
             y = sol.x.copy()
             y[ints] = lb[ints]
-            cost = verified(self.std, y)
+            cost = self._verified(y)
         if cost is None and sol.status != "infeasible":      # (node infeasibility is certified)
             full = completed(self.std, ws)
             if full.complete and full.feasible:
-                y, cost = full.x, verified(self.std, full.x)
+                y, cost = full.x, self._verified(full.x)
         if cost is not None:
             tree.offer(y, cost)
         self.stats["warm_start_cost"] = np.inf if cost is None else cost
+
+    def _complete_modes(self, tree: Tree, values: np.ndarray, active) -> None:
+        """An extra start that gives only the integers (``values``, one per integer column):
+        those fixed, the continuous rest solved by the node QP from the engine's working set
+        (``active``: the last root's, so the engine continues from its own state) re-centred
+        to convergence, offered as an incumbent if verified."""
+        lb, ub = self.lb.copy(), self.ub.copy()
+        v = np.clip(np.round(values), self.lb[self.ints], self.ub[self.ints])
+        lb[self.ints] = ub[self.ints] = v
+        try:
+            lb, ub = self.prop(lb, ub, self.std.integer, rounds=self.cfg.propagate or 1)
+        except InfeasibleBounds:
+            return
+        sol = self.solver.solve(lb, ub, active, tol=self.cfg.abs_gap, refine=MODE_REFINE)
+        if sol.status == "optimal":
+            y = sol.x.copy()
+            y[self.ints] = v
+            cost = self._verified(y)
+            if cost is None and self.cfg.point_tol < np.inf:
+                tight = self.solver.solve_tight(lb, ub, sol.sense, sol.x, self.cfg.abs_gap)
+                if tight is not None and tight.status == "optimal":
+                    y = tight.x.copy()
+                    y[self.ints] = v
+                    cost = self._verified(y)
+            if cost is not None and tree.offer(y, cost):
+                self.stats["mode_starts_found"] += 1
+
+    def _probe_box(self, tree: Tree, gap: float) -> None:
+        """Root probing by box bounds, once an incumbent is known: each free binary set to 1,
+        the box propagated and bounded by ``NodeSolver.box_bound``; a side that propagation
+        proves infeasible or whose bound reaches the cutoff is removed from the run's box
+        (the integer fixed to 0; the side's bound goes into the tree's closed minimum)."""
+        thr = tree.threshold(gap, self.cfg.abs_gap)
+        cols = self.ints[(self.lb[self.ints] == 0) & (self.ub[self.ints] == 1)]
+        if not cols.size:
+            return
+        b = self.solver.probe_ones(self.prop, cols, self.lb, self.ub, self.std.integer,
+                                   max(self.cfg.propagate, 1))
+        cut = b >= thr
+        if cut.any():
+            ub = self.ub.copy()
+            ub[cols[cut]] = 0.0
+            tree.close(float(b[cut].min()))
+            self.ub = ub
+            self.stats["probe_fixed"] += int(cut.sum())
 
     def _propagated(self, lb, ub):
         """The box after ``propagate`` rounds of bound propagation; (None, None) when they
@@ -247,6 +309,13 @@ class Search:
                 self.nodes += rnd == 0
                 return [], None
             node.lbI, node.ubI = lb[self.ints], ub[self.ints]
+            if cfg.box_bound and rnd == 0 and math.isfinite(tree.threshold(gap, cfg.abs_gap)):
+                b = self.solver.box_bound(lb, ub)
+                if b >= tree.threshold(gap, cfg.abs_gap):  # pruned by its box, before any QP
+                    self.nodes += 1
+                    self.stats["box_pruned"] += 1
+                    tree.close(max(b, node.bound))
+                    return [], None
             sol = self.solver.solve(lb, ub, node.sense, node.center, self._tol(tree, gap, node.bound),
                                     cutoff=tree.threshold(gap, cfg.abs_gap))
             self.nodes += rnd == 0
@@ -312,8 +381,19 @@ class Search:
         cfg = self.cfg
         y = sol.x.copy()
         y[self.ints] = np.round(xi)
-        cost = verified(self.std, y)
+        cost = self._verified(y)
         left = np.flatnonzero(free)
+        if cost is None and not left.size:
+            # every integer fixed, the point off the rows by the engine's tolerance (its primal
+            # tolerance is in the scaled space: big-M rows' residuals reach 1e-3): re-solved
+            # with a tight one from the same working set before HiGHS is asked
+            tight = self.solver.solve_tight(lb, ub, sol.sense, sol.x, self._tol(tree, gap, bound))
+            if tight is not None and tight.status == "optimal":
+                sol, bound = tight, max(bound, tight.bound)
+                y = sol.x.copy()
+                y[self.ints] = np.round(sol.x[self.ints])
+                cost = self._verified(y)
+                self.stats["tight_leaves"] += 1
         # offered first, so the leaf's tolerance is relative to its own cost when that is the
         # new incumbent: a leaf closed with a bound within the old incumbent's tolerance left
         # the tree exhausted unproven (a humanoid one-step tick: 1.3e-6 under 6.6e-4)
@@ -334,16 +414,19 @@ class Search:
                                       refine=LEAF_REFINE)
             if again.status == "optimal":
                 bound = max(bound, again.bound)
-        if not left.size and loose():
-            # a leaf left unverified or with a loose bound: ask the second method
-            alt = self.solver.second_opinion(lb, ub)
+        if not left.size and (cost is None or (loose() and bound < tree.threshold(gap, cfg.abs_gap))):
+            # a leaf left unverified, or with a bound that would keep the gap open: ask the
+            # second method (a bound at the cutoff closes the leaf below, whatever its own
+            # cost: later incumbents only lower the cutoff); a verified point proves the leaf
+            # feasible, so no Farkas LP is asked for then
+            alt = self.solver.second_opinion(lb, ub, feasible=cost is not None)
             if alt.status == "infeasible" and cost is None:
                 return [], None
             if alt.status == "optimal":
                 bound = max(bound, alt.bound)
                 z = alt.x.copy()
                 z[self.ints] = np.round(z[self.ints])
-                alt_cost = verified(self.std, z)
+                alt_cost = self._verified(z)
                 if alt_cost is not None and (cost is None or alt_cost < cost):
                     y, cost = z, alt_cost
                     if tree.offer(y, cost):
@@ -511,7 +594,8 @@ class Search:
             tree.prune(tree.threshold(gap, self.cfg.abs_gap))
 
     def run(self, time_limit: float | None, gap: float, warm_start: WarmStart | None,
-            lb: np.ndarray | None = None, ub: np.ndarray | None = None) -> SearchOutcome:
+            lb: np.ndarray | None = None, ub: np.ndarray | None = None,
+            mode_starts: list | None = None) -> SearchOutcome:
         """Search; ``lb``/``ub`` replace the model's column bounds for this run (a
         :class:`~contactmip.mip.bnb.session.Session` runs one Search per tick); a feasible
         full ``warm_start`` is the first incumbent, an infeasible one's integers are repaired,
@@ -532,13 +616,17 @@ class Search:
         self.solver.deadline, self.solver.now = deadline, self.now
         if warm_start is not None and warm_start.complete:
             x = warm_start.x
-            cost = verified(self.std, x) if warm_start.feasible else None
+            cost = self._verified(x) if warm_start.feasible else None
             if cost is not None:
                 tree.offer(x, cost)
             else:
                 self._repair(tree, x, self.lb, self.ub, None)
         elif warm_start is not None:
             self._complete(tree, warm_start)
+        for values in mode_starts or ():  # integer assignments (e.g. the previous tick's modes)
+            self._complete_modes(tree, values, self._root_sense)
+        if self.cfg.probe_box and math.isfinite(tree.threshold(gap, self.cfg.abs_gap)):
+            self._probe_box(tree, gap)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         # a re-run (a Session's next tick) starts from the last root's active set
@@ -558,7 +646,7 @@ class Search:
             if self.solver._integral(sol.x):  # an integral root is the first incumbent
                 y = sol.x.copy()
                 y[self.ints] = np.round(y[self.ints])
-                cost = verified(self.std, y)
+                cost = self._verified(y)
                 if cost is not None:
                     tree.offer(y, cost)
         if bound < tree.threshold(gap, self.cfg.abs_gap):  # the root does not close the gap
