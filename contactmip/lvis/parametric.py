@@ -40,7 +40,7 @@ def evaluate_envs(run, nets: dict, name: str, values, grid: int = 11, seconds: f
                   workers: int = 2, controllers=CONTROLLERS, engine: str = "lcp",
                   mujoco: MujocoOptions = MujocoOptions()) -> dict:
     """The grid of every controller at each value of ``name`` (module doc): ``{"summary":
-    {"grid", "seconds", "parameter", "environments": [{value, trained, controllers}]},
+    {"model", "grid", "seconds", "parameter", "environments": [{value, trained, controllers}]},
     "runs_env": {label: {controller: runs}}}``."""
     cfg = run.config
     vals = check_values(cfg.model, name, values)
@@ -59,8 +59,9 @@ def evaluate_envs(run, nets: dict, name: str, values, grid: int = 11, seconds: f
                          "controllers": summarise(r)})
     finally:
         pool.close()
-    summary = {"grid": grid, "seconds": seconds, "engine": engine, "parameter": name,
-               "range": [p.low, p.high], "varied": name in cfg.vary, "environments": envs}
+    summary = {"model": cfg.model, "grid": grid, "seconds": seconds, "engine": engine,
+               "parameter": name, "range": [p.low, p.high], "varied": name in cfg.vary,
+               "environments": envs}
     return {"summary": summary, f"{runs_key(engine)}_env": runs}
 
 

@@ -16,6 +16,7 @@ from matplotlib.colors import TwoSlopeNorm  # noqa: E402
 from scipy.interpolate import RegularGridInterpolator  # noqa: E402
 
 from contactmip.lvis.cutoff import WallFigure  # noqa: E402
+from contactmip.lvis.evaluate import grid_axes  # noqa: E402
 
 from .lvis import cost_grids  # noqa: E402
 
@@ -106,7 +107,8 @@ def env_figures(report: dict, out, wall: WallFigure | None = None) -> dict:
     s = report["summary"]
     key = next(k for k in report if k.endswith("_env"))
     paths = {"stabilised": str(stabilised_by_value(s, out / "walls_stabilised.png")),
-             "grids": str(cost_grids(report[key], s["grid"], out / "walls_cost_grids.png"))}
+             "grids": str(cost_grids(report[key], grid_axes(s["model"], s["grid"]),
+                                     out / "walls_cost_grids.png"))}
     if wall is not None:
         paths["fig5_14"] = str(wall_cost(wall, out / "fig5_14_wall_cost.png"))
     return paths
