@@ -22,7 +22,7 @@ from bench.report import RESULTS, add_heldout_arg, heldout_seed, print_table, wr
 from contactmip.app.cli import main as cli
 
 TRAIN = ["--model", "cartpole", "--vary", "wall_distance", "--workers", "1", "--clock", "cpu",
-         "--time-limit", "2", "--rollouts", "6", "--steps", "30", "--batch-size", "16",
+         "--time-limit", "3", "--rollouts", "6", "--steps", "30", "--batch-size", "16",
          "--seed", "0", "--quiet"]
 TARGET = 0.2  # issue 24: fitted slope within 20 % of the horizon's
 
