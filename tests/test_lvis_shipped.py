@@ -1,5 +1,6 @@
-"""The trained cart-pole LVIS run shipped with the package (thesis 5.4.1 grid): it matches its
-provenance, loads, and reproduces its stored evaluation on a few grid cells."""
+"""The trained cart-pole LVIS runs shipped with the package (thesis 5.4.1 grid; 5.5 with the wall
+distance as an input): each matches its provenance, loads, and reproduces its stored evaluation
+on a few grid cells."""
 import json
 import shutil
 
@@ -9,6 +10,7 @@ import pytest
 from contactmip.lvis import shipped
 from contactmip.lvis.errors import RunDirError
 from contactmip.lvis.evaluate import EvalTask
+from contactmip.lvis.nets import at_env
 from contactmip.lvis.run import RunDir
 
 
@@ -41,6 +43,34 @@ def test_shipped_run_reproduces_its_stored_evaluation(controller):
     assert cells
     task = EvalTask("check", controller, nets, tuple(tuple(r["x0"]) for r in cells),
                     tuple(r["index"] for r in cells), stored["summary"]["seconds"])
+    for old, new in zip(cells, task.run()):
+        assert new["stabilised"] == old["stabilised"]
+        assert new["cost"] == pytest.approx(old["cost"], rel=1e-6)
+        assert np.allclose(new["final"], old["final"], atol=1e-6)
+
+
+def test_the_wall_distance_run_is_shipped_and_matches_its_provenance():
+    """Thesis 5.5 (Fig. 5-14): the run with the wall distance as a net input."""
+    report = shipped.check("cartpole-walls")
+    assert report.ok, report.failures
+    ev = shipped.provenance("cartpole-walls")["evaluation"]
+    assert ev["parameter"] == "wall_distance" and abs(ev["fig5_14"]["slope"] / 0.5 - 1) <= 0.2
+    assert {e["value"] for e in ev["environments"]} >= {0.4, 0.5, 2.0, 2.5}
+
+
+@pytest.mark.parametrize("distance", [0.5, 2.5])
+def test_the_wall_distance_run_reproduces_its_stored_evaluation(distance):
+    """LVIS at a trained (0.5 m) and an untrained (2.5 m) distance: the net sees d, and the
+    plant and the one-step problem have their walls there."""
+    stored = shipped.stored_eval("cartpole-walls")
+    key = next(k for k in stored["runs_env"] if float(k.split("=")[1]) == distance)
+    runs = stored["runs_env"][key]["LVIS"]
+    cells = _cells(runs)
+    assert cells
+    nets = at_env(RunDir(shipped.resolve("cartpole-walls")).nets(), (distance,))
+    task = EvalTask("check", "LVIS", nets, tuple(tuple(r["x0"]) for r in cells),
+                    tuple(r["index"] for r in cells), stored["summary"]["seconds"],
+                    env=(("wall_distance", distance),))
     for old, new in zip(cells, task.run()):
         assert new["stabilised"] == old["stabilised"]
         assert new["cost"] == pytest.approx(old["cost"], rel=1e-6)

@@ -94,16 +94,19 @@ def package(run_dir, name: str, eval_dir, train_command: str, eval_command: str,
     shutil.copy2(run.path / "logs" / "events.jsonl", dest / "logs" / "events.jsonl")
     shutil.copytree(run.path / "data", dest / "data")
     samples = run.dataset.samples()
+    summary = report["summary"]
+    per_env = "environments" in summary  # an evaluation across an environment parameter (5.5)
+    keys = ("grid", "seconds", "parameter", "environments", "fig5_14") if per_env else \
+        ("grid", "seconds", "controllers")
     prov = {"name": name, "config": run.config.to_dict(), "train_command": train_command,
             "eval_command": eval_command, "code_version": code_version,
             "dataset_hash": dataset_hash(dest / "data"), "samples": len(samples),
             "dataset": dataset_stats(samples, run.events()),
-            "training": report["summary"].get("training"),
+            "training": summary.get("training"),
             "notes": notes or {},
-            "evaluation": {"grid": report["summary"]["grid"],
-                           "seconds": report["summary"]["seconds"],
-                           "controllers": report["summary"]["controllers"]}}
+            "evaluation": {k: summary[k] for k in keys if k in summary}}
+    runs = "runs_env" if per_env else "runs"
     (dest / "provenance.json").write_text(json.dumps(prov, indent=1))
-    (dest / "eval.json").write_text(json.dumps({"summary": report["summary"],
-                                                "runs": report["runs"]}, indent=1))
+    (dest / "eval.json").write_text(json.dumps({"summary": summary, runs: report[runs]},
+                                               indent=1))
     return dest
