@@ -258,6 +258,16 @@ def test_dependent_equalities_with_every_binary_fixed_are_solved():
     assert res.bound <= best + tol(best)
 
 
+def engine_inputs(std):
+    """A node solver of ``std`` and the root QP as the engines take it (regularised Hessian,
+    bounds of columns then rows, senses)."""
+    ns = NodeSolver(std, qp_engine="daqp")
+    H = std.qp()[0].toarray()
+    H[ns.Z, ns.Z] += ns.eps
+    bl, bu = np.concatenate([std.lb, ns.lo]), np.concatenate([std.ub, ns.hi])
+    return ns, H, bl, bu, ns._sense(None, std.lb == std.ub)
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_sparse_engine_agrees_with_daqp_on_random_qps(seed):
     """Same regularised QP, two engines: the same status, point and certified bound, cold and
@@ -267,11 +277,7 @@ def test_sparse_engine_agrees_with_daqp_on_random_qps(seed):
     for _ in range(20):
         m, _, _ = random_miqp(rng, nx=4, nz=6)
         std = m.compile()
-        ns = NodeSolver(std, qp_engine="daqp")
-        H = std.qp()[0].toarray()
-        H[ns.Z, ns.Z] += ns.eps
-        bl, bu = np.concatenate([std.lb, ns.lo]), np.concatenate([std.ub, ns.hi])
-        sense = ns._sense(None, std.lb == std.ub)
+        ns, H, bl, bu, sense = engine_inputs(std)
         ours = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense)
         theirs = DaqpEngine(H, ns.p, ns.A, bl, bu, sense)
         boxes = [(bl, bu)]
@@ -425,11 +431,7 @@ def test_sparse_engine_restored_snapshot_solves_as_a_cold_start(seed):
     for _ in range(15):
         m, _, _ = random_miqp(rng, nx=4, nz=6)
         std = m.compile()
-        ns = NodeSolver(std, qp_engine="daqp")
-        H = std.qp()[0].toarray()
-        H[ns.Z, ns.Z] += ns.eps
-        bl, bu = np.concatenate([std.lb, ns.lo]), np.concatenate([std.ub, ns.hi])
-        sense = ns._sense(None, std.lb == std.ub)
+        ns, H, bl, bu, sense = engine_inputs(std)
         eng = SparseDualEngine(H, ns.p, ns.A, bl, bu, sense)
         if eng.solve(ns.p, bl, bu, sense).flag != 1:
             continue

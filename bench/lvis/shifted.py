@@ -31,7 +31,8 @@ import numpy as np
 from bench.bnb.workload import make_suite
 from bench.report import (HELDOUT, TUNED, add_heldout_arg, heldout_seed, median,
                           print_table, write_json)
-from contactmip.contact import ContactError, LCPFailure, Simulator
+from contactmip.contact import Simulator
+from contactmip.lvis.dagger import advance
 from contactmip.lvis.errors import NoContactModeError, SampleCheckError
 from contactmip.lvis.sample import SampleConfig, make_sample_and_plan
 
@@ -68,14 +69,8 @@ def rollout(suite, cfg: SampleConfig, rng, steps: int) -> list[dict]:
             u_l = None
         expert = (rng.random() < 0.5 or u_l is None) and np.isfinite(b.u).all()
         u = np.array(b.u) if expert else u_l
-        if u is None:
-            break
-        try:
-            x = plant.step(x, cm.clip_input(u), check_penetration=False).x_next
-        except (ContactError, LCPFailure):
-            break
-        if abs(x[suite.theta] - cm.x_star[suite.theta]) > np.pi / 4 \
-                or (cm.gaps(x) < -cm.penetration_tol).any():
+        x = None if u is None else advance(cm, plant, x, u, np.pi / 4)
+        if x is None:
             break
     return rows
 

@@ -214,18 +214,22 @@ class RolloutTask:
             else:
                 u = None
             out.append(s)
-            if u is None:
-                break
-            try:
-                x = plant.step(x, cm.clip_input(u), check_penetration=False).x_next
-            except (ContactError, LCPFailure):
-                break
-            tilted = cm.tilt is not None and abs(x[cm.tilt] - cm.x_star[cm.tilt]) > self.dagger.theta_max
-            # a start deeper than the model's tolerance is refused by the sample's own rollouts
-            # (warm starts, the re-simulation check): the rollout ends there
-            if tilted or (cm.gaps(x) < -cm.penetration_tol).any():
+            x = None if u is None else advance(cm, plant, x, u, self.dagger.theta_max)
+            if x is None:
                 break
         return Segment(out)
+
+
+def advance(cm, plant: Simulator, x, u, theta_max: float) -> np.ndarray | None:
+    """One plant step of a rollout: the next state, or None where the rollout ends (module doc:
+    the plant fails, the tilt passes ``theta_max``, or a contact is deeper than the model's
+    tolerance, which the sample's own rollouts refuse as a start)."""
+    try:
+        x = plant.step(x, cm.clip_input(u), check_penetration=False).x_next
+    except (ContactError, LCPFailure):
+        return None
+    tilted = cm.tilt is not None and abs(x[cm.tilt] - cm.x_star[cm.tilt]) > theta_max
+    return None if tilted or (cm.gaps(x) < -cm.penetration_tol).any() else x
 
 
 def _failed(cm, x, key, message, task) -> Sample:
