@@ -203,3 +203,21 @@ def test_surfaces_at_different_distances_are_refused():
     data["surfaces"]["right_wall"]["point"] = [1.2, 0.0]
     with pytest.raises(ModelFileError, match="must all lie at one distance > 0"):
         build(data, path)
+
+
+def test_eval_keeps_the_cutoff_summary_when_a_figure_fails(tmp_path, monkeypatch):
+    """The grid and Fig. 5-14's cut-off are in eval.json before the figures are drawn."""
+    import contactmip.viz.walls as walls_viz
+    from contactmip.app.cli import main
+
+    def broken(*a, **k):
+        raise RuntimeError("a figure failed")
+
+    monkeypatch.setattr(walls_viz, "env_figures", broken)
+    with pytest.raises(RuntimeError, match="a figure failed"):
+        main(["lvis", "eval", "--run", "cartpole-walls", "--grid", "1", "--wall-distance", "1.0",
+              "--workers", "1", "--fig-samples", "1", "--fig-seed", "3", "--out",
+              str(tmp_path / "e")])
+    summary = json.loads((tmp_path / "e" / "eval.json").read_text())["summary"]
+    assert summary["environments"][0]["value"] == 1.0
+    assert summary["fig5_14"]["fresh_samples"] <= 1 and summary["fig5_14"]["slope"] > 0

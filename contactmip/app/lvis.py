@@ -358,6 +358,7 @@ def _eval_envs(args, run, engines, mujoco) -> int:
         finally:
             pool.close()
         report["summary"]["fig5_14"] = cutoff.summary(wall)
+        parametric.write(report, args.out)  # before the figures: a failed figure loses no number
     if not args.no_figures:
         from contactmip.viz.walls import env_figures
         report["figures"] = env_figures(report, args.out, wall)
