@@ -123,8 +123,6 @@ def main(argv=None) -> int:
     for name in args.suites:
         suite = make_suite(name)
         cfg = SampleConfig.for_model(suite.cm, clock="cpu")
-        if name == "humanoid":
-            suite.net = None
         R = args.rollouts or (4 if name == "cartpole" else 2)
         K = args.steps or (20 if name == "cartpole" else 10)
         for part, seed in ((TUNED, TUNED_SEED), (HELDOUT, held)):

@@ -228,6 +228,7 @@ def check_sample(to: TrajOpt, result, sample: Sample, config: SampleConfig) -> R
     if result.x is None:
         checks.append(Check("resimulated", True, float("nan"), None, "no incumbent"))
         return Report(tuple(checks), f"sample {sample.key}")
+
     def matches(cost):
         return abs(cost - sample.J_ub) <= config.check_atol + config.check_rtol * abs(cost)
 
