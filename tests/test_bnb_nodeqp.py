@@ -528,3 +528,79 @@ def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_
                 assert res.bound <= best + tol(best)
             probed += s.search.stats["probe_fixed"]
     assert checked >= 60 and raised >= 20 and probed >= 1
+
+
+def test_clarabel_multipliers_bound_every_node_box_at_its_optimum():
+    """The third method's answer (``ClarabelQP``, used where the engine and HiGHS's QP solver
+    fail) gives, through the dual function, a bound no higher than the node's optimum by
+    another code path (``convex.solve_relaxation``) and HiGHS's QP solver, and within 1e-6 of
+    it, on random boxes with binaries fixed both ways. The random rows get lower sides and an
+    equality through the relaxation's optimum, so every block of its cones is exercised."""
+    from contactmip.mip.bnb.nodeqp import ClarabelQP
+
+    rng = np.random.default_rng(5)
+    checked = 0
+    for std, ref0, _ in feasible_relaxations(rng, 30):
+        r = std.A @ ref0.x
+        lo = np.where(np.arange(std.m) % 2 == 0, r - rng.uniform(0.0, 0.5, std.m), -np.inf)
+        hi = std.hi.copy()
+        lo[0] = hi[0] = r[0]
+        std = replace(std, lo=lo, hi=hi)
+        ns = NodeSolver(std)
+        P, p, _ = std.qp()
+        cq = ClarabelQP(P, p, ns._A_sparse, ns.lo, ns.hi)
+        ints = np.flatnonzero(std.integer)
+        for _ in range(3):
+            lb, ub = std.lb.copy(), std.ub.copy()
+            k = rng.choice(ints, size=2, replace=False)
+            lb[k] = ub[k] = rng.integers(0, 2, size=2)
+            ref = solve_relaxation(std, lb=lb, ub=ub)
+            if ref.status != "optimal":
+                continue
+            highs = ns.check.solve_qp(lb, ub)
+            ans = cq.solve_qp(lb, ub)
+            assert ans.flag == 1
+            b = ns.bound(ans.lam, lb, ub)
+            assert b <= ref.objective + 1e-7 * max(1.0, abs(ref.objective))
+            assert b >= ref.objective - 1e-6 * max(1.0, abs(ref.objective))
+            if highs.flag == 1:
+                assert b <= std.objective(np.clip(highs.x, lb, ub)) + 1e-6
+            checked += 1
+    assert checked >= 40
+
+
+class FailingEngine:
+    """The node solver's engine, failing every solve: each node goes to the second methods."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def solve(self, f, bl, bu, sense):
+        return QPAnswer(0, None, None, 0)
+
+
+@pytest.mark.parametrize("method", ["clarabel", "highs"])
+def test_each_second_method_alone_solves_what_the_engine_cannot(method, monkeypatch):
+    """With the engine failing every node, the search on HiGHS's Farkas LP and one QP method
+    (Clarabel or HiGHS) still ends at the enumerated optimum, or proves infeasibility."""
+    from contactmip.mip.bnb import nodeqp
+
+    monkeypatch.setattr(nodeqp, "QP_METHODS", (method,))
+    rng = np.random.default_rng(23)
+    used = 0
+    for i in range(12):
+        m, _, _ = random_miqp(rng, nx=3, nz=4, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        opt = enumerate_optimum(std)
+        search = Search(std, Settings(qp_engine="sparse"))
+        search._setup(std.lb, std.ub)
+        search = Search(std, Settings(), engine=FailingEngine(search.solver.engine))
+        out = search.run(None, 1e-7, None)
+        used += search.solver.stats[f"{method}_qp"]
+        if not np.isfinite(opt):
+            assert out.status == "infeasible"
+            continue
+        assert out.status == "optimal", out.message
+        assert out.bound <= opt + tol(opt) and abs(out.objective - opt) <= tol(opt)
+        assert max(std.residuals(out.x).values()) <= 1e-5
+    assert used > 20

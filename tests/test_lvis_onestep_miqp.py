@@ -259,7 +259,7 @@ def test_humanoid_leaves_off_their_rows_by_the_engine_tolerance_need_no_highs(hu
     for k in range(4, 16):
         step = ctl.solve(X[k], W, g, cm.R)
         tight += ctl.session.search.stats["tight_leaves"]
-        highs += ctl.session.search.solver.stats["highs_qp"]
+        highs += sum(ctl.session.search.solver.stats[f"{m}_qp"] for m in ("highs", "clarabel"))
         if k in (8, 15):
             assert_matches_fresh(cm, X[k], W, g, step)
     assert tight >= 3 and highs == 0

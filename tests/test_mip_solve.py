@@ -132,14 +132,16 @@ def test_check_compares_the_back_ends_claim(monkeypatch):
     assert check["objective_matches"].value == pytest.approx(0.5, rel=1e-6)
 
 
-def test_highs_checks_run_after_another_highs_in_the_process():
+def test_highs_checks_run_after_another_highs_in_the_process(monkeypatch):
     """HiGHS refuses to run an instance whose "threads" option differs from the scheduler the
     process's first HiGHS run started: LP bound tightening and bnb's HiGHS second opinion must
     work whatever ran before them (a default-threads HiGHS here)."""
     import highspy
 
+    from contactmip.mip.bnb import nodeqp
     from contactmip.mip.bnb.nodeqp import NodeSolver
 
+    monkeypatch.setattr(nodeqp, "QP_METHODS", ("highs",))  # HiGHS's QP solver, not Clarabel
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
     lp = highspy.HighsLp()

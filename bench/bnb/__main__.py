@@ -45,7 +45,7 @@ from .instances import (cartpole_frictionless_instance, cartpole_instance, draw_
 
 GAP = 0.01
 SOLVERS = ("bnb", "scip", "gurobi")
-QP_KEYS = ("qp_time", "farkas_time", "highs_qp_time")
+QP_KEYS = ("qp_time", "farkas_time", "highs_qp_time", "clarabel_qp_time")
 # the original's humanoid MIQP (LearningMPC.jl, boxatlas.jl: 38 binaries per step, N = 10)
 HUMANOID_SIZE = {"rows": 2060, "columns": 981, "binaries": 380}
 # Fig. 5-5 (thesis text lines 3721-3733): Gurobi, 3 s, ~33,700 samples; a histogram of gaps in
@@ -126,7 +126,8 @@ def summarise(rows, solvers):
         total = max(tot["total_time"], 1e-12)
         summary["bnb_time_split"] = {
             "node_qp_engine": tot["qp_time"] / total, "highs_farkas": tot["farkas_time"] / total,
-            "highs_qp": tot["highs_qp_time"] / total, "propagation": tot["propagate_time"] / total,
+            "highs_qp": tot["highs_qp_time"] / total,
+            "clarabel_qp": tot["clarabel_qp_time"] / total, "propagation": tot["propagate_time"] / total,
             "bookkeeping": 1.0 - sum(tot[k] for k in QP_KEYS) / total - tot["propagate_time"] / total}
         summary["bnb_nodes_per_s_median"] = float(np.median([s["nodes_per_s"] for s in stats]))
         summary["bnb_per_qp_solve_ms"] = 1e3 * tot["qp_time"] / max(tot["qp"], 1)

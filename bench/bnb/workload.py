@@ -239,14 +239,16 @@ def summarise(rows: list[dict], solvers) -> dict:
 
 
 def time_split(stats: list[dict]) -> dict:
-    """Where bnb's time goes, summed over the runs: node QP engine, HiGHS, propagation, rest;
-    the heuristics' share overlaps the first two (their QPs are node QPs)."""
+    """Where bnb's time goes, summed over the runs: node QP engine, HiGHS (with Clarabel, its
+    fallback), propagation, rest; the heuristics' share overlaps the first two (their QPs are
+    node QPs)."""
     tot = {k: sum(s.get(k, 0.0) for s in stats) for k in stats[0]}
     total = max(tot["total_time"], 1e-12)
-    qp = tot["qp_time"] + tot["farkas_time"] + tot["highs_qp_time"]
+    second = tot["farkas_time"] + tot["highs_qp_time"] + tot["clarabel_qp_time"]
+    qp = tot["qp_time"] + second
     return {"ms_per_node_qp": 1e3 * tot["qp_time"] / max(tot["qp"], 1),
             "share_node_qp": tot["qp_time"] / total,
-            "share_highs": (tot["farkas_time"] + tot["highs_qp_time"]) / total,
+            "share_highs": second / total,
             "share_propagate": tot["propagate_time"] / total,
             "share_heuristic": tot["heuristic_time"] / total,
             "share_other": max(1.0 - (qp + tot["propagate_time"]) / total, 0.0)}

@@ -13,7 +13,10 @@ with the Z boxes kept in the inner minimisation. The engine solves the QP with e
 (stability), centred at the parent's solution and re-centred (proximal point steps) while
 the primal-dual gap of the node exceeds the caller's tolerance; g is evaluated on the
 unregularised problem, so the bound stays valid. A claim of infeasibility is accepted only
-with a Farkas ray, the engine's or HiGHS's, that is re-checked here.
+with a Farkas ray, the engine's or HiGHS's, that is re-checked here. Where the engine fails,
+HiGHS gives a Farkas ray or its QP answer, and where its QP solver fails too (a solve error on
+badly scaled big-M rows), Clarabel's interior point gives multipliers; either answer's bound
+is g at its multipliers, so a second method's inaccuracy never enters a bound.
 """
 from __future__ import annotations
 
@@ -24,7 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from ..adapters import highs_lp, highs_qp, new_highs
+from ..adapters import clarabel_settings, highs_lp, highs_qp, new_highs
 from ..errors import BackendUnavailable, ModelError
 from ..kernels import csr_parts
 from ..standard import StandardForm
@@ -89,6 +92,61 @@ class HighsCheck:
         s = h.getSolution()
         lam = -np.concatenate([np.asarray(s.col_dual), np.asarray(s.row_dual)])
         return QPAnswer(1, np.asarray(s.col_value), lam, int(h.getInfo().qp_iteration_count))
+
+
+# the node QP's methods after the engine, in order: Clarabel first, since HiGHS's QP solver had
+# spent 29 of 30 s on 5 cart-pole nodes that Clarabel solves in ~10 ms each, and had failed on
+# others (docs/tuning.md, "bnb: the second method of a node QP")
+QP_METHODS = ("clarabel", "highs")
+
+
+class ClarabelQP:
+    """Clarabel as the third method: the node QP by an interior point, for the nodes where the
+    engine and HiGHS's QP solver both failed. Its answer's multipliers are returned in the node
+    solver's convention (positive on upper, negative on lower sides), for the dual function."""
+
+    def __init__(self, P: sp.csc_array, p: np.ndarray, A: sp.csr_array, lo, hi, tol: float = 1e-9):
+        self.P, self.p, self.A = sp.triu(P, format="csc"), p, sp.csr_array(A)
+        self.lo, self.hi, self.tol = lo, hi, tol
+        self.eq = np.isfinite(lo) & (lo == hi)
+        self.time_limit = np.inf
+
+    def limit(self, seconds: float) -> None:
+        self.time_limit = float(max(seconds, 1e-3))
+
+    def solve_qp(self, lb, ub) -> QPAnswer:
+        """min 0.5 x'P x + p.x over the rows and the box [lb, ub] (flag 1: Clarabel's answer,
+        solved or almost; 0: anything else). Equality rows and fixed columns are its zero cone,
+        every finite other side a row of its nonnegative cone."""
+        import clarabel
+
+        n, m = self.p.size, self.lo.size
+        I = sp.identity(n, format="csr")
+        fixed = lb == ub
+        up_r, lo_r = ~self.eq & np.isfinite(self.hi), ~self.eq & np.isfinite(self.lo)
+        up_c, lo_c = ~fixed & np.isfinite(ub), ~fixed & np.isfinite(lb)
+        blocks = [(self.A[self.eq], self.hi[self.eq]), (I[fixed], ub[fixed]),
+                  (self.A[up_r], self.hi[up_r]), (-self.A[lo_r], -self.lo[lo_r]),
+                  (I[up_c], ub[up_c]), (-I[lo_c], -lb[lo_c])]
+        M = sp.vstack([b[0] for b in blocks], format="csc")
+        b = np.concatenate([b[1] for b in blocks])
+        n_zero = int(self.eq.sum() + fixed.sum())
+        s = clarabel_settings(self.tol)
+        s.time_limit = self.time_limit
+        sol = clarabel.DefaultSolver(self.P, self.p, M, b, [clarabel.ZeroConeT(n_zero),
+                                     clarabel.NonnegativeConeT(b.size - n_zero)], s).solve()
+        if str(sol.status) not in ("Solved", "AlmostSolved"):
+            return QPAnswer(0, None, None, int(sol.iterations))
+        z = np.asarray(sol.z)
+        lam = np.zeros(n + m)
+        at = 0
+        # P x + p + M' z = 0: a block's z enters its row's (column's) multiplier with its sign
+        for (rows, sign, offset) in ((self.eq, 1.0, n), (fixed, 1.0, 0), (up_r, 1.0, n),
+                                     (lo_r, -1.0, n), (up_c, 1.0, 0), (lo_c, -1.0, 0)):
+            idx = np.flatnonzero(rows)
+            lam[offset + idx] += sign * z[at: at + idx.size]
+            at += idx.size
+        return QPAnswer(1, np.asarray(sol.x), lam, int(sol.iterations))
 
 
 @dataclass
@@ -199,7 +257,8 @@ class NodeSolver:
         self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
                       "qp_ray_certified": 0, "ray_cache_hits": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
-                      "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
+                      "highs_qp": 0, "highs_qp_time": 0.0, "clarabel_qp": 0,
+                      "clarabel_qp_time": 0.0, "unresolved": 0, "refinements": 0}
 
     def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, eq=None) -> None:
         """Take rows ``lo <= A x <= hi`` (``eq``: their equality mask, when known)."""
@@ -211,7 +270,7 @@ class NodeSolver:
             eq = np.isfinite(self.lo) & (self.lo == self.hi)
             self.row_sense = np.where(eq, EQUALITY, 0).astype(np.int32)
             self.row_eq = eq
-        self._check = None
+        self._check = self._clarabel = None
 
     @property
     def A(self) -> np.ndarray:
@@ -455,13 +514,47 @@ class NodeSolver:
             eng.primal_tol = old
 
     def second_opinion(self, lb, ub, feasible: bool = False) -> NodeSolution:
-        """HiGHS: a checked Farkas ray, else its QP solution with the dual-function bound
-        (``feasible``: the caller holds a verified point of the box, so no Farkas LP)."""
+        """A checked HiGHS Farkas ray, else the node QP by the methods of :data:`QP_METHODS`
+        in turn, the first answer with a finite dual-function bound kept (``feasible``: the
+        caller holds a verified point of the box, so no Farkas LP)."""
         st = self.stats
         t0 = self.now()
         if t0 >= self.deadline:  # out of time: unresolved, so the node is kept, never pruned
             st["unresolved"] += 1
             return NodeSolution("unresolved", -np.inf, None, None, "none")
+        if not feasible:
+            self.check.limit(self.deadline - t0)
+            ray = self.check.farkas(lb, ub)
+            st["farkas"] += 1
+            st["farkas_time"] += self.now() - t0
+            if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
+                st["farkas_certified"] += 1
+                return NodeSolution("infeasible", np.inf, None, None, "farkas")
+        for method in QP_METHODS:
+            t0 = self.now()
+            if t0 >= self.deadline:
+                break
+            if method == "highs":
+                self.check.limit(self.deadline - t0)
+                ans = self.check.solve_qp(lb, ub)
+            else:
+                if self._clarabel is None:
+                    self._clarabel = ClarabelQP(self.std.qp()[0], self.p, self._A_sparse,
+                                                self.lo, self.hi)
+                self._clarabel.limit(self.deadline - t0)
+                ans = self._clarabel.solve_qp(lb, ub)
+            st[f"{method}_qp"] += 1
+            st[f"{method}_qp_time"] += self.now() - t0
+            if ans.flag != 1 or not (np.isfinite(ans.x).all() and np.isfinite(ans.lam).all()):
+                continue
+            x = np.clip(ans.x, lb, ub)
+            b = self.bound(ans.lam, lb, ub)
+            if method == "highs":  # a vertex answer: its active sides' least-squares multipliers too
+                b = max(b, self.bound(self.stationary_multipliers(x, lb, ub), lb, ub))
+            if b > -np.inf:
+                return NodeSolution("optimal", b, x, None, f"{method}-qp")
+        st["unresolved"] += 1
+        return NodeSolution("unresolved", -np.inf, None, None, "none")
         if not feasible:
             self.check.limit(self.deadline - t0)
             ray = self.check.farkas(lb, ub)
@@ -480,5 +573,18 @@ class NodeSolver:
             b = max(self.bound(ans.lam, lb, ub),
                     self.bound(self.stationary_multipliers(x, lb, ub), lb, ub))
             return NodeSolution("optimal", b, x, None, "highs-qp")
+        t0 = self.now()
+        if ans.flag == 0 and t0 < self.deadline:  # HiGHS's QP solver failed: Clarabel
+            if self._clarabel is None:
+                self._clarabel = ClarabelQP(self.std.qp()[0], self.p, self._A_sparse, self.lo,
+                                            self.hi)
+            self._clarabel.limit(self.deadline - t0)
+            ans = self._clarabel.solve_qp(lb, ub)
+            st["clarabel_qp"] += 1
+            st["clarabel_qp_time"] += self.now() - t0
+            if ans.flag == 1 and np.isfinite(ans.x).all() and np.isfinite(ans.lam).all():
+                b = self.bound(ans.lam, lb, ub)
+                if b > -np.inf:
+                    return NodeSolution("optimal", b, np.clip(ans.x, lb, ub), None, "clarabel-qp")
         st["unresolved"] += 1
         return NodeSolution("unresolved", -np.inf, None, None, "none")

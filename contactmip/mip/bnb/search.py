@@ -686,7 +686,8 @@ class Search:
         s = dict(self.stats)
         if self.solver is not None:
             s.update(self.solver.stats)
-        qp = s.get("qp_time", 0.0) + s.get("farkas_time", 0.0) + s.get("highs_qp_time", 0.0)
+        qp = sum(s.get(k, 0.0) for k in ("qp_time", "farkas_time", "highs_qp_time",
+                                              "clarabel_qp_time"))
         s.update(total_time=total, node_qp_time=qp, bookkeeping_time=max(total - qp, 0.0),
                  nodes_per_s=self.nodes / total if total > 0 else 0.0)
         return s
