@@ -14,15 +14,16 @@ with the Z boxes kept in the inner minimisation. The engine solves the QP with e
 the primal-dual gap of the node exceeds the caller's tolerance; g is evaluated on the
 unregularised problem, so the bound stays valid. A claim of infeasibility is accepted only
 with a Farkas ray, the engine's or HiGHS's, that is re-checked here. Where the engine fails,
-HiGHS gives a Farkas ray or its QP answer, and where its QP solver fails too (a solve error on
-badly scaled big-M rows), Clarabel's interior point gives multipliers; either answer's bound
-is g at its multipliers, so a second method's inaccuracy never enters a bound.
+HiGHS's Farkas LP is asked, then the QP goes to Clarabel's interior point and, where that
+fails, to HiGHS's QP solver; either answer's bound is g at its multipliers, so a second
+method's inaccuracy never enters a bound.
 """
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
 
+import clarabel
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -101,9 +102,9 @@ QP_METHODS = ("clarabel", "highs")
 
 
 class ClarabelQP:
-    """Clarabel as the third method: the node QP by an interior point, for the nodes where the
-    engine and HiGHS's QP solver both failed. Its answer's multipliers are returned in the node
-    solver's convention (positive on upper, negative on lower sides), for the dual function."""
+    """Clarabel as a second method: the node QP by an interior point, for the nodes the engine
+    fails on. Its answer's multipliers are returned in the node solver's convention (positive
+    on upper, negative on lower sides), for the dual function."""
 
     def __init__(self, P: sp.csc_array, p: np.ndarray, A: sp.csr_array, lo, hi, tol: float = 1e-9):
         self.P, self.p, self.A = sp.triu(P, format="csc"), p, sp.csr_array(A)
@@ -118,8 +119,6 @@ class ClarabelQP:
         """min 0.5 x'P x + p.x over the rows and the box [lb, ub] (flag 1: Clarabel's answer,
         solved or almost; 0: anything else). Equality rows and fixed columns are its zero cone,
         every finite other side a row of its nonnegative cone."""
-        import clarabel
-
         n, m = self.p.size, self.lo.size
         I = sp.identity(n, format="csr")
         fixed = lb == ub
