@@ -9,7 +9,7 @@ import pytest
 from contactmip.contact import Simulator, load_model, lqr
 from contactmip.lvis.capture import capture
 from contactmip.lvis.dagger import DaggerConfig, iteration_tasks
-from contactmip.lvis.nets import MLP
+from contactmip.lvis.nets import MLP, TrainConfig
 from contactmip.lvis.run import RunConfig, RunDir, train
 from run_kill import kill_after_first_shard
 
@@ -64,13 +64,26 @@ def test_nullspace_lqr_falls_under_a_large_push(cm):
     assert not standing(cm, traj.x[-1])
 
 
-def test_humanoid_dagger_setup(cm):
+def test_humanoid_dagger_setup(cm, tmp_path):
     cfg = RunConfig(model="humanoid")
     assert cfg.hidden == (48, 48) and RunConfig().hidden == (24, 24)
     d = DaggerConfig.for_model("humanoid")
     assert DaggerConfig.for_model("cartpole") == DaggerConfig()
-    from contactmip.contact.spec import model_path  # a model file gets its declared name's
-    assert DaggerConfig.for_model(str(model_path("humanoid"))) == d
+    assert TrainConfig.for_model("cartpole") == TrainConfig()
+    assert (d.rollouts, d.steps, d.v_sigmas) == (3, 25, (0.3, 0.6, 0.9))
+    assert d.pushed == ("base_y", "base_z", "base_theta") and d.q_sigma == 0.0
+    t = TrainConfig.for_model("humanoid")
+    assert (t.epochs, t.weight_decay) == (30, 1e-3)
+    # a user's copy of the model file under its own name gets the set-up the file declares
+    from contactmip.contact.spec import model_path
+    src = model_path("humanoid")
+    text = src.read_text().replace('name = "humanoid"', 'name = "my_biped"').replace(
+        'urdf = "../urdf/humanoid.urdf"', f'urdf = "{src.parent.parent / "urdf" / "humanoid.urdf"}"')
+    (tmp_path / "my_biped.toml").write_text(text)
+    assert DaggerConfig.for_model(str(tmp_path / "my_biped.toml")) == d
+    assert TrainConfig.for_model(str(tmp_path / "my_biped.toml")) == t
+    assert RunConfig(model=str(tmp_path / "my_biped.toml")).hidden == (48, 48)
+    assert DaggerConfig.for_model("humanoid", steps=5).steps == 5
     assert [d.sigma(0, r) for r in range(3)] == pytest.approx([0.03, 0.06, 0.09])
     assert [d.sigma(20, r) for r in range(3)] == pytest.approx([0.3, 0.6, 0.9])
     assert all(d.sigma(i + 1, 0) >= d.sigma(i, 0) for i in range(30))

@@ -56,15 +56,17 @@ def register(sub) -> None:
     t.add_argument("--iterations", type=argtypes.positive_int,
                    help="stop once this many DAgger iterations are done")
     t.add_argument("--rollouts", type=argtypes.bounded(int, 1, 1000), default=None,
-                   help="rollouts per DAgger iteration, 1-1000 (default: the model's DAgger "
-                        "set-up, DaggerConfig.for_model: 3)")
+                   help="rollouts per DAgger iteration, 1-1000 (default: the model file's "
+                        "[dagger], 3)")
     t.add_argument("--steps", type=argtypes.positive_int, default=None,
-                   help="max steps per rollout (default: the model's, cart-pole 100, humanoid 25)")
+                   help="max steps per rollout (default: the model file's [dagger], cart-pole 100, "
+                        "humanoid 25)")
     t.add_argument("--epochs", type=argtypes.positive_int, default=None,
-                   help="training epochs per iteration (default: the model's, TrainConfig."
-                        "for_model: cart-pole 50, humanoid 30)")
-    t.add_argument("--batch-size", type=argtypes.positive_int, default=1,
-                   help="1 as in the original; larger is faster")
+                   help="training epochs per iteration (default: the model file's [training], "
+                        "cart-pole 50, humanoid 30)")
+    t.add_argument("--batch-size", type=argtypes.positive_int, default=None,
+                   help="training minibatch (default: the model file's [training], else 1 as in "
+                        "the original); larger is faster")
     t.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
                    help="(x,u)->(-x,-u) augmentation (default: on when the model file declares "
                         "mirror = true, as the cart-pole's does)")
@@ -200,7 +202,7 @@ def run_sample(args) -> int:
 
 
 def run_train(args) -> int:
-    from contactmip.lvis.collect import executor, model_by_name
+    from contactmip.lvis.collect import executor
     from contactmip.lvis.dagger import DaggerConfig
     from contactmip.lvis.nets import TrainConfig
     from contactmip.lvis.run import RunConfig, RunDir, train
@@ -210,9 +212,9 @@ def run_train(args) -> int:
                     dagger=DaggerConfig.for_model(model, **{
                         k: v for k, v in (("rollouts", args.rollouts), ("steps", args.steps))
                         if v is not None}),
-                    train=TrainConfig.for_model(model_by_name(model)[0].name,
-                                                batch_size=args.batch_size,
-                                                **({"epochs": args.epochs} if args.epochs else {})),
+                    train=TrainConfig.for_model(model, **{
+                        k: v for k, v in (("epochs", args.epochs), ("batch_size", args.batch_size))
+                        if v is not None}),
                     mirror=args.mirror, nets=nets, vary=tuple(args.vary))
     argtypes.writable_dir(args.out)
     run = RunDir(args.out, cfg)

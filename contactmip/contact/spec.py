@@ -109,6 +109,13 @@ def evaluation(name_or_path) -> EvalProtocol:
     return spec["evaluation"]
 
 
+def learning_setup(name_or_path) -> tuple[dict, dict]:
+    """The ``[dagger]`` and ``[training]`` fields a model file declares (each ``{}`` when absent)."""
+    path = model_path(name_or_path)
+    spec = _Fields(path).check(copy.deepcopy(read(path)))
+    return spec["dagger"], spec["training"]
+
+
 def build(data: dict, path, config: object = None) -> ContactModel:
     """The :class:`ContactModel` of a model file's table ``data`` read from ``path`` (relative
     URDF paths are taken from its folder); ``config`` is kept as the model's ``config``."""
@@ -194,7 +201,7 @@ class _Fields:
                         {"name": self.path.stem, "Q": None, "R": None, "contact_sets": {},
                          "lqr_contacts": [], "forces": {}, "penetration_tol": 1e-3,
                          "bias": "explicit", "tilt": None, "mirror": False,
-                         "evaluation": None, "parameters": {}})
+                         "evaluation": None, "parameters": {}, "dagger": {}, "training": {}})
         top["name"] = self.string(top["name"], "name")
         top["urdf"] = self.string(top["urdf"], "urdf")
         plane = top["plane"]
@@ -331,7 +338,61 @@ class _Fields:
                                       f"not {lqr!r}")
         if top["evaluation"] is not None:
             top["evaluation"] = self.evaluation(top["evaluation"], joints)
+        top["dagger"], top["training"] = self.learning(top["dagger"], top["training"], joints)
         return top
+
+    def integer(self, v, field: str, lo: int) -> int:
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+            self.fail(field, f"must be an integer >= {lo}, not {v!r}")
+        return v
+
+    def learning(self, dagger, training, joints: dict) -> tuple[dict, dict]:
+        """The ``[dagger]`` and ``[training]`` tables: the fields of ``lvis.DaggerConfig`` and
+        ``lvis.TrainConfig`` (and the nets' ``hidden`` layers) the model's LVIS runs start from
+        (each absent field: the default, the original's cart-pole set-up)."""
+        def names(v, f):
+            if not (isinstance(v, list) and all(isinstance(j, str) for j in v)):
+                self.fail(f, f"must be a list of joint names, not {v!r}")
+            for j in v:
+                if j not in joints:
+                    self.fail(f, f"{j!r} is not one of the joints ({', '.join(joints)})")
+            if len(set(v)) != len(v):
+                self.fail(f, "names a joint twice")
+            return tuple(v)
+
+        def sigmas(v, f):
+            if not (isinstance(v, list) and v):
+                self.fail(f, f"must be a non-empty list of numbers >= 0, not {v!r}")
+            return tuple(self.vector(v, f, None, lo=0.0))
+
+        def hidden(v, f):
+            if not (isinstance(v, list) and v):
+                self.fail(f, f"must be a non-empty list of layer sizes, not {v!r}")
+            return tuple(self.integer(h, f"{f}[{i}]", 1) for i, h in enumerate(v))
+
+        def probability(v, f):
+            if self.number(v, f, 0.0) > 1:
+                self.fail(f, f"must be in [0, 1], not {v!r}")
+            return float(v)
+
+        checks = {
+            "dagger": {"rollouts": lambda v, f: self.integer(v, f, 1),
+                       "steps": lambda v, f: self.integer(v, f, 1),
+                       "sigma_ramp": lambda v, f: self.integer(v, f, 0),
+                       "q_sigma": lambda v, f: self.number(v, f, 0.0),
+                       "v_sigmas": sigmas, "pushed": names, "expert_prob": probability,
+                       "theta_max": lambda v, f: self.number(v, f, 0.0, strict=True),
+                       "onestep_time_limit": lambda v, f: self.number(v, f, 0.0, strict=True)},
+            "training": {"epochs": lambda v, f: self.integer(v, f, 1),
+                         "batch_size": lambda v, f: self.integer(v, f, 1),
+                         "lr": lambda v, f: self.number(v, f, 0.0, strict=True),
+                         "weight_decay": lambda v, f: self.number(v, f, 0.0),
+                         "hidden": hidden}}
+        out = []
+        for table, value in (("dagger", dagger), ("training", training)):
+            self.keys(value, table, (), dict.fromkeys(checks[table]))  # a table of known keys
+            out.append({k: checks[table][k](v, f"{table}.{k}") for k, v in sorted(value.items())})
+        return out[0], out[1]
 
     def evaluation(self, table, joints: dict) -> EvalProtocol:
         """The ``[evaluation]`` table: two velocity axes of different joints, a cost threshold

@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from contactmip.contact import ContactError, LCPFailure, PenetrationError, Simulator, params
+from contactmip.contact.spec import learning_setup
 from contactmip.errors import InputError
 
 from .collect import model_by_name
@@ -54,16 +55,11 @@ class DaggerConfig:
 
     @classmethod
     def for_model(cls, model: str, **changes) -> "DaggerConfig":
-        """The DAgger set-up of a model (a name or model file, by the name it declares): the
-        humanoid's velocity pushes of the base (3 rollouts of 25 steps, sigma 0.3 / 0.6 / 0.9,
-        thesis 5.4.2 and LearningMPC.jl) from the nominal posture; any other model gets the
-        cart-pole's defaults."""
-        base = cls()
-        if model_by_name(model)[0].name == "humanoid":
-            base = cls(rollouts=3, steps=25, q_sigma=0.0, v_sigmas=(0.3, 0.6, 0.9),
-                       pushed=("base_y", "base_z", "base_theta"), sigma_ramp=10,
-                       onestep_time_limit=0.5)
-        return replace(base, **changes)
+        """The DAgger set-up a model file declares in its ``[dagger]`` table (a shipped name or
+        a file; the humanoid's: velocity pushes of the base, 3 rollouts of 25 steps, sigma
+        0.3 / 0.6 / 0.9, thesis 5.4.2 and LearningMPC.jl), the cart-pole's defaults for the
+        fields it does not set, then ``changes``."""
+        return replace(cls(**learning_setup(model)[0]), **changes)
 
     def to_dict(self) -> dict:
         """Fields as JSON values; the pushes' fields only when set, so runs made before them

@@ -24,6 +24,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from contactmip.contact.spec import learning_setup
+
 LOSSES = ("interval", "upper", "lower", "mse")
 
 
@@ -183,12 +185,13 @@ class TrainConfig:
         return asdict(self)
 
     @classmethod
-    def for_model(cls, name: str, **changes) -> "TrainConfig":
-        """The training set-up of a model by its name: the humanoid's L2 1e-3 and 30 epochs per
-        DAgger iteration (LearningMPC.jl's box-atlas set-up, thesis 5.4.2), else the defaults;
-        then ``changes``."""
-        base = cls(epochs=30, weight_decay=1e-3) if name == "humanoid" else cls()
-        return replace(base, **changes)
+    def for_model(cls, model: str, **changes) -> "TrainConfig":
+        """The training set-up a model file declares in its ``[training]`` table (a shipped name
+        or a file; the humanoid's: L2 1e-3 and 30 epochs per DAgger iteration, LearningMPC.jl's
+        box-atlas set-up, thesis 5.4.2), the defaults for the fields it does not set, then
+        ``changes``."""
+        table = {k: v for k, v in learning_setup(model)[1].items() if k != "hidden"}  # RunConfig's
+        return replace(cls(**table), **changes)
 
 
 class Trainer:

@@ -30,6 +30,7 @@ import numpy as np
 import torch
 
 from contactmip.contact import params
+from contactmip.contact.spec import learning_setup
 from contactmip.errors import InputError
 
 from .collect import model_by_name
@@ -39,7 +40,6 @@ from .errors import DatasetError, RunDirError
 from .nets import MLP, TrainConfig, Trainer, load, save
 from .sample import SampleConfig, is_int, is_number
 
-HIDDEN = {"humanoid": (48, 48)}  # hidden layers per model: 22-48-48-1 (thesis 5.4.2)
 NETS = {"cost": ("interval", 1), "policy": ("mse", None), "upper": ("upper", 1),
         "lower": ("lower", 1)}
 
@@ -53,8 +53,8 @@ class RunConfig:
     sample: SampleConfig = SampleConfig()
     dagger: DaggerConfig = DaggerConfig()
     train: TrainConfig = TrainConfig()
-    hidden: tuple[int, ...] | None = None  # None: the model's (HIDDEN), else cart-pole 4-24-24-1
-    # (5-24-24-1 with the wall distance varied)
+    hidden: tuple[int, ...] | None = None  # None: the model file's [training] hidden, else the
+    # cart-pole's 4-24-24-1 (5-24-24-1 with the wall distance varied)
     mirror: bool | None = None  # (x, u) -> (-x, -u) augmentation (5.4.1); None: the model's
     nets: tuple[str, ...] = ("cost", "policy")  # add "upper", "lower" for the baselines
     vary: tuple[str, ...] = ()  # environment parameters drawn per rollout, net inputs (5.5)
@@ -72,7 +72,8 @@ class RunConfig:
             raise InputError(f"mirror augmentation needs a model symmetric under (x, u) -> "
                              f"(-x, -u); {cm.name}'s model file does not declare mirror = true")
         if self.hidden is None:
-            object.__setattr__(self, "hidden", HIDDEN.get(cm.name, (24, 24)))
+            layers = learning_setup(self.model)[1].get("hidden", (24, 24))
+            object.__setattr__(self, "hidden", layers)
         if not (is_int(self.seed) and self.seed >= 0):
             raise InputError(f"seed must be an integer >= 0, not {self.seed!r}")
         t = self.train
