@@ -246,6 +246,7 @@ def test_the_entry_point_prints_one_line():
     (lambda: SampleConfig(N=0), "N must be an integer >= 1"),
     (lambda: SampleConfig(threads=0), "threads must be an integer >= 1"),
     (lambda: SampleConfig(tighten="all"), "tighten must be"),
+    (lambda: SampleConfig(bounds="tight"), "bounds must be one of box, reach"),
     (lambda: SampleConfig(check_rtol=-1), "tolerances"),
     (lambda: DaggerConfig(rollouts=0), "rollouts must be an integer >= 1"),
     (lambda: DaggerConfig(steps=-5), "steps must be an integer >= 1"),
@@ -290,16 +291,18 @@ def test_train_and_pools_refuse_bad_budgets(tmp_path):
 
 
 def test_sample_defaults_follow_the_model(capsys):
-    """Without --backend the CLI takes the model's measured defaults; the cart-pole's are SCIP
-    (what the shipped run was trained with), the humanoid's bnb with restrictions."""
+    """Without --backend the CLI takes the model's measured defaults: the cart-pole's bnb with
+    reach bounds, the humanoid's bnb with restrictions."""
     import argparse
 
     from contactmip.app.lvis import _sample_config
     from contactmip.lvis.sample import SampleConfig
     args = argparse.Namespace(model="cartpole", time_limit=3.0, gap=0.01, clock="wall",
                               backend=None)
-    assert _sample_config(args) == SampleConfig(backend="bnb")
-    args.model = "humanoid"
+    assert _sample_config(args) == SampleConfig(backend="bnb", bounds="reach")
+    args.backend = "scip"  # the reach bounds were measured for bnb only
+    assert _sample_config(args) == SampleConfig(backend="scip")
+    args.backend, args.model = None, "humanoid"
     cfg = _sample_config(args)
     assert (cfg.backend, cfg.restrict) == ("bnb", "all")
     args.backend = "scip"

@@ -22,11 +22,12 @@ def test_each_model_gets_the_defaults_measured_for_it():
                                                  "pendubot"))
     assert SampleConfig.for_model(hum) == SampleConfig(backend="bnb", restrict="all",
                                                        restrict_share=0.5)
-    assert SampleConfig.for_model(free) == SampleConfig(backend="bnb")
+    assert SampleConfig.for_model(free) == SampleConfig(backend="bnb", bounds="reach")
     # the cart-pole with friction (measured with its mode rows) and the pendubot, one input
-    assert SampleConfig.for_model(cp) == SampleConfig(backend="bnb")
+    assert SampleConfig.for_model(cp) == SampleConfig(backend="bnb", bounds="reach")
     assert pend.nu == 1 and any(c.surface.mu > 0 for c in pend.contacts)
-    assert SampleConfig.for_model(pend) == SampleConfig(backend="bnb")
+    assert SampleConfig.for_model(pend) == SampleConfig(backend="bnb", bounds="reach")
+    assert SampleConfig.for_model(hum).bounds == "box"
     # the class defaults, which stored runs' configs mean, stay SCIP
     assert SampleConfig().backend == "scip"
     # the rows are tried in order: the humanoid has friction and several inputs

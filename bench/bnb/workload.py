@@ -15,7 +15,8 @@ available back-end cold and warm (the cheaper of the LQR and net rollouts on the
 model, as ``contactmip.lvis.sample`` does), 3 s, 1 % gap (SCIP and bnb on their CPU clocks,
 ``contactmip.mip.clock_settings``; Gurobi wall clock), and once more stopped after the root node
 (the root bound). ``mode_rows`` (``--mode-rows on|off``) builds the MIQPs with or without
-``add_horizon``'s contact-mode rows (default: ``lvis.trajopt.mode_rows_default``). Every
+``add_horizon``'s contact-mode rows (default: ``lvis.trajopt.mode_rows_default``); the
+variable bounds are the model's sample default (``SampleConfig.for_model(cm).bounds``). Every
 incumbent is re-checked (``Result.check``). The seed is fresh every run
 and printed (``--seed S`` repeats one): every run's instances are held out from any tuning.
 """
@@ -131,13 +132,15 @@ def rollout_state(suite: Suite, rng: np.random.Generator) -> tuple[np.ndarray, d
 
 def draw(suite: Suite, rng: np.random.Generator, mode_rows: bool | None = None) -> Instance:
     """A fresh instance of ``suite``: a rollout state, its MIQP and its warm start."""
-    from contactmip.lvis.sample import warm_start
+    from contactmip.lvis.sample import SampleConfig, warm_start
     from contactmip.lvis.trajopt import build_trajopt
 
+    bounds = SampleConfig.for_model(suite.cm).bounds  # the MIQP as LVIS's samples build it
     while True:
         x0, meta = rollout_state(suite, rng)
         try:
-            to = build_trajopt(suite.cm, x0, lqr_ctrl=suite.lqr, mode_rows=mode_rows)
+            to = build_trajopt(suite.cm, x0, lqr_ctrl=suite.lqr, mode_rows=mode_rows,
+                               bounds=bounds)
         except ContactError:  # a state outside the MIQP's own bounds: draw again
             continue
         name, ws, _, costs = warm_start(to, suite.warm_controllers())

@@ -25,6 +25,7 @@ from typing import Callable
 import numpy as np
 
 from contactmip.contact import ContactError, ContactModel, LCPFailure, params
+from contactmip.contact.horizon import BOUNDS
 from contactmip.contact.lqr import LQR
 from contactmip.errors import InputError
 from contactmip.mip import BACKENDS, clock_settings, solve
@@ -56,6 +57,7 @@ class SampleConfig:
     restrict_share: float = 0.25  # share of time_limit the restrictions may use
     restrict_clearance: float = 0.05  # m; a contact with a larger gap at x0 is "far"
     restrict_backend: str = "bnb"  # back-end of the restrictions (the bound is backend's)
+    bounds: str = "box"  # the horizon's variable bounds: contact.add_horizon's "box" or "reach"
 
     def __post_init__(self):
         if self.clock not in ("wall", "cpu"):
@@ -82,6 +84,8 @@ class SampleConfig:
         if self.restrict_backend not in BACKENDS:
             raise InputError(f"unknown restrict_backend {self.restrict_backend!r}; choose from "
                              f"{sorted(BACKENDS)}")
+        if self.bounds not in BOUNDS:
+            raise InputError(f"bounds must be one of {', '.join(BOUNDS)}, not {self.bounds!r}")
         if self.restrict not in RESTRICT:
             raise InputError(f"restrict must be one of {sorted(RESTRICT)}, not {self.restrict!r}")
         if not (is_number(self.restrict_share) and 0 < self.restrict_share < 1):
@@ -101,16 +105,21 @@ class SampleConfig:
         if self.restrict == "none":  # written only when used: runs made before them stay equal
             for k in ("restrict", "restrict_share", "restrict_clearance", "restrict_backend"):
                 del d[k]
+        if self.bounds == "box":  # likewise
+            del d["bounds"]
         return d
 
     @classmethod
     def for_model(cls, cm: ContactModel, **overrides) -> "SampleConfig":
         """The measured defaults for ``cm`` (the first row of :data:`MODEL_DEFAULTS` whose test
-        holds; none: the class defaults), then ``overrides``."""
+        holds; none: the class defaults), then ``overrides``; another back-end than the row's
+        keeps the class's box bounds."""
         unknown = sorted(set(overrides) - {f.name for f in fields(cls)})
         if unknown:
             raise InputError(f"unknown sample config fields {unknown}")
-        row = next((d for _, test, d in MODEL_DEFAULTS if test(cm)), {})
+        row = dict(next((d for _, test, d in MODEL_DEFAULTS if test(cm)), {}))
+        if overrides.get("backend", row.get("backend")) != row.get("backend"):
+            row.pop("bounds", None)  # measured for the row's back-end only (SCIP's got worse)
         return cls(**{**row, **overrides})
 
     @classmethod
@@ -126,14 +135,15 @@ def frictionless(cm: ContactModel) -> bool:
 
 
 # Sample defaults per contact model, measured with ``bench.bnb --workload [--restrict]`` (numbers
-# and commands in docs/tuning.md, "lvis sample defaults per model" and "Horizon MIQP:
-# Stewart-Trinkle mode rows"): (name, test, fields); the first row whose test holds applies.
+# and commands in docs/tuning.md, "lvis sample defaults per model", "Horizon MIQP:
+# Stewart-Trinkle mode rows" and "Horizon MIQP: reach bounds under bnb"): (name, test, fields);
+# the first row whose test holds applies.
 MODEL_DEFAULTS = (
     ("several inputs (humanoid)", lambda cm: cm.nu > 1,
      {"backend": "bnb", "restrict": "all", "restrict_share": 0.5}),
-    ("frictionless", frictionless, {"backend": "bnb"}),
+    ("frictionless", frictionless, {"backend": "bnb", "bounds": "reach"}),
     ("one input with friction (the cart-pole, with its mode rows)", lambda cm: cm.nu == 1,
-     {"backend": "bnb"}),
+     {"backend": "bnb", "bounds": "reach"}),
 )
 
 
@@ -343,7 +353,7 @@ def make_sample_and_plan(cm: ContactModel, x0, config: SampleConfig, lqr_ctrl: L
                          previous: Plan | None = None) -> tuple[Sample, Plan | None]:
     """:func:`make_sample` and its incumbent's :class:`Plan` (None without one); ``previous``,
     the plan of the rollout's previous state, adds :class:`ShiftedPlan` to the warm starts."""
-    to = build_trajopt(cm, x0, N=config.N, lqr_ctrl=lqr_ctrl)
+    to = build_trajopt(cm, x0, N=config.N, lqr_ctrl=lqr_ctrl, bounds=config.bounds)
     ctrls = {"lqr": lqr_ctrl}
     if learned is not None:
         ctrls["learned"] = learned

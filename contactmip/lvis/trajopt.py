@@ -73,17 +73,18 @@ def mode_rows_default(cm: ContactModel) -> bool:
 
 
 def build_trajopt(cm: ContactModel, x0, N: int | None = None, lqr_ctrl: LQR | None = None,
-                  name: str = "trajopt", mode_rows: bool | None = None) -> TrajOpt:
+                  name: str = "trajopt", mode_rows: bool | None = None,
+                  bounds: str = "box") -> TrajOpt:
     """Eq. 5.4 from ``x0`` for contact model ``cm`` (horizon and weights from its config);
     ``mode_rows``: ``add_horizon``'s contact-mode rows (the cost is on x and u only), None:
-    :func:`mode_rows_default`."""
+    :func:`mode_rows_default`; ``bounds``: ``add_horizon``'s variable bounds."""
     mode_rows = mode_rows_default(cm) if mode_rows is None else bool(mode_rows)
     N = cm.horizon if N is None else int(N)
     lqr_ctrl = lqr_ctrl or lqr(cm)
     x0 = cm.check_state(x0)
     sim = Simulator(cm, relinearize=False, x_lin=x0)
     m = Model(name, problem_class="contact")
-    hz = add_horizon(m, sim.lcs, x0, N, contact_model=cm, mode_rows=mode_rows)
+    hz = add_horizon(m, sim.lcs, x0, N, contact_model=cm, mode_rows=mode_rows, bounds=bounds)
     Qd, Rd = np.diag(cm.Q), np.diag(cm.R)
     if np.allclose(cm.Q, np.diag(Qd)):  # separable: one square per entry (SCIP per-term epigraph)
         m.add_cost_squares(hz.x[1:] - cm.x_star, np.tile(Qd, N))
