@@ -528,3 +528,44 @@ def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_
                 assert res.bound <= best + tol(best)
             probed += s.search.stats["probe_fixed"]
     assert checked >= 60 and raised >= 20 and probed >= 1
+
+
+def test_a_node_qp_stopped_at_the_cutoff_certifies_its_bound():
+    """``cutoff_stop``: a sparse-engine node QP whose dual objective reaches the caller's cutoff
+    ends there ("cutoff") with a bound at or above the cutoff and never above Clarabel's optimum
+    over the box (any bound holds for an infeasible box); a cutoff above the optimum never
+    stops it; the next full solve, from the stopped working set, is the box's optimum; the
+    search with the stop finds the enumerated optimum."""
+    rng = np.random.default_rng(97)
+    stopped = full = 0
+    for std, ref, _ in feasible_relaxations(rng, count=25):
+        ns = NodeSolver(std, qp_engine="sparse", cutoff_stop=0.0)
+        ints = np.flatnonzero(std.integer)
+        for _ in range(6):
+            lb, ub = std.lb.copy(), std.ub.copy()
+            fix = rng.random(ints.size) < 0.6
+            lb[ints[fix]] = ub[ints[fix]] = rng.integers(0, 2, int(fix.sum()))
+            rel = solve_relaxation(std, lb=lb, ub=ub)
+            opt = rel.objective if rel.status == "optimal" else np.inf
+            base = ref.objective if np.isinf(opt) else opt
+            scale = 1.0 + abs(base)
+            for cutoff in (base - 0.3 * scale, base - 1e-3 * scale, base + 1e-3 * scale):
+                sol = ns.solve(lb, ub, None, cutoff=cutoff)
+                if sol.status == "cutoff":
+                    stopped += 1
+                    assert sol.bound >= cutoff
+                    assert sol.bound <= opt + 1e-7 * scale
+                    assert cutoff < opt  # above the optimum no bound can reach it
+            if np.isfinite(opt):
+                sol = ns.solve(lb, ub, None, tol=1e-9, refine=6)
+                assert sol.status == "optimal" and sol.bound <= opt + 1e-7 * scale
+                assert sol.bound >= opt - 1e-4 * scale
+                full += 1
+        best = enumerate_optimum(std)
+        res = solve(std, "bnb", gap=1e-6, settings={"qp_engine": "sparse", "cutoff_stop": 0.0,
+                                                     "propagate": 3})
+        if np.isfinite(best):
+            assert res.status == "optimal"
+            assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+            assert res.bound <= best + tol(best)
+    assert stopped >= 30 and full >= 30

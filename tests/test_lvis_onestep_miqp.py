@@ -224,13 +224,15 @@ def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
     tick 4): before the divergence exit (``dualqp.ldp_solve``'s ``mu_diverged``) a node QP of
     ticks 17 and 21 each ran to the sparse engine's 10^4-iteration cap with diverging
     multipliers (|mu| ~1e13) and went to HiGHS; now none fails, and the engine's own rays
-    certify (nearly) every node it calls infeasible. Answers checked against the fresh MIQP."""
+    certify (nearly) every node it calls infeasible. Answers checked against the fresh MIQP.
+    Without the cutoff stop (``cutoff_stop``), which ends most infeasible node QPs on their
+    dual objective before any ray."""
     from bench.bnb.onestep import rollout_states
 
     cm, L = hum
     W, g = cm.Q + L.S, np.zeros(cm.nx)
     X, _ = rollout_states(cm, L, np.random.default_rng(11), 40)
-    ctl = OneStepMIQP(cm)
+    ctl = OneStepMIQP(cm, settings={"cutoff_stop": None})
     fails = infeasible = certified = 0
     for k in range(4, 40):
         step = ctl.solve(X[k], W, g, cm.R)
@@ -290,3 +292,24 @@ def test_a_start_off_its_rows_within_the_recheck_never_undercuts_the_optimum(hum
     assert ref.status == "optimal"
     assert step.cost >= ref.bound - 1e-6 * abs(ref.bound)
     assert step.cost - ref.objective <= 1e-6 * abs(ref.objective)
+
+
+def test_humanoid_ticks_with_the_cutoff_stop_match_those_without(hum):
+    """Ticks 4-15 of the seed-12 tuning rollout: node QPs that end at the cutoff on their dual
+    objective (``cutoff_stop``, the controller's default) leave each tick's proven optimum
+    within the gap of the full solves' and take fewer engine iterations."""
+    from bench.bnb.onestep import rollout_states
+
+    cm, L = hum
+    W, g = cm.Q + L.S, np.zeros(cm.nx)
+    X, _ = rollout_states(cm, L, np.random.default_rng(12), 16)
+    stop, full = OneStepMIQP(cm), OneStepMIQP(cm, settings={"cutoff_stop": None})
+    stops, iterations = [0, 0], [0, 0]
+    for k in range(4, 16):
+        a, b = stop.solve(X[k], W, g, cm.R), full.solve(X[k], W, g, cm.R)
+        assert a.status == b.status == "optimal"
+        assert abs(a.cost - b.cost) <= 1e-6 * max(abs(a.cost), abs(b.cost))
+        for i, ctl in enumerate((stop, full)):
+            stops[i] += ctl.session.search.solver.stats["cutoff_stops"]
+            iterations[i] += ctl.session.search.solver.stats["qp_iterations"]
+    assert stops[0] >= 20 and stops[1] == 0 and iterations[0] < iterations[1]

@@ -136,11 +136,15 @@ def _keep(dl, du, W, side, eqW, mu, nW, L, D, inW, work):
 
 @_jit
 def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, primal_tol,
-              dual_tol, sing_tol, scratch, work, b, mustar, zf, ray, skip, mu_diverged):
+              dual_tol, sing_tol, scratch, work, b, mustar, zf, ray, skip, mu_diverged, stop):
     """Iterate from the working set W[:nW]; returns (flag, nW, iterations). flag 1: optimal
     (w, mu hold the solution), -1: infeasible (ray: a dual ray over all constraints, or the
-    candidate ``s mu / |mu|`` once some |mu| exceeds ``mu_diverged``), -4: iteration limit.
-    Equalities (dl == du) are never removed."""
+    candidate ``s mu / |mu|`` once some |mu| exceeds ``mu_diverged``), -4: iteration limit,
+    2: the dual objective reached ``stop`` (w, mu: the dual feasible iterate; inf: never).
+    Equalities (dl == du) are never removed.
+
+    After a full step mu solves the working set's equality-constrained dual, so the dual
+    objective there is 0.5 ||w||^2 (Goldfarb & Idnani: it rises with every step)."""
     N = dl.size
     it = 0
     valid = 0
@@ -198,6 +202,12 @@ def ldp_solve(Mp, Mi, Mx, dl, du, W, side, eqW, mu, nW, L, D, inW, w, max_iter, 
             c = -side[a] * mu[a]
             for q in range(Mp[i], Mp[i + 1]):
                 w[Mi[q]] += c * Mx[q]
+        if stop < np.inf:
+            ss = 0.0
+            for j in range(w.size):
+                ss += w[j] * w[j]
+            if 0.5 * ss >= stop:
+                return 2, nW, it
         k, sk, worst = -1, 1, primal_tol
         for i in range(N):
             if inW[i] or skip[i]:
@@ -482,7 +492,10 @@ class SparseDualEngine:
                         self.side, self.eqW, self.inW, self.L, self.D, self.scratch,
                         self.sing_tol)
 
-    def solve(self, f, bl, bu, sense) -> QPAnswer:
+    def solve(self, f, bl, bu, sense, stop: float = np.inf) -> QPAnswer:
+        """``stop``: an objective value 0.5 x'Hx + f'x at which a dual iterate may end the solve
+        (flag 2, its multipliers and the Lagrangian's minimiser x, which is not feasible; the
+        next solve continues from it), for a caller that only needs a bound above it."""
         v, dl, du = self.v, self.dl, self.du
         if not _sides(*self._Rt, f, self.Mp, self.Mi, self.Mx, bl, bu, self.norm, v, dl, du):
             return QPAnswer(-1, None, None, 0)  # crossed sides, left to the node solver's checks
@@ -499,14 +512,15 @@ class SparseDualEngine:
                                       self.eqW, self.mu, self.nW, self.L, self.D, self.inW, self.w,
                                       self.iterations, self.primal_tol, self.dual_tol,
                                       self.sing_tol, self.scratch, self.work, self.b, self.mustar,
-                                      self.zf, self.ray, self.skip, self.mu_diverged)
+                                      self.zf, self.ray, self.skip, self.mu_diverged,
+                                      stop + 0.5 * float(v @ v) if stop < np.inf else np.inf)
         if flag == -1:  # the ray in x-space row multipliers (the node solver checks it)
             # the next solve starts from this working set with zero multipliers (always dual
             # feasible): an infeasible solve leaves them far off (|mu| 1e13 and more)
             self.mu[:] = 0.0
             return QPAnswer(flag, None, None, it, ray=self.ray[self.n:] / self.norm[self.n:])
-        if flag != 1:
+        if flag not in (1, 2):
             return QPAnswer(flag, None, None, it)
         x, lam = np.empty(self.n), np.empty(self.N)
         _primal_dual(*self._R, self.w, v, self.W, self.side, self.mu, self.nW, self.norm, x, lam)
-        return QPAnswer(1, x, lam, it)
+        return QPAnswer(flag, x, lam, it)

@@ -224,12 +224,17 @@ def node_values(lam, g_index, p, const, indptr, indices, data, Q, Z, lb, ub, lo,
 def centred_cost(p, Z, eps, center, lb, ub, f):
     """The node QP's linear cost with the proximal term eps ||x_Z - c||^2 / 2 centred at the
     box's nearest point c to ``center``: f = p, then f_Z -= eps c_Z (``eps``: one weight per
-    Z column)."""
+    Z column). Returns eps ||c_Z||^2 / 2, the term's constant (what the engine's objective
+    0.5 x'(P + eps) x + f'x lacks of the cost plus the proximal term)."""
     for j in range(p.size):
         f[j] = p[j]
+    half = 0.0
     for k in range(Z.size):
         j = Z[k]
-        f[j] -= eps[k] * min(max(center[j], lb[j]), ub[j])
+        c = min(max(center[j], lb[j]), ub[j])
+        f[j] -= eps[k] * c
+        half += 0.5 * eps[k] * c * c
+    return half
 
 
 @_jit

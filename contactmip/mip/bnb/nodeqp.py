@@ -102,7 +102,8 @@ class ActiveSet:
 
 @dataclass
 class NodeSolution:
-    """A node's outcome: ``status`` optimal | infeasible (certified) | unresolved."""
+    """A node's outcome: ``status`` optimal | infeasible (certified) | unresolved | cutoff (a
+    certified bound at or above the caller's cutoff from a solve stopped there: no point)."""
 
     status: str
     bound: float  # certified lower bound on the node (inf when certified infeasible)
@@ -117,7 +118,7 @@ class NodeSolver:
     def __init__(self, std: StandardForm, eps: float = 1e-2, engine=None,
                  qp_engine: str = "auto", int_tol: float = 1e-5, ray_cache: int = 0,
                  restore_states: bool = False, eps_width: float = 0.0,
-                 engine_iterations: int | None = None):
+                 engine_iterations: int | None = None, cutoff_stop: float | None = None):
         if std.cones:
             raise BackendUnavailable("bnb: second-order cones are not supported (QP relaxations only)")
         P, p, const = std.qp()
@@ -181,6 +182,9 @@ class NodeSolver:
             cap = None if engine_iterations is None else {"iter_limit": int(engine_iterations)}
             engine = engines[qp_engine](H, p, A, bl, bu, sense, cap)
         self.engine = engine
+        # the engine's stop for a node pruned at the cutoff: this share of |cutoff| above it
+        # (None: off; the sparse engine only)
+        self.cutoff_stop = cutoff_stop if isinstance(engine, SparseDualEngine) else None
         self._bl = self._bu = None  # reused side buffers of the sparse engine (DAQP: new arrays)
         if isinstance(engine, SparseDualEngine):
             self._bl, self._bu = np.empty(self.n + self.m), np.empty(self.n + self.m)
@@ -199,7 +203,8 @@ class NodeSolver:
         self._per_iteration, self._solves, self._timed = 0.0, 0, [0.0, 0]
         self.stats = {"qp": 0, "qp_time": 0.0, "qp_iterations": 0, "qp_infeasible": 0,
                       "qp_ray_certified": 0, "ray_cache_hits": 0, "qp_fail": 0, "farkas": 0, "farkas_time": 0.0, "farkas_certified": 0,
-                      "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0}
+                      "highs_qp": 0, "highs_qp_time": 0.0, "unresolved": 0, "refinements": 0,
+                      "cutoff_stops": 0, "cutoff_resumed": 0}
 
     def _rows(self, A: sp.csr_array, lo: np.ndarray, hi: np.ndarray, eq=None) -> None:
         """Take rows ``lo <= A x <= hi`` (``eq``: their equality mask, when known)."""
@@ -365,7 +370,9 @@ class NodeSolver:
         the parent's solution) and re-centred up to ``refine`` times while primal value -
         bound > ``tol`` and a tighter bound can change the caller's decision: the point is
         integral (the node may close) or its value reaches ``cutoff`` (it may be pruned). A
-        fractional node below the cutoff is branched whatever its bound, so it is not refined."""
+        fractional node below the cutoff is branched whatever its bound, so it is not refined.
+        With ``cutoff_stop`` the sparse engine ends at the first dual iterate past the cutoff:
+        status "cutoff" with that iterate's certified bound and no point."""
         st = self.stats
         if self._ray_count and self.known_ray(lb, ub):
             return NodeSolution("infeasible", np.inf, None, None, "known-ray")
@@ -390,21 +397,28 @@ class NodeSolver:
         f = self.p.copy()
         last = None
         for it in range(refine + 1):
+            prox = 0.0
             if center is not None:
-                centred_cost(self.p, self.Z, self.eps_Z, center, lb, ub, f)
-            t0 = self.now()
-            if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
-                self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
-            ans = self.engine.solve(f, bl, bu, sense)
-            dt = self.now() - t0
-            st["qp"] += 1
-            st["qp_time"] += dt
-            st["qp_iterations"] += ans.iterations
-            self._solves += 1
-            if self._solves > 1:
-                self._timed[0] += dt
-                self._timed[1] += max(ans.iterations, 1)
-                self._per_iteration = self._timed[0] / self._timed[1]
+                prox = centred_cost(self.p, self.Z, self.eps_Z, center, lb, ub, f)
+            # a node that is pruned once its bound reaches the cutoff: the engine may stop at
+            # the first dual iterate whose (regularised) objective is there; its multipliers'
+            # dual function is the certificate, else the solve goes on (docs/tuning.md,
+            # "One-step controller: tick costs")
+            stop = np.inf
+            if self.cutoff_stop is not None and cutoff > -np.inf:
+                stop = cutoff + self.cutoff_stop * (1.0 + abs(cutoff)) - self.const - prox
+            ans = self._engine_solve(f, bl, bu, sense, stop)
+            if ans.flag == 2:
+                lam = ans.lam if not self._moved_count else \
+                    move_multipliers(ans.lam, self.n, self._moved, self._moved_count)
+                b = self.bound(lam, lb, ub)
+                self._warm = True  # the engine holds a dual feasible working set
+                if b >= cutoff:
+                    st["cutoff_stops"] += 1
+                    b = b if last is None else max(b, last.bound)
+                    return NodeSolution("cutoff", b, None, None, "engine-cutoff")
+                st["cutoff_resumed"] += 1
+                ans = self._engine_solve(f, bl, bu, None, np.inf)
             ok = ans.flag == 1 and ans.x is not None and ans.lam is not None
             if ok:  # the point clipped to the box, the dual bound and the cost, in one call
                 x = np.empty(self.n)
@@ -440,6 +454,26 @@ class NodeSolver:
         else:
             st["qp_fail"] += 1
         return self.second_opinion(lb, ub)
+
+    def _engine_solve(self, f, bl, bu, sense, stop: float) -> QPAnswer:
+        """One engine solve (``stop``: the sparse engine's dual objective stop), capped by the
+        deadline, with its counts and timing."""
+        st = self.stats
+        t0 = self.now()
+        if self.deadline < np.inf and self._per_iteration > 0:  # stop a long solve in time
+            self.engine.limit_iterations(int((self.deadline - t0) / self._per_iteration) + 1)
+        ans = self.engine.solve(f, bl, bu, sense) if stop == np.inf else \
+            self.engine.solve(f, bl, bu, sense, stop)
+        dt = self.now() - t0
+        st["qp"] += 1
+        st["qp_time"] += dt
+        st["qp_iterations"] += ans.iterations
+        self._solves += 1
+        if self._solves > 1:
+            self._timed[0] += dt
+            self._timed[1] += max(ans.iterations, 1)
+            self._per_iteration = self._timed[0] / self._timed[1]
+        return ans
 
     def solve_tight(self, lb, ub, active, center, tol: float, primal_tol: float = 1e-10):
         """:meth:`solve` with the engine's primal tolerance at ``primal_tol`` (engines that

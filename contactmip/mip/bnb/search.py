@@ -55,6 +55,7 @@ class Settings:
     probe_box: bool = False  # root probing of each binary's 1 side by propagation + box bound
     engine_iterations: int | None = None  # the node QP engine's iteration cap (None: its own)
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
+    cutoff_stop: float | None = None  # node QPs stop at a dual objective this share past the cutoff
     int_tol: float = 1e-5
     point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
     abs_gap: float = 1e-6
@@ -169,7 +170,8 @@ class Search:
                                      ray_cache=self.cfg.ray_cache,
                                      restore_states=self.cfg.restore_states,
                                      eps_width=self.cfg.eps_width,
-                                     engine_iterations=self.cfg.engine_iterations)
+                                     engine_iterations=self.cfg.engine_iterations,
+                                     cutoff_stop=self.cfg.cutoff_stop)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
@@ -499,7 +501,7 @@ class Search:
                                           cutoff=cutoff)
                     self.stats["strong_solves"] += 1
                     cb = np.inf if s.status == "infeasible" else (
-                        max(s.bound, bound) if s.status == "optimal" else bound)
+                        max(s.bound, bound) if s.status in ("optimal", "cutoff") else bound)
                     res.append(cb)
                     frac = (xi[k] - np.floor(xi[k])) if not up else (np.floor(xi[k]) + 1 - xi[k])
                     if np.isfinite(cb):
