@@ -116,6 +116,7 @@ class OneStepMIQP:
         self._z: np.ndarray | None = None  # the previous answer's binaries
         self.mode_start = bool(mode_start)
         self._key: bytes | None = None
+        self._pattern = None  # the rows' nonzeros (row, column, CSR indices, CSR indptr)
         self.session: Session | None = None
         self.template: StandardForm | None = None
 
@@ -167,7 +168,21 @@ class OneStepMIQP:
         A[r, c["x1"]], A[r, -1] = -g, 1.0
         lo[r] = hi[r] = -g @ cm.x_star
         A[r + 1:], lo[r + 1:], hi[r + 1:] = self._cuts, self._cut_lo, self._cut_hi
-        return sp.csr_array(A), lo, hi, lb, ub
+        return self._csr(A), lo, hi, lb, ub
+
+    def _csr(self, A: np.ndarray) -> sp.csr_array:
+        """``sp.csr_array(A)``, from the previous tick's nonzero pattern where ``A`` has the
+        same one (the same count, all nonzero there): a gather instead of scipy's scan of the
+        dense rows (~35 against ~250 us per tick)."""
+        pat = self._pattern
+        if pat is not None and np.count_nonzero(A) == pat[0].size:
+            data = A[pat[0], pat[1]]
+            if data.all():
+                return sp.csr_array((data, pat[2].copy(), pat[3].copy()), shape=A.shape)
+        out = sp.csr_array(A)
+        r, c = np.nonzero(A)  # row-major, as CSR orders them
+        self._pattern = (r, c, out.indices.copy(), out.indptr.copy())
+        return out
 
     def _compile(self, x0, W, R, g) -> StandardForm:
         """The template: variables, the rows of ``x0`` and the cost, through ``Model``."""

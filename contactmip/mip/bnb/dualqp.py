@@ -444,7 +444,7 @@ class SparseDualEngine:
 
     def _set_M(self, A) -> None:
         if sp.issparse(A):
-            A = sp.csr_array(A)
+            A = A if A.format == "csr" else sp.csr_array(A)
             parts = (A.indptr.astype(np.int64), A.indices.astype(np.int64), A.data.astype(float))
         else:
             parts = _dense_csr(np.asarray(A, dtype=float))
@@ -481,8 +481,8 @@ class SparseDualEngine:
 
     def _sense_now(self):
         sense = np.zeros(self.N, dtype=np.int32)
-        for a in range(self.nW):
-            sense[self.W[a]] = ACTIVE | (LOWER if self.side[a] < 0 else 0)
+        k = self.nW
+        sense[self.W[:k]] = np.where(self.side[:k] < 0, ACTIVE | LOWER, ACTIVE)
         return sense
 
     def _rebuild(self, sense, dl, du) -> None:

@@ -248,8 +248,9 @@ class NodeSolver:
             self._lo_engine, self._hi_engine = self.lo - shift, self.hi - shift
             self._moved_count = count
             return True
-        if count < 0:
-            self.engine.set_rows(self.A)
+        if count < 0:  # (the sparse engine reads the CSR rows, DAQP dense ones)
+            self.engine.set_rows(self._A_sparse if isinstance(self.engine, SparseDualEngine)
+                                 else self.A)
             self._A_engine = self._csr
             self._moved = np.empty((3, self._csr[1].size))
         self._lo_engine, self._hi_engine = self.lo, self.hi
