@@ -535,7 +535,10 @@ def test_a_node_qp_stopped_at_the_cutoff_certifies_its_bound():
     ends there ("cutoff") with a bound at or above the cutoff and never above Clarabel's optimum
     over the box (any bound holds for an infeasible box); a cutoff above the optimum never
     stops it; the next full solve, from the stopped working set, is the box's optimum; the
-    search with the stop finds the enumerated optimum."""
+    search with the stop, and with the root given the starts' cutoff (``root_cutoff``), finds
+    the enumerated optimum."""
+    from contactmip.mip.bnb import Session
+
     rng = np.random.default_rng(97)
     stopped = full = 0
     for std, ref, _ in feasible_relaxations(rng, count=25):
@@ -564,8 +567,13 @@ def test_a_node_qp_stopped_at_the_cutoff_certifies_its_bound():
         best = enumerate_optimum(std)
         res = solve(std, "bnb", gap=1e-6, settings={"qp_engine": "sparse", "cutoff_stop": 0.0,
                                                      "propagate": 3})
-        if np.isfinite(best):
-            assert res.status == "optimal"
-            assert res.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
-            assert res.bound <= best + tol(best)
+        # a start before the root, so that the root has a cutoff
+        ses = Session(std, {"qp_engine": "sparse", "cutoff_stop": 0.0, "root_cutoff": True,
+                            "propagate": 3})
+        rooted = ses.solve(gap=1e-6, mode_starts=[rng.integers(0, 2, ints.size).astype(float)])
+        for r in (res, rooted):
+            if np.isfinite(best):
+                assert r.status == "optimal"
+                assert r.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+                assert r.bound <= best + tol(best)
     assert stopped >= 30 and full >= 30

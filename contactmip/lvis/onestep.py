@@ -47,11 +47,11 @@ from .errors import NoContactModeError, OneStepLimitError
 # limit) bounds it past the cutoff pruned before its QP (and each binary's 1 side probed so at
 # the root once the starts gave an incumbent), and node QPs capped at 1000 engine iterations
 # (feasible ones take at most ~230), and a node QP whose dual objective reaches the cutoff
-# stopped there, its multipliers' dual function the certificate ("One-step controller: tick
-# costs")
+# stopped there, its multipliers' dual function the certificate, the root's QP included
+# (given the starts' cutoff, it is not re-centred below it) ("One-step controller: tick costs")
 SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True,
             "eps_width": 10.0, "box_bound": True, "probe_box": True, "engine_iterations": 1000,
-            "cutoff_stop": 0.0}
+            "cutoff_stop": 0.0, "root_cutoff": True}
 
 
 # the largest absolute row residual of an incumbent (bnb's point_tol; the re-check of the answer

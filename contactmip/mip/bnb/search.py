@@ -56,6 +56,7 @@ class Settings:
     engine_iterations: int | None = None  # the node QP engine's iteration cap (None: its own)
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     cutoff_stop: float | None = None  # node QPs stop at a dual objective this share past the cutoff
+    root_cutoff: bool = False  # the root's QP is given the starts' cutoff, as a node's is
     int_tol: float = 1e-5
     point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
     abs_gap: float = 1e-6
@@ -632,16 +633,20 @@ class Search:
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
         # a re-run (a Session's next tick) starts from the last root's active set
+        # with root_cutoff the root is solved as any node: a fractional root below the cutoff is
+        # not re-centred, and one past it may stop there (cutoff_stop)
+        cut = tree.threshold(gap, self.cfg.abs_gap) if self.cfg.root_cutoff else -np.inf
         sol = self.solver.solve(lb, ub, self._root_sense, None,
-                                self._tol(tree, gap, -np.inf))
+                                self._tol(tree, gap, -np.inf), cutoff=cut)
         if sol.status == "infeasible":
             self.nodes = 1
             self.stats["end"] = "root"
             return SearchOutcome("infeasible", None, np.inf, np.inf, 1, [(self.now() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
-        self._root_sense = sol.sense
-        bound = -np.inf
+        if sol.status != "cutoff":  # (a solve stopped at the cutoff has no working set)
+            self._root_sense = sol.sense
+        bound = sol.bound if sol.status == "cutoff" else -np.inf
         if sol.status == "optimal":
             bound = sol.bound
             root.sense, root.center = sol.sense, sol.x  # its first visit continues from here
