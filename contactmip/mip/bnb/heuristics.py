@@ -27,14 +27,16 @@ def verified(std: StandardForm, x: np.ndarray, tol: float = 1e-6,
 
 
 def round_and_repair(std: StandardForm, solver: NodeSolver, x: np.ndarray, lb: np.ndarray,
-                     ub: np.ndarray, sense: np.ndarray | None, abs_tol: float = np.inf):
+                     ub: np.ndarray, sense: np.ndarray | None, abs_tol: float = np.inf,
+                     cutoff: float = -np.inf):
     """Round the integer columns of ``x``, fix them, re-solve the continuous QP; returns a
-    verified (point, cost) or None."""
+    verified (point, cost) or None. ``cutoff``: the incumbent's cost (a QP whose bound reaches
+    it cannot improve on it, and may stop there)."""
     ints = std.integer
     xi = np.clip(np.round(x[ints]), lb[ints], ub[ints])
     lbf, ubf = lb.copy(), ub.copy()
     lbf[ints] = ubf[ints] = xi
-    sol = solver.solve(lbf, ubf, sense, center=x)
+    sol = solver.solve(lbf, ubf, sense, center=x, cutoff=cutoff)
     if sol.status != "optimal":
         return None
     y = sol.x.copy()

@@ -206,7 +206,9 @@ class Search:
     # -- heuristics -----------------------------------------------------------------------
     def _repair(self, tree: Tree, x, lb, ub, sense) -> bool:
         t0 = self.now()
-        found = round_and_repair(self.std, self.solver, x, lb, ub, sense, self.cfg.point_tol)
+        # with cutoff_stop, a repair QP whose bound reaches the incumbent's cost stops there
+        cut = tree.objective if self.cfg.cutoff_stop is not None else -np.inf
+        found = round_and_repair(self.std, self.solver, x, lb, ub, sense, self.cfg.point_tol, cut)
         self.stats["heuristic_time"] += self.now() - t0
         if found is not None and tree.offer(*found):
             self.stats["heuristic_found"] += 1
