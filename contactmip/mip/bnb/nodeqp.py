@@ -138,8 +138,14 @@ class NodeSolver:
             d = np.diag(self.chol[0])
             if d.min() ** 2 < 1e-12 * d.max() ** 2:
                 raise BackendUnavailable(f"bnb: P_QQ is nearly singular (condition ~{(d.max() / d.min()) ** 2:.1e}); use scip")
-        self.PQQ_inv = np.ascontiguousarray(sla.cho_solve(self.chol, np.eye(self.Q.size))) \
-            if self.Q.size else np.zeros((0, 0))
+        self.PQQ_inv = np.zeros((0, 0))
+        if self.Q.size:
+            # P^-1 = L^-T L^-1 from LAPACK's triangular inverse: cho_solve against I (dpotrs)
+            # took ~16 ms for 33 columns here (the one-step controller's; a cold tick's 20 %),
+            # this ~25 us
+            Linv = sla.lapack.dtrtri(np.tril(self.chol[0]), lower=1)[0]
+            inv = Linv.T @ Linv
+            self.PQQ_inv = np.ascontiguousarray(0.5 * (inv + inv.T))
         # the dual function's multipliers: the Q columns' bounds, then the rows
         self.g_index = np.concatenate([self.Q, self.n + np.arange(self.m)])
         self._box_mu, self._box_lam = np.zeros(self.Q.size), np.zeros(self.n + self.m)
