@@ -188,8 +188,8 @@ class NodeSolver:
             cap = None if engine_iterations is None else {"iter_limit": int(engine_iterations)}
             engine = engines[qp_engine](H, p, A, bl, bu, sense, cap)
         self.engine = engine
-        # the engine's stop for a node pruned at the cutoff: this share of |cutoff| above it
-        # (None: off; the sparse engine only)
+        # the engine's stop for a node pruned at the cutoff: this share of 1 + |cutoff| above
+        # it (None: off; the sparse engine only)
         self.cutoff_stop = cutoff_stop if isinstance(engine, SparseDualEngine) else None
         self._bl = self._bu = None  # reused side buffers of the sparse engine (DAQP: new arrays)
         if isinstance(engine, SparseDualEngine):

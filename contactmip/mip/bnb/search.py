@@ -634,10 +634,10 @@ class Search:
             self._probe_box(tree, gap)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
-        # a re-run (a Session's next tick) starts from the last root's active set
         # with root_cutoff the root is solved as any node: a fractional root below the cutoff is
         # not re-centred, and one past it may stop there (cutoff_stop)
         cut = tree.threshold(gap, self.cfg.abs_gap) if self.cfg.root_cutoff else -np.inf
+        # a re-run (a Session's next tick) starts from the last root's active set
         sol = self.solver.solve(lb, ub, self._root_sense, None,
                                 self._tol(tree, gap, -np.inf), cutoff=cut)
         if sol.status == "infeasible":
