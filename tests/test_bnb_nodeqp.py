@@ -531,10 +531,9 @@ def test_box_bound_never_exceeds_the_relaxation_and_prunes_without_changing_the_
 
 
 def test_clarabel_multipliers_bound_every_node_box_at_its_optimum():
-    """The third method's answer (``ClarabelQP``, used where the engine and HiGHS's QP solver
-    fail) gives, through the dual function, a bound no higher than the node's optimum by
-    another code path (``convex.solve_relaxation``) and HiGHS's QP solver, and within 1e-6 of
-    it, on random boxes with binaries fixed both ways. The random rows get lower sides and an
+    """The second method's answer (``ClarabelQP``, used where the engine fails) gives,
+    through the dual function, a bound no higher than the node's optimum by another code path
+    (``convex.solve_relaxation``) and HiGHS's QP solver, and within 1e-6 of it, on random boxes with binaries fixed both ways. The random rows get lower sides and an
     equality through the relaxation's optimum, so every block of its cones is exercised."""
     from contactmip.mip.bnb.nodeqp import ClarabelQP
 
@@ -604,3 +603,52 @@ def test_each_second_method_alone_solves_what_the_engine_cannot(method, monkeypa
         assert out.bound <= opt + tol(opt) and abs(out.objective - opt) <= tol(opt)
         assert max(std.residuals(out.x).values()) <= 1e-5
     assert used > 20
+
+
+def test_a_node_qp_stopped_at_the_cutoff_certifies_its_bound():
+    """``cutoff_stop``: a sparse-engine node QP whose dual objective reaches the caller's cutoff
+    ends there ("cutoff") with a bound at or above the cutoff and never above Clarabel's optimum
+    over the box (any bound holds for an infeasible box); a cutoff above the optimum never
+    stops it; the next full solve, from the stopped working set, is the box's optimum; the
+    search with the stop, and with the root given the starts' cutoff (``root_cutoff``), finds
+    the enumerated optimum."""
+    from contactmip.mip.bnb import Session
+
+    rng = np.random.default_rng(97)
+    stopped = full = 0
+    for std, ref, _ in feasible_relaxations(rng, count=25):
+        ns = NodeSolver(std, qp_engine="sparse", cutoff_stop=0.0)
+        ints = np.flatnonzero(std.integer)
+        for _ in range(6):
+            lb, ub = std.lb.copy(), std.ub.copy()
+            fix = rng.random(ints.size) < 0.6
+            lb[ints[fix]] = ub[ints[fix]] = rng.integers(0, 2, int(fix.sum()))
+            rel = solve_relaxation(std, lb=lb, ub=ub)
+            opt = rel.objective if rel.status == "optimal" else np.inf
+            base = ref.objective if np.isinf(opt) else opt
+            scale = 1.0 + abs(base)
+            for cutoff in (base - 0.3 * scale, base - 1e-3 * scale, base + 1e-3 * scale):
+                sol = ns.solve(lb, ub, None, cutoff=cutoff)
+                if sol.status == "cutoff":
+                    stopped += 1
+                    assert sol.bound >= cutoff
+                    assert sol.bound <= opt + 1e-7 * scale
+                    assert cutoff < opt  # above the optimum no bound can reach it
+            if np.isfinite(opt):
+                sol = ns.solve(lb, ub, None, tol=1e-9, refine=6)
+                assert sol.status == "optimal" and sol.bound <= opt + 1e-7 * scale
+                assert sol.bound >= opt - 1e-4 * scale
+                full += 1
+        best = enumerate_optimum(std)
+        res = solve(std, "bnb", gap=1e-6, settings={"qp_engine": "sparse", "cutoff_stop": 0.0,
+                                                     "propagate": 3})
+        # a start before the root, so that the root has a cutoff
+        ses = Session(std, {"qp_engine": "sparse", "cutoff_stop": 0.0, "root_cutoff": True,
+                            "propagate": 3})
+        rooted = ses.solve(gap=1e-6, mode_starts=[rng.integers(0, 2, ints.size).astype(float)])
+        for r in (res, rooted):
+            if np.isfinite(best):
+                assert r.status == "optimal"
+                assert r.objective == pytest.approx(best, rel=1e-6, abs=1e-8)
+                assert r.bound <= best + tol(best)
+    assert stopped >= 30 and full >= 30

@@ -46,9 +46,12 @@ from .errors import NoContactModeError, OneStepLimitError
 # weights) scaled down by (width / 10)^2, and a node whose box alone (a joint pinned at its
 # limit) bounds it past the cutoff pruned before its QP (and each binary's 1 side probed so at
 # the root once the starts gave an incumbent), and node QPs capped at 1000 engine iterations
-# (feasible ones take at most ~230) ("One-step controller: tick costs")
+# (feasible ones take at most ~230), and a node QP whose dual objective reaches the cutoff
+# stopped there, its multipliers' dual function the certificate, the root's QP included
+# (given the starts' cutoff, it is not re-centred below it) ("One-step controller: tick costs")
 SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True,
-            "eps_width": 10.0, "box_bound": True, "probe_box": True, "engine_iterations": 1000}
+            "eps_width": 10.0, "box_bound": True, "probe_box": True, "engine_iterations": 1000,
+            "cutoff_stop": 0.0, "root_cutoff": True}
 
 
 # the largest absolute row residual of an incumbent (bnb's point_tol; the re-check of the answer
@@ -113,6 +116,7 @@ class OneStepMIQP:
         self._z: np.ndarray | None = None  # the previous answer's binaries
         self.mode_start = bool(mode_start)
         self._key: bytes | None = None
+        self._pattern = None  # the rows' nonzeros (row, column, CSR indices, CSR indptr)
         self.session: Session | None = None
         self.template: StandardForm | None = None
 
@@ -164,7 +168,21 @@ class OneStepMIQP:
         A[r, c["x1"]], A[r, -1] = -g, 1.0
         lo[r] = hi[r] = -g @ cm.x_star
         A[r + 1:], lo[r + 1:], hi[r + 1:] = self._cuts, self._cut_lo, self._cut_hi
-        return sp.csr_array(A), lo, hi, lb, ub
+        return self._csr(A), lo, hi, lb, ub
+
+    def _csr(self, A: np.ndarray) -> sp.csr_array:
+        """``sp.csr_array(A)``, from the previous tick's nonzero pattern where ``A`` has the
+        same one (the same count, all nonzero there): a gather instead of scipy's scan of the
+        dense rows (~35 against ~250 us per tick)."""
+        pat = self._pattern
+        if pat is not None and np.count_nonzero(A) == pat[0].size:
+            data = A[pat[0], pat[1]]
+            if data.all():
+                return sp.csr_array((data, pat[2].copy(), pat[3].copy()), shape=A.shape)
+        out = sp.csr_array(A)
+        r, c = np.nonzero(A)  # row-major, as CSR orders them
+        self._pattern = (r, c, out.indices.copy(), out.indptr.copy())
+        return out
 
     def _compile(self, x0, W, R, g) -> StandardForm:
         """The template: variables, the rows of ``x0`` and the cost, through ``Model``."""

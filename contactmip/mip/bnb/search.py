@@ -55,6 +55,8 @@ class Settings:
     probe_box: bool = False  # root probing of each binary's 1 side by propagation + box bound
     engine_iterations: int | None = None  # the node QP engine's iteration cap (None: its own)
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
+    cutoff_stop: float | None = None  # node QPs stop at a dual objective this share past the cutoff
+    root_cutoff: bool = False  # the root's QP is given the starts' cutoff, as a node's is
     int_tol: float = 1e-5
     point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
     abs_gap: float = 1e-6
@@ -169,7 +171,8 @@ class Search:
                                      ray_cache=self.cfg.ray_cache,
                                      restore_states=self.cfg.restore_states,
                                      eps_width=self.cfg.eps_width,
-                                     engine_iterations=self.cfg.engine_iterations)
+                                     engine_iterations=self.cfg.engine_iterations,
+                                     cutoff_stop=self.cfg.cutoff_stop)
             self.stats["setup_time"] = self.now() - t0
         return ""
 
@@ -203,7 +206,9 @@ class Search:
     # -- heuristics -----------------------------------------------------------------------
     def _repair(self, tree: Tree, x, lb, ub, sense) -> bool:
         t0 = self.now()
-        found = round_and_repair(self.std, self.solver, x, lb, ub, sense, self.cfg.point_tol)
+        # with cutoff_stop, a repair QP whose bound reaches the incumbent's cost stops there
+        cut = tree.objective if self.cfg.cutoff_stop is not None else -np.inf
+        found = round_and_repair(self.std, self.solver, x, lb, ub, sense, self.cfg.point_tol, cut)
         self.stats["heuristic_time"] += self.now() - t0
         if found is not None and tree.offer(*found):
             self.stats["heuristic_found"] += 1
@@ -499,7 +504,7 @@ class Search:
                                           cutoff=cutoff)
                     self.stats["strong_solves"] += 1
                     cb = np.inf if s.status == "infeasible" else (
-                        max(s.bound, bound) if s.status == "optimal" else bound)
+                        max(s.bound, bound) if s.status in ("optimal", "cutoff") else bound)
                     res.append(cb)
                     frac = (xi[k] - np.floor(xi[k])) if not up else (np.floor(xi[k]) + 1 - xi[k])
                     if np.isfinite(cb):
@@ -629,17 +634,21 @@ class Search:
             self._probe_box(tree, gap)
         root = Node(-np.inf, 0, self.lb[self.ints].copy(), self.ub[self.ints].copy())
         lb, ub = self._box(root)
+        # with root_cutoff the root is solved as any node: a fractional root below the cutoff is
+        # not re-centred, and one past it may stop there (cutoff_stop)
+        cut = tree.threshold(gap, self.cfg.abs_gap) if self.cfg.root_cutoff else -np.inf
         # a re-run (a Session's next tick) starts from the last root's active set
         sol = self.solver.solve(lb, ub, self._root_sense, None,
-                                self._tol(tree, gap, -np.inf))
+                                self._tol(tree, gap, -np.inf), cutoff=cut)
         if sol.status == "infeasible":
             self.nodes = 1
             self.stats["end"] = "root"
             return SearchOutcome("infeasible", None, np.inf, np.inf, 1, [(self.now() - t0, np.inf, np.inf)],
                            f"bnb: root relaxation infeasible ({sol.method} certificate)", self._stats(t0))
         self._root_x = sol.x if sol.status == "optimal" else None
-        self._root_sense = sol.sense
-        bound = -np.inf
+        if sol.status != "cutoff":  # (a solve stopped at the cutoff has no working set)
+            self._root_sense = sol.sense
+        bound = sol.bound if sol.status == "cutoff" else -np.inf
         if sol.status == "optimal":
             bound = sol.bound
             root.sense, root.center = sol.sense, sol.x  # its first visit continues from here
