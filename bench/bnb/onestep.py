@@ -86,7 +86,8 @@ def main(argv=None):
 
     ap = argparse.ArgumentParser(prog="python -m bench.bnb.onestep", description=__doc__.split("\n")[0])
     ap.add_argument("--ticks", type=int, default=300)
-    ap.add_argument("--seed", "--heldout-seed", dest="seed", type=int, default=None, help="rollout seed (default: fresh)")
+    ap.add_argument("--seed", "--heldout-seed", dest="seed", type=int, default=None,
+                    help="rollout seed (default: fresh)")
     ap.add_argument("--limit", type=float, default=10.0, help="seconds per solve")
     ap.add_argument("--no-scip", action="store_true", help="skip the SCIP reference")
     args = ap.parse_args(argv)
