@@ -109,20 +109,29 @@ class LyingEngine:
         return ans
 
 
+def enumerated(rng, count: int, nz: int):
+    """(i, model, enumerated optimum) of ``count`` random tiny MIQPs, every other one with
+    zero-cost columns."""
+    for i in range(count):
+        m, _, _ = random_miqp(rng, nx=3, nz=nz, with_zero_cost=bool(i % 2))
+        std = m.compile()
+        yield i, std, enumerate_optimum(std)
+
+
+def honest_engine(std, qp_engine: str):
+    """The node QP engine a search of ``std`` builds, to be wrapped by a test's engine."""
+    search = Search(std, Settings(qp_engine=qp_engine))
+    search._setup(std.lb, std.ub)
+    return search.solver.engine
+
+
 @pytest.mark.parametrize("qp_engine", ["sparse", "daqp"])
 def test_a_lying_node_solver_never_gives_a_wrong_bound(qp_engine):
     rng = np.random.default_rng(11)
     lies = 0
-    for i in range(25):
-        m, _, _ = random_miqp(rng, nx=3, nz=5, with_zero_cost=bool(i % 2))
-        std = m.compile()
-        opt = enumerate_optimum(std)
-        search = Search(std, Settings(qp_engine=qp_engine))
-        search._setup(std.lb, std.ub)
-        honest = search.solver.engine
-        engine = LyingEngine(honest, np.random.default_rng(i))
-        search = Search(std, Settings(), engine=engine)
-        out = search.run(None, 1e-7, None)
+    for i, std, opt in enumerated(rng, 25, nz=5):
+        engine = LyingEngine(honest_engine(std, qp_engine), np.random.default_rng(i))
+        out = Search(std, Settings(), engine=engine).run(None, 1e-7, None)
         lies += engine.lies
         if not np.isfinite(opt):
             assert out.status == "infeasible"
@@ -587,13 +596,8 @@ def test_each_second_method_alone_solves_what_the_engine_cannot(method, monkeypa
     monkeypatch.setattr(nodeqp, "QP_METHODS", (method,))
     rng = np.random.default_rng(23)
     used = 0
-    for i in range(12):
-        m, _, _ = random_miqp(rng, nx=3, nz=4, with_zero_cost=bool(i % 2))
-        std = m.compile()
-        opt = enumerate_optimum(std)
-        search = Search(std, Settings(qp_engine="sparse"))
-        search._setup(std.lb, std.ub)
-        search = Search(std, Settings(), engine=FailingEngine(search.solver.engine))
+    for _, std, opt in enumerated(rng, 12, nz=4):
+        search = Search(std, Settings(), engine=FailingEngine(honest_engine(std, "sparse")))
         out = search.run(None, 1e-7, None)
         used += search.solver.stats[f"{method}_qp"]
         if not np.isfinite(opt):

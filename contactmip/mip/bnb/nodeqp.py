@@ -595,36 +595,3 @@ class NodeSolver:
                 return NodeSolution("optimal", b, x, None, f"{method}-qp")
         st["unresolved"] += 1
         return NodeSolution("unresolved", -np.inf, None, None, "none")
-        if not feasible:
-            self.check.limit(self.deadline - t0)
-            ray = self.check.farkas(lb, ub)
-            st["farkas"] += 1
-            st["farkas_time"] += self.now() - t0
-            if ray is not None and self.farkas_bound(ray, lb, ub) == np.inf:
-                st["farkas_certified"] += 1
-                return NodeSolution("infeasible", np.inf, None, None, "farkas")
-        t0 = self.now()
-        self.check.limit(self.deadline - t0)
-        ans = self.check.solve_qp(lb, ub)
-        st["highs_qp"] += 1
-        st["highs_qp_time"] += self.now() - t0
-        if ans.flag == 1 and np.isfinite(ans.x).all():
-            x = np.clip(ans.x, lb, ub)
-            b = max(self.bound(ans.lam, lb, ub),
-                    self.bound(self.stationary_multipliers(x, lb, ub), lb, ub))
-            return NodeSolution("optimal", b, x, None, "highs-qp")
-        t0 = self.now()
-        if ans.flag == 0 and t0 < self.deadline:  # HiGHS's QP solver failed: Clarabel
-            if self._clarabel is None:
-                self._clarabel = ClarabelQP(self.std.qp()[0], self.p, self._A_sparse, self.lo,
-                                            self.hi)
-            self._clarabel.limit(self.deadline - t0)
-            ans = self._clarabel.solve_qp(lb, ub)
-            st["clarabel_qp"] += 1
-            st["clarabel_qp_time"] += self.now() - t0
-            if ans.flag == 1 and np.isfinite(ans.x).all() and np.isfinite(ans.lam).all():
-                b = self.bound(ans.lam, lb, ub)
-                if b > -np.inf:
-                    return NodeSolution("optimal", b, np.clip(ans.x, lb, ub), None, "clarabel-qp")
-        st["unresolved"] += 1
-        return NodeSolution("unresolved", -np.inf, None, None, "none")
