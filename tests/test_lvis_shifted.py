@@ -90,3 +90,39 @@ def test_a_rollout_ends_at_a_state_deeper_than_the_samples_accept(monkeypatch):
     seg = task.run()
     assert [s.status for s in seg.samples if s.status == "check_failed"] == []
     assert len(seg.samples) == 1
+
+
+def test_a_joint_at_its_limit_to_rounding_starts_a_sample_one_past_it_ends_the_rollout():
+    """A humanoid DAgger run had stopped with "q[l_arm_extension] = 0.4 outside the joint
+    limits": the plant's step left the arm 5e-7 m past its stop (rounding of the LCP solve),
+    which the state check accepts (``LIMIT_TOL``) but the horizon refused (1e-9). Both now use
+    one tolerance; a joint further out ends the rollout (``dagger.advance``)."""
+    from contactmip.contact import StateBoundsError, add_horizon, load_model
+    from contactmip.contact.model import LIMIT_TOL
+    from contactmip.lvis import dagger
+    from contactmip.mip import Model
+
+    cm = load_model("humanoid")
+    j = cm.robot.joint_index("l_arm_extension")
+    lcs = cm.lcs(cm.x_star)
+
+    def at(offset):
+        x = cm.x_star.copy()
+        x[j] = cm.q_lo[j] - offset
+        return x
+
+    for offset in (0.0, 0.5 * LIMIT_TOL):
+        add_horizon(Model(), lcs, at(offset), 2, contact_model=cm)  # no error
+    with pytest.raises(StateBoundsError, match="l_arm_extension"):
+        add_horizon(Model(), lcs, at(2 * LIMIT_TOL), 2, contact_model=cm)
+
+    class Plant:  # a plant step that lands the arm `offset` past its stop
+        def __init__(self, offset):
+            self.offset = offset
+
+        def step(self, x, u, check_penetration=True):
+            return type("Step", (), {"x_next": at(self.offset)})()
+
+    u = cm.u_star
+    assert dagger.advance(cm, Plant(0.5 * LIMIT_TOL), cm.x_star, u, np.pi / 4) is not None
+    assert dagger.advance(cm, Plant(1e-3), cm.x_star, u, np.pi / 4) is None

@@ -38,6 +38,7 @@ from contactmip.mip.expr import Constraint, Var
 
 from .errors import InvalidStateError, StateBoundsError
 from .lcs import LCS
+from .model import LIMIT_TOL
 from .modes import canonical, mode_cuts
 from .reach import FREE, Reach, reach as reach_bounds
 
@@ -142,8 +143,9 @@ def add_horizon(model, lcs: LCS, x0, N: int, contact_model=None, name: str = "h"
     x0 = cm.check_state(x0)
     n, nx, nf, h = cm.n, cm.nx, lcs.nf, lcs.dt
     q0 = x0[:n]
-    if ((q0 < cm.q_lo - 1e-9) | (q0 > cm.q_hi + 1e-9)).any():
-        i = int(np.flatnonzero((q0 < cm.q_lo - 1e-9) | (q0 > cm.q_hi + 1e-9))[0])
+    out = (q0 < cm.q_lo - LIMIT_TOL) | (q0 > cm.q_hi + LIMIT_TOL)  # check_state's tolerance
+    if out.any():
+        i = int(np.flatnonzero(out)[0])
         raise StateBoundsError(f"x0: {cm.state_names[i]} = {q0[i]:.6g} outside the joint limits")
     steps = np.arange(N + 1)[:, None]
     q_lb = np.maximum(cm.q_lo, q0 - steps * h * cm.v_max)

@@ -13,6 +13,10 @@ import numpy as np
 from .errors import InputLimitError, InvalidStateError, PenetrationError, StateBoundsError
 from .robot import Robot, Surface
 
+# m or rad: how far past a joint limit a given state may be (the plant's LCP solves put a joint
+# at its limit to rounding; a DAgger state 5e-7 m past an arm's stop had ended a whole run)
+LIMIT_TOL = 1e-6
+
 
 @dataclass(frozen=True)
 class ContactPair:
@@ -105,7 +109,8 @@ class ContactModel:
 
     # -- checks ---------------------------------------------------------------------------
     def check_state(self, x) -> np.ndarray:
-        """A finite state of the right size, with the limited joints within limits (to 1e-6).
+        """A finite state of the right size, with the limited joints within limits (to
+        :data:`LIMIT_TOL`).
 
         Limits of joints without limit pairs (the cart-pole's) only bound the MIQP variables."""
         x = np.asarray(x, dtype=float).reshape(-1)
@@ -116,7 +121,7 @@ class ContactModel:
             raise InvalidStateError(f"{self.name}: state is not finite in {bad}")
         j = self.limited
         q = x[: self.n]
-        out = (q[j] < self.q_lo[j] - 1e-6) | (q[j] > self.q_hi[j] + 1e-6)
+        out = (q[j] < self.q_lo[j] - LIMIT_TOL) | (q[j] > self.q_hi[j] + LIMIT_TOL)
         if out.any():
             i = int(j[np.flatnonzero(out)[0]])
             raise StateBoundsError(f"{self.name}: {self.state_names[i]} = {q[i]:.6g} outside "

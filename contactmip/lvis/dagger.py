@@ -27,7 +27,8 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from contactmip.contact import ContactError, LCPFailure, PenetrationError, Simulator, params
+from contactmip.contact import (ContactError, LCPFailure, PenetrationError, Simulator,
+                                StateBoundsError, params)
 from contactmip.contact.spec import learning_setup
 from contactmip.errors import InputError
 
@@ -197,6 +198,8 @@ class RolloutTask:
             except SampleCheckError as err:  # a bug: keep it visible in the data, stop here
                 out.append(_failed(cm, x, key, str(err), self))
                 break
+            except StateBoundsError:  # outside the MIQP's own bounds (a joint past its box):
+                break                 # no sample starts there, and the rollout ends
             s.iteration, s.rollout, s.step = self.iteration, self.rollout, k
             try:
                 u_learned = learned(x)
@@ -218,10 +221,10 @@ class RolloutTask:
 
 def advance(cm, plant: Simulator, x, u, theta_max: float) -> np.ndarray | None:
     """One plant step of a rollout: the next state, or None where the rollout ends (module doc:
-    the plant fails, the tilt passes ``theta_max``, or a contact is deeper than the model's
-    tolerance, which the sample's own rollouts refuse as a start)."""
+    the plant fails, the tilt passes ``theta_max``, or a contact is deeper, or a joint further
+    past its limit, than the model's tolerances, which the sample refuses as a start)."""
     try:
-        x = plant.step(x, cm.clip_input(u), check_penetration=False).x_next
+        x = cm.check_state(plant.step(x, cm.clip_input(u), check_penetration=False).x_next)
     except (ContactError, LCPFailure):
         return None
     tilted = cm.tilt is not None and abs(x[cm.tilt] - cm.x_star[cm.tilt]) > theta_max
