@@ -175,6 +175,28 @@ def test_the_root_bound_is_never_below_the_zero_multiplier_floor():
         assert out.bound <= opt + tol(opt)
 
 
+def test_the_root_takes_clarabels_bound_where_the_engines_multipliers_are_poor():
+    """``root_clarabel``: with an engine whose multipliers are far off (a valid, loose bound),
+    the root's bound is still the relaxation's optimum (Clarabel's multipliers through the
+    dual function), and never above the enumerated optimum; without it, the loose bound."""
+    rng = np.random.default_rng(8)
+    lifted = 0
+    for i, std, opt in enumerated(rng, 12, nz=5):
+        rel = solve_relaxation(std)
+        if rel.status != "optimal":
+            continue
+        bounds = {}
+        for on in (False, True):
+            engine = WildMultipliers(honest_engine(std, "sparse"), np.random.default_rng(i))
+            out = Search(std, Settings(node_limit=0, root_clarabel=on), engine=engine).run(
+                None, 1e-7, None)
+            bounds[on] = out.bound
+            assert out.bound <= opt + tol(opt)
+        assert bounds[True] >= rel.objective - 1e-6 * max(1.0, abs(rel.objective))
+        lifted += bounds[True] > bounds[False] + 1e-3 * max(1.0, abs(rel.objective))
+    assert lifted >= 3
+
+
 def test_the_root_bound_keeps_the_cost_floor_without_rounding_margin():
     """A relaxation whose optimum is the cost's floor (0 here, the humanoid MIQPs' case): the
     dual bound alone comes out a rounding margin below it, which read as a gap just above 1;

@@ -62,3 +62,13 @@ def test_samples_under_the_model_defaults_pass_their_checks(name, index, v):
     assert s.backend == "bnb" and s.usable
     assert s.J_lb <= s.J_ub + 1e-6 * max(1.0, abs(s.J_ub))
     assert abs(s.resim_cost - s.J_ub) <= cfg.check_atol + cfg.check_rtol * abs(s.resim_cost)
+
+
+def test_bnb_params_reach_its_search():
+    """``SampleConfig.params`` are ``bnb.Settings`` fields for bnb (a node limit here)."""
+    cm, L = model("cartpole")
+    x = pushed(cm, 0, 2.0)
+    cfg = SampleConfig(backend="bnb", time_limit=None, gap=1e-9, params=(("node_limit", 1),))
+    assert cfg.settings() == {"node_limit": 1}
+    s = make_sample(cm, x, cfg, L, key="t")
+    assert s.nodes == 1

@@ -48,10 +48,11 @@ from .errors import NoContactModeError, OneStepLimitError
 # the root once the starts gave an incumbent), and node QPs capped at 1000 engine iterations
 # (feasible ones take at most ~230), and a node QP whose dual objective reaches the cutoff
 # stopped there, its multipliers' dual function the certificate, the root's QP included
-# (given the starts' cutoff, it is not re-centred below it) ("One-step controller: tick costs")
+# (given the starts' cutoff, it is not re-centred below it) ("One-step controller: tick costs");
+# no Clarabel root bound (a few ms a tick; "bnb: Clarabel's bound at the root")
 SETTINGS = {"propagate": 3, "qp_engine": "sparse", "ray_cache": 4, "restore_states": True,
             "eps_width": 10.0, "box_bound": True, "probe_box": True, "engine_iterations": 1000,
-            "cutoff_stop": 0.0, "root_cutoff": True}
+            "cutoff_stop": 0.0, "root_cutoff": True, "root_clarabel": False}
 
 
 # the largest absolute row residual of an incumbent (bnb's point_tol; the re-check of the answer

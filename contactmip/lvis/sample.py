@@ -50,7 +50,7 @@ class SampleConfig:
     N: int | None = None  # horizon; None: the model's (cart-pole 20)
     threads: int = 1  # one thread per sample: samples run in parallel instead
     tighten: str = "none"  # bound tightening of the model (mip.model.TIGHTEN)
-    params: tuple = ()  # extra back-end parameters as (name, value) pairs, e.g. a node limit
+    params: tuple = ()  # extra back-end parameters as (name, value) pairs (bnb: Settings fields)
     check_rtol: float = 1e-3  # J_ub vs re-simulated cost, relative
     check_atol: float = 1e-3  # ... and absolute
     restrict: str = "none"  # restrictions tried first: none, all, or one of restrict.RESTRICTIONS
@@ -95,7 +95,10 @@ class SampleConfig:
                              f"{self.restrict_clearance!r}")
 
     def settings(self) -> dict:
+        """The back-end's settings: the clock's, then ``params`` (bnb: ``Settings`` fields)."""
         s = clock_settings(self.backend, self.clock)
+        if self.backend == "bnb":
+            return {**s, **dict(self.params)}
         params = {**s.pop("params", {}), **dict(self.params)}
         return {**s, "params": params} if params else s
 
@@ -136,8 +139,9 @@ def frictionless(cm: ContactModel) -> bool:
 
 # Sample defaults per contact model, measured with ``bench.bnb --workload [--restrict]`` (numbers
 # and commands in docs/tuning.md, "lvis sample defaults per model", "Horizon MIQP:
-# Stewart-Trinkle mode rows" and "Horizon MIQP: reach bounds under bnb"): (name, test, fields);
-# the first row whose test holds applies.
+# Stewart-Trinkle mode rows", "Horizon MIQP: reach bounds under bnb" and "Humanoid samples: the
+# root's and nodes' bounds under bnb"): (name, test, fields); the first row whose test holds
+# applies.
 MODEL_DEFAULTS = (
     ("several inputs (humanoid)", lambda cm: cm.nu > 1,
      {"backend": "bnb", "restrict": "all", "restrict_share": 0.5}),

@@ -553,6 +553,26 @@ class NodeSolver:
         finally:
             eng.primal_tol = old
 
+    def _clarabel_qp(self, lb, ub, deadline: float) -> QPAnswer:
+        """Clarabel's answer for the box, within the time to ``deadline``, counted in the stats."""
+        t0 = self.now()
+        if self._clarabel is None:
+            self._clarabel = ClarabelQP(self.std.qp()[0], self.p, self._A_sparse, self.lo, self.hi)
+        self._clarabel.limit(deadline - t0)
+        ans = self._clarabel.solve_qp(lb, ub)
+        self.stats["clarabel_qp"] += 1
+        self.stats["clarabel_qp_time"] += self.now() - t0
+        return ans
+
+    def clarabel_bound(self, lb, ub, deadline: float = np.inf) -> float:
+        """The dual function at Clarabel's multipliers for the box (-inf where it fails)."""
+        if self.now() >= deadline:
+            return -np.inf
+        ans = self._clarabel_qp(lb, ub, deadline)
+        if ans.flag != 1 or not np.isfinite(ans.lam).all():
+            return -np.inf
+        return self.bound(ans.lam, lb, ub)
+
     def second_opinion(self, lb, ub, feasible: bool = False) -> NodeSolution:
         """A checked HiGHS Farkas ray, else the node QP by the methods of :data:`QP_METHODS`
         in turn, the first answer with a finite dual-function bound kept (``feasible``: the
@@ -577,14 +597,10 @@ class NodeSolver:
             if method == "highs":
                 self.check.limit(self.deadline - t0)
                 ans = self.check.solve_qp(lb, ub)
+                st["highs_qp"] += 1
+                st["highs_qp_time"] += self.now() - t0
             else:
-                if self._clarabel is None:
-                    self._clarabel = ClarabelQP(self.std.qp()[0], self.p, self._A_sparse,
-                                                self.lo, self.hi)
-                self._clarabel.limit(self.deadline - t0)
-                ans = self._clarabel.solve_qp(lb, ub)
-            st[f"{method}_qp"] += 1
-            st[f"{method}_qp_time"] += self.now() - t0
+                ans = self._clarabel_qp(lb, ub, self.deadline)
             if ans.flag != 1 or not (np.isfinite(ans.x).all() and np.isfinite(ans.lam).all()):
                 continue
             x = np.clip(ans.x, lb, ub)

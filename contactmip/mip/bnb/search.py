@@ -57,6 +57,7 @@ class Settings:
     restore_states: bool = False  # a node's QP starts from its parent's saved engine factor
     cutoff_stop: float | None = None  # node QPs stop at a dual objective this share past the cutoff
     root_cutoff: bool = False  # the root's QP is given the starts' cutoff, as a node's is
+    root_clarabel: bool = True  # the root's bound also from Clarabel's multipliers (certified)
     int_tol: float = 1e-5
     point_tol: float = np.inf  # incumbents' largest absolute violation (also relative 1e-6)
     abs_gap: float = 1e-6
@@ -663,6 +664,11 @@ class Search:
             # under the root's bound, which inexact multipliers can leave far below it
             bound = max(bound, self.solver.bound(np.zeros(self.std.n + self.std.m), self.lb, self.ub),
                         self._cost_floor())
+        if self.cfg.root_clarabel and bound < tree.threshold(gap, self.cfg.abs_gap):
+            # and the dual function at an interior point's multipliers: the relaxation's value,
+            # where the engine's proximal solves had stopped far below it (humanoid: 0 against
+            # Clarabel's 0.0133 on a sample with incumbent 0.0251)
+            bound = max(bound, self.solver.clarabel_bound(lb, ub, deadline))
         self._root_bound = root.bound = bound
         self._pending_neighbourhood = True
         if tree.incumbent is not None:
