@@ -233,6 +233,10 @@ BAD = [
      "non-empty", True),
     ("training zero-width layer", _set(["training"], {"hidden": [24, 0]}), "training.hidden[1]",
      "integer >= 1", True),
+    ("training unknown scales", _set(["training"], {"scales": "data"}), "training.scales",
+     "first, model", True),
+    ("training unknown prior", _set(["training"], {"prior": "mpc"}), "training.prior",
+     "none, lqr", True),
 ]
 
 

@@ -70,10 +70,10 @@ def test_humanoid_dagger_setup(cm, tmp_path):
     d = DaggerConfig.for_model("humanoid")
     assert DaggerConfig.for_model("cartpole") == DaggerConfig()
     assert TrainConfig.for_model("cartpole") == TrainConfig()
-    assert (d.rollouts, d.steps, d.v_sigmas) == (3, 25, (0.3, 0.6, 0.9))
+    assert (d.rollouts, d.steps, d.v_sigmas) == (3, 25, (3.0,))
     assert d.pushed == ("base_y", "base_z", "base_theta") and d.q_sigma == 0.0
     t = TrainConfig.for_model("humanoid")
-    assert (t.epochs, t.weight_decay) == (30, 1e-3)
+    assert (t.epochs, t.weight_decay, t.scales, t.prior) == (30, 1e-3, "model", "lqr")
     # a user's copy of the model file under its own name gets the set-up the file declares
     from contactmip.contact.spec import model_path
     src = model_path("humanoid")
@@ -84,8 +84,9 @@ def test_humanoid_dagger_setup(cm, tmp_path):
     assert TrainConfig.for_model(str(tmp_path / "my_biped.toml")) == t
     assert RunConfig(model=str(tmp_path / "my_biped.toml")).hidden == (48, 48)
     assert DaggerConfig.for_model("humanoid", steps=5).steps == 5
-    assert [d.sigma(0, r) for r in range(3)] == pytest.approx([0.03, 0.06, 0.09])
-    assert [d.sigma(20, r) for r in range(3)] == pytest.approx([0.3, 0.6, 0.9])
+    # the original's 3 i / 10 at iteration i = 1..10 (our iterations count from 0), then 3
+    assert [d.sigma(i, 0) for i in (0, 1, 9, 20)] == pytest.approx([0.3, 0.6, 3.0, 3.0])
+    assert [d.sigma(4, r) for r in range(3)] == pytest.approx([1.5] * 3)
     assert all(d.sigma(i + 1, 0) >= d.sigma(i, 0) for i in range(30))
     tasks = iteration_tasks(12, 3, MLP(cm.nx, 1, (48, 48)).numpy(), cfg.sample, d, "humanoid")
     X = np.array([t.x0 for t in tasks])

@@ -1,6 +1,7 @@
 """The run directory: a collection killed mid-iteration resumes with nothing lost or duplicated;
 Ray and the local process pool give the same samples for the same tasks."""
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -187,3 +188,24 @@ def test_collection_goes_on_while_no_sample_is_usable(tmp_path):
     assert [e["event"] for e in run.events()].count("train_skipped") == 2  # round, final fit
     with pytest.raises(DatasetError, match="no usable samples"):
         fit_round(run, 1)
+
+
+def test_model_scales_and_the_lqr_prior_are_set_when_a_run_starts(tmp_path):
+    """``TrainConfig(scales="model", prior="lqr")``: every net's inputs centred on the nominal
+    state and scaled by the model's box; the cost nets carry the LQR cost-to-go, the policy net
+    no prior; the config round-trips through config.json."""
+    from contactmip.lvis.collect import model_by_name
+    from contactmip.lvis.nets import model_input_scaling
+    c = replace(config(), train=replace(config().train, scales="model", prior="lqr"),
+                nets=("cost", "policy", "upper"))
+    run = RunDir(tmp_path / "run", c)
+    assert RunDir(run.path).config == c
+    cm, L = model_by_name("cartpole")
+    shift, scale = model_input_scaling(cm)
+    st = run.new_state()
+    for name, tr in st["trainers"].items():
+        assert np.array_equal(tr.net.in_shift.numpy(), shift)
+        assert np.array_equal(tr.net.in_scale.numpy(), scale)
+        S = tr.net.prior_S.numpy()
+        assert np.allclose(S, 0.5 * (L.S + L.S.T)) if name != "policy" else not S.any()
+        assert bool(tr.net.has_prior) == (name != "policy")

@@ -387,6 +387,8 @@ class _Fields:
                          "batch_size": lambda v, f: self.integer(v, f, 1),
                          "lr": lambda v, f: self.number(v, f, 0.0, strict=True),
                          "weight_decay": lambda v, f: self.number(v, f, 0.0),
+                         "scales": lambda v, f: self.string(v, f, ("first", "model")),
+                         "prior": lambda v, f: self.string(v, f, ("none", "lqr")),
                          "hidden": hidden}}
         out = []
         for table, value in (("dagger", dagger), ("training", training)):

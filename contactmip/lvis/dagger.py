@@ -58,8 +58,8 @@ class DaggerConfig:
     def for_model(cls, model: str, **changes) -> "DaggerConfig":
         """The DAgger set-up a model file declares in its ``[dagger]`` table (a shipped name or
         a file; the humanoid's: velocity pushes of the base, 3 rollouts of 25 steps, sigma
-        0.3 / 0.6 / 0.9, thesis 5.4.2 and LearningMPC.jl), the cart-pole's defaults for the
-        fields it does not set, then ``changes``."""
+        growing 0.3 per iteration to 3, thesis 5.4.2 and LearningMPC.jl), the cart-pole's
+        defaults for the fields it does not set, then ``changes``."""
         return replace(cls(**learning_setup(model)[0]), **changes)
 
     def to_dict(self) -> dict:

@@ -1,10 +1,23 @@
 """The learned cost-to-go and policy nets (thesis 5.3.3, 5.3.6), their losses and training.
 
-Nets are Dense-ELU-Dense-ELU-linear (cart-pole 4-24-24-1). Inputs are divided by a fixed
-per-state scale and the output multiplied by a fixed cost scale, both set once from the first
-data the net is fitted on and stored with its weights (so resumed training and control see the
-same function); with batch size 1 and Adam's default step, an unscaled linear output would need
-~1e6 steps to reach cart-pole costs of 1e3.
+Nets are Dense-ELU-Dense-ELU-linear (cart-pole 4-24-24-1). Inputs are shifted and divided by
+fixed per-state scales and the output multiplied by a cost scale, stored with the weights (so
+resumed training and control see the same function); with batch size 1 and Adam's default step,
+an unscaled linear output would need ~1e6 steps to reach cart-pole costs of 1e3. Two ways to
+set them (``TrainConfig.scales``):
+
+- ``"first"``: from the first data the net is fitted on, once (input std, median |target|);
+- ``"model"``: inputs from the contact model (:func:`model_input_scaling`), the output scale
+  re-derived at every fit from all the data and, where it moved by more than a factor 2, the
+  last layer re-weighted so the net's function is unchanged (a run whose first pushes are small,
+  such as the humanoid's ramp, otherwise freezes scales a thousand times too fine).
+
+With ``TrainConfig.prior = "lqr"`` a cost net is the LQR cost-to-go times the learned factor,
+``J(x) = q(x) exp(z(x))`` with ``q = (x - x*)' S (x - x*) + PRIOR_FLOOR``: the cost-to-go where
+no contact changes (the LQR terminal cost of eq. 5.4), corrected by the net where the samples
+say otherwise, and the losses taken on ``log J`` against ``log`` of the bounds (at least
+``PRIOR_FLOOR``), LearningMPC.jl's ``log_interval_net`` hinge: a humanoid's costs span 1e-3 to
+1e4, which no one output scale fits, and the factor keeps the LQR's gradient near nominal.
 
 Losses, per sample ``(x, J_lb, J_ub)`` with prediction ``y``:
 
@@ -25,12 +38,29 @@ import torch
 from torch import nn
 
 from contactmip.contact.spec import learning_setup
+from contactmip.errors import InputError
 
 LOSSES = ("interval", "upper", "lower", "mse")
+SCALES = ("first", "model")
+PRIORS = ("none", "lqr")
+PRIOR_FLOOR = 1e-9  # cost units: q at the nominal state, and the least bound the log loss sees
+LOG_MAX = 50.0  # the learned factor's exponent is clipped here (a cost e^50 times the LQR's)
+RESCALE_RATIO = 2.0  # "model" scales: the output scale is re-derived past this factor
+
+
+def model_input_scaling(cm, env=()) -> tuple[np.ndarray, np.ndarray]:
+    """``(shift, scale)`` of a net's inputs from the contact model: the nominal state, and per
+    position the half-range of its joint limits (at most 1 m or rad), per velocity its limit;
+    then per environment parameter (``(low, high)`` pairs) the middle and half of its range."""
+    half = np.minimum(0.5 * (np.asarray(cm.q_hi, float) - np.asarray(cm.q_lo, float)), 1.0)
+    shift = [np.asarray(cm.x_star, float)] + [np.array([0.5 * (lo + hi)]) for lo, hi in env]
+    scale = [half, np.asarray(cm.v_max, float)] + [np.array([0.5 * (hi - lo)]) for lo, hi in env]
+    return np.concatenate(shift), np.concatenate(scale)
 
 
 class MLP(nn.Module):
-    """``y = out_scale * L3(elu(L2(elu(L1(x / in_scale)))))``."""
+    """``z = out_scale * L3(elu(L2(elu(L1((x - in_shift) / in_scale)))))``; ``y = z``, or with a
+    prior (:meth:`set_prior`) ``y = (d' prior_S d + PRIOR_FLOOR) exp(z)``, ``d = x - prior_at``."""
 
     def __init__(self, n_in: int, n_out: int = 1, hidden: tuple[int, ...] = (24, 24)):
         super().__init__()
@@ -38,15 +68,54 @@ class MLP(nn.Module):
         sizes = (self.n_in, *self.hidden, self.n_out)
         self.layers = nn.ModuleList(nn.Linear(a, b, dtype=torch.float64)
                                     for a, b in zip(sizes[:-1], sizes[1:]))
+        self.register_buffer("in_shift", torch.zeros(self.n_in, dtype=torch.float64))
         self.register_buffer("in_scale", torch.ones(self.n_in, dtype=torch.float64))
         self.register_buffer("out_scale", torch.ones(self.n_out, dtype=torch.float64))
         self.register_buffer("scaled", torch.zeros((), dtype=torch.bool))
+        self.register_buffer("prior_at", torch.zeros(self.n_in, dtype=torch.float64))
+        self.register_buffer("prior_S", torch.zeros(self.n_in, self.n_in, dtype=torch.float64))
+        self.register_buffer("has_prior", torch.zeros((), dtype=torch.bool))
+
+    def load_state_dict(self, state, *args, **kwargs):
+        """Also a state saved before the shift and the prior existed (zero shift, no prior)."""
+        state = dict(state)
+        for name in ("in_shift", "prior_at", "prior_S", "has_prior"):
+            state.setdefault(name, torch.zeros_like(getattr(self, name)))
+        return super().load_state_dict(state, *args, **kwargs)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = x / self.in_scale
+        z = self._z(x)
+        if not bool(self.has_prior):
+            return z
+        return self._q(x) * torch.exp(torch.clamp(z, max=LOG_MAX))
+
+    def log_value(self, x: torch.Tensor) -> torch.Tensor:
+        """``log y`` of a net with a prior, without forming ``y`` (no underflow)."""
+        return torch.log(self._q(x)) + torch.clamp(self._z(x), max=LOG_MAX)
+
+    def _z(self, x: torch.Tensor) -> torch.Tensor:
+        h = (x - self.in_shift) / self.in_scale
         for layer in self.layers[:-1]:
             h = nn.functional.elu(layer(h))
         return self.layers[-1](h) * self.out_scale
+
+    def _q(self, x: torch.Tensor) -> torch.Tensor:
+        d = x - self.prior_at
+        return ((d @ self.prior_S) * d).sum(-1, keepdim=True) + PRIOR_FLOOR
+
+    def set_prior(self, at: np.ndarray, S: np.ndarray) -> None:
+        """The prior ``q = (x - at)' S (x - at) + PRIOR_FLOOR`` (a scalar net; ``S`` symmetric,
+        positive semidefinite); the output scale stays 1 (the net's output is a log factor)."""
+        at, S = np.asarray(at, float), np.asarray(S, float)
+        if self.n_out != 1 or at.shape != (self.n_in,) or S.shape != (self.n_in, self.n_in) \
+                or not (np.isfinite(at).all() and np.isfinite(S).all()) or not np.allclose(S, S.T) \
+                or np.linalg.eigvalsh(0.5 * (S + S.T)).min() < -1e-9 * max(1.0, abs(S).max()):
+            raise ValueError(f"a prior is for a scalar net: a point of {self.n_in} numbers and a "
+                             f"symmetric positive semidefinite {self.n_in} x {self.n_in} matrix")
+        self.prior_at.copy_(torch.as_tensor(at, dtype=torch.float64))
+        self.prior_S.copy_(torch.as_tensor(0.5 * (S + S.T), dtype=torch.float64))
+        self.has_prior.fill_(True)
+        self.scaled.fill_(True)  # out_scale 1
 
     def set_scales(self, X: np.ndarray, Y: np.ndarray) -> None:
         """Fix the input and output scales from data, once (later calls keep them)."""
@@ -58,6 +127,36 @@ class MLP(nn.Module):
         self.out_scale.copy_(torch.as_tensor(np.broadcast_to(s_out, (self.n_out,)).copy(),
                                              dtype=torch.float64))
         self.scaled.fill_(True)
+
+    def set_inputs(self, shift: np.ndarray, scale: np.ndarray) -> None:
+        """Fix the input shift and scale (``"model"`` scales, before any fit)."""
+        shift, scale = np.asarray(shift, float), np.asarray(scale, float)
+        if shift.shape != (self.n_in,) or scale.shape != (self.n_in,) or not (
+                np.isfinite(shift).all() and np.isfinite(scale).all() and (scale > 0).all()):
+            raise ValueError(f"input shift and scale must be {self.n_in} finite numbers, the "
+                             f"scales > 0")
+        self.in_shift.copy_(torch.as_tensor(shift, dtype=torch.float64))
+        self.in_scale.copy_(torch.as_tensor(scale, dtype=torch.float64))
+
+    @torch.no_grad()
+    def rescale_output(self, Y: np.ndarray) -> bool:
+        """The output scale re-derived from data (median |Y| per output, at least 1e-3): set on
+        the first call; later only where it moved by more than :data:`RESCALE_RATIO`, with the
+        last layer divided by the same factor so the function is unchanged. True if it moved."""
+        new = np.maximum(np.median(np.abs(Y), axis=0), 1e-3)
+        new = torch.as_tensor(np.broadcast_to(new, (self.n_out,)).copy(), dtype=torch.float64)
+        if not bool(self.scaled):
+            self.out_scale.copy_(new)
+            self.scaled.fill_(True)
+            return False
+        ratio = self.out_scale / new
+        if float(torch.max(torch.maximum(ratio, 1.0 / ratio))) <= RESCALE_RATIO:
+            return False
+        last = self.layers[-1]
+        last.weight.mul_(ratio[:, None])
+        last.bias.mul_(ratio)
+        self.out_scale.copy_(new)
+        return True
 
     def numpy(self) -> "NumpyMLP":
         """A copy of the weights as a numpy forward/gradient evaluator (for control ticks)."""
@@ -73,25 +172,36 @@ class NumpyMLP:
     b: list[np.ndarray]
     in_scale: np.ndarray
     out_scale: np.ndarray
+    in_shift: np.ndarray | float = 0.0
+    prior_at: np.ndarray | None = None  # the quadratic prior of MLP (None: none)
+    prior_S: np.ndarray | None = None
 
     @classmethod
     def from_state(cls, state: dict, hidden) -> "NumpyMLP":
         n = len(hidden) + 1
         W = [state[f"layers.{i}.weight"].detach().cpu().numpy().copy() for i in range(n)]
         b = [state[f"layers.{i}.bias"].detach().cpu().numpy().copy() for i in range(n)]
+        shift = state["in_shift"].cpu().numpy().copy() if "in_shift" in state else 0.0
+        prior = bool(state["has_prior"]) if "has_prior" in state else False
+        at, S = ((state["prior_at"].cpu().numpy().copy(), state["prior_S"].cpu().numpy().copy())
+                 if prior else (None, None))
         return cls(W, b, state["in_scale"].cpu().numpy().copy(),
-                   state["out_scale"].cpu().numpy().copy())
+                   state["out_scale"].cpu().numpy().copy(), shift, at, S)
 
     def __call__(self, x) -> np.ndarray:
-        h = np.asarray(x, float) / self.in_scale
+        h = (np.asarray(x, float) - self.in_shift) / self.in_scale
         for W, b in zip(self.W[:-1], self.b[:-1]):
             a = W @ h + b
             h = np.where(a > 0, a, np.expm1(np.minimum(a, 0.0)))
-        return (self.W[-1] @ h + self.b[-1]) * self.out_scale
+        y = (self.W[-1] @ h + self.b[-1]) * self.out_scale
+        if self.prior_S is not None:
+            d = np.asarray(x, float) - self.prior_at
+            y = (d @ self.prior_S @ d + PRIOR_FLOOR) * np.exp(np.minimum(y, LOG_MAX))
+        return y
 
     def value_and_grad(self, x) -> tuple[float, np.ndarray]:
         """``J(x)`` and ``dJ/dx`` of a scalar-output net."""
-        h = np.asarray(x, float) / self.in_scale
+        h = (np.asarray(x, float) - self.in_shift) / self.in_scale
         slopes = []
         for W, b in zip(self.W[:-1], self.b[:-1]):
             a = W @ h + b
@@ -102,7 +212,14 @@ class NumpyMLP:
         g = self.W[-1][0] * self.out_scale[0]
         for W, s in zip(reversed(self.W[:-1]), reversed(slopes)):
             g = (g * s) @ W
-        return y, g / self.in_scale
+        g = g / self.in_scale
+        if self.prior_S is not None:  # J = q e^z: dJ/dx = e^z dq/dx + J dz/dx
+            d = np.asarray(x, float) - self.prior_at
+            f = np.exp(min(y, LOG_MAX))
+            J = float(d @ self.prior_S @ d + PRIOR_FLOOR) * f
+            g = 2.0 * f * (self.prior_S @ d) + (J * g if y < LOG_MAX else 0.0)
+            y = J
+        return y, g
 
 
 @dataclass
@@ -180,9 +297,27 @@ class TrainConfig:
     lr: float = 1e-3  # Adam default
     weight_decay: float = 1e-6  # the small L2 of the cart-pole
     val_frac: float = 0.2
+    scales: str = "first"  # how inputs and output are scaled: one of SCALES (module doc)
+    prior: str = "none"  # a cost net's prior: one of PRIORS (module doc)
+
+    def __post_init__(self):
+        if self.scales not in SCALES:
+            raise InputError(f"training scales must be one of {', '.join(SCALES)}, not "
+                             f"{self.scales!r}")
+        if self.prior not in PRIORS:
+            raise InputError(f"training prior must be one of {', '.join(PRIORS)}, not "
+                             f"{self.prior!r}")
+        if self.prior != "none" and self.scales != "model":
+            raise InputError(f"training prior {self.prior!r} needs scales = \"model\"")
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Fields as JSON values; ``scales`` and ``prior`` only when not the defaults, so runs
+        made before them (the shipped cart-pole's provenance) stay equal."""
+        d = asdict(self)
+        for k in ("scales", "prior"):
+            if d[k] == getattr(TrainConfig, k):
+                del d[k]
+        return d
 
     @classmethod
     def for_model(cls, model: str, **changes) -> "TrainConfig":
@@ -207,13 +342,20 @@ class Trainer:
         if loss not in LOSSES:
             raise ValueError(f"unknown loss {loss!r}; choose from {LOSSES}")
         self.net, self.loss, self.config = net, loss, config
-        self.opt = torch.optim.Adam(net.parameters(), lr=config.lr,
-                                    weight_decay=config.weight_decay)
+        self.opt = self._adam()
+
+    def _adam(self) -> torch.optim.Adam:
+        return torch.optim.Adam(self.net.parameters(), lr=self.config.lr,
+                                weight_decay=self.config.weight_decay)
 
     def fit(self, X: np.ndarray, T: np.ndarray, is_val: np.ndarray, generator: torch.Generator,
             epochs: int | None = None, progress=None) -> list[dict]:
         scale_target = T if self.loss == "mse" else T[:, 1:2]
-        self.net.set_scales(X[~is_val], scale_target[~is_val])
+        if self.config.scales == "first":
+            self.net.set_scales(X[~is_val], scale_target[~is_val])
+        elif not bool(self.net.has_prior) and self.net.rescale_output(scale_target[~is_val]):
+            self.opt = self._adam()  # its moments were of the old last layer (a prior's z is a
+            # log factor, scale 1)
         Xt, Tt = torch.as_tensor(X, dtype=torch.float64), torch.as_tensor(T, dtype=torch.float64)
         tr, va = np.flatnonzero(~is_val), np.flatnonzero(is_val)
         history, bs = [], max(1, int(self.config.batch_size))
@@ -223,7 +365,7 @@ class Trainer:
             total = 0.0
             for start in range(0, order.numel(), bs):
                 idx = order[start:start + bs]
-                loss = sample_loss(self.loss, self.net(Xt[idx]), Tt[idx]).mean()
+                loss = self._losses(Xt[idx], Tt[idx]).mean()
                 self.opt.zero_grad(set_to_none=True)
                 loss.backward()
                 self.opt.step()
@@ -240,7 +382,15 @@ class Trainer:
             return float("nan")
         self.net.eval()
         X, T = torch.as_tensor(X, dtype=torch.float64), torch.as_tensor(T, dtype=torch.float64)
-        return float(sample_loss(self.loss, self.net(X), T).mean())
+        return float(self._losses(X, T).mean())
+
+    def _losses(self, X: torch.Tensor, T: torch.Tensor) -> torch.Tensor:
+        """Per-sample losses; a net with a prior's on ``log y`` against the bounds' logs (each
+        at least PRIOR_FLOOR, module doc)."""
+        if bool(self.net.has_prior):
+            return sample_loss(self.loss, self.net.log_value(X),
+                               torch.log(torch.clamp(T, min=PRIOR_FLOOR)))
+        return sample_loss(self.loss, self.net(X), T)
 
     def state(self) -> dict:
         return {"net": self.net.state_dict(), "opt": self.opt.state_dict(), "loss": self.loss,

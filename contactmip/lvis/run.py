@@ -37,7 +37,7 @@ from .collect import model_by_name
 from .dagger import DaggerConfig, Resume, iteration_tasks
 from .dataset import Dataset, training_arrays, usable
 from .errors import DatasetError, RunDirError
-from .nets import MLP, TrainConfig, Trainer, load, save
+from .nets import MLP, TrainConfig, Trainer, load, model_input_scaling, save
 from .sample import SampleConfig, is_int, is_number
 
 NETS = {"cost": ("interval", 1), "policy": ("mse", None), "upper": ("upper", 1),
@@ -94,6 +94,7 @@ class RunConfig:
         d = asdict(self)
         d["sample"] = self.sample.to_dict()
         d["dagger"] = self.dagger.to_dict()
+        d["train"] = self.train.to_dict()
         if not self.vary:  # written only when used: runs made before it stay equal
             del d["vary"]
         else:
@@ -172,12 +173,20 @@ class RunDir:
     def new_state(self) -> dict:
         cfg = self.config
         torch.manual_seed(cfg.seed)
-        cm, _ = model_by_name(cfg.model)
+        cm, L = model_by_name(cfg.model)
+        ranges = [params.parameter(cm, n) for n in cfg.vary]
         trainers = {}
         for name in cfg.nets:
             loss, n_out = NETS[name]
-            trainers[name] = Trainer(MLP(cm.nx + len(cfg.vary), n_out or cm.nu, cfg.hidden),
-                                     loss, cfg.train)
+            n_in = cm.nx + len(cfg.vary)
+            net = MLP(n_in, n_out or cm.nu, cfg.hidden)
+            if cfg.train.scales == "model":
+                net.set_inputs(*model_input_scaling(cm, [(p.low, p.high) for p in ranges]))
+            if cfg.train.prior == "lqr" and n_out == 1:  # the cost nets, not the policy
+                S = np.zeros((n_in, n_in))
+                S[: cm.nx, : cm.nx] = L.S
+                net.set_prior(np.concatenate([cm.x_star, [p.nominal for p in ranges]]), S)
+            trainers[name] = Trainer(net, loss, cfg.train)
         gen = torch.Generator().manual_seed(cfg.seed)
         return {"trainers": trainers, "generator": gen, "iteration": 0, "trained_on": 0}
 
