@@ -219,6 +219,24 @@ def test_an_answer_missing_the_recheck_by_its_rounding_is_polished(hum, monkeypa
     assert_matches_fresh(cm, X[30], W, g, step)
 
 
+def test_a_repaired_answer_that_leaves_the_gap_is_kept_as_stalled():
+    """The repair of a rounding miss can move the cost past the proven gap (a humanoid LVIS
+    tick: 1.2e-6 against 1e-6, which had ended the run with an error): the repaired point is
+    the answer, with the search's bound and status "stalled"; within the gap it stays optimal,
+    and a time-limited answer keeps its status."""
+    from contactmip.lvis.onestep import repaired
+    from contactmip.mip.result import Result
+
+    res = Result(status="optimal", x=np.zeros(2), objective=5216.8315, bound=5216.8264, time=0.1,
+                 nodes=355, backend="bnb", message="bnb: gap 9.89e-07 proven")
+    out = repaired(res, np.ones(2), 5216.8328, 1e-6)
+    assert (out.status, out.bound, out.objective) == ("stalled", 5216.8264, 5216.8328)
+    assert np.array_equal(out.x, np.ones(2)) and "1.23e-06" in out.message
+    assert repaired(res, np.ones(2), 5216.8300, 1e-6).status == "optimal"
+    assert repaired(replace(res, status="time_limit"), np.ones(2), 6000.0, 1e-6).status == \
+        "time_limit"
+
+
 def test_humanoid_ticks_need_no_engine_iteration_limit_or_highs(hum):
     """Ticks 4-39 of the benchmark's seed-11 rollout (the tuning ticks, one controller from
     tick 4): before the divergence exit (``dualqp.ldp_solve``'s ``mu_diverged``) a node QP of

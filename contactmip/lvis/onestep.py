@@ -32,6 +32,7 @@ import scipy.sparse as sp
 from contactmip.contact import ContactModel
 from contactmip.contact.modes import canonical, mode_cuts
 from contactmip.errors import InputError
+from contactmip.outcome import relative_gap
 from contactmip.mip import Constraint, Model, StandardForm, solve, vstack
 from contactmip.mip.bnb import Session
 
@@ -68,12 +69,25 @@ class MIQPStep:
     u: np.ndarray       # input
     cost: float         # dx1' W dx1 + g' dx1 + du' R du at the answer
     bound: float        # proven lower bound of the tick's optimum
-    status: str         # "optimal" (within the gap), else the best incumbent's ("time_limit")
+    status: str         # "optimal" (within the gap), else the best incumbent's ("time_limit",
+    # or "stalled": an optimal answer whose rounding repair left it just outside the gap)
     mode: np.ndarray    # binary per complementarity pair (1: gap zero, force free)
     w: np.ndarray       # force variables of the step (units of total weight)
     x1: np.ndarray      # next state of the linearised step
     nodes: int          # branch-and-bound nodes of the tick
     times: dict         # seconds per part: linearise, update (rows written), search, check
+
+
+def repaired(res, point: np.ndarray, cost: float, gap: float):
+    """``res`` with its point replaced by the repaired ``point`` of cost ``cost``: the bound is
+    the search's; an optimal answer whose repair left ``gap`` (relative, at least 1e-6 absolute)
+    is "stalled"."""
+    status, message = res.status, res.message
+    if status == "optimal" and cost - res.bound > max(1e-6, gap * abs(cost)):
+        status = "stalled"
+        message = f"{message}; repaired off the rounding, at gap {relative_gap(cost, res.bound):.2e}"
+    return replace(res, x=point, objective=cost, backend_objective=cost, status=status,
+                   message=message)
 
 
 def _interval_max(E: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
@@ -251,7 +265,8 @@ class OneStepMIQP:
         the re-check by its rounding (forces of ``z = 0`` pairs left at ``int_tol * w_max``):
         those forces set to 0 and the active pairs' forces moved by the least-norm change that
         zeroes their gaps again (the LCP's equations ``y_A = 0``). None unless the new point
-        passes the re-check and keeps the answer's proven gap."""
+        passes the re-check; an optimal answer whose repair lost the proven gap (a humanoid tick:
+        1.2e-6 against 1e-6) keeps its bound and is "stalled"."""
         c, lcs, xs = self.cols, self._lcs, res.x
         # a rounding miss: at most int_tol times the binaries' largest row coefficient
         miss = self.session.settings.int_tol * abs(std.A[:, c["z"]]).max()
@@ -270,12 +285,7 @@ class OneStepMIQP:
         point[-1] = g @ (x1 - self.cm.x_star)
         if max(std.residuals(point).values()) > self.check_tol:
             return None
-        cost = std.objective(point)
-        slack = max(1e-6, self.gap * abs(cost)) if res.status == "optimal" else \
-            1e-6 * (1.0 + abs(res.objective))
-        if cost - (res.bound if res.status == "optimal" else res.objective) > slack:
-            return None
-        return replace(res, x=point, objective=cost, backend_objective=cost)
+        return repaired(res, point, std.objective(point), self.gap)
 
     # -- a tick ----------------------------------------------------------------------------
     def solve(self, x, W, g, R) -> MIQPStep:
