@@ -76,7 +76,8 @@ def test_numpy_gradient_matches_autograd_with_a_shift_and_a_prior():
     x = rng.normal(size=3)
     d = x - net.prior_at.numpy()
     q = d @ M @ M.T @ d + PRIOR_FLOOR
-    assert float(net(torch.as_tensor(x)[None])[0, 0]) == pytest.approx(q, rel=1e-12)
+    with torch.no_grad():
+        assert float(net(torch.as_tensor(x)[None])[0, 0]) == pytest.approx(q, rel=1e-12)
     assert f.value_and_grad(x)[0] != pytest.approx(q)  # the numpy copy was taken before
     v, g = net.numpy().value_and_grad(x)
     assert v == pytest.approx(q, rel=1e-12) and np.allclose(g, 2 * M @ M.T @ d)
