@@ -46,6 +46,23 @@ def test_a_warm_start_controller_without_a_feasible_mode_is_skipped(cp):
     assert costs["stuck"] == np.inf
 
 
+def test_a_warm_start_rollout_whose_lcp_fails_is_skipped(cp, monkeypatch):
+    """A rollout whose step's LCP Lemke cannot solve to tolerance (a humanoid DAgger run ended
+    on one: residual 3.5e-7 against 2.2e-7) is no warm start, not an error of the sample."""
+    from contactmip.contact import LCPFailure
+    cm, L = cp
+    to = build_trajopt(cm, [0.0, 0.0, 0.0, 1.0], lqr_ctrl=L)
+    real = type(to.simulator).rollout
+
+    def rollout(sim, x0, controller, n):
+        if controller is not L:
+            raise LCPFailure("Lemke: final residual 3.51e-07 above tolerance 2.16e-07")
+        return real(sim, x0, controller, n)
+    monkeypatch.setattr(type(to.simulator), "rollout", rollout)
+    name, ws, cost, costs = to.best_warm_start({"failing": lambda x: L(x), "lqr": L})
+    assert name == "lqr" and np.isfinite(cost) and costs["failing"] == np.inf
+
+
 def test_checks_reject_a_wrong_upper_bound_and_a_crossed_interval(cp):
     cm, L = cp
     to = build_trajopt(cm, [0.0, 0.0, 0.0, 1.0], lqr_ctrl=L)

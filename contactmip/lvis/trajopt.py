@@ -15,7 +15,8 @@ from typing import Callable
 
 import numpy as np
 
-from contactmip.contact import ContactError, ContactModel, Horizon, Simulator, add_horizon
+from contactmip.contact import (ContactError, ContactModel, Horizon, LCPFailure, Simulator,
+                                add_horizon)
 from contactmip.contact.lqr import LQR, lqr
 from contactmip.mip import Model
 
@@ -42,12 +43,13 @@ class TrajOpt:
 
     def simulate(self, controller: Callable[[np.ndarray], np.ndarray]):
         """N steps of a controller on the optimiser's own linear model, or None if the rollout
-        leaves the horizon's bounds or the controller finds no feasible contact mode on the
-        way (then it is no feasible warm start)."""
+        leaves the horizon's bounds, a step's LCP has no solution Lemke can verify, or the
+        controller finds no feasible contact mode on the way (then it is no feasible warm
+        start)."""
         try:
             traj = self.simulator.rollout(self.x0, controller, self.horizon.N)
             values = self.horizon.assignment(traj)
-        except (ContactError, NoContactModeError):
+        except (ContactError, LCPFailure, NoContactModeError):
             return None
         return traj, values, self.cost(traj.x, traj.u)
 
