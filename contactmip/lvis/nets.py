@@ -122,11 +122,14 @@ class MLP(nn.Module):
         if bool(self.scaled):
             return
         s_in = np.maximum(np.std(X, axis=0), 1e-3)
-        s_out = np.maximum(np.median(np.abs(Y), axis=0), 1e-3)
         self.in_scale.copy_(torch.as_tensor(s_in, dtype=torch.float64))
-        self.out_scale.copy_(torch.as_tensor(np.broadcast_to(s_out, (self.n_out,)).copy(),
-                                             dtype=torch.float64))
+        self.out_scale.copy_(self._output_scale(Y))
         self.scaled.fill_(True)
+
+    def _output_scale(self, Y: np.ndarray) -> torch.Tensor:
+        """Median |Y| per output, at least 1e-3."""
+        s = np.maximum(np.median(np.abs(Y), axis=0), 1e-3)
+        return torch.as_tensor(np.broadcast_to(s, (self.n_out,)).copy(), dtype=torch.float64)
 
     def set_inputs(self, shift: np.ndarray, scale: np.ndarray) -> None:
         """Fix the input shift and scale (``"model"`` scales, before any fit)."""
@@ -143,8 +146,7 @@ class MLP(nn.Module):
         """The output scale re-derived from data (median |Y| per output, at least 1e-3): set on
         the first call; later only where it moved by more than :data:`RESCALE_RATIO`, with the
         last layer divided by the same factor so the function is unchanged. True if it moved."""
-        new = np.maximum(np.median(np.abs(Y), axis=0), 1e-3)
-        new = torch.as_tensor(np.broadcast_to(new, (self.n_out,)).copy(), dtype=torch.float64)
+        new = self._output_scale(Y)
         if not bool(self.scaled):
             self.out_scale.copy_(new)
             self.scaled.fill_(True)
